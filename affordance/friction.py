@@ -1,0 +1,517 @@
+"""Friction laws of a soft-finger grasp: slip force, slip torque, contact patches.
+
+Pure numpy, SI units, vectorized over arrays of loads (scalars in give 0-d
+arrays out).  Every argument is validated with :mod:`affordance._validation`.
+
+Translation (Coulomb)
+    seed 000 Eq. 1 ``F_slip = F0 + mu F_z``; seed 001 Eqs. 1-2
+    ``f_f <= mu_s f_n``, ``f_slip = mu_s f_n``; the safety margin seed 000 Eq. 2.
+
+Rotation (torsional friction)
+    seed 001 Eq. 3 ``tau_slip = beta f_n^k`` with ``k = 4/3`` for a Hertzian
+    contact (seed 000 Eqs. 3-4: ``a ∝ F^(1/3)`` and ``M_slip ∝ a F``).
+
+Why the simulator's pads give ``k = 5/4``
+    Drake's hydroelastic compliant sphere has pressure ``E * depth / R``, i.e.
+    linear in depth.  Pressed on a rigid flat by ``delta`` (small against ``R``)
+    the pressure on the patch is the paraboloid
+    ``p(r) = (E/R) (delta - r^2 / (2R)) = p0 (1 - r^2/a^2)`` with
+    ``a^2 = 2 R delta`` and ``p0 = E delta / R``.  Integrating,
+    ``F = pi p0 a^2 / 2 = pi E delta^2 = pi E a^4 / (4 R^2)`` so
+    ``a = (4 R^2 F / (pi E))^(1/4) ∝ F^(1/4)``, and the full-slip moment of a
+    paraboloid patch is ``M = mu (8/15) a F``.  Hence ``tau_slip ∝ F^(5/4)``
+    exactly, not the ``F^(4/3)`` of a Hertzian (elastic half-space) contact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from affordance._validation import as_finite, as_in_range, as_nonnegative, as_positive
+
+__all__ = [
+    "coulomb_slip_force",
+    "effective_modulus",
+    "fit_power_law",
+    "hertz_contact_radius",
+    "hertz_slip_moment",
+    "hydroelastic_sphere_contact_radius",
+    "hydroelastic_sphere_slip_torque",
+    "is_sticking",
+    "kinetic_friction_force",
+    "paraboloid_slip_moment",
+    "patch_slip_moment",
+    "safety_margin",
+    "static_friction_limit",
+    "torsional_slip_torque",
+    "uniform_disk_slip_moment",
+]
+
+HERTZ_TORSION_EXPONENT = 4.0 / 3.0
+"""Exponent ``k`` of ``tau_slip = beta f_n^k`` for a Hertzian contact (seed 001 Eq. 3)."""
+
+HYDROELASTIC_SPHERE_TORSION_EXPONENT = 5.0 / 4.0
+"""Exponent ``k`` for a Drake hydroelastic compliant sphere on a rigid flat."""
+
+
+# --------------------------------------------------------------------------- translation
+
+
+def coulomb_slip_force(normal_force_N, mu, offset_force_N=0.0) -> np.ndarray:
+    """Largest tangential force before translational slip (Coulomb with offset).
+
+    ``F_slip = F0 + mu F_z`` (seed 000 Eq. 1), where ``F0`` is the small
+    friction present at zero grip force.
+
+    Parameters
+    ----------
+    normal_force_N : array_like
+        Grip (normal) force ``F_z`` >= 0, N.
+    mu : array_like
+        Friction coefficient >= 0.
+    offset_force_N : array_like, default 0
+        Slip force at zero grip ``F0`` >= 0, N.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``F_slip`` in N, broadcast over the inputs.
+
+    Examples
+    --------
+    >>> coulomb_slip_force([0.0, 10.0], mu=0.5, offset_force_N=0.2)
+    array([0.2, 5.2])
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    mu = as_nonnegative("mu", mu)
+    f0 = as_nonnegative("offset_force_N", offset_force_N)
+    return f0 + mu * f_n
+
+
+def safety_margin(tangential_force_N, slip_force_N) -> np.ndarray:
+    """Frictional safety margin: 1 with no load, 0 at the onset of slip.
+
+    ``SM = (F_slip - F_t) / F_slip`` (seed 000 Eq. 2).  Negative values mean
+    the load exceeds the slip force (the contact slides); they are not clipped.
+
+    Parameters
+    ----------
+    tangential_force_N : array_like
+        Magnitude of the tangential load ``F_t`` >= 0, N.
+    slip_force_N : array_like
+        Slip force ``F_slip`` > 0, N (e.g. from :func:`coulomb_slip_force`).
+
+    Examples
+    --------
+    >>> safety_margin([0.0, 2.5, 5.0, 6.0], 5.0)
+    array([ 1. ,  0.5,  0. , -0.2])
+    """
+    f_t = as_nonnegative("tangential_force_N", tangential_force_N)
+    f_slip = as_positive("slip_force_N", slip_force_N)
+    return (f_slip - f_t) / f_slip
+
+
+def static_friction_limit(normal_force_N, mu_s) -> np.ndarray:
+    """Maximum static friction force ``f_slip = mu_s f_n`` (seed 001 Eq. 2).
+
+    Examples
+    --------
+    >>> static_friction_limit([0.0, 4.0], 0.8)
+    array([0. , 3.2])
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    mu_s = as_nonnegative("mu_s", mu_s)
+    return mu_s * f_n
+
+
+def kinetic_friction_force(normal_force_N, mu_d) -> np.ndarray:
+    """Sliding (dynamic) friction force ``f_d = mu_d f_n`` (seed 001 Sec. III-A, Fig. 3).
+
+    After slip starts the friction drops from the static peak to this level,
+    with ``mu_d < mu_s`` typically (not enforced).
+
+    Examples
+    --------
+    >>> kinetic_friction_force([0.0, 4.0], 0.5)
+    array([0., 2.])
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    mu_d = as_nonnegative("mu_d", mu_d)
+    return mu_d * f_n
+
+
+def is_sticking(tangential_force_N, normal_force_N, mu_s) -> np.ndarray:
+    """Whether the contact sticks: ``f_f <= mu_s f_n`` (seed 001 Eq. 1).
+
+    Equality (the static peak) still counts as sticking; slip starts beyond it.
+
+    Parameters
+    ----------
+    tangential_force_N : array_like
+        Magnitude of the friction (tangential) force ``f_f`` >= 0, N.
+    normal_force_N : array_like
+        Normal force ``f_n`` >= 0, N.
+    mu_s : array_like
+        Static friction coefficient >= 0.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+
+    Examples
+    --------
+    >>> is_sticking([1.0, 2.0, 2.1], 4.0, 0.5)
+    array([ True,  True, False])
+    """
+    f_t = as_nonnegative("tangential_force_N", tangential_force_N)
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    mu_s = as_nonnegative("mu_s", mu_s)
+    return f_t <= mu_s * f_n
+
+
+# --------------------------------------------------------------------------- torsion
+
+
+def torsional_slip_torque(normal_force_N, beta, k=HERTZ_TORSION_EXPONENT) -> np.ndarray:
+    """Maximum static torsional friction ``tau_slip = beta f_n^k`` (seed 001 Eq. 3).
+
+    ``k = 4/3`` for a Hertzian contact (the paper's value); Drake hydroelastic
+    sphere pads give ``k = 5/4`` (see :func:`hydroelastic_sphere_slip_torque`).
+
+    Parameters
+    ----------
+    normal_force_N : array_like
+        Normal force ``f_n`` >= 0, N.
+    beta : array_like
+        Coefficient ``beta_s`` >= 0, in N·m / N^k.
+    k : float, default 4/3
+        Exponent > 0.
+
+    Examples
+    --------
+    >>> torsional_slip_torque([0.0, 8.0], beta=0.01)
+    array([0.  , 0.16])
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    beta = as_nonnegative("beta", beta)
+    k = as_positive("k", k)
+    return beta * f_n**k
+
+
+def fit_power_law(normal_force_N, torque_Nm) -> tuple[float, float]:
+    """Fit ``torque = beta f_n^k`` by least squares in log-log space (seed 001 Eq. 3).
+
+    Solves ``log(torque) = log(beta) + k log(f_n)``.  Points where either value
+    is 0 carry no log-log information and are left out.
+
+    Parameters
+    ----------
+    normal_force_N : array_like, shape (n,)
+        Normal forces >= 0, N.
+    torque_Nm : array_like, shape (n,)
+        Slip torques >= 0, N·m.
+
+    Returns
+    -------
+    (beta, k) : tuple of float
+
+    Raises
+    ------
+    ValueError
+        If fewer than two points have both values > 0, or their normal forces
+        are all equal (the exponent is then undetermined).
+
+    Examples
+    --------
+    >>> f = [1.0, 8.0, 27.0]
+    >>> beta, k = fit_power_law(f, torsional_slip_torque(f, beta=0.02, k=4 / 3))
+    >>> round(beta, 6), round(k, 6)
+    (0.02, 1.333333)
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N, ndim=1)
+    tau = as_nonnegative("torque_Nm", torque_Nm, ndim=1)
+    if f_n.shape != tau.shape:
+        raise ValueError(
+            f"normal_force_N and torque_Nm must have the same length, "
+            f"got {f_n.shape[0]} and {tau.shape[0]}"
+        )
+    keep = (f_n > 0) & (tau > 0)
+    if keep.sum() < 2:
+        raise ValueError(
+            "fit_power_law needs at least 2 points with normal_force_N > 0 and "
+            f"torque_Nm > 0, got {int(keep.sum())}"
+        )
+    x = np.log(f_n[keep])
+    y = np.log(tau[keep])
+    if np.ptp(x) == 0.0:
+        raise ValueError(
+            "fit_power_law needs at least 2 distinct positive normal_force_N values, "
+            f"got only {float(f_n[keep][0])!r}"
+        )
+    design = np.column_stack([np.ones_like(x), x])
+    (log_beta, k), *_ = np.linalg.lstsq(design, y, rcond=None)
+    return float(np.exp(log_beta)), float(k)
+
+
+# --------------------------------------------------------------------------- Hertz
+
+
+def effective_modulus(
+    youngs_modulus_1_Pa,
+    poisson_ratio_1,
+    youngs_modulus_2_Pa=np.inf,
+    poisson_ratio_2=0.0,
+) -> np.ndarray:
+    """Effective (contact) modulus ``E*`` of two elastic bodies (seed 000 Eq. 3).
+
+    ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2``.  The default second body is
+    rigid (``E2 = inf``), giving ``E* = E1 / (1 - nu1^2)``.
+
+    Parameters
+    ----------
+    youngs_modulus_1_Pa : array_like
+        Young's modulus of body 1 > 0, Pa.
+    poisson_ratio_1 : array_like
+        Poisson ratio of body 1 in [-1, 0.5].
+    youngs_modulus_2_Pa : array_like, default inf
+        Young's modulus of body 2 > 0, Pa; ``inf`` means rigid.
+    poisson_ratio_2 : array_like, default 0
+        Poisson ratio of body 2 in [-1, 0.5].
+
+    Raises
+    ------
+    ValueError
+        For bad values, or when both compliances vanish (``E*`` would be inf).
+
+    Examples
+    --------
+    >>> round(float(effective_modulus(1.0e6, 0.5)), 3)  # rubber on a rigid flat
+    1333333.333
+    >>> float(effective_modulus(2.0e6, 0.0, 2.0e6, 0.0))
+    1000000.0
+    """
+    e1 = as_positive("youngs_modulus_1_Pa", youngs_modulus_1_Pa)
+    nu1 = as_in_range("poisson_ratio_1", poisson_ratio_1, -1.0, 0.5)
+    e2_raw = np.asarray(youngs_modulus_2_Pa, dtype=float)
+    rigid = np.isposinf(e2_raw)
+    e2 = as_positive("youngs_modulus_2_Pa", np.where(rigid, 1.0, e2_raw))
+    nu2 = as_in_range("poisson_ratio_2", poisson_ratio_2, -1.0, 0.5)
+    compliance = (1.0 - nu1**2) / e1 + np.where(rigid, 0.0, (1.0 - nu2**2) / e2)
+    if (compliance <= 0).any():
+        raise ValueError(
+            "poisson_ratio_1 and poisson_ratio_2 give zero total compliance "
+            "(nu = -1 with a rigid or nu = -1 partner): effective modulus is infinite"
+        )
+    return 1.0 / compliance
+
+
+def hertz_contact_radius(normal_force_N, radius_m, effective_modulus_Pa) -> np.ndarray:
+    """Hertz contact-patch radius of a sphere on a flat (seed 000 Eq. 3).
+
+    ``a = (3 R F_z / (4 E*))^(1/3)``, so ``a ∝ F_z^(1/3)``.
+
+    Parameters
+    ----------
+    normal_force_N : array_like
+        Normal force ``F_z`` >= 0, N.
+    radius_m : array_like
+        Sphere (fingertip) radius ``R`` > 0, m.
+    effective_modulus_Pa : array_like
+        ``E*`` > 0, Pa (see :func:`effective_modulus`).
+
+    Examples
+    --------
+    >>> a = hertz_contact_radius(10.0, 0.01, 1.0e6)  # (3*0.01*10/4e6)^(1/3)
+    >>> round(float(a), 9)
+    0.004217163
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    r = as_positive("radius_m", radius_m)
+    e_star = as_positive("effective_modulus_Pa", effective_modulus_Pa)
+    return np.cbrt(3.0 * r * f_n / (4.0 * e_star))
+
+
+def hertz_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
+    """Full-slip torsional moment of a Hertzian patch (seed 000 Eq. 4).
+
+    ``M_slip = mu (3 pi / 16) a F_z``, from ``p(r) = p0 sqrt(1 - r^2/a^2)``.
+
+    Examples
+    --------
+    >>> round(float(hertz_slip_moment(0.5, 10.0, 0.004)), 9)  # 0.5*3pi/16*0.004*10
+    0.011780972
+    """
+    mu = as_nonnegative("mu", mu)
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    return mu * (3.0 * np.pi / 16.0) * a * f_n
+
+
+def uniform_disk_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
+    """Full-slip torsional moment of a uniformly loaded disk: ``M = (2/3) mu F_z a``.
+
+    From ``mu ∫ p r dA`` with constant ``p = F / (pi a^2)`` (the uniform
+    distribution of seed 002 Sec. II-A, Fig. 2).
+
+    Examples
+    --------
+    >>> round(float(uniform_disk_slip_moment(0.5, 10.0, 0.006)), 12)
+    0.02
+    """
+    mu = as_nonnegative("mu", mu)
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    return (2.0 / 3.0) * mu * f_n * a
+
+
+def paraboloid_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
+    """Full-slip torsional moment of a paraboloid patch: ``M = mu (8/15) a F``.
+
+    Pressure ``p(r) = p0 (1 - r^2/a^2)``: ``F = pi p0 a^2 / 2`` and
+    ``mu ∫ p r dA = mu (4 pi / 15) p0 a^3 = mu (8/15) a F``.  This is the
+    patch of a Drake hydroelastic sphere on a rigid flat (module docstring).
+
+    Examples
+    --------
+    >>> round(float(paraboloid_slip_moment(0.5, 10.0, 0.006)), 12)
+    0.016
+    """
+    mu = as_nonnegative("mu", mu)
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    return mu * (8.0 / 15.0) * a * f_n
+
+
+# --------------------------------------------------------------------------- hydroelastic
+
+
+def hydroelastic_sphere_contact_radius(
+    normal_force_N, radius_m, hydroelastic_modulus_Pa
+) -> np.ndarray:
+    """Patch radius of a Drake hydroelastic compliant sphere on a rigid flat.
+
+    Drake's sphere pressure field is ``E * depth / R`` (``E`` the hydroelastic
+    modulus).  At penetration ``delta << R`` the patch pressure is
+    ``p(r) = E (delta - r^2/(2R)) / R`` for ``r <= a = sqrt(2 R delta)``, which
+    integrates to ``F = pi E delta^2 = pi E a^4 / (4 R^2)``; hence
+
+    ``a = (4 R^2 F / (pi E))^(1/4)``, i.e. ``a ∝ F^(1/4)`` (Hertz: ``F^(1/3)``,
+    seed 000 Eq. 3).
+
+    This is the small-depth (paraboloid) limit with the exact sphere and a
+    smooth field; Drake interpolates the field linearly on a tetrahedral mesh,
+    so coarse meshes deviate a little.  A compliant (not rigid) partner changes
+    the patch (the two pressure fields meet where they are equal).
+
+    Parameters
+    ----------
+    normal_force_N : array_like
+        Normal force ``F`` >= 0, N.
+    radius_m : array_like
+        Sphere radius ``R`` > 0, m.
+    hydroelastic_modulus_Pa : array_like
+        Hydroelastic modulus ``E`` > 0, Pa.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = hydroelastic_sphere_contact_radius(np.pi * 1e5 * 1e-3**2, 0.01, 1e5)
+    >>> round(float(a), 12)  # delta = 1 mm  ->  a = sqrt(2 R delta)
+    0.004472135955
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    r = as_positive("radius_m", radius_m)
+    e = as_positive("hydroelastic_modulus_Pa", hydroelastic_modulus_Pa)
+    return (4.0 * r**2 * f_n / (np.pi * e)) ** 0.25
+
+
+def hydroelastic_sphere_slip_torque(
+    mu, normal_force_N, radius_m, hydroelastic_modulus_Pa
+) -> np.ndarray:
+    """Full-slip torque of a Drake hydroelastic sphere pad on a rigid flat.
+
+    Combines :func:`hydroelastic_sphere_contact_radius` and
+    :func:`paraboloid_slip_moment`:
+
+    ``tau_slip = mu (8/15) F (4 R^2 F / (pi E))^(1/4) = beta F^(5/4)``,
+    ``beta = mu (8/15) (4 R^2 / (pi E))^(1/4)``.
+
+    The torsional exponent is exactly 5/4, not the 4/3 of seed 001 Eq. 3 for a
+    Hertzian contact; this is why the simulator's sphere pads give
+    ``tau ~ f_n^1.25``.
+
+    Examples
+    --------
+    >>> tau = hydroelastic_sphere_slip_torque(0.5, [1.0, 16.0], 0.01, 1e5)
+    >>> round(float(tau[1] / tau[0]), 12)  # 16^(5/4)
+    32.0
+    """
+    a = hydroelastic_sphere_contact_radius(normal_force_N, radius_m, hydroelastic_modulus_Pa)
+    return paraboloid_slip_moment(mu, normal_force_N, a)
+
+
+# --------------------------------------------------------------------------- quadrature
+
+
+def patch_slip_moment(
+    mu,
+    pressure_Pa_fn: Callable[[np.ndarray], np.ndarray],
+    contact_radius_m,
+    n: int = 64,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Normal force and full-slip moment of an axisymmetric pressure on a disk.
+
+    ``F = ∫ p dA = 2 pi ∫_0^a p(r) r dr`` and
+    ``M = mu ∫ p r dA = 2 pi mu ∫_0^a p(r) r^2 dr`` (seed 002 Sec. II-A; seed
+    000 Eq. 4 is the Hertzian case), by ``n``-point Gauss-Legendre quadrature
+    after the substitution ``r = a sin(theta)``, which smooths the square-root
+    edge of Hertzian-like pressures (and the integrable ``1/sqrt`` edge of a
+    flat punch) so that polynomial, Hertzian and paraboloid patches are exact
+    to rounding.
+
+    Parameters
+    ----------
+    mu : array_like
+        Friction coefficient >= 0.
+    pressure_Pa_fn : callable
+        ``p(r)`` in Pa for radii ``r`` in m.  It is called once with ``r`` of
+        shape ``np.shape(contact_radius_m) + (n,)``; for an array of radii use
+        ``a[..., None]`` inside it to broadcast.  Must return finite values >= 0
+        of that shape (or broadcastable to it).
+    contact_radius_m : array_like
+        Patch radius ``a`` >= 0, m.
+    n : int, default 64
+        Number of quadrature nodes (>= 1).
+
+    Returns
+    -------
+    (normal_force_N, slip_moment_Nm) : tuple of numpy.ndarray
+
+    Examples
+    --------
+    >>> f, m = patch_slip_moment(0.5, lambda r: np.full_like(r, 1.0e4), 0.01)
+    >>> round(float(f / (np.pi * 1e4 * 0.01**2)), 12)  # uniform: F = p pi a^2
+    1.0
+    >>> round(float(m / uniform_disk_slip_moment(0.5, f, 0.01)), 12)
+    1.0
+    """
+    mu = as_nonnegative("mu", mu)
+    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    if not callable(pressure_Pa_fn):
+        raise ValueError(f"pressure_Pa_fn must be callable, got {pressure_Pa_fn!r}")
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    nodes, weights = np.polynomial.legendre.leggauss(int(n))
+    theta = 0.25 * np.pi * (nodes + 1.0)  # [-1, 1] -> [0, pi/2]
+    w = 0.25 * np.pi * weights
+    sin_t, cos_t = np.sin(theta), np.cos(theta)
+    r = a[..., None] * sin_t
+    p = as_nonnegative("pressure_Pa_fn(r)", pressure_Pa_fn(r))
+    p = np.broadcast_to(p, r.shape)
+    # dr = a cos(theta) dtheta
+    jac = a[..., None] * cos_t
+    force = 2.0 * np.pi * np.sum(w * p * r * jac, axis=-1)
+    moment = 2.0 * np.pi * mu * np.sum(w * p * r**2 * jac, axis=-1)
+    return force, moment
