@@ -10,18 +10,16 @@ import numpy as np
 
 __all__ = [
     "as_finite",
+    "as_in_range",
     "as_nonnegative",
     "as_positive",
-    "as_in_range",
 ]
 
 
 def _describe(x: np.ndarray) -> str:
     if x.size == 1:
         return repr(float(x.ravel()[0]))
-    return np.array2string(x.ravel()[:6], precision=6, threshold=6) + (
-        " ..." if x.size > 6 else ""
-    )
+    return np.array2string(x.ravel()[:6], precision=6, threshold=6) + (" ..." if x.size > 6 else "")
 
 
 def as_finite(name: str, value, *, ndim: int | None = None) -> np.ndarray:

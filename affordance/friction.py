@@ -294,7 +294,11 @@ def effective_modulus(
     """
     e1 = as_positive("youngs_modulus_1_Pa", youngs_modulus_1_Pa)
     nu1 = as_in_range("poisson_ratio_1", poisson_ratio_1, -1.0, 0.5)
-    e2_raw = np.asarray(youngs_modulus_2_Pa, dtype=float)
+    try:
+        e2_raw = np.asarray(youngs_modulus_2_Pa, dtype=float)
+    except (TypeError, ValueError):
+        as_finite("youngs_modulus_2_Pa", youngs_modulus_2_Pa)  # raises, naming the argument
+        raise
     rigid = np.isposinf(e2_raw)
     e2 = as_positive("youngs_modulus_2_Pa", np.where(rigid, 1.0, e2_raw))
     nu2 = as_in_range("poisson_ratio_2", poisson_ratio_2, -1.0, 0.5)
@@ -400,8 +404,10 @@ def hydroelastic_sphere_contact_radius(
     ``a = (4 R^2 F / (pi E))^(1/4)``, i.e. ``a ∝ F^(1/4)`` (Hertz: ``F^(1/3)``,
     seed 000 Eq. 3).
 
-    This is the small-depth (paraboloid) limit with the exact sphere and a
-    smooth field; Drake interpolates the field linearly on a tetrahedral mesh,
+    This is the small-depth (paraboloid) limit.  With the exact sphere depth
+    ``R - sqrt((R - delta)^2 + r^2)`` the force is
+    ``pi E delta^2 (1 - 2 delta / (3 R))``, so the closed form is within 1 % for
+    ``delta < 0.015 R``.  Drake also interpolates the field linearly on a tetrahedral mesh,
     so coarse meshes deviate a little.  A compliant (not rigid) partner changes
     the patch (the two pressure fields meet where they are equal).
 

@@ -25,7 +25,6 @@ def rng(seed: int) -> np.random.Generator:
 
 @pytest.fixture(autouse=True)
 def _seed_everything(seed: int) -> None:
-    np.random.seed(seed % (2**32))
     try:
         import torch
     except ImportError:  # pragma: no cover
