@@ -1,0 +1,73 @@
+"""Closed-loop grip regulation: controller core.
+
+Pure controllers (plain-float ``step`` methods, state in attributes, ``reset``,
+fault flag) and a Drake ``LeafSystem`` wrapper:
+
+========================================  ===========================================
+:class:`GsmPIController`                  PI on the safety margin R_y (seed 000 III-H)
+:class:`SlipAvoidanceController`          slipping avoidance (seed 002 Eqs. 12-14)
+:class:`ControlledSlidingController`      first-order descent to f_t / mu (seed 002 Eq. 15)
+:class:`DeadZonePIDController`            PID with a dead zone on grip force (seed 004 3.3)
+:class:`LuGreObserver`                    rotational LuGre velocity observer (seed 002 Eqs. 6-11)
+:class:`LuGreUKFObserver`                 filterpy UKF variant of the observer
+:class:`GripControllerSystem`             Drake wrapper (imported lazily: needs pydrake)
+========================================  ===========================================
+"""
+
+from __future__ import annotations
+
+from affordance.control.adapters import (
+    max_friction_torque_from_vls,
+    min_grip_force_from_vls,
+    r_y_from_limit_surface,
+)
+from affordance.control.base import GripController, wrench_loads
+from affordance.control.filters import FirstOrderLowPass, LeadLag, lead_lag_tustin
+from affordance.control.gsm_pi import SEED000_N_PER_RAW, GsmPIConfig, GsmPIController
+from affordance.control.lugre import LuGreObserver, LuGreParams, LuGrePlant, lugre_step
+from affordance.control.pid import DeadZonePIDConfig, DeadZonePIDController
+from affordance.control.sliding import (
+    ControlledSlidingConfig,
+    ControlledSlidingController,
+    sliding_alpha,
+)
+from affordance.control.slip import SlipAvoidanceConfig, SlipAvoidanceController
+
+__all__ = [
+    "SEED000_N_PER_RAW",
+    "ControlledSlidingConfig",
+    "ControlledSlidingController",
+    "DeadZonePIDConfig",
+    "DeadZonePIDController",
+    "FirstOrderLowPass",
+    "GripController",
+    "GripControllerSystem",
+    "GsmPIConfig",
+    "GsmPIController",
+    "LeadLag",
+    "LuGreObserver",
+    "LuGreParams",
+    "LuGrePlant",
+    "LuGreUKFObserver",
+    "SlipAvoidanceConfig",
+    "SlipAvoidanceController",
+    "lead_lag_tustin",
+    "lugre_step",
+    "max_friction_torque_from_vls",
+    "min_grip_force_from_vls",
+    "r_y_from_limit_surface",
+    "sliding_alpha",
+    "wrench_loads",
+]
+
+
+def __getattr__(name: str):
+    if name == "GripControllerSystem":
+        from affordance.control.drake_systems import GripControllerSystem
+
+        return GripControllerSystem
+    if name == "LuGreUKFObserver":
+        from affordance.control.ukf import LuGreUKFObserver
+
+        return LuGreUKFObserver
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,182 @@
+"""Slipping avoidance from the LuGre velocity observer (seed 002 Sec. II-C, Eqs. 12-14).
+
+The grip-force reference is a static part plus a dynamic part::
+
+    f_n = alpha_s f_nLS + alpha_d |C_d(s) omega_hat|          (Eqs. 12, 14)
+    f_nLS = f_t / (mu f~_tLS(c~))                              (Eq. 13)
+
+``f_nLS`` (the smallest grip that puts the measured wrench on the virtual
+limit surface) comes from an injected ``min_grip_force(f_t_N, tau_n_Nm)``,
+e.g. ``VirtualLimitSurface.min_grip_force_N``.  ``omega_hat`` is the LuGre
+observer's angular-velocity estimate (Eqs. 10-11, :mod:`.lugre`) driven by the
+measured friction torque ``y = tau_n`` and by ``g = |tau_nLS| + |c f_tLS|``
+(Eq. 8) from an injected ``max_friction_torque(grip_force_N, f_t_N,
+tau_n_Nm)``, evaluated at the measured grip (or the last command).  The dynamic
+term vanishes once the object stops moving.
+
+Published values (seed 002 Sec. IV): ``alpha_s = 1.1``, ``alpha_d = 13`` (N per
+rad/s), ``C_d = (s + 5.3)/(s + 1.5)``, ``l = 1e3``, ``sigma_0 = 40 N m/rad``,
+``sigma_1 = 0.06 N m s/rad``, ``J = 1e-3 kg m^2``.  Discretization: the
+observer uses the exact frozen-coefficient exponential step of
+:func:`.lugre.lugre_step` (stable at any ``dt``); ``C_d`` is Tustin with
+pre-warping at ``sqrt(5.3 * 1.5) = 2.82 rad/s`` (:mod:`.filters`), DC gain
+``5.3/1.5`` kept exactly.  The absolute value makes the dynamic action
+independent of the sign convention of ``tau_n``.  Force limits: 1.2 N (the
+contact force of seed 002's Task 1) and 80 N (the WSG-50's maximum).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from affordance._validation import as_in_range, as_nonnegative, as_positive
+from affordance.control.base import GripController
+from affordance.control.filters import LeadLag
+from affordance.control.lugre import LuGreObserver, LuGreParams
+
+__all__ = ["SlipAvoidanceConfig", "SlipAvoidanceController"]
+
+MinGripForce = Callable[[float, float], float]
+MaxFrictionTorque = Callable[[float, float, float], float]
+
+
+@dataclass(frozen=True)
+class SlipAvoidanceConfig:
+    """Gains of :class:`SlipAvoidanceController` (seed 002 Sec. IV).
+
+    Attributes
+    ----------
+    alpha_s : float
+        Static safety gain (1.1).
+    alpha_d_N_s_per_rad : float
+        Dynamic gain alpha_d, N per rad/s (13).
+    cd_zero_rad_s, cd_pole_rad_s : float
+        ``C_d = (s + z)/(s + p)`` corners, rad/s (5.3, 1.5).
+    cd_prewarp_rad_s : float or None
+        Tustin pre-warping frequency (default ``sqrt(z p)``; None: plain Tustin).
+    observer_gain_l : float
+        Observer gain l (1e3).
+    lugre : LuGreParams
+        sigma_0, sigma_1, J.
+    min_force_N, max_force_N : float
+        Command limits, N.
+    min_friction_torque_Nm : float
+        Floor on g (N m), guards ``sigma0 / g`` at a vanishing grip.
+    """
+
+    alpha_s: float = 1.1
+    alpha_d_N_s_per_rad: float = 13.0
+    cd_zero_rad_s: float = 5.3
+    cd_pole_rad_s: float = 1.5
+    cd_prewarp_rad_s: float | None = math.sqrt(5.3 * 1.5)
+    observer_gain_l: float = 1e3
+    lugre: LuGreParams = field(default_factory=LuGreParams)
+    min_force_N: float = 1.2
+    max_force_N: float = 80.0
+    min_friction_torque_Nm: float = 1e-6
+
+    def __post_init__(self) -> None:
+        as_positive("alpha_s", self.alpha_s)
+        as_nonnegative("alpha_d_N_s_per_rad", self.alpha_d_N_s_per_rad)
+        as_positive("cd_zero_rad_s", self.cd_zero_rad_s)
+        as_positive("cd_pole_rad_s", self.cd_pole_rad_s)
+        if self.cd_prewarp_rad_s is not None:
+            as_positive("cd_prewarp_rad_s", self.cd_prewarp_rad_s)
+        as_positive("observer_gain_l", self.observer_gain_l)
+        as_nonnegative("min_force_N", self.min_force_N)
+        as_in_range("max_force_N", self.max_force_N, self.min_force_N, math.inf)
+        as_positive("min_friction_torque_Nm", self.min_friction_torque_Nm)
+
+
+class SlipAvoidanceController(GripController):
+    """``f_n = alpha_s f_nLS + alpha_d |C_d omega_hat|``, saturated.
+
+    Parameters
+    ----------
+    min_grip_force : callable
+        ``min_grip_force(f_t_N, tau_n_Nm) -> f_nLS`` in N (seed 002 Eq. 13).
+    max_friction_torque : callable
+        ``g(grip_force_N, f_t_N, tau_n_Nm) -> N m`` (seed 002 Eq. 8).
+    config : SlipAvoidanceConfig
+
+    Attributes
+    ----------
+    omega_hat : float
+        Latest angular-velocity estimate, rad/s.
+    static_force_N, dynamic_force_N : float
+        The two terms of the latest command (before saturation).
+
+    Examples
+    --------
+    Coulomb-only surface (mu = 0.5) and a static load: the observer sees no
+    motion, so the command is ``1.1 * 2 / 0.5``.
+
+    >>> ctrl = SlipAvoidanceController(lambda ft, tau: ft / 0.5, lambda f, ft, tau: 0.01 * f)
+    >>> round(ctrl.step(2.0, 0.0, 1 / 650), 6)
+    4.4
+    """
+
+    _STATE = ("observer.zeta_hat", "observer.omega_hat", "cd.x1", "cd.y")
+
+    def __init__(
+        self,
+        min_grip_force: MinGripForce,
+        max_friction_torque: MaxFrictionTorque,
+        config: SlipAvoidanceConfig | None = None,
+    ) -> None:
+        self.config = SlipAvoidanceConfig() if config is None else config
+        c = self.config
+        self._f_ls = min_grip_force
+        self._g = max_friction_torque
+        self.observer = LuGreObserver(c.lugre, c.observer_gain_l, c.min_friction_torque_Nm)
+        self.cd = LeadLag(c.cd_zero_rad_s, c.cd_pole_rad_s, c.cd_prewarp_rad_s)
+        self._dt = math.nan
+        self.reset()
+
+    def reset(self, initial_force_N: float | None = None) -> None:
+        """Observer and C_d at rest; the command starts at ``min_force_N``."""
+        c = self.config
+        f0 = c.min_force_N if initial_force_N is None else initial_force_N
+        self._reset_common(min(max(f0, c.min_force_N), c.max_force_N))
+        self.observer.reset()
+        self.cd.reset()
+        self.static_force_N = 0.0
+        self.dynamic_force_N = 0.0
+
+    @property
+    def omega_hat(self) -> float:
+        return self.observer.omega_hat
+
+    def step(
+        self, f_t_N: float, tau_n_Nm: float, dt_s: float, grip_force_N: float | None = None
+    ) -> float:
+        """One control period; returns the grip-force command in N."""
+        if dt_s != self._dt:
+            self._check_dt(dt_s)
+            self._dt = dt_s
+        f_n = self.command_N if grip_force_N is None else grip_force_N
+        isfinite = math.isfinite
+        if not (isfinite(f_t_N) and isfinite(tau_n_Nm) and isfinite(f_n)):
+            return self._hold()
+        f_ls = self._f_ls(f_t_N, tau_n_Nm)
+        g = self._g(f_n, f_t_N, tau_n_Nm)
+        if not (isfinite(f_ls) and isfinite(g)):
+            return self._hold()
+        omega = self.observer.step(tau_n_Nm, g, dt_s)
+        v = self.cd.step(omega, dt_s)
+        c = self.config
+        fs = c.alpha_s * (f_ls if f_ls > 0.0 else 0.0)
+        fd = c.alpha_d_N_s_per_rad * abs(v)
+        u = fs + fd
+        u = c.max_force_N if u > c.max_force_N else (c.min_force_N if u < c.min_force_N else u)
+        self.static_force_N = fs
+        self.dynamic_force_N = fd
+        self.command_N = u
+        self.fault = False
+        return u
+
+    def step_wrench(self, wrench_H, dt_s: float, grip_force_N: float | None = None) -> float:
+        """:meth:`step` from a hand-frame wrench ``[fx, fy, fz, tx, ty, tz]``."""
+        return self.step(math.hypot(wrench_H[1], wrench_H[2]), wrench_H[3], dt_s, grip_force_N)
