@@ -1,0 +1,312 @@
+"""The affordance model: two slip-bound GPs and a limit-surface shape, queried for a wrench.
+
+Seed 001 Sec. IV: once f_slip and tau_slip are learned against the grasp pose, a measured
+wrench w* in the hand frame H tells how close the object is to slipping (Eq. 9-10), and
+which way it would go.  Here the surface spanned by the GPs' *lower* bounds
+(mean - k sigma; k = 2 as in seed 001 Fig. 10) decides ``safe``; the full predictive
+distribution gives ``slip_probability``; the generalized safety margins of seed 000 Eq. 5
+measure the distance to slip along torque and force.
+
+Grip force.  The GPs are trained at one grip force f_n0 (the campaign's).  At another grip
+force f_n the limits scale with the friction laws of seed 001 Eqs. 2-3: the force limit as
+f_n / f_n0 (Coulomb) and the torque limit as (f_n / f_n0)^k, with k the torsional exponent
+of the pads (5/4 for Drake's hydroelastic sphere pads, 4/3 for a Hertz contact).  Mean and
+standard deviation scale alike, so the lower bounds do too; the minimum grip force for a
+load is the smallest f_n whose lower-bound surface holds it with the asked margin.
+
+Wrench convention: ``[f_x, f_y, f_z, t_x, t_y, t_z]`` in H (N, N m), x_H the grasp axis
+(pad normal and rotation axis, seed 001 Fig. 5); the tangential force is
+f_t = |(f_y, f_z)| and the torsional moment tau_n = |t_x|.  f_x (squeeze) and t_y, t_z
+(bending, bounded by the hand's geometry, seed 001 Sec. III-B-2) do not enter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from affordance._validation import as_finite, as_positive
+from affordance.gp import SlipBoundGP
+from affordance.grasp import hand_loads
+from affordance.query.probability import slip_probability
+from affordance.query.report import QueryReport
+from affordance.query.shapes import SHAPES, unit_shape
+
+__all__ = ["AffordanceModel"]
+
+_TIE = 1e-9
+
+
+class AffordanceModel:
+    """Answer "is this wrench safe, with what probability and margin, will it translate or rotate".
+
+    Parameters
+    ----------
+    f_slip_gp, tau_slip_gp : SlipBoundGP
+        Fitted GPs of the slip force (N) and slip torque (N m) against grasp-pose features
+        (the same features, e.g. ^O x_H of seed 001 Eq. 7).
+    training_grip_force_N : float
+        Grip force at which the training slip events were measured.
+    surface : {"linear", "elliptic", "virtual", "fitted"}
+        Limit-surface shape: linear (seed 001 Eq. 10, the paper's), elliptic (seed 000
+        Fig. 2), virtual (seed 002 Sec. II-A, the integrated patch; ``pressure``), or a
+        superellipse with exponent ``fitted_exponent`` fitted to combined-load slip events.
+    torsion_exponent : float
+        k of tau_slip ~ f_n^k used to move the torque limit to another grip force.
+    k_sigma : float
+        Width of the safe bound in predictive standard deviations.
+    max_std_ratio : float
+        A query whose latent GP std exceeds this fraction of the GP's prior std sigma_f (for
+        either GP) is extrapolating.
+    pose_tolerance : float
+        Fraction of each feature's training range allowed beyond it before a pose counts as
+        outside the training data.
+    pressure : str
+        Pressure distribution of the virtual surface ("uniform" or "hertz").
+    fitted_exponent : float
+        Exponent p of the fitted superellipse (1 = linear, 2 = ellipse).
+    n_nodes : int
+        Quadrature nodes of the slip probability.
+    """
+
+    def __init__(
+        self,
+        f_slip_gp: SlipBoundGP,
+        tau_slip_gp: SlipBoundGP,
+        *,
+        training_grip_force_N: float,
+        surface: str = "linear",
+        torsion_exponent: float = 1.25,
+        k_sigma: float = 2.0,
+        max_std_ratio: float = 0.5,
+        pose_tolerance: float = 0.0,
+        pressure: str = "uniform",
+        fitted_exponent: float = 2.0,
+        n_nodes: int = 32,
+    ):
+        if surface not in SHAPES:
+            raise ValueError(f"surface must be one of {SHAPES}, got {surface!r}")
+        for name, gp in (("f_slip_gp", f_slip_gp), ("tau_slip_gp", tau_slip_gp)):
+            if not hasattr(gp, "predictor_"):
+                raise ValueError(f"{name} must be a fitted SlipBoundGP (call fit first)")
+        if f_slip_gp.n_features_in_ != tau_slip_gp.n_features_in_:
+            raise ValueError(
+                f"f_slip_gp and tau_slip_gp must use the same pose features, got "
+                f"{f_slip_gp.n_features_in_} and {tau_slip_gp.n_features_in_}"
+            )
+        self.f_slip_gp = f_slip_gp
+        self.tau_slip_gp = tau_slip_gp
+        self.training_grip_force_N = float(
+            as_positive("training_grip_force_N", training_grip_force_N)
+        )
+        self.surface = surface
+        self.torsion_exponent = float(as_positive("torsion_exponent", torsion_exponent))
+        self.k_sigma = float(as_positive("k_sigma", k_sigma))
+        self.max_std_ratio = float(as_positive("max_std_ratio", max_std_ratio))
+        self.pose_tolerance = float(as_finite("pose_tolerance", pose_tolerance))
+        self.pressure = pressure
+        self.fitted_exponent = float(fitted_exponent)
+        self.n_nodes = int(n_nodes)
+        self.shape_ = unit_shape(surface, exponent=self.fitted_exponent, pressure=pressure)
+        X = np.vstack([f_slip_gp.X_train_, tau_slip_gp.X_train_])
+        span = X.max(axis=0) - X.min(axis=0)
+        self.pose_low_ = X.min(axis=0) - self.pose_tolerance * span
+        self.pose_high_ = X.max(axis=0) + self.pose_tolerance * span
+
+    # ------------------------------------------------------------------ inputs
+    @property
+    def n_features_in_(self) -> int:
+        return int(self.f_slip_gp.n_features_in_)
+
+    def _poses(self, grasp_pose) -> np.ndarray:
+        X = as_finite("grasp_pose", grasp_pose)
+        d = self.n_features_in_
+        if X.ndim == 0:
+            X = X.reshape(1, 1)
+        elif X.ndim == 1:
+            X = X.reshape(-1, 1) if d == 1 else X.reshape(1, -1)
+        if X.ndim != 2 or X.shape[1] != d:
+            raise ValueError(
+                f"grasp_pose must have {d} feature(s) per pose (shape (n, {d})), got shape "
+                f"{np.shape(grasp_pose)}"
+            )
+        return X
+
+    def _wrenches(self, wrench_H, n: int) -> np.ndarray:
+        W = as_finite("wrench_H", wrench_H)
+        if W.shape[-1:] != (6,) or W.ndim > 2:
+            raise ValueError(
+                f"wrench_H must be a 6-vector [fx, fy, fz, tx, ty, tz] or shape (n, 6), got "
+                f"shape {W.shape}"
+            )
+        W = np.atleast_2d(W)
+        if W.shape[0] not in (1, n) and n != 1:
+            raise ValueError(f"wrench_H has {W.shape[0]} rows but {n} grasp poses were given")
+        return W
+
+    # ------------------------------------------------------------------ limits
+    def slip_limits(self, grasp_pose, grip_force_N=None):
+        """Predictive ``(f_mean, f_std, tau_mean, tau_std, extrapolating)`` at poses and grip.
+
+        The std is that of a new slip observation (latent + noise): the threshold a new
+        push at this pose will meet.
+        """
+        X = self._poses(grasp_pose)
+        g = self._grip(grip_force_N, X.shape[0])
+        return self._limits(X, g)
+
+    def _grip(self, grip_force_N, n: int) -> np.ndarray:
+        if grip_force_N is None:
+            return np.full(n, self.training_grip_force_N)
+        g = np.atleast_1d(as_positive("grip_force_N", grip_force_N)).astype(float)
+        if g.size not in (1, n):
+            raise ValueError(f"grip_force_N has {g.size} values but {n} grasp poses were given")
+        return np.broadcast_to(g, (n,)).copy()
+
+    def _limits(self, X: np.ndarray, g: np.ndarray):
+        pf, pt = self.f_slip_gp.predictor_, self.tau_slip_gp.predictor_
+        mf, sf = pf.predict_batch(X, return_std=True, kind="observation")
+        mt, st = pt.predict_batch(X, return_std=True, kind="observation")
+        _, lf = pf.predict_batch(X, return_std=True, kind="latent")
+        _, lt = pt.predict_batch(X, return_std=True, kind="latent")
+        extrap = np.any((self.pose_low_ > X) | (self.pose_high_ < X), axis=1)
+        extrap |= lf > self.max_std_ratio * self.f_slip_gp.sigma_f_
+        extrap |= lt > self.max_std_ratio * self.tau_slip_gp.sigma_f_
+        s = g / self.training_grip_force_N
+        sk = s**self.torsion_exponent
+        return mf * s, sf * s, mt * sk, st * sk, extrap
+
+    # ------------------------------------------------------------------ query
+    def query(self, grasp_pose, wrench_H, grip_force_N=None, *, margin: float = 0.0) -> QueryReport:
+        """Evaluate loads at grasp poses; vectorized over ``n`` queries.
+
+        Parameters
+        ----------
+        grasp_pose : array_like, shape (n, d) or (n,) for one feature
+        wrench_H : array_like, shape (6,) or (n, 6)
+            ``[fx, fy, fz, tx, ty, tz]`` in the hand frame H (N, N m).
+        grip_force_N : float or array_like (n,), optional
+            Default: the training grip force.
+        margin : float in [0, 1)
+            Margin for ``min_grip_force_N``: the load must sit at ``1 - margin`` of the
+            lower-bound boundary along its ray.
+
+        Returns
+        -------
+        QueryReport
+        """
+        if not 0.0 <= float(margin) < 1.0:
+            raise ValueError(f"margin must be in [0, 1), got {margin!r}")
+        X = self._poses(grasp_pose)
+        W = self._wrenches(wrench_H, X.shape[0])
+        n = max(X.shape[0], W.shape[0])
+        X = np.broadcast_to(X, (n, X.shape[1]))
+        W = np.broadcast_to(W, (n, 6))
+        g = self._grip(grip_force_N, n)
+        loads = hand_loads(W)
+        f = np.asarray(loads.tangential_force_N, dtype=float)
+        tau = np.asarray(loads.torsion_Nm, dtype=float)
+        mf, sf, mt, st, extrap = self._limits(X, g)
+        k = self.k_sigma
+        f_lo = np.maximum(mf - k * sf, 0.0)
+        t_lo = np.maximum(mt - k * st, 0.0)
+        shape = self.shape_
+        held = (f_lo > 0) & (t_lo > 0)
+        x = np.divide(f, f_lo, out=np.full(n, np.inf), where=held)
+        y = np.divide(tau, t_lo, out=np.full(n, np.inf), where=held)
+        x_ok, y_ok = np.where(held, x, 0.0), np.where(held, y, 0.0)
+        lam = np.where(held, shape.load_ratio(x_ok, y_ok), np.inf)
+        r_y, r_x = shape.safety_margins(x_ok, y_ok)
+        r_y = np.where(held, r_y, -np.inf)
+        r_x = np.where(held, r_x, -np.inf)
+        safe = held & (lam <= 1.0) & ~extrap
+        p = slip_probability(f, tau, mf, sf, mt, st, self._h, n_nodes=self.n_nodes)
+        n_f, n_t = shape.boundary_normal(x_ok, y_ok)
+        n_f, n_t = np.broadcast_arrays(np.asarray(n_f, dtype=float), np.asarray(n_t, dtype=float))
+        tie = np.abs(n_t - n_f) <= _TIE * (np.abs(n_t) + np.abs(n_f))
+        rotate = np.where(tie, y_ok > x_ok, n_t > n_f)
+        mode = np.where(rotate, "rotate", "translate")
+        max_f = np.where(held, f_lo * np.asarray(shape.max_force_at_torque(y_ok)), 0.0)
+        max_t = np.where(held, t_lo * np.asarray(shape.max_torque_at_force(x_ok)), 0.0)
+        g_min = self._min_grip(f, tau, f_lo / g, t_lo / g**self.torsion_exponent, 1.0 - margin)
+        return QueryReport(
+            safe=safe,
+            slip_probability=p,
+            R_y=r_y,
+            R_x=r_x,
+            load_ratio=lam,
+            slip_mode=mode,
+            max_translation_force_N=max_f,
+            max_rotation_torque_Nm=max_t,
+            min_grip_force_N=g_min,
+            extrapolating=extrap,
+            tangential_force_N=f,
+            torsion_Nm=tau,
+            f_slip_mean_N=mf,
+            f_slip_std_N=sf,
+            tau_slip_mean_Nm=mt,
+            tau_slip_std_Nm=st,
+            f_slip_lower_N=f_lo,
+            tau_slip_lower_Nm=t_lo,
+            grip_force_N=g,
+        )
+
+    def _h(self, m: np.ndarray) -> np.ndarray:
+        """Normalized boundary h(m) = F_max(m) of the unit shape."""
+        return np.asarray(self.shape_.max_force_at_torque(np.clip(m, 0.0, 1.0)), dtype=float)
+
+    def _min_grip(self, f, tau, a_f, a_t, target: float, *, g_max: float = 1e4) -> np.ndarray:
+        """Smallest g with load_ratio(f / (a_f g), tau / (a_t g^k)) <= target (bisection).
+
+        ``a_f``, ``a_t`` are the lower bounds per newton of grip (force) and per N^k (torque).
+        The load ratio decreases in g, so bisection on log g converges; 60 halvings of
+        [1e-6, g_max] N resolve it to ~1e-15 relative.
+        """
+        k = self.torsion_exponent
+        n = f.size
+        ok = (a_f > 0) & (a_t > 0)
+        zero = (f == 0) & (tau == 0)
+        lo = np.full(n, np.log(1e-6))
+        hi = np.full(n, np.log(g_max))
+
+        def ratio(logg):
+            gg = np.exp(logg)
+            xf = np.divide(f, a_f * gg, out=np.zeros(n), where=ok)
+            yt = np.divide(tau, a_t * gg**k, out=np.zeros(n), where=ok)
+            return np.asarray(self.shape_.load_ratio(xf, yt), dtype=float)
+
+        feasible = ok & (ratio(hi) <= target)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            good = ratio(mid) <= target
+            hi = np.where(good, mid, hi)
+            lo = np.where(good, lo, mid)
+        out = np.where(feasible, np.exp(hi), np.inf)
+        return np.where(zero, 0.0, out)
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path) -> None:
+        """Write the model to one versioned file (see :mod:`affordance.query.io`)."""
+        from affordance.query.io import save_affordance_model
+
+        save_affordance_model(self, path)
+
+    @classmethod
+    def load(cls, path) -> AffordanceModel:
+        """Read a model written by :meth:`save`; another schema version raises a clear error."""
+        from affordance.query.io import load_affordance_model
+
+        return load_affordance_model(path)
+
+    def settings(self) -> dict:
+        """The constructor settings (without the GPs), JSON-ready."""
+        return {
+            "training_grip_force_N": self.training_grip_force_N,
+            "surface": self.surface,
+            "torsion_exponent": self.torsion_exponent,
+            "k_sigma": self.k_sigma,
+            "max_std_ratio": self.max_std_ratio,
+            "pose_tolerance": self.pose_tolerance,
+            "pressure": self.pressure,
+            "fitted_exponent": self.fitted_exponent,
+            "n_nodes": self.n_nodes,
+        }

@@ -1,0 +1,158 @@
+"""Probability that a load lies outside a limit surface whose size is uncertain.
+
+The two Gaussian processes of seed 001 Sec. III-B give, at a grasp pose, independent Gaussian
+predictive distributions for the maximum tangential force F ~ N(m_F, s_F^2) and the maximum
+torque T ~ N(m_T, s_T^2).  A limit surface of fixed *shape* scaled by (F, T) (linear,
+seed 001 Eq. 10; elliptic, seed 000 Fig. 2; virtual, seed 002 Sec. II-A: their normalized
+curves do not depend on the grip force) is written through its normalized boundary
+h(m) = F_max(m T) / F, with h(0) = 1, h(1) = 0, decreasing.  A load (f, tau) slips when
+
+    f >= F h(tau / T)   (and always when T <= tau).
+
+Conditioning on T and integrating over it,
+
+    P_slip = Phi((tau - m_T) / s_T)
+             + integral_{T > tau} p(T) Phi((f / h(tau / T) - m_F) / s_F) dT,
+
+which the change of variables u = Phi((T - m_T) / s_T) turns into a smooth integral over
+u in [u0, 1], evaluated with Gauss-Legendre quadrature.  This is an analytic reduction, not
+Monte Carlo; :func:`slip_probability_mc` is the Monte Carlo reference it is tested against.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy.special import ndtr, ndtri
+
+from affordance._validation import as_finite, as_nonnegative
+
+__all__ = ["slip_probability", "slip_probability_mc"]
+
+ShapeFn = Callable[[np.ndarray], np.ndarray]
+
+_NODES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    if n not in _NODES:
+        x, w = np.polynomial.legendre.leggauss(n)
+        _NODES[n] = (0.5 * (x + 1.0), 0.5 * w)  # on [0, 1]
+    return _NODES[n]
+
+
+def _inputs(force_N, torque_Nm, f_mean, f_std, t_mean, t_std):
+    f = as_nonnegative("force_N", force_N)
+    tau = np.abs(as_finite("torque_Nm", torque_Nm))
+    mf = as_finite("f_mean", f_mean)
+    sf = as_nonnegative("f_std", f_std)
+    mt = as_finite("t_mean", t_mean)
+    st = as_nonnegative("t_std", t_std)
+    return np.broadcast_arrays(f, tau, mf, sf, mt, st)
+
+
+def slip_probability(
+    force_N,
+    torque_Nm,
+    f_mean,
+    f_std,
+    t_mean,
+    t_std,
+    shape: ShapeFn,
+    *,
+    n_nodes: int = 32,
+) -> np.ndarray:
+    """P(load outside the limit surface) for Gaussian, independent force and torque limits.
+
+    Parameters
+    ----------
+    force_N, torque_Nm : array_like, shape (n,)
+        The load: tangential force magnitude f_t and torsional moment tau_n (its magnitude is
+        used).
+    f_mean, f_std, t_mean, t_std : array_like, shape (n,)
+        Predictive mean and standard deviation of the force limit f_slip and the torque limit
+        tau_slip (seed 001 Fig. 10-11).  A zero std means a known limit.
+    shape : callable
+        Normalized boundary h(m) for m = tau / T in [0, 1]: h(0) = 1, h(1) = 0 (for example
+        ``lambda m: 1 - m`` for the linear surface of seed 001 Eq. 10).
+    n_nodes : int
+        Gauss-Legendre nodes for the integral over the torque limit.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Slip probability in [0, 1].
+
+    Examples
+    --------
+    A pure force equal to the mean force limit slips with probability 1/2:
+
+    >>> round(float(slip_probability(2.0, 0.0, 2.0, 0.1, 0.05, 0.005, lambda m: 1 - m)), 12)
+    0.5
+
+    Known limits (zero std) reduce to the deterministic test, here inside the linear surface:
+
+    >>> float(slip_probability(1.0, 0.02, 2.0, 0.0, 0.05, 0.0, lambda m: 1 - m))
+    0.0
+    """
+    f, tau, mf, sf, mt, st = _inputs(force_N, torque_Nm, f_mean, f_std, t_mean, t_std)
+    shape_out = f.shape
+    f, tau, mf, sf, mt, st = (
+        np.atleast_1d(a).astype(float).ravel() for a in (f, tau, mf, sf, mt, st)
+    )
+    st_safe = np.where(st > 0, st, 1.0)
+    sf_safe = np.where(sf > 0, sf, 1.0)
+
+    # Probability mass of T <= tau (and T <= 0): slip for sure.
+    z0 = (tau - mt) / st_safe
+    u0 = np.where(st > 0, ndtr(z0), (mt <= tau).astype(float))
+    x, w = _gauss_legendre(n_nodes)
+    u = u0[:, None] + (1.0 - u0[:, None]) * x[None, :]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        T = np.where(st[:, None] > 0, mt[:, None] + st[:, None] * ndtri(u), mt[:, None])
+        m = np.clip(tau[:, None] / T, 0.0, 1.0)
+        h = np.asarray(shape(m), dtype=float)
+        thr = np.where(h > 0, f[:, None] / h, np.inf)
+        zf = (thr - mf[:, None]) / sf_safe[:, None]
+        pf = np.where(sf[:, None] > 0, ndtr(zf), (thr >= mf[:, None]).astype(float))
+    pf = np.where(tau[:, None] < T, pf, 1.0)
+    p = u0 + (1.0 - u0) * (pf @ w)
+    p = np.clip(p, 0.0, 1.0)
+    return p.reshape(shape_out)
+
+
+def slip_probability_mc(
+    force_N,
+    torque_Nm,
+    f_mean,
+    f_std,
+    t_mean,
+    t_std,
+    shape: ShapeFn,
+    *,
+    n_samples: int = 100_000,
+    seed: int = 0,
+) -> np.ndarray:
+    """Monte Carlo reference for :func:`slip_probability` (same arguments, seeded).
+
+    >>> p = slip_probability_mc(2.0, 0.0, 2.0, 0.1, 0.05, 0.005, lambda m: 1 - m, seed=1)
+    >>> abs(float(p) - 0.5) < 0.01
+    True
+    """
+    f, tau, mf, sf, mt, st = _inputs(force_N, torque_Nm, f_mean, f_std, t_mean, t_std)
+    shape_out = f.shape
+    f, tau, mf, sf, mt, st = (
+        np.atleast_1d(a).astype(float).ravel() for a in (f, tau, mf, sf, mt, st)
+    )
+    rng = np.random.default_rng(seed)
+    out = np.empty(f.size)
+    for i in range(f.size):
+        F = mf[i] + sf[i] * rng.standard_normal(n_samples)
+        T = mt[i] + st[i] * rng.standard_normal(n_samples)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            m = np.clip(tau[i] / T, 0.0, 1.0)
+            h = np.asarray(shape(m), dtype=float)
+            slip = (tau[i] >= T) | (F <= 0) | (f[i] >= F * h)
+        out[i] = slip.mean()
+    return out.reshape(shape_out)

@@ -1,0 +1,299 @@
+"""Affordance queries: safety, slip probability, margins, slip mode, minimum grip, persistence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from affordance.gp import SlipBoundGP
+from affordance.query import (
+    AffordanceModel,
+    AffordanceModelFormatError,
+    fit_superellipse_exponent,
+    slip_probability,
+    slip_probability_mc,
+    unit_shape,
+)
+
+G0 = 10.0  # training grip force (N)
+
+
+def _f_true(x):
+    return 8.0 + 30.0 * x**2 + 10.0 * x
+
+
+def _t_true(x):
+    return 0.05 + 0.1 * x
+
+
+@pytest.fixture(scope="module")
+def gps():
+    rng = np.random.default_rng(7)
+    x = np.linspace(-0.1, 0.1, 14)[:, None]
+    xt = np.linspace(-0.1, 0.1, 10)[:, None]
+    f = _f_true(x[:, 0]) + 0.15 * rng.standard_normal(14)
+    t = _t_true(xt[:, 0]) + 0.002 * rng.standard_normal(10)
+    kw = dict(backend="sklearn", mean="constant", n_restarts=1, random_state=0)
+    return SlipBoundGP(**kw).fit(x, f), SlipBoundGP(**kw).fit(xt, t)
+
+
+@pytest.fixture(params=["linear", "elliptic", "fitted", "virtual"])
+def model(request, gps):
+    return AffordanceModel(
+        *gps, training_grip_force_N=G0, surface=request.param, fitted_exponent=1.5
+    )
+
+
+def _wrench(f_t, tau, angle=0.3):
+    f_t, tau = np.broadcast_arrays(np.asarray(f_t, float), np.asarray(tau, float))
+    W = np.zeros((*f_t.shape, 6))
+    W[..., 1] = f_t * np.cos(angle)
+    W[..., 2] = f_t * np.sin(angle)
+    W[..., 3] = tau
+    return W
+
+
+def test_safe_flips_at_the_lower_bound_boundary(model):
+    pose = np.array([0.02])
+    rep0 = model.query(pose, _wrench(1.0, 0.001))
+    f_lo, t_lo = rep0.f_slip_lower_N[0], rep0.tau_slip_lower_Nm[0]
+    # A boundary point of the lower-bound surface, along a mixed direction.
+    shape = model.shape_
+    xh, yh = shape.ray_hit(0.6, 0.5)
+    inside = model.query(pose, _wrench(0.99 * xh * f_lo, 0.99 * yh * t_lo))
+    outside = model.query(pose, _wrench(1.01 * xh * f_lo, 1.01 * yh * t_lo))
+    assert inside.safe[0] and not outside.safe[0]
+    assert inside.load_ratio[0] == pytest.approx(0.99, rel=1e-6)
+    assert outside.load_ratio[0] == pytest.approx(1.01, rel=1e-6)
+    assert inside.R_y[0] > 0 and inside.R_x[0] > 0
+    assert outside.R_y[0] < 0 and outside.R_x[0] < 0
+    # The lower bound sits ~2 sigma below the mean: slip there is unlikely but not impossible.
+    assert 0.0 < inside.slip_probability[0] < 0.2
+
+
+@pytest.mark.parametrize("surface", ["linear", "elliptic", "virtual"])
+def test_slip_probability_matches_monte_carlo(gps, surface, rng):
+    model = AffordanceModel(*gps, training_grip_force_N=G0, surface=surface)
+    n = 12
+    poses = rng.uniform(-0.09, 0.09, n)
+    rep = model.query(poses, _wrench(1.0, 0.0))
+    # Loads spread around the mean boundary, where the probability is far from 0 and 1.
+    u = rng.uniform(0.05, 0.95, n)
+    xh, yh = model.shape_.ray_hit(1.0 - u, u)
+    scale = rng.uniform(0.85, 1.1, n)
+    f = scale * xh * rep.f_slip_mean_N
+    tau = scale * yh * rep.tau_slip_mean_Nm
+    p = model.query(poses, _wrench(f, tau)).slip_probability
+    p_mc = slip_probability_mc(
+        f,
+        tau,
+        rep.f_slip_mean_N,
+        rep.f_slip_std_N,
+        rep.tau_slip_mean_Nm,
+        rep.tau_slip_std_Nm,
+        model._h,
+        n_samples=100_000,
+        seed=3,
+    )
+    assert np.abs(p - p_mc).max() < 0.01
+    assert p.min() < 0.3 and p.max() > 0.7  # the test spans the interesting range
+
+
+def test_probability_closed_forms():
+    lin = unit_shape("linear")
+
+    def h(m):
+        return np.asarray(lin.max_force_at_torque(m))
+
+    # Pure force: P = Phi((f - m_F) / s_F).
+    p = slip_probability(2.2, 0.0, 2.0, 0.2, 0.05, 0.01, h)
+    assert float(p) == pytest.approx(0.8413447460685429, abs=1e-6)
+    # Pure torque: P = Phi((tau - m_T) / s_T).
+    p = slip_probability(0.0, 0.04, 2.0, 0.2, 0.05, 0.01, h)
+    assert float(p) == pytest.approx(0.15865525393145707, abs=1e-6)
+    # Monotone in the load.
+    ps = slip_probability(np.linspace(0, 3, 20), 0.02, 2.0, 0.2, 0.05, 0.01, h)
+    assert np.all(np.diff(ps) >= -1e-12)
+
+
+def test_slip_mode_pure_loads_and_switch(gps):
+    model = AffordanceModel(*gps, training_grip_force_N=G0, surface="elliptic")
+    pose = 0.0
+    rep = model.query(pose, np.array([_wrench(2.0, 0.0), _wrench(0.0, 0.02)]).reshape(2, 6))
+    assert list(rep.slip_mode) == ["translate", "rotate"]
+    # The elliptic surface's twist (its normal) switches from translation- to rotation-
+    # dominated where the normalized load crosses the diagonal f / F_lo = tau / T_lo.
+    f_lo, t_lo = rep.f_slip_lower_N[0], rep.tau_slip_lower_Nm[0]
+    modes = model.query(pose, _wrench(0.5 * f_lo * np.array([1.02, 0.98]), 0.5 * t_lo)).slip_mode
+    assert list(modes) == ["translate", "rotate"]
+
+
+def test_affordances_are_boundary_capacities(gps):
+    model = AffordanceModel(*gps, training_grip_force_N=G0, surface="linear")
+    rep = model.query(0.03, _wrench(1.0, 0.01))
+    f_lo, t_lo = rep.f_slip_lower_N[0], rep.tau_slip_lower_Nm[0]
+    # Linear surface (seed 001 Eq. 10): f_t < f_slip (1 - tau / tau_slip).
+    assert rep.max_translation_force_N[0] == pytest.approx(f_lo * (1 - 0.01 / t_lo))
+    assert rep.max_rotation_torque_Nm[0] == pytest.approx(t_lo * (1 - 1.0 / f_lo))
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.3])
+def test_min_grip_force_puts_load_at_margin(model, margin):
+    poses = np.array([-0.05, 0.0, 0.04])
+    W = np.array([_wrench(6.0, 0.01), _wrench(2.0, 0.06), _wrench(12.0, 0.03)])
+    rep = model.query(poses, W, margin=margin)
+    g = rep.min_grip_force_N
+    assert np.all(np.isfinite(g)) and np.all(g > 0)
+    again = model.query(poses, W, grip_force_N=g)
+    assert again.load_ratio == pytest.approx(np.full(3, 1.0 - margin), rel=1e-9)
+
+
+def test_min_grip_force_linear_closed_form(gps):
+    # With k = 1 both limits scale with g, so the linear bound gives g = g0 * lambda(g0).
+    model = AffordanceModel(*gps, training_grip_force_N=G0, surface="linear", torsion_exponent=1.0)
+    rep = model.query(0.01, _wrench(5.0, 0.02))
+    assert rep.min_grip_force_N[0] == pytest.approx(G0 * rep.load_ratio[0], rel=1e-12)
+
+
+def test_grip_force_scales_limits(gps):
+    model = AffordanceModel(*gps, training_grip_force_N=G0, torsion_exponent=1.25)
+    a = model.query(0.0, _wrench(1.0, 0.0))
+    b = model.query(0.0, _wrench(1.0, 0.0), grip_force_N=2 * G0)
+    assert b.f_slip_mean_N[0] == pytest.approx(2 * a.f_slip_mean_N[0])
+    assert b.tau_slip_mean_Nm[0] == pytest.approx(2**1.25 * a.tau_slip_mean_Nm[0])
+
+
+def test_extrapolating_never_safe(model):
+    rep = model.query(np.array([0.0, 0.5, -3.0]), _wrench(0.1, 0.0))
+    assert list(rep.extrapolating) == [False, True, True]
+    assert rep.safe[0] and not rep.safe[1] and not rep.safe[2]
+
+
+def test_wrench_projection_uses_ft_and_tx_only(gps):
+    model = AffordanceModel(*gps, training_grip_force_N=G0)
+    base = model.query(0.0, [0.0, 3.0, 4.0, 0.01, 0.0, 0.0])
+    assert base.tangential_force_N[0] == pytest.approx(5.0)
+    assert base.torsion_Nm[0] == pytest.approx(0.01)
+    other = model.query(0.0, [7.0, -4.0, 3.0, -0.01, 0.5, -0.2])  # squeeze and bending ignored
+    assert other.load_ratio[0] == pytest.approx(base.load_ratio[0])
+    assert other.slip_probability[0] == pytest.approx(base.slip_probability[0])
+
+
+def test_save_load_round_trip(model, tmp_path):
+    path = tmp_path / "model.npz"
+    model.save(path)
+    again = AffordanceModel.load(path)
+    W = _wrench(np.array([1.0, 4.0]), np.array([0.01, 0.03]))
+    a, b = model.query([0.0, 0.05], W), again.query([0.0, 0.05], W)
+    assert a.to_dict() == b.to_dict()
+
+
+def test_load_rejects_foreign_and_other_versions(model, tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such"):
+        AffordanceModel.load(tmp_path / "missing.npz")
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a model")
+    with pytest.raises(AffordanceModelFormatError, match="not an affordance model"):
+        AffordanceModel.load(junk)
+    path = tmp_path / "m.npz"
+    model.save(path)
+    with np.load(path) as data:
+        arrays = dict(data)
+    import json
+
+    meta = json.loads(str(arrays.pop("metadata")))
+    meta["version"] = 99
+    np.savez(path, metadata=np.array(json.dumps(meta)), **arrays)
+    with pytest.raises(AffordanceModelFormatError, match="version 99, expected"):
+        AffordanceModel.load(path)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(grasp_pose=0.0, wrench_H=[0, 1, 0, np.nan, 0, 0]), "wrench_H"),
+        (dict(grasp_pose=0.0, wrench_H=[0, 1, 0, 0, 0, np.inf]), "wrench_H"),
+        (dict(grasp_pose=0.0, wrench_H=[0, 1, 0]), "wrench_H"),
+        (dict(grasp_pose=[[0.0, 1.0]], wrench_H=[0, 1, 0, 0, 0, 0]), "grasp_pose"),
+        (dict(grasp_pose=np.nan, wrench_H=[0, 1, 0, 0, 0, 0]), "grasp_pose"),
+        (dict(grasp_pose=0.0, wrench_H=[0, 1, 0, 0, 0, 0], grip_force_N=-1.0), "grip_force_N"),
+        (dict(grasp_pose=0.0, wrench_H=[0, 1, 0, 0, 0, 0], margin=1.5), "margin"),
+    ],
+)
+def test_bad_input_names_the_argument(gps, kwargs, match):
+    model = AffordanceModel(*gps, training_grip_force_N=G0)
+    with pytest.raises(ValueError, match=match):
+        model.query(**kwargs)
+
+
+def test_bad_settings(gps):
+    with pytest.raises(ValueError, match="surface"):
+        AffordanceModel(*gps, training_grip_force_N=G0, surface="round")
+    with pytest.raises(ValueError, match="training_grip_force_N"):
+        AffordanceModel(*gps, training_grip_force_N=0.0)
+    with pytest.raises(ValueError, match="fitted"):
+        AffordanceModel(SlipBoundGP(), gps[1], training_grip_force_N=G0)
+
+
+@pytest.mark.parametrize("p", [1.0, 1.7, 2.0, 3.5])
+def test_superellipse_fit_recovers_exponent(p, rng):
+    x = rng.uniform(0.05, 0.95, 30)
+    y = (1 - x**p) ** (1 / p) * (1 + 0.002 * rng.standard_normal(30))
+    assert fit_superellipse_exponent(x, y) == pytest.approx(p, rel=0.02)
+
+
+# ---------------------------------------------------------------------- CLI
+@pytest.fixture
+def model_file(gps, tmp_path):
+    path = tmp_path / "model.npz"
+    AffordanceModel(*gps, training_grip_force_N=G0).save(path)
+    return path
+
+
+def _cli(*args):
+    from typer.testing import CliRunner
+
+    from affordance.cli import app
+
+    return CliRunner().invoke(app, ["query", *map(str, args)])
+
+
+def test_cli_query_json(model_file):
+    import json
+
+    res = _cli("--model", model_file, "--pose", "0.0,0.03", "--wrench", "0,2,1,0.01,0,0", "--json")
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.stdout)
+    assert len(rows) == 2
+    for key in ("safe", "slip_probability", "R_y", "R_x", "slip_mode", "extrapolating"):
+        assert key in rows[0]
+    assert "min_grip_force_N" in rows[0]
+    assert rows[0]["slip_mode"] in ("translate", "rotate")
+    model = AffordanceModel.load(model_file)
+    direct = model.query([0.0, 0.03], [0, 2, 1, 0.01, 0, 0]).records()
+    assert rows[1]["slip_probability"] == pytest.approx(direct[1]["slip_probability"])
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("--pose", "0", "--wrench", "0,1,0,nan,0,0"), "--wrench must be finite"),
+        (("--pose", "0", "--wrench", "0,1,0,0,0"), "6 comma-separated"),
+        (("--pose", "a", "--wrench", "0,1,0,0,0,0"), "--pose"),
+        (("--pose", "0", "--wrench", "0,1,0,0,0,0", "--grip-force", "-2"), "grip_force_N"),
+    ],
+)
+def test_cli_query_bad_input_exits_2(model_file, args, match):
+    res = _cli("--model", model_file, *args)
+    assert res.exit_code == 2
+    assert match in res.output
+    assert "Traceback" not in res.output
+
+
+def test_cli_query_bad_model_files(tmp_path):
+    res = _cli("--model", tmp_path / "none.npz", "--pose", "0", "--wrench", "0,1,0,0,0,0")
+    assert res.exit_code == 2 and "no such" in res.output
+    junk = tmp_path / "junk.npz"
+    junk.write_text("hello")
+    res = _cli("--model", junk, "--pose", "0", "--wrench", "0,1,0,0,0,0")
+    assert res.exit_code == 2 and "not an affordance model" in res.output
