@@ -40,7 +40,7 @@ def _main(
 
 
 # Subcommand modules; each defines its commands with ``@app.command()``.
-_COMMAND_MODULES: tuple[str, ...] = ()
+_COMMAND_MODULES: tuple[str, ...] = ("limit_surface", "query")
 
 for _name in _COMMAND_MODULES:
     importlib.import_module(f"{__name__}.{_name}")

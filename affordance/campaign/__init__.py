@@ -1,0 +1,1 @@
+"""Campaigns: designs of episodes, run in parallel, resumable, into a slip-event dataset."""

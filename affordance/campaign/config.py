@@ -1,0 +1,190 @@
+"""Campaign configuration: which procedures run at which grasp poses (seed 001 Sec. V-A/B).
+
+A campaign is a YAML file (see ``procedures/campaign.yaml``)::
+
+    seed: 0
+    object: box                   # a station object name, or a path to your own sidecar YAML
+    grip_force_N: 10.0            # default grip force of every design
+    workers: 0                    # processes; 0 = one per core
+    designs:
+      - procedure: sliding        # sliding | pushing | rotating | test_push
+        count: 14
+        layout: grid              # grid | random (seeded) | list
+        pose_x_m: [-0.06, 0.06]   # range along x_O (^O x_H, seed 001 Eq. 7) or a list
+      - procedure: test_push
+        count: 10
+        layout: random
+        pose_x_m: [-0.06, 0.06]
+        avoid_training: true      # keep test poses off the training grid
+
+Further pose dimensions (``pose_y_m`` across the face, ``pose_angle_rad`` about x_H) and
+``grip_force_N`` may be given per design as a range (grid / random) or a list, making N-D
+designs.  Everything is validated before any simulation: an unknown procedure, a pose
+outside the object, a negative grip force or a missing object file raises
+:class:`CampaignConfigError` naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from pathlib import Path
+
+import yaml
+
+__all__ = [
+    "PROCEDURES",
+    "CampaignConfig",
+    "CampaignConfigError",
+    "DesignConfig",
+    "load_campaign_config",
+]
+
+PROCEDURES = ("sliding", "pushing", "rotating", "test_push")
+LAYOUTS = ("grid", "random", "list")
+POSE_FIELDS = ("pose_x_m", "pose_y_m", "pose_angle_rad")
+
+
+class CampaignConfigError(ValueError):
+    """A campaign configuration that cannot run; the message names the file and field."""
+
+
+@dc.dataclass(frozen=True)
+class DesignConfig:
+    """One procedure's grasp-pose design.
+
+    ``pose_x_m``, ``pose_y_m``, ``pose_angle_rad`` and ``grip_force_N`` are each ``None``
+    (default value), a ``(low, high)`` range, or a list of values (``layout="list"``).
+    """
+
+    procedure: str
+    count: int = 10
+    layout: str = "grid"
+    pose_x_m: tuple[float, ...] | None = None
+    pose_y_m: tuple[float, ...] | None = None
+    pose_angle_rad: tuple[float, ...] | None = None
+    grip_force_N: tuple[float, ...] | None = None
+    avoid_training: bool = False
+
+
+@dc.dataclass(frozen=True)
+class CampaignConfig:
+    """A whole campaign: object, seed, grip force, designs, parallelism."""
+
+    object: str = "box"
+    seed: int = 0
+    grip_force_N: float = 10.0
+    workers: int = 0
+    designs: tuple[DesignConfig, ...] = ()
+    source: str = "<defaults>"
+
+    def to_dict(self) -> dict:
+        d = dc.asdict(self)
+        d["designs"] = [dc.asdict(x) for x in self.designs]
+        return d
+
+
+def _fail(source: str, field: str, message: str):
+    raise CampaignConfigError(f"{source}: {field}: {message}")
+
+
+def _number(source: str, field: str, value, *, minimum: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        _fail(source, field, f"expected a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        _fail(source, field, f"expected a finite number, got {value!r}")
+    if minimum is not None and x < minimum:
+        _fail(source, field, f"expected >= {minimum}, got {value!r}")
+    return x
+
+
+def _values(source: str, field: str, value, layout: str, *, minimum=None):
+    if value is None:
+        return None
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, list | tuple) or not value:
+        _fail(source, field, f"expected a [low, high] range or a list of values, got {value!r}")
+    vals = tuple(_number(source, f"{field}[{i}]", v, minimum=minimum) for i, v in enumerate(value))
+    if layout != "list" and len(vals) not in (1, 2):
+        _fail(source, field, f"a {layout} design takes [low, high], got {len(vals)} values")
+    if layout != "list" and len(vals) == 2 and vals[0] > vals[1]:
+        _fail(source, field, f"range low must be <= high, got {list(vals)}")
+    return vals
+
+
+def _design(source: str, where: str, raw) -> DesignConfig:
+    if not isinstance(raw, dict):
+        _fail(source, where, f"expected a mapping, got {raw!r}")
+    known = {f.name for f in dc.fields(DesignConfig)}
+    for key in raw:
+        if key not in known:
+            _fail(source, f"{where}.{key}", f"unknown field (expected one of {sorted(known)})")
+    proc = raw.get("procedure")
+    if proc not in PROCEDURES:
+        _fail(
+            source,
+            f"{where}.procedure",
+            f"unknown procedure {proc!r}, expected one of {PROCEDURES}",
+        )
+    layout = raw.get("layout", "grid")
+    if layout not in LAYOUTS:
+        _fail(source, f"{where}.layout", f"unknown layout {layout!r}, expected one of {LAYOUTS}")
+    count = raw.get("count", 10)
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        _fail(source, f"{where}.count", f"expected a positive integer, got {count!r}")
+    kw = {
+        name: _values(source, f"{where}.{name}", raw.get(name), layout)
+        for name in ("pose_x_m", "pose_y_m", "pose_angle_rad")
+    }
+    grip = _values(source, f"{where}.grip_force_N", raw.get("grip_force_N"), layout, minimum=0.0)
+    if grip is not None and min(grip) <= 0:
+        _fail(source, f"{where}.grip_force_N", f"expected positive grip forces, got {list(grip)}")
+    avoid = raw.get("avoid_training", False)
+    if not isinstance(avoid, bool):
+        _fail(source, f"{where}.avoid_training", f"expected true or false, got {avoid!r}")
+    return DesignConfig(
+        procedure=proc, count=count, layout=layout, grip_force_N=grip, avoid_training=avoid, **kw
+    )
+
+
+def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
+    """Validate a parsed campaign mapping (the YAML's content)."""
+    if not isinstance(raw, dict):
+        _fail(source, "<top>", f"expected a mapping, got {type(raw).__name__}")
+    known = {"object", "seed", "grip_force_N", "workers", "designs"}
+    for key in raw:
+        if key not in known:
+            _fail(source, key, f"unknown field (expected one of {sorted(known)})")
+    seed = raw.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        _fail(source, "seed", f"expected a non-negative integer, got {seed!r}")
+    grip = _number(source, "grip_force_N", raw.get("grip_force_N", 10.0))
+    if grip <= 0:
+        _fail(source, "grip_force_N", f"expected a positive grip force in N, got {grip!r}")
+    workers = raw.get("workers", 0)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        _fail(source, "workers", f"expected a non-negative integer, got {workers!r}")
+    obj = raw.get("object", "box")
+    if not isinstance(obj, str) or not obj:
+        _fail(source, "object", f"expected an object name or sidecar path, got {obj!r}")
+    designs_raw = raw.get("designs")
+    if not isinstance(designs_raw, list) or not designs_raw:
+        _fail(source, "designs", "expected a non-empty list of procedure designs")
+    designs = tuple(_design(source, f"designs[{i}]", d) for i, d in enumerate(designs_raw))
+    return CampaignConfig(
+        object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs, source=source
+    )
+
+
+def load_campaign_config(path) -> CampaignConfig:
+    """Read and validate a campaign YAML file."""
+    path = Path(path)
+    if not path.is_file():
+        raise CampaignConfigError(f"{path}: no such campaign file")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise CampaignConfigError(f"{path}: not valid YAML: {exc}") from exc
+    return campaign_from_dict(raw, source=str(path))
