@@ -85,7 +85,10 @@ def max_friction_torque_from_vls(
         vls = vls_at(grip_force_N)
         c_tilde = min(abs(float(vls.cor_from_wrench(abs(f_t_N), abs(tau_n_Nm)))), max_cor)
         c_m = c_tilde * radius
-        f_ls, tau_ls = vls.wrench_at_cor(c_m)
+        try:  # the universal approximators (seed 002 Sec. II-A): cheap enough for 650 Hz
+            f_ls, tau_ls = vls.wrench_at_cor(c_m, exact=False)
+        except TypeError:  # a surface without approximators
+            f_ls, tau_ls = vls.wrench_at_cor(c_m)
         return abs(float(tau_ls)) + abs(c_m * float(f_ls))
 
     return g
