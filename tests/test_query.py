@@ -297,3 +297,42 @@ def test_cli_query_bad_model_files(tmp_path):
     junk.write_text("hello")
     res = _cli("--model", junk, "--pose", "0", "--wrench", "0,1,0,0,0,0")
     assert res.exit_code == 2 and "not an affordance model" in res.output
+
+
+# ---------------------------------------------------------------------- fast path
+@pytest.mark.parametrize("surface", ["linear", "elliptic", "fitted", "virtual"])
+def test_fast_path_matches_vectorized_query(gps, surface, rng):
+    model = AffordanceModel(*gps, training_grip_force_N=G0, surface=surface, fitted_exponent=1.7)
+    poses = np.r_[rng.uniform(-0.1, 0.1, 15), 0.4]
+    W = np.zeros((16, 6))
+    W[:, 1:3] = rng.uniform(-6, 6, (16, 2))
+    W[:, 3] = rng.uniform(-0.06, 0.06, 16)
+    W[3] = 0.0  # no load
+    W[4, 1:3] = 0.0  # pure torque
+    W[5, 3] = 0.0  # pure force
+    grips = rng.uniform(4, 20, 16)
+    vec = model.query(poses, W, grip_force_N=grips).records()
+    for i in range(16):
+        one = model.query_one(float(poses[i]), W[i].tolist(), float(grips[i]))
+        for key, value in vec[i].items():
+            got = one[key]
+            if isinstance(value, float) or value is None:
+                got = None if isinstance(got, float) and not np.isfinite(got) else got
+                if value is None or got is None:
+                    assert value == got, (i, key)
+                else:
+                    assert got == pytest.approx(value, rel=1e-9, abs=1e-12), (i, key)
+            else:
+                assert got == value, (i, key)
+
+
+def test_fast_path_bad_input(gps):
+    model = AffordanceModel(*gps, training_grip_force_N=G0)
+    with pytest.raises(ValueError, match="wrench_H"):
+        model.query_one(0.0, [0, 1, 0, float("nan"), 0, 0])
+    with pytest.raises(ValueError, match="wrench_H"):
+        model.query_one(0.0, [0, 1, 0])
+    with pytest.raises(ValueError, match="grasp_pose"):
+        model.query_one(float("inf"), [0, 1, 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="grip_force_N"):
+        model.query_one(0.0, [0, 1, 0, 0, 0, 0], -3.0)

@@ -29,7 +29,7 @@ from affordance.gp import SlipBoundGP
 from affordance.grasp import hand_loads
 from affordance.query.probability import slip_probability
 from affordance.query.report import QueryReport
-from affordance.query.shapes import SHAPES, unit_shape
+from affordance.query.shapes import SHAPES, normalized_boundary, unit_shape
 
 __all__ = ["AffordanceModel"]
 
@@ -107,6 +107,7 @@ class AffordanceModel:
         self.fitted_exponent = float(fitted_exponent)
         self.n_nodes = int(n_nodes)
         self.shape_ = unit_shape(surface, exponent=self.fitted_exponent, pressure=pressure)
+        self._h = normalized_boundary(self.shape_)
         X = np.vstack([f_slip_gp.X_train_, tau_slip_gp.X_train_])
         span = X.max(axis=0) - X.min(axis=0)
         self.pose_low_ = X.min(axis=0) - self.pose_tolerance * span
@@ -166,8 +167,8 @@ class AffordanceModel:
         pf, pt = self.f_slip_gp.predictor_, self.tau_slip_gp.predictor_
         mf, sf = pf.predict_batch(X, return_std=True, kind="observation")
         mt, st = pt.predict_batch(X, return_std=True, kind="observation")
-        _, lf = pf.predict_batch(X, return_std=True, kind="latent")
-        _, lt = pt.predict_batch(X, return_std=True, kind="latent")
+        lf = np.sqrt(np.maximum(sf * sf - pf.noise_var, 0.0))  # latent std
+        lt = np.sqrt(np.maximum(st * st - pt.noise_var, 0.0))
         extrap = np.any((self.pose_low_ > X) | (self.pose_high_ < X), axis=1)
         extrap |= lf > self.max_std_ratio * self.f_slip_gp.sigma_f_
         extrap |= lt > self.max_std_ratio * self.tau_slip_gp.sigma_f_
@@ -223,11 +224,12 @@ class AffordanceModel:
         n_f, n_t = shape.boundary_normal(x_ok, y_ok)
         n_f, n_t = np.broadcast_arrays(np.asarray(n_f, dtype=float), np.asarray(n_t, dtype=float))
         tie = np.abs(n_t - n_f) <= _TIE * (np.abs(n_t) + np.abs(n_f))
-        rotate = np.where(tie, y_ok > x_ok, n_t > n_f)
+        rotate = np.where(held, np.where(tie, y_ok > x_ok, n_t > n_f), tau > f)
         mode = np.where(rotate, "rotate", "translate")
         max_f = np.where(held, f_lo * np.asarray(shape.max_force_at_torque(y_ok)), 0.0)
         max_t = np.where(held, t_lo * np.asarray(shape.max_torque_at_force(x_ok)), 0.0)
         g_min = self._min_grip(f, tau, f_lo / g, t_lo / g**self.torsion_exponent, 1.0 - margin)
+        lam = np.where(held | (f > 0) | (tau > 0), lam, 0.0)
         return QueryReport(
             safe=safe,
             slip_probability=p,
@@ -250,38 +252,47 @@ class AffordanceModel:
             grip_force_N=g,
         )
 
-    def _h(self, m: np.ndarray) -> np.ndarray:
-        """Normalized boundary h(m) = F_max(m) of the unit shape."""
-        return np.asarray(self.shape_.max_force_at_torque(np.clip(m, 0.0, 1.0)), dtype=float)
+    def _min_grip(self, f, tau, a_f, a_t, target: float) -> np.ndarray:
+        """Smallest g with load_ratio(f / (a_f g), tau / (a_t g^k)) = target, Newton on log g.
 
-    def _min_grip(self, f, tau, a_f, a_t, target: float, *, g_max: float = 1e4) -> np.ndarray:
-        """Smallest g with load_ratio(f / (a_f g), tau / (a_t g^k)) <= target (bisection).
-
-        ``a_f``, ``a_t`` are the lower bounds per newton of grip (force) and per N^k (torque).
-        The load ratio decreases in g, so bisection on log g converges; 60 halvings of
-        [1e-6, g_max] N resolve it to ~1e-15 relative.
+        ``a_f``, ``a_t`` are the lower bounds per newton of grip (force) and per N^k
+        (torque).  The load ratio lam is a gauge (homogeneous of degree 1), so
+        d log(lam) / d log(g) = -(x lam_x + k y lam_y) / lam lies in [-k, -1]: Newton from
+        log(lam(1) / target) / ((1 + k) / 2) converges in a few steps.
         """
         k = self.torsion_exponent
         n = f.size
         ok = (a_f > 0) & (a_t > 0)
         zero = (f == 0) & (tau == 0)
-        lo = np.full(n, np.log(1e-6))
-        hi = np.full(n, np.log(g_max))
+        live = ok & ~zero
+        af = np.where(live, a_f, 1.0)
+        at = np.where(live, a_t, 1.0)
+        fl = np.where(live, f, 1.0)
+        tl = np.where(live, tau, 1.0)
+        lam0 = np.asarray(self.shape_.load_ratio(fl / af, tl / at), dtype=float)
+        t = np.log(lam0 / target) / (0.5 * (1.0 + k))
+        for _ in range(50):
+            g = np.exp(t)
+            x, y = fl / (af * g), tl / (at * g**k)
+            lam = np.asarray(self.shape_.load_ratio(x, y), dtype=float)
+            gx, gy = (np.asarray(v, dtype=float) for v in self.shape_.boundary_normal(x, y))
+            slope = -(x * gx + k * y * gy) / lam
+            step = (np.log(lam) - np.log(target)) / slope
+            t = t - step
+            if np.all(np.abs(step) < 1e-13):
+                break
+        out = np.where(live, np.exp(t), np.inf)
+        return np.where(zero, 0.0, out[:n])
 
-        def ratio(logg):
-            gg = np.exp(logg)
-            xf = np.divide(f, a_f * gg, out=np.zeros(n), where=ok)
-            yt = np.divide(tau, a_t * gg**k, out=np.zeros(n), where=ok)
-            return np.asarray(self.shape_.load_ratio(xf, yt), dtype=float)
+    def query_one(self, grasp_pose: float, wrench_H, grip_force_N: float | None = None) -> dict:
+        """One query on floats through the fast path (:mod:`affordance.query.fast`).
 
-        feasible = ok & (ratio(hi) <= target)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            good = ratio(mid) <= target
-            hi = np.where(good, mid, hi)
-            lo = np.where(good, lo, mid)
-        out = np.where(feasible, np.exp(hi), np.inf)
-        return np.where(zero, 0.0, out)
+        Returns the fields of :class:`QueryReport` as a dict of Python scalars; for a 1-D
+        pose and the linear, elliptic or fitted shape it takes ~20 µs.
+        """
+        from affordance.query.fast import query_one
+
+        return query_one(self, grasp_pose, wrench_H, grip_force_N)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> None:

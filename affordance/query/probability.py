@@ -15,8 +15,11 @@ Conditioning on T and integrating over it,
              + integral_{T > tau} p(T) Phi((f / h(tau / T) - m_F) / s_F) dT,
 
 which the change of variables u = Phi((T - m_T) / s_T) turns into a smooth integral over
-u in [u0, 1], evaluated with Gauss-Legendre quadrature.  This is an analytic reduction, not
-Monte Carlo; :func:`slip_probability_mc` is the Monte Carlo reference it is tested against.
+u in [u0, 1], evaluated with Gauss-Legendre quadrature.  Loads inside the surface spanned
+by the limits 7 standard deviations below their means get P = 0 (the error is below
+2 Phi(-7) ~ 2.6e-12), those outside the one 7 above get P = 1, without quadrature.  This
+is an analytic reduction, not Monte Carlo; :func:`slip_probability_mc` is the Monte Carlo
+reference it is tested against.
 """
 
 from __future__ import annotations
@@ -33,6 +36,9 @@ __all__ = ["slip_probability", "slip_probability_mc"]
 ShapeFn = Callable[[np.ndarray], np.ndarray]
 
 _NODES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+#: Loads this many predictive stds inside (outside) the surface get P = 0 (1) exactly.
+_PRUNE_SIGMA = 7.0
 
 
 def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -101,25 +107,48 @@ def slip_probability(
     f, tau, mf, sf, mt, st = (
         np.atleast_1d(a).astype(float).ravel() for a in (f, tau, mf, sf, mt, st)
     )
+    p = np.empty(f.size)
+    # Certain answers first: inside the surface spanned by (m - z s) the load slips only if a
+    # limit falls more than z sigma below its mean (probability <= 2 Phi(-z) ~ 2.6e-12 for
+    # z = 7); outside the one spanned by (m + z s) it holds only if one lies z sigma above.
+    z = _PRUNE_SIGMA
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f_a, t_a = mf - z * sf, mt - z * st
+        hold = (f_a > 0) & (t_a > tau)
+        hold &= f < f_a * _h(shape, np.where(hold, tau / t_a, 1.0))
+        f_b, t_b = mf + z * sf, mt + z * st
+        slip = (t_b <= tau) | (f_b <= 0)
+        slip |= ~slip & (f >= f_b * _h(shape, np.where(slip, 1.0, tau / t_b)))
+    p[hold] = 0.0
+    p[slip & ~hold] = 1.0
+    rest = ~(hold | slip)
+    if rest.any():
+        p[rest] = _quadrature(
+            f[rest], tau[rest], mf[rest], sf[rest], mt[rest], st[rest], shape, n_nodes
+        )
+    return p.reshape(shape_out)
+
+
+def _h(shape: ShapeFn, m: np.ndarray) -> np.ndarray:
+    return np.asarray(shape(np.clip(m, 0.0, 1.0)), dtype=float)
+
+
+def _quadrature(f, tau, mf, sf, mt, st, shape: ShapeFn, n_nodes: int) -> np.ndarray:
+    """The integral of the module docstring, Gauss-Legendre in u (1-D arrays)."""
     st_safe = np.where(st > 0, st, 1.0)
     sf_safe = np.where(sf > 0, sf, 1.0)
-
-    # Probability mass of T <= tau (and T <= 0): slip for sure.
-    z0 = (tau - mt) / st_safe
-    u0 = np.where(st > 0, ndtr(z0), (mt <= tau).astype(float))
+    # Probability mass of T <= tau: slip for sure.
+    u0 = np.where(st > 0, ndtr((tau - mt) / st_safe), (mt <= tau).astype(float))
     x, w = _gauss_legendre(n_nodes)
     u = u0[:, None] + (1.0 - u0[:, None]) * x[None, :]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         T = np.where(st[:, None] > 0, mt[:, None] + st[:, None] * ndtri(u), mt[:, None])
-        m = np.clip(tau[:, None] / T, 0.0, 1.0)
-        h = np.asarray(shape(m), dtype=float)
+        h = _h(shape, tau[:, None] / T)
         thr = np.where(h > 0, f[:, None] / h, np.inf)
         zf = (thr - mf[:, None]) / sf_safe[:, None]
         pf = np.where(sf[:, None] > 0, ndtr(zf), (thr >= mf[:, None]).astype(float))
     pf = np.where(tau[:, None] < T, pf, 1.0)
-    p = u0 + (1.0 - u0) * (pf @ w)
-    p = np.clip(p, 0.0, 1.0)
-    return p.reshape(shape_out)
+    return np.clip(u0 + (1.0 - u0) * (pf @ w), 0.0, 1.0)
 
 
 def slip_probability_mc(

@@ -28,7 +28,13 @@ from affordance.limit_surface import (
     VirtualLimitSurface,
 )
 
-__all__ = ["SHAPES", "SuperellipticLimitSurface", "fit_superellipse_exponent", "unit_shape"]
+__all__ = [
+    "SHAPES",
+    "SuperellipticLimitSurface",
+    "fit_superellipse_exponent",
+    "normalized_boundary",
+    "unit_shape",
+]
 
 SHAPES = ("linear", "elliptic", "virtual", "fitted")
 
@@ -132,6 +138,26 @@ def unit_shape(
             VirtualLimitSurface(1.0, 1.0, contact_radius_m, pressure=pressure)
         )
     raise ValueError(f"surface must be one of {SHAPES}, got {surface!r}")
+
+
+def normalized_boundary(shape: LimitSurface):
+    """``h(m)``: the unit shape's force capacity at normalized torque ``m`` in [0, 1].
+
+    Closed forms for the linear (``1 - m``), elliptic (``sqrt(1 - m^2)``) and superelliptic
+    (``(1 - m^p)^(1/p)``) shapes; otherwise the shape's own ``max_force_at_torque``.
+
+    >>> h = normalized_boundary(unit_shape("elliptic"))
+    >>> float(h(np.array([0.6]))[0])
+    0.8
+    """
+    if isinstance(shape, LinearLimitSurface):
+        return lambda m: 1.0 - m
+    if isinstance(shape, EllipticLimitSurface):
+        return lambda m: np.sqrt(1.0 - m * m)
+    if isinstance(shape, SuperellipticLimitSurface):
+        p = shape.exponent
+        return lambda m: (1.0 - m**p) ** (1.0 / p)
+    return lambda m: np.asarray(shape.max_force_at_torque(m), dtype=float)
 
 
 class _NormalizedVirtual(LimitSurface):
