@@ -1,0 +1,111 @@
+"""Atomic, deterministic file writes and checksums for the dataset."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import secrets
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+__all__ = [
+    "TMP_SUFFIX",
+    "atomic_write",
+    "dumps_json",
+    "parquet_bytes",
+    "read_parquet_bytes",
+    "sha256_bytes",
+    "sha256_file",
+]
+
+TMP_SUFFIX = ".tmp"
+_PARQUET = {
+    "compression": "zstd",
+    "compression_level": 3,
+    "row_group_size": 1 << 16,
+    "use_dictionary": False,
+    "write_statistics": True,
+    "version": "2.6",
+    "data_page_version": "1.0",
+}
+"""Fixed Parquet settings: same table -> same bytes (no timestamps are written)."""
+
+
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to a temporary file in the same folder, fsync, ``os.replace``.
+
+    Readers see the old file or the new one, never a partial one; on any error the
+    temporary file is removed and the error re-raised.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}{TMP_SUFFIX}")
+    try:
+        with open(tmp, "xb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _encode_nan(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        if math.isnan(obj):
+            return "NaN"
+        raise ValueError(f"cannot store {obj!r} in JSON")
+    if isinstance(obj, dict):
+        return {str(k): _encode_nan(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_encode_nan(v) for v in obj]
+    return obj
+
+
+def dumps_json(obj: Any) -> bytes:
+    """Canonical JSON: sorted keys, NaN as the string "NaN" (strict JSON), no inf."""
+    text = json.dumps(_encode_nan(obj), sort_keys=True, indent=2, allow_nan=False)
+    return (text + "\n").encode("utf-8")
+
+
+def parquet_bytes(table: pa.Table, metadata: dict[str, str]) -> bytes:
+    """Serialize ``table`` with fixed settings and only ``metadata`` as schema metadata."""
+    table = table.replace_schema_metadata({k.encode(): v.encode() for k, v in metadata.items()})
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, **_PARQUET)
+    return sink.getvalue().to_pybytes()
+
+
+def read_parquet_bytes(data: bytes) -> pa.Table:
+    return pq.read_table(pa.BufferReader(data))

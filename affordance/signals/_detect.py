@@ -1,0 +1,248 @@
+"""Internals of the slip-event extraction (see :mod:`affordance.signals.events`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from affordance._validation import as_finite, as_positive
+from affordance.signals._fits import Prefix, hinge_fit, left_value, robust_noise_std
+from affordance.signals.kalman import (
+    CHANNELS,
+    SensorNoise,
+    WrenchKalman,
+    check_time,
+    check_wrench,
+)
+
+__all__ = ["SlipSettings"]
+
+
+@dataclass(frozen=True)
+class SlipSettings:
+    """Settings of the slip-event extraction (algorithm: :mod:`affordance.signals.events`).
+
+    ``cutoff_hz``: smoother bandwidth; ``fit_window_s``: ramp/line-fit window (and
+    knee windows); ``break_window_s``: search margin around the smoothed peak;
+    ``drop_window_s``: how soon after a peak the fall must come; ``drop_fraction``,
+    ``drop_sigma``: the fall must exceed ``max(drop_fraction * peak, drop_sigma *
+    sigma_smoothed)``; ``min_rise_sigma``: a peak/knee must have risen this many noise
+    stds; ``knee_slope_ratio``, ``slope_sigma``: knee tests; ``quad_sigma2``: residual
+    gain (in sigma^2) for a parabola over a line; ``max_noise_factor``: estimated noise
+    above this many times the spec is a "noisy" failure; ``force_range_N``,
+    ``torque_range_Nm``, ``saturation_fraction``: saturation (Mini45 SI-290-10 range).
+    """
+
+    cutoff_hz: float = 20.0
+    fit_window_s: float = 0.2
+    break_window_s: float = 0.03
+    drop_window_s: float = 0.1
+    drop_fraction: float = 0.02
+    drop_sigma: float = 8.0
+    min_rise_sigma: float = 10.0
+    knee_slope_ratio: float = 0.2
+    slope_sigma: float = 8.0
+    quad_sigma2: float = 25.0
+    max_noise_factor: float = 20.0
+    force_range_N: float = 290.0
+    torque_range_Nm: float = 10.0
+    saturation_fraction: float = 0.98
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            as_positive(name, value)
+
+
+@dataclass(frozen=True)
+class _Prep:
+    t: np.ndarray
+    dt: float
+    raw: np.ndarray
+    smooth: np.ndarray
+    gain: float
+    i0: int
+    i1: int
+    spec: np.ndarray
+    cfg: SlipSettings
+
+
+def _prepare(t, wrench, act_start_s, act_end_s, noise, settings, X_HS=None) -> _Prep | str:
+    w = check_wrench(wrench, "wrench_H" if X_HS is None else "wrench_S")
+    t, dt = check_time(t, w.shape[0])
+    cfg = SlipSettings() if settings is None else settings
+    noise = SensorNoise() if noise is None else noise
+    spec = noise.channel_std()
+    w_in = w
+    if X_HS is not None:
+        from affordance.grasp import transform_wrench
+
+        w = transform_wrench(w, X_HS)
+        # noise std in H: rows of M are the unit wrenches of S seen in H (p x f adds torque)
+        M = transform_wrench(np.eye(6), X_HS)
+        spec = np.sqrt(((M * spec[:, None]) ** 2).sum(axis=0))
+    start = float(as_finite("act_start_s", act_start_s))
+    end = t[-1] if act_end_s is None else float(as_finite("act_end_s", act_end_s))
+    if end <= start:
+        raise ValueError(f"act_end_s must be > act_start_s, got {end!r} <= {start!r}")
+    i0 = int(np.searchsorted(t, start - 1e-9 * dt, side="left"))
+    i1 = int(np.searchsorted(t, end + 1e-9 * dt, side="right")) - 1
+    kf = WrenchKalman(noise, cfg.cutoff_hz)
+    smooth = kf.smooth(t, w).value
+    prep = _Prep(t, dt, w, smooth, kf.noise_gain(dt), i0, i1, spec, cfg)
+    n_min = 2 * _n(cfg.fit_window_s, dt) + 2
+    if i1 - i0 + 1 < n_min:
+        return (
+            f"window too short: {max(i1 - i0 + 1, 0)} samples in "
+            f"[{start:g}, {end:g}] s, need >= {n_min}"
+        )
+    seg = w_in[i0 : i1 + 1]  # the sensor's own axes
+    limit = np.repeat([cfg.force_range_N, cfg.torque_range_Nm], 3) * cfg.saturation_fraction
+    over = np.abs(seg) >= limit
+    if over.any():
+        j = int(np.argmax(over.any(axis=0)))
+        return (
+            f"saturated: |{CHANNELS[j]}| reached "
+            f"{np.abs(seg[:, j]).max():.4g} >= {limit[j]:.4g} (sensor range x "
+            f"{cfg.saturation_fraction:g})"
+        )
+    return prep
+
+
+def _n(seconds: float, dt: float, minimum: int = 4) -> int:
+    return max(minimum, round(seconds / dt))
+
+
+def _sigma(prep: _Prep, channels: tuple[int, ...]) -> tuple[float, str | None]:
+    """Noise std of the scalar signal: max(spec, robust estimate from the data)."""
+    seg = prep.raw[prep.i0 : prep.i1 + 1]
+    spec = max(float(prep.spec[j]) for j in channels)
+    est = max(robust_noise_std(seg[:, j]) for j in channels)
+    if est > prep.cfg.max_noise_factor * spec:
+        return est, (
+            f"noisy: estimated noise std {est:.3g} > {prep.cfg.max_noise_factor:g} x "
+            f"sensor spec {spec:.3g}"
+        )
+    return max(spec, est), None
+
+
+def _detect(prep: _Prep, raw: np.ndarray, smooth: np.ndarray, sigma: float):
+    """Return ``(x_onset, value, shape)`` (global fractional index) or a reason string."""
+    cfg, dt, i0, i1 = prep.cfg, prep.dt, prep.i0, prep.i1
+    n_fit = _n(cfg.fit_window_s, dt, 8)
+    n_brk = _n(cfg.break_window_s, dt)
+    n_drop = _n(cfg.drop_window_s, dt, 2)
+    sig_s = sigma * math.sqrt(prep.gain)
+    min_rise = cfg.min_rise_sigma * sigma
+    seg = smooth[i0 : i1 + 1]
+    runmin = np.minimum.accumulate(seg)
+
+    # -- drop: first local max with enough rise before and enough fall after --------------
+    p_drop = None
+    peaks, _ = find_peaks(seg)
+    for p in peaks[seg[peaks] - runmin[peaks] >= min_rise]:
+        level = seg[p]
+        thr = max(cfg.drop_fraction * abs(level), cfg.drop_sigma * sig_s)
+        ahead = seg[p + 1 : p + 1 + n_drop]
+        higher = np.flatnonzero(ahead > level)  # the fall must come before a new high
+        if higher.size:
+            ahead = ahead[: higher[0]]
+        if ahead.size and level - ahead.min() >= thr:
+            p_drop = i0 + int(p)
+            break
+
+    # -- knee: a significant ramp before, a flat well-fitting line after --------------------
+    pre = Prefix(raw)
+    ks = np.arange(i0 + n_fit - 1, i1 - n_fit + 2)
+    left = pre.lines(ks - n_fit + 1, ks)
+    right = pre.lines(ks, ks + n_fit - 1)
+    sig_b = sigma / math.sqrt(n_fit * (n_fit**2 - 1) / 12.0)
+    dof = n_fit - 2
+    chi_ok = right.sse <= dof * sigma**2 * (1.0 + 4.0 * math.sqrt(2.0 / dof))
+    cond = (
+        (left.b >= cfg.slope_sigma * sig_b)
+        & (np.abs(right.b) <= cfg.knee_slope_ratio * left.b)
+        & chi_ok
+        & (smooth[ks] - runmin[ks - i0] >= min_rise)
+    )
+    p_knee = int(ks[np.argmax(cond)]) if cond.any() else None
+
+    if p_drop is None and p_knee is None:
+        slope = float(right.b[-1]) / dt if ks.size else 0.0
+        rising = ks.size and right.b[-1] >= 3.0 * sig_b
+        why = (
+            f"signal still rising at the end of the window ({slope:.3g}/s)"
+            if rising
+            else "no peak followed by a drop and no knee"
+        )
+        return (
+            f"no slip detected in [{prep.t[i0]:.4g}, {prep.t[i1]:.4g}] s: {why} "
+            f"(noise std {sigma:.3g}, drop threshold >= {cfg.drop_sigma * sig_s:.3g})"
+        )
+    if p_drop is not None and (p_knee is None or p_knee > p_drop - n_fit):
+        return _refine_drop(pre, raw, smooth, runmin, p_drop, sigma, prep, n_fit, n_brk)
+    return _refine_knee(pre, p_knee, prep, n_fit)
+
+
+def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk):
+    i0, i1 = prep.i0, prep.i1
+    # the ramp window starts no earlier than the upper half of the rise
+    half = runmin[c - i0] + 0.5 * (smooth[c] - runmin[c - i0])
+    below = np.flatnonzero(smooth[i0 : c + 1] <= half)
+    lo_lim = i0 + (int(below[-1]) if below.size else 0)
+    # the onset is the last ramp sample: the first k (from c - n_brk on) after which the
+    # raw samples fall below the extrapolated ramp line (2 in a row by > 3 sigma or 3 in a
+    # row by > 2 sigma: a false alarm per tested k has odds ~1e-5)
+    ks = np.arange(max(c - n_brk, lo_lim + 4), min(c + 3 * n_brk, i1 - 3) + 1)
+    k = c
+    if ks.size:
+        fit = pre.lines(np.maximum(ks - n_fit + 1, lo_lim), ks)
+        r = np.stack([raw[ks + j] - fit.at(ks + j) for j in (1, 2, 3)]) / sigma
+        hit = ((r[0] < -3.0) & (r[1] < -3.0)) | (r[:3].max(axis=0) < -2.0)
+        if hit.any():
+            k = int(ks[np.argmax(hit)])
+    x, value, _ = left_value(raw, lo_lim, k, n_fit, sigma, prep.cfg.quad_sigma2)
+    return x, value, "drop"
+
+
+def _refine_knee(pre, c, prep, n_fit):
+    """Continuous hinge fit around the coarse knee; sub-sample break by a parabola on SSE."""
+    i0, i1 = prep.i0, prep.i1
+    ks = np.arange(max(c - n_fit // 2, i0 + 2), min(c + n_fit, i1 - 2) + 1)
+    lo, hi = max(int(ks[0]) - n_fit, i0), min(int(ks[-1]) + n_fit, i1)
+    a, bl, br, sse = hinge_fit(pre, ks, lo, hi)
+    j = int(np.argmin(sse))
+    dx = 0.0
+    if 0 < j < ks.size - 1:
+        s0, s1, s2 = sse[j - 1], sse[j], sse[j + 1]
+        den = s0 - 2.0 * s1 + s2
+        dx = float(np.clip(0.5 * (s0 - s2) / den, -0.5, 0.5)) if den > 0 else 0.0
+    value = a[j] + (bl[j] if dx < 0 else br[j]) * dx
+    return float(ks[j] + dx), float(value), "knee"
+
+
+def _at(prep: _Prep, y: np.ndarray, x: float) -> float:
+    """Value of channel ``y`` at fractional index ``x`` from the line fit ending there."""
+    k = int(np.clip(math.floor(x + 1e-9), prep.i0, prep.i1))
+    lo = max(k - _n(prep.cfg.fit_window_s, prep.dt, 8) + 1, prep.i0)
+    pre = Prefix(y[lo : k + 1])
+    return float(pre.lines(np.array([0]), np.array([k - lo])).at(x - lo)[0])
+
+
+def _f_t_at(prep: _Prep, x: float) -> float:
+    """``f_t`` at ``x`` from line fits of ``f_y`` and ``f_z`` (unbiased where ``f_t`` ~ noise)."""
+    return math.hypot(_at(prep, prep.raw[:, 1], x), _at(prep, prep.raw[:, 2], x))
+
+
+def _channel(prep: _Prep, which: str):
+    """Raw and smoothed scalar signal and its noise: ``f_t`` or ``|t_x|``."""
+    if which == "f_t":
+        raw = np.hypot(prep.raw[:, 1], prep.raw[:, 2])
+        sm = np.hypot(prep.smooth[:, 1], prep.smooth[:, 2])
+        sigma, bad = _sigma(prep, (1, 2))
+    else:
+        raw, sm = np.abs(prep.raw[:, 3]), np.abs(prep.smooth[:, 3])
+        sigma, bad = _sigma(prep, (3,))
+    return raw, sm, sigma, bad

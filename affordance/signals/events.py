@@ -1,0 +1,209 @@
+"""Slip events from wrist force/torque signals alone (seed 001 Sec. III-A, V-A, Figs. 3, 7-9).
+
+Wrenches are ``(n, 6)`` arrays ``[fx, fy, fz, tx, ty, tz]`` **in the hand frame H**
+(x_H = grasp axis = rotation axis, y_H-z_H = translation plane), sampled uniformly
+(650 Hz).  The tangential force is ``f_t = hypot(f_y, f_z)`` and the normal torque
+``tau_n = t_x`` (seed 001 Sec. III-B).  A wrist reading in the sensor frame S can be
+passed with ``X_HS`` (pose of S in H: a 4x4 matrix, ``(R_HS, p_HS)`` or a
+RigidTransform): it is moved to H with :func:`affordance.grasp.transform_wrench`
+first, the sensor noise is propagated to H (``p_HS x f`` adds force noise to the
+torques), and saturation is checked on the sensor's own axes.
+
+Seed 001 Fig. 3: under a growing load the friction force follows the load until
+``f = mu_s f_n = f_slip`` (Eq. 2); then the object slips and the force drops to the
+kinetic level.  ``f_slip`` (and ``tau_slip``, Eq. 3) is the *peak*.  A simulator
+with equal static and kinetic friction shows no drop: the ramp just stops rising
+(a *knee*).  Both are detected; the first one after ``act_start_s`` wins:
+
+1. Smooth the wrench (:class:`~affordance.signals.kalman.WrenchKalman`, RTS) and
+   form the scalar signal ``s`` (``f_t`` or ``|t_x|``).
+2. **Drop**: the first local maximum of the smoothed ``s`` that rose by
+   ``>= min_rise_sigma sigma`` and is followed, within ``drop_window_s``, by a fall of
+   ``>= max(drop_fraction * peak, drop_sigma * sigma_smoothed)``.
+   **Knee**: the first sample where a line fit over the previous ``fit_window_s``
+   rises significantly (``>= slope_sigma`` slope stds) and a line fit over the next
+   ``fit_window_s`` is flat (``|slope| <= knee_slope_ratio`` times the ramp slope)
+   and fits to the noise level (chi-square test).
+3. **Refine** on the raw samples.  *Drop*: the onset ``k`` is the last ramp sample,
+   the first ``k`` (from the smoothed peak minus ``break_window_s`` on) after which the
+   raw samples fall below the extrapolated ramp line (2 in a row by > 3 sigma, or 3 by
+   > 2 sigma); the value is the ramp fit ending at ``k``: a line over the longest
+   window (``fit_window_s`` x 1, 2, 4, ..., within the upper half of the rise) on which
+   a parabola is not significantly better, else the concave parabola's maximum (its
+   vertex: a sub-sample parabolic peak).  *Knee*: a continuous two-slope (hinge)
+   least-squares fit on a fixed window; the break minimizes the residual (sub-sample
+   by a parabola through the residuals) and the value is the hinge height there.
+   Fitting the raw ramp keeps the estimate unbiased where a smoother rounds the
+   corner (the smoothed peak is ~10 samples early and low) and where the raw maximum
+   is biased up by the noise.
+
+Failures are results, not exceptions: ``detected=False`` with a ``reason``
+(window too short, saturated, noisy, no slip).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import pandas as pd
+
+from affordance.signals._detect import (
+    SlipSettings,
+    _at,
+    _channel,
+    _detect,
+    _f_t_at,
+    _prepare,
+)
+from affordance.signals.kalman import SensorNoise
+
+__all__ = [
+    "KINDS",
+    "SlipEvent",
+    "SlipSettings",
+    "events_to_pandas",
+    "extract_force_slip",
+    "extract_push_event",
+    "extract_torque_slip",
+]
+
+KINDS = ("force", "torque", "push")
+_NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class SlipEvent:
+    """One slip event (or a failure to find one).
+
+    ``kind``: ``"force"`` (``value`` = f_slip, N), ``"torque"`` (``value`` = tau_slip =
+    peak ``|t_x|``, N m) or ``"push"`` (``value`` = f_t* at slip onset, N).
+    ``onset_time_s``: time of the peak/knee (s); ``peak_index``: nearest sample index
+    (-1 if not detected); ``f_t_N``/``tau_n_Nm``: ``f_t`` and signed ``t_x`` at onset;
+    ``shape``: ``"drop"`` or ``"knee"``; ``reason``: why not detected (else None).
+    """
+
+    kind: str
+    value: float
+    onset_time_s: float
+    peak_index: int
+    f_t_N: float
+    tau_n_Nm: float
+    detected: bool
+    reason: str | None = None
+    shape: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
+        if self.detected == (self.reason is not None):
+            raise ValueError("a SlipEvent has a reason exactly when it is not detected")
+
+    @classmethod
+    def failure(cls, kind: str, reason: str) -> SlipEvent:
+        return cls(kind, _NAN, _NAN, -1, _NAN, _NAN, False, reason, None)
+
+    def to_dict(self) -> dict:
+        """Plain-Python dict of the fields (floats, ints, bools, str/None)."""
+        return asdict(self)
+
+    def to_pandas(self) -> pd.DataFrame:
+        return pd.DataFrame([self.to_dict()])
+
+
+def events_to_pandas(events) -> pd.DataFrame:
+    """One row per :class:`SlipEvent`."""
+    return pd.DataFrame([e.to_dict() for e in events], columns=list(SlipEvent.__annotations__))
+
+
+def _event(kind, prep, x, value, shape, f_t, tau_n) -> SlipEvent:
+    return SlipEvent(
+        kind=kind,
+        value=float(value),
+        onset_time_s=float(prep.t[0] + x * prep.dt),
+        peak_index=round(x),
+        f_t_N=float(f_t),
+        tau_n_Nm=float(tau_n),
+        detected=True,
+        reason=None,
+        shape=shape,
+    )
+
+
+def extract_force_slip(
+    t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
+    noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
+) -> SlipEvent:  # fmt: skip
+    """``f_slip``: the peak of ``f_t = hypot(f_y, f_z)`` in a sliding episode (seed 001 Fig. 7).
+
+    ``act_start_s``/``act_end_s`` bound the actuation (the search window); pass
+    ``act_end_s`` when the procedure stops loading, so that a hold is not a knee.
+    ``tau_n_Nm`` is ``t_x`` at the onset.  Returns ``detected=False`` with a reason
+    when no slip is found.
+    """
+    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
+    if isinstance(prep, str):
+        return SlipEvent.failure("force", prep)
+    raw, sm, sigma, bad = _channel(prep, "f_t")
+    if bad:
+        return SlipEvent.failure("force", bad)
+    out = _detect(prep, raw, sm, sigma)
+    if isinstance(out, str):
+        return SlipEvent.failure("force", out)
+    x, value, shape = out
+    tau = _at(prep, prep.raw[:, 3], x)
+    return _event("force", prep, x, value, shape, value, tau)
+
+
+def extract_torque_slip(
+    t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
+    noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
+) -> SlipEvent:  # fmt: skip
+    """``tau_slip``: the peak of ``|t_x|`` in a pushing or rotating episode (seed 001 Figs. 8-9).
+
+    ``tau_n_Nm`` is the signed ``t_x`` at the onset, ``f_t_N`` the tangential force there.
+    """
+    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
+    if isinstance(prep, str):
+        return SlipEvent.failure("torque", prep)
+    raw, sm, sigma, bad = _channel(prep, "tau_n")
+    if bad:
+        return SlipEvent.failure("torque", bad)
+    out = _detect(prep, raw, sm, sigma)
+    if isinstance(out, str):
+        return SlipEvent.failure("torque", out)
+    x, value, shape = out
+    f_t = _f_t_at(prep, x)
+    tau = math.copysign(value, _at(prep, prep.raw[:, 3], x))
+    return _event("torque", prep, x, value, shape, f_t, tau)
+
+
+def extract_push_event(
+    t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
+    noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
+) -> SlipEvent:  # fmt: skip
+    """The wrench ``(f_t*, tau_n*)`` at slip onset of a test push (seed 001 Sec. V-B).
+
+    The load ramps until slip; the onset is the earlier of the breaks (drop or knee)
+    of ``f_t`` and ``|t_x|``, not the global maximum.  Both components come from the
+    ramp fits ending at the onset; ``value`` is ``f_t*``.
+    """
+    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
+    if isinstance(prep, str):
+        return SlipEvent.failure("push", prep)
+    found, reasons = [], []
+    for which in ("f_t", "tau_n"):
+        raw, sm, sigma, bad = _channel(prep, which)
+        out = bad or _detect(prep, raw, sm, sigma)
+        if isinstance(out, str):
+            reasons.append(f"{which}: {out}")
+        else:
+            found.append((out[0], which, out))
+    if not found:
+        return SlipEvent.failure("push", "; ".join(reasons))
+    x, which, (_, value, shape) = min(found)
+    f_t = value if which == "f_t" else _f_t_at(prep, x)
+    tau = _at(prep, prep.raw[:, 3], x)
+    if which == "tau_n":
+        tau = math.copysign(value, tau)
+    return _event("push", prep, x, f_t, shape, f_t, tau)

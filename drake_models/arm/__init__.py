@@ -1,0 +1,1 @@
+"""Model files (arm) of the package affordance_models; see drake_models/README.md."""

@@ -1,0 +1,1 @@
+"""Model files (objects) of the package affordance_models; see drake_models/README.md."""

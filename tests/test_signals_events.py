@@ -1,0 +1,233 @@
+"""Slip-event extraction on synthetic signals with a known answer (seed 001 Fig. 3 shape)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from affordance.signals import (
+    SensorNoise,
+    SlipEvent,
+    SlipSettings,
+    events_to_pandas,
+    extract_force_slip,
+    extract_push_event,
+    extract_torque_slip,
+)
+from affordance.signals.synthetic import noisy_wrench, slip_profile, time_vector
+
+T = time_vector(3.0)
+N = T.size
+T_PEAK, F_SLIP, F_KIN = 1.5, 8.0, 6.0
+I_PEAK = round(T_PEAK * 650)
+
+
+def _sliding(seed, *, noise_factor=1.0, drop_tau_s=0.01, kinetic=F_KIN, angle=0.5, t_peak=T_PEAK):
+    """f_t ramps 0 -> 8 N (0.5 s -> 1.5 s) in the y-z plane, drops to the kinetic level."""
+    p = slip_profile(
+        T, t_start_s=0.5, t_peak_s=t_peak, peak=F_SLIP, kinetic=kinetic, drop_tau_s=drop_tau_s
+    )
+    profiles = {"fx": 0.2 + 0 * p, "fy": p * math.cos(angle), "fz": p * math.sin(angle)}
+    profiles["tx"] = 0.002 * p
+    return noisy_wrench(profiles, N, noise_factor=noise_factor, seed=seed)
+
+
+@pytest.mark.parametrize("offset", range(3))
+@pytest.mark.parametrize("drop_tau_s", [0.002, 0.01, 0.03])
+def test_force_slip_peak_and_onset_at_sensor_noise(seed, offset, drop_tau_s):
+    w = _sliding(seed + offset, drop_tau_s=drop_tau_s)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert ev.detected and ev.reason is None and ev.kind == "force" and ev.shape == "drop"
+    assert ev.value == pytest.approx(F_SLIP, rel=0.005)
+    assert abs(ev.onset_time_s - T_PEAK) <= 2 / 650 + 1e-12
+    assert abs(ev.peak_index - I_PEAK) <= 2
+    assert ev.f_t_N == ev.value
+    assert ev.tau_n_Nm == pytest.approx(0.002 * F_SLIP, abs=5e-4)
+
+
+@pytest.mark.parametrize("offset", range(5))
+def test_force_slip_with_ten_times_the_noise(seed, offset):
+    w = _sliding(seed + offset, noise_factor=10.0)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert ev.detected
+    assert ev.value == pytest.approx(F_SLIP, rel=0.02)
+    assert abs(ev.onset_time_s - T_PEAK) <= 10 / 650
+
+
+def test_peak_is_not_the_raw_maximum(seed):
+    """The raw maximum is biased up by the noise; the ramp fit is not."""
+    w = _sliding(seed, noise_factor=10.0)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    raw_max = np.hypot(w[:, 1], w[:, 2]).max()
+    assert raw_max > F_SLIP + 0.1  # the noise maximum near the top
+    assert abs(ev.value - F_SLIP) < abs(raw_max - F_SLIP)
+
+
+@pytest.mark.parametrize("noise_factor", [1.0, 10.0])
+def test_knee_without_drop(seed, noise_factor):
+    """Equal static and kinetic friction: the ramp stops rising (a knee)."""
+    w = _sliding(seed, noise_factor=noise_factor, kinetic=F_SLIP)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert ev.detected and ev.shape == "knee"
+    tol = 0.005 if noise_factor == 1 else 0.02
+    assert ev.value == pytest.approx(F_SLIP, rel=tol)
+    if noise_factor == 1:
+        assert abs(ev.onset_time_s - T_PEAK) <= 2 / 650
+
+
+@pytest.mark.parametrize("noise_factor", [1.0, 10.0])
+def test_ramp_without_slip_is_not_detected(seed, noise_factor):
+    w = _sliding(seed, noise_factor=noise_factor, t_peak=6.0)  # still rising at the end
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert not ev.detected
+    assert "no slip detected" in ev.reason
+    assert math.isnan(ev.value) and ev.peak_index == -1
+
+
+def test_flat_signal_is_not_detected(seed):
+    w = noisy_wrench({"fy": np.full(N, 3.0)}, N, seed=seed)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert not ev.detected and "no peak followed by a drop and no knee" in ev.reason
+
+
+def test_hold_after_act_end_is_not_a_knee(seed):
+    """A ramp that stops because the procedure stopped: pass act_end_s."""
+    w = _sliding(seed, kinetic=F_SLIP)  # knee at 1.5 s
+    assert extract_force_slip(T, w, act_start_s=0.5).detected
+    ev = extract_force_slip(T, w, act_start_s=0.5, act_end_s=1.45)
+    assert not ev.detected and "still rising" in ev.reason
+
+
+def test_events_before_act_start_are_ignored(seed):
+    w = _sliding(seed)
+    ev = extract_force_slip(T, w, act_start_s=1.7)  # only the kinetic plateau is left
+    assert not ev.detected
+
+
+def test_saturation_is_a_failure(seed):
+    w = _sliding(seed)
+    w[1000:1010, 2] = 300.0
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert not ev.detected and ev.reason.startswith("saturated: |fz|")
+
+
+def test_too_noisy_is_a_failure(seed):
+    w = _sliding(seed, noise_factor=50.0)
+    ev = extract_force_slip(T, w, act_start_s=0.5)
+    assert not ev.detected and ev.reason.startswith("noisy")
+    # declaring the real noise level accepts it (and the 8 N slip at 1.5 N noise is found)
+    ev2 = extract_force_slip(
+        T, w, act_start_s=0.5, noise=SensorNoise().scaled(50.0), settings=SlipSettings()
+    )
+    assert ev2.reason is None or not ev2.reason.startswith("noisy")
+
+
+def test_window_too_short_is_a_failure(seed):
+    ev = extract_force_slip(T, _sliding(seed), act_start_s=1.0, act_end_s=1.2)
+    assert not ev.detected and ev.reason.startswith("window too short")
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+@pytest.mark.parametrize("offset", range(2))
+def test_torque_slip_for_pushing(seed, sign, offset):
+    """|t_x| ramps to tau_slip = 0.08 N m at 1.7 s, then drops to 0.06 N m (seed 001 Fig. 8)."""
+    p = slip_profile(T, t_start_s=0.5, t_peak_s=1.7, peak=0.08, kinetic=0.06, drop_tau_s=0.01)
+    w = noisy_wrench({"tx": sign * p, "fy": np.full(N, 0.5)}, N, seed=seed + offset)
+    ev = extract_torque_slip(T, w, act_start_s=0.5)
+    assert ev.detected and ev.kind == "torque"
+    assert ev.value == pytest.approx(0.08, rel=0.005)
+    assert ev.tau_n_Nm == pytest.approx(sign * ev.value)
+    assert abs(ev.onset_time_s - 1.7) <= 2 / 650
+    assert ev.f_t_N == pytest.approx(0.5, abs=0.025)  # line-fit endpoint: std 0.005 N
+
+
+@pytest.mark.parametrize("trigger", ["force", "torque"])
+def test_push_event_wrench_at_onset_not_global_max(seed, trigger):
+    """A test push: f_t and t_x ramp together; one of them slips (drops) at 1.4 s while the
+    other keeps rising; later the load rises again above the slip level, so the global max
+    is elsewhere."""
+    ramp = slip_profile(T, t_start_s=0.5, t_peak_s=1.4, peak=1.0, kinetic=1.0)
+    ramp = np.where(T <= 1.4, ramp, 1.0 + (T - 1.4) / 0.9)  # keeps rising, no break
+    slip = slip_profile(T, t_start_s=0.5, t_peak_s=1.4, peak=1.0, kinetic=0.8, drop_tau_s=0.01)
+    later = np.clip(T - 2.0, 0.0, None) * 2.0
+    f = 5.0 * ((slip if trigger == "force" else ramp) + later)
+    tau = 0.05 * ((slip if trigger == "torque" else ramp) + later)
+    w = noisy_wrench({"fy": f * 0.6, "fz": -f * 0.8, "tx": tau}, N, seed=seed)
+    ev = extract_push_event(T, w, act_start_s=0.5)
+    assert ev.detected and ev.kind == "push"
+    assert ev.f_t_N == pytest.approx(5.0, rel=0.01) and ev.value == ev.f_t_N
+    assert ev.tau_n_Nm == pytest.approx(0.05, rel=0.01)
+    assert abs(ev.onset_time_s - 1.4) <= 2 / 650
+    assert np.hypot(w[:, 1], w[:, 2]).max() > 1.5 * ev.f_t_N  # global max is later
+
+
+def test_push_without_slip_reports_both_channels(seed):
+    p = slip_profile(T, t_start_s=0.5, t_peak_s=9.0, peak=10.0, kinetic=0.0)
+    w = noisy_wrench({"fy": p, "tx": 0.01 * p}, N, seed=seed)
+    ev = extract_push_event(T, w, act_start_s=0.5)
+    assert not ev.detected
+    assert "f_t: no slip" in ev.reason and "tau_n: no slip" in ev.reason
+
+
+def test_slip_event_record():
+    ev = SlipEvent("force", 8.0, 1.5, 975, 8.0, 0.01, True, None, "drop")
+    d = ev.to_dict()
+    assert list(d) == [
+        "kind", "value", "onset_time_s", "peak_index", "f_t_N", "tau_n_Nm",
+        "detected", "reason", "shape",
+    ]  # fmt: skip
+    assert d["value"] == 8.0 and d["reason"] is None
+    df = events_to_pandas([ev, SlipEvent.failure("torque", "no slip detected")])
+    assert isinstance(df, pd.DataFrame) and df.shape == (2, 9)
+    assert df["detected"].tolist() == [True, False]
+    assert ev.to_pandas().iloc[0]["peak_index"] == 975
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (("slide", 1.0, 0.0, 0, 1.0, 0.0, True, None, None), "kind"),
+        (("force", 1.0, 0.0, 0, 1.0, 0.0, True, "why", None), "reason"),
+        (("force", 1.0, 0.0, 0, 1.0, 0.0, False, None, None), "reason"),
+    ],
+)
+def test_slip_event_validation(args, match):
+    with pytest.raises(ValueError, match=match):
+        SlipEvent(*args)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"act_start_s": float("nan")}, "act_start_s must be finite"),
+        ({"act_start_s": 1.0, "act_end_s": 0.5}, "act_end_s must be > act_start_s"),
+    ],
+)
+def test_bad_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        extract_force_slip(T, np.zeros((N, 6)), **kwargs)
+    with pytest.raises(ValueError, match="drop_fraction"):
+        SlipSettings(drop_fraction=0.0)
+
+
+def test_sensor_frame_input_with_X_HS(seed):
+    """A reading in the sensor frame S plus X_HS gives the same event as the H-frame wrench."""
+    from affordance.grasp import transform_wrench
+
+    w_H = _sliding(seed)
+    c, s = math.cos(0.7), math.sin(0.7)
+    R_HS = np.array([[0.0, 0.0, 1.0], [c, -s, 0.0], [s, c, 0.0]])  # x_H along z_S
+    p_HS = np.array([0.0, 0.01, -0.06])
+    w_S = transform_wrench(w_H, (R_HS.T, -R_HS.T @ p_HS))
+    assert not np.allclose(w_S, w_H)
+    a = extract_force_slip(T, w_H, act_start_s=0.5)
+    b = extract_force_slip(T, w_S, act_start_s=0.5, X_HS=(R_HS, p_HS))
+    assert b.detected and b.peak_index == a.peak_index
+    assert b.value == pytest.approx(a.value, rel=1e-9)
+    assert b.tau_n_Nm == pytest.approx(a.tau_n_Nm, abs=1e-9)
+    w_S[1000, 2] = 300.0  # saturation is judged on the sensor's own axes
+    bad = extract_force_slip(T, w_S, act_start_s=0.5, X_HS=(R_HS, p_HS))
+    assert bad.reason.startswith("saturated: |fz|")

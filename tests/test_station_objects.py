@@ -1,0 +1,126 @@
+"""Ground truth of the objects: f_slip and tau_slip against the grasp position ^O x_H."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake")
+
+from affordance.friction import (
+    hydroelastic_sphere_contact_radius,
+    hydroelastic_sphere_slip_torque,
+)
+from affordance.station.hardware import LEFT_HAND
+from affordance.station.objects import (
+    FrictionPatch,
+    ObjectSpec,
+    get_object,
+    load_object_spec,
+    save_object_spec,
+)
+
+pytestmark = pytest.mark.drake
+
+PAD = LEFT_HAND.sphere_pad
+
+
+def _beyond(c, a):
+    """Fraction of a paraboloid patch's normal force beyond the line xi = c (closed form)."""
+
+    def G(x):  # antiderivative of (a^2 - x^2)^(3/2)
+        return x * (5 * a**2 - 2 * x**2) * np.sqrt(a**2 - x**2) / 8 + 3 * a**4 / 8 * np.arcsin(
+            x / a
+        )
+
+    return 8.0 / (3.0 * np.pi * a**4) * (G(a) - G(c))
+
+
+@pytest.mark.parametrize("grip_force_N", [2.0, 10.0, 25.0])
+def test_uniform_box_does_not_depend_on_the_grasp_position(grip_force_N) -> None:
+    spec = get_object("uniform_box")
+    x = np.linspace(-0.12, 0.12, 9)
+    f = spec.ground_truth_f_slip_N(x, grip_force_N)
+    tau = spec.ground_truth_tau_slip_Nm(x, grip_force_N)
+    assert f == pytest.approx(np.full(9, 2 * spec.mu_static * grip_force_N), rel=1e-9)
+    expected_tau = 2 * hydroelastic_sphere_slip_torque(
+        spec.mu_static, grip_force_N, PAD.radius_m, PAD.modulus_Pa
+    )
+    assert tau == pytest.approx(np.full(9, expected_tau), rel=1e-4)
+
+
+def test_label_box_values_at_documented_positions() -> None:
+    spec = get_object("label_box")
+    f_n = 10.0
+    a = hydroelastic_sphere_contact_radius(f_n, PAD.radius_m, PAD.modulus_Pa)
+    assert a < 0.0075  # the patch fits in every 15 mm strip
+    # centres of strips: the patch sees one coefficient
+    for x, mu in [(-0.1, 0.8), (-0.0225, 0.65), (-0.0075, 0.5), (0.03, 0.3), (0.0675, 0.45),
+                  (0.0825, 0.6), (0.12, 0.8)]:  # fmt: skip
+        assert spec.ground_truth_f_slip_N(x, f_n) == pytest.approx(2 * mu * f_n, rel=1e-9)
+        assert spec.mu_static_at(x) == mu
+    # on a strip edge half the (symmetric) patch is on each side
+    assert spec.ground_truth_f_slip_N(0.0, f_n) == pytest.approx(f_n * (0.5 + 0.3), rel=1e-9)
+    # near an edge: the closed-form share of the patch beyond it
+    for c in (0.001, 0.003, 0.005):
+        expected = 2 * f_n * (0.5 * _beyond(c, a) + 0.3 * (1 - _beyond(c, a)))
+        assert spec.ground_truth_f_slip_N(c, f_n) == pytest.approx(expected, rel=1e-6)
+
+
+def test_label_box_varies_nonlinearly_and_dips_on_the_label() -> None:
+    spec = get_object("label_box")
+    x = np.linspace(-0.06, 0.12, 91)
+    f = spec.ground_truth_f_slip_N(x, 10.0)
+    tau = spec.ground_truth_tau_slip_Nm(x, 10.0)
+    assert f.min() == pytest.approx(6.0) and f.max() == pytest.approx(16.0)
+    assert x[np.argmin(f)] == pytest.approx(0.03, abs=0.03)  # the glossy label
+    fade_in = (x > -0.03) & (x < 0.0)
+    assert np.all(np.diff(f[fade_in]) <= 1e-12)  # friction falls into the label
+    line = np.polyfit(x, f, 1)
+    assert np.abs(f - np.polyval(line, x)).max() > 3.0  # not affine in x
+    # torque follows the coefficient: the ratio tau / f_slip is the uniform-face value
+    ratio = (8.0 / 15.0) * hydroelastic_sphere_contact_radius(10.0, PAD.radius_m, PAD.modulus_Pa)
+    centres = np.array([-0.0225, 0.03, 0.0825])
+    assert spec.ground_truth_tau_slip_Nm(centres, 10.0) == pytest.approx(
+        ratio * spec.ground_truth_f_slip_N(centres, 10.0), rel=1e-4
+    )
+    assert tau.shape == f.shape
+
+
+def test_grip_force_scaling() -> None:
+    spec = get_object("label_box")
+    f = spec.ground_truth_f_slip_N(0.03, np.array([1.0, 4.0]))
+    tau = spec.ground_truth_tau_slip_Nm(0.03, np.array([1.0, 16.0]))
+    assert f[1] / f[0] == pytest.approx(4.0)
+    assert tau[1] / tau[0] == pytest.approx(16.0**1.25, rel=1e-4)  # seed 001 Eq. 3, k = 5/4
+
+
+def test_inputs_are_validated() -> None:
+    spec = get_object("uniform_box")
+    with pytest.raises(ValueError, match="x_m must be within"):
+        spec.ground_truth_f_slip_N(0.2, 10.0)
+    with pytest.raises(ValueError, match="grip_force_N must be >= 0"):
+        spec.ground_truth_tau_slip_Nm(0.0, -1.0)
+    with pytest.raises(ValueError, match="x_m must be finite"):
+        spec.mu_static_at(np.nan)
+    bad = ObjectSpec(name="b", mass_kg=1.0, size_m=[0.2, 0.05, 0.1],
+                     patches=[FrictionPatch("p", 0.05, 0.2, 0.5, 0.4)])  # fmt: skip
+    with pytest.raises(ValueError, match=r"object 'b': patches\[0\]"):
+        bad.validate()
+
+
+def test_sidecar_round_trip_and_errors(tmp_path) -> None:
+    spec = get_object("label_box")
+    path = tmp_path / "copy.yaml"
+    save_object_spec(spec, path)
+    again = load_object_spec(path)
+    assert again.patches == spec.patches
+    assert again.mu_static_at(0.03) == spec.mu_static_at(0.03)
+    (tmp_path / "bad.yaml").write_text("name: x\nmass_kg: [1\n")
+    with pytest.raises(ValueError, match=r"bad\.yaml"):
+        load_object_spec(tmp_path / "bad.yaml")
+    (tmp_path / "neg.yaml").write_text("name: x\nmass_kg: -1.0\nsize_m: [0.1, 0.1, 0.1]\n")
+    with pytest.raises(ValueError, match=r"neg\.yaml: object 'x': mass_kg must be > 0"):
+        load_object_spec(tmp_path / "neg.yaml")
+    with pytest.raises(ValueError, match="unknown object 'teapot'"):
+        get_object("teapot")
