@@ -124,12 +124,29 @@ def _points(design: DesignConfig, dims: dict, rng_seed: int) -> list[dict]:
     return out
 
 
-def _avoid(points: list[dict], training_x: np.ndarray, dims: dict, seed: int) -> list[dict]:
-    """Move test poses off the training grid: at least a third of its spacing from it."""
-    if training_x.size < 2:
+def _avoid_gap(designs_x: list[np.ndarray]) -> float:
+    """Clearance of test poses from training poses (m).
+
+    A third of the finest spacing within one training design, but at most a quarter of
+    the median spacing of all training poses together (interleaved grids, e.g. 14 sliding
+    and 10 pushing poses over one range, leave little room between them), and never less
+    than a third of the smallest spacing of all of them.
+    """
+    xs = np.unique(np.concatenate(designs_x))
+    if xs.size < 2:
+        return 0.0
+    union = np.diff(xs)
+    within = [np.min(np.diff(np.unique(x))) for x in designs_x if np.unique(x).size > 1]
+    finest = min(within) if within else float(np.median(union))
+    return float(max(np.min(union) / 3.0, min(finest / 3.0, np.median(union) / 4.0)))
+
+
+def _avoid(points: list[dict], designs_x: list[np.ndarray], dims: dict, seed: int) -> list[dict]:
+    """Move test poses off the training grid (at least :func:`_avoid_gap` from it)."""
+    if not designs_x or np.unique(np.concatenate(designs_x)).size < 2:
         return points
-    xs = np.sort(np.unique(training_x))
-    gap = np.min(np.diff(xs)) / 3.0
+    xs = np.unique(np.concatenate(designs_x))
+    gap = _avoid_gap(designs_x)
     lo, hi = dims["pose_x_m"][0], dims["pose_x_m"][-1]
     rng = np.random.default_rng(seed)
     out = []
@@ -153,7 +170,7 @@ def expand_design(config: CampaignConfig, *, length_m: float, height_m: float) -
     """
     limits = grasp_limits(length_m, height_m)
     specs: list[EpisodeSpec] = []
-    training_x: list[float] = []
+    training_x: list[np.ndarray] = []  # the pose_x_m of each training design
     counters: dict[str, int] = {}
     for i, design in enumerate(config.designs):
         where = f"{config.source}: designs[{i}]"
@@ -168,11 +185,9 @@ def expand_design(config: CampaignConfig, *, length_m: float, height_m: float) -
                 )
         points = _points(design, dims, derive_seed(config.seed, f"design-{i}"))
         if design.avoid_training:
-            points = _avoid(
-                points, np.asarray(training_x), dims, derive_seed(config.seed, f"avoid-{i}")
-            )
+            points = _avoid(points, training_x, dims, derive_seed(config.seed, f"avoid-{i}"))
         elif design.procedure != "test_push":
-            training_x.extend(p["pose_x_m"] for p in points)
+            training_x.append(np.array([p["pose_x_m"] for p in points]))
         for p in points:
             k = counters.get(design.procedure, 0)
             counters[design.procedure] = k + 1

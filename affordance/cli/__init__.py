@@ -40,7 +40,15 @@ def _main(
 
 
 # Subcommand modules; each defines its commands with ``@app.command()``.
-_COMMAND_MODULES: tuple[str, ...] = ("limit_surface", "query")
+_COMMAND_MODULES: tuple[str, ...] = (
+    "limit_surface",
+    "query",
+    "fit",
+    "run",
+    "campaign",
+    "regulate",
+    "episode",
+)
 
 for _name in _COMMAND_MODULES:
     importlib.import_module(f"{__name__}.{_name}")

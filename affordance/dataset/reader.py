@@ -78,6 +78,11 @@ class Dataset:
         if episode_id not in self._episodes:
             raise KeyError(f"no episode {episode_id!r} in {self.path}")
         e = self._episodes[episode_id]
+        if e["path"] is None:
+            raise DatasetError(
+                f"episode {episode_id!r} in {self.path} failed before it recorded any signals "
+                "(see its failure_reason in the event table)"
+            )
         data = _read_verified(self.path, e["path"], e["sha256"], e["n_bytes"])
         table = read_parquet_bytes(data)
         _check_table_meta(table, self.path / e["path"])
@@ -119,5 +124,7 @@ def load(path, *, verify: bool = True) -> Dataset:
         raise DatasetError(f"{path / et['path']}: episode ids differ from {mf}'s episode list")
     if verify:
         for e in manifest["episodes"]:
+            if e["path"] is None:  # a failed episode without signals
+                continue
             _read_verified(path, e["path"], e["sha256"], e["n_bytes"])
     return Dataset(path, manifest, table)

@@ -68,6 +68,13 @@ def check_episode(directory: Path, row_path: Path) -> tuple[dict | None, str | N
     try:
         record = EpisodeRecord.from_dict(row["record"])
         sig = row["signals"]
+        if sig is None:  # a failed episode that recorded no signals (it raised or crashed)
+            if record.status != "failed":
+                return None, f"{row_path.name}: a completed episode must have signals"
+            if record.episode_id != row_path.stem:
+                return None, f"{row_path.name} holds episode {record.episode_id!r}"
+            row["record_obj"] = record
+            return row, None
         sig_path = directory / sig["path"]
         expected, size = str(sig["sha256"]), int(sig["n_bytes"])
     except (KeyError, TypeError, ValueError) as exc:
@@ -84,6 +91,12 @@ def check_episode(directory: Path, row_path: Path) -> tuple[dict | None, str | N
         )
     row["record_obj"] = record
     return row, None
+
+
+def _signals_entry(sig: dict | None) -> dict:
+    if sig is None:  # failed before recording signals
+        return {"path": None, "sha256": None, "n_bytes": 0, "n_samples": 0}
+    return {k: sig[k] for k in ("path", "sha256", "n_bytes", "n_samples")}
 
 
 class DatasetWriter:
@@ -141,16 +154,24 @@ class DatasetWriter:
         return self.path / EPISODES / f"{episode_id}.json"
 
     def write_episode(
-        self, record: EpisodeRecord, signals: pd.DataFrame, *, overwrite: bool = False
-    ) -> Path:
+        self, record: EpisodeRecord, signals: pd.DataFrame | None, *, overwrite: bool = False
+    ) -> Path | None:
         """Atomically store one episode (signals, then its row = the commit).
 
-        Raises ``ValueError`` if the episode exists (unless ``overwrite``) or the inputs
-        are invalid (nothing is written then).  Returns the signals file's path.
+        ``signals=None`` is allowed only for a *failed* record (an episode that raised or
+        whose process died before it recorded anything): its row then has
+        ``"signals": null``.  Raises ``ValueError`` if the episode exists (unless
+        ``overwrite``) or the inputs are invalid (nothing is written then).  Returns the
+        signals file's path (``None`` without signals).
         """
         if not isinstance(record, EpisodeRecord):
             raise ValueError(f"record must be an EpisodeRecord, got {type(record).__name__}")
-        table = signal_table(signals, self.campaign["sample_rate_hz"])
+        if signals is None and record.status != "failed":
+            raise ValueError(
+                f"episode {record.episode_id!r}: signals=None is only allowed for a failed "
+                f"record, got status {record.status!r}"
+            )
+        table = None if signals is None else signal_table(signals, self.campaign["sample_rate_hz"])
         row_path = self._row_path(record.episode_id)
         if row_path.exists():
             if not overwrite:
@@ -160,6 +181,12 @@ class DatasetWriter:
                 )
             row_path.unlink()  # un-commit first
         (self.path / MANIFEST).unlink(missing_ok=True)  # the dataset is open again
+        if table is None:
+            (self.path / EPISODES / f"{record.episode_id}.parquet").unlink(missing_ok=True)
+            row = {"schema": SCHEMA_NAME, "schema_version": SCHEMA_VERSION,
+                   "record": record.to_dict(), "signals": None}  # fmt: skip
+            atomic_write(row_path, dumps_json(row))
+            return None
         data = parquet_bytes(
             table, _meta("signals", **{"affordance.episode_id": record.episode_id})
         )
@@ -249,9 +276,7 @@ class DatasetWriter:
             "counts": {s: statuses.count(s) for s in ("completed", "failed")},
             "episodes": [
                 {"episode_id": i, "procedure": good[i]["record"]["procedure"],
-                 "status": good[i]["record"]["status"], "path": good[i]["signals"]["path"],
-                 "sha256": good[i]["signals"]["sha256"], "n_bytes": good[i]["signals"]["n_bytes"],
-                 "n_samples": good[i]["signals"]["n_samples"]}
+                 "status": good[i]["record"]["status"], **_signals_entry(good[i]["signals"])}
                 for i in ids
             ],
         }  # fmt: skip

@@ -48,7 +48,7 @@ OBJECTS: dict[str, ObjectSpec] = {
     "label_box": ObjectSpec(
         name="label_box",
         sdf="label_box.sdf",
-        mass_kg=0.3,
+        mass_kg=0.1,
         size_m=[0.30, 0.05, 0.08],
         mu_static=0.8,
         mu_kinetic=0.6,

@@ -40,6 +40,7 @@ __all__ = [
     "get_object",
     "list_objects",
     "load_object_spec",
+    "object_spec_for",
     "save_object_spec",
 ]
 
@@ -357,3 +358,19 @@ def get_object(name: str) -> ObjectSpec:
     if name not in catalog:
         raise ValueError(f"unknown object {name!r}; known objects: {', '.join(sorted(catalog))}")
     return dc.replace(catalog[name], patches=list(catalog[name].patches))
+
+
+def object_spec_for(ref: str) -> ObjectSpec:
+    """A shipped object by name, or your own model by the path of its sidecar YAML (or of
+    its SDF file, the sidecar next to it with the same stem); ``ValueError`` otherwise."""
+    if ref in _catalog():
+        return get_object(ref)
+    path = Path(str(ref)).expanduser()
+    if path.suffix.lower() == ".sdf":
+        path = path.with_suffix(".yaml")
+    if path.suffix.lower() in (".yaml", ".yml") and path.is_file():
+        return load_object_spec(path)
+    raise ValueError(
+        f"unknown object {ref!r}: neither a shipped object ({', '.join(sorted(_catalog()))}) "
+        "nor the path of an object's sidecar .yaml / .sdf file"
+    )

@@ -288,9 +288,18 @@ def validate_scenario(scenario: Scenario) -> Scenario:
             raise ScenarioError(f"{where}: sides.{side_name}.arm_driver: kp and kd need 7 gains")
         if side.grasp is not None and not scenario.object.name:
             raise ScenarioError(f"{where}: sides.{side_name}.grasp: the scenario has no object")
-    if scenario.object.name and scenario.object.name not in list_objects():
+    name = scenario.object.name
+    if name and name not in list_objects() and not _is_sidecar(name):
         raise ScenarioError(
-            f"{where}: object.name: unknown object {scenario.object.name!r} "
-            f"(known: {', '.join(list_objects())})"
+            f"{where}: object.name: unknown object {name!r} "
+            f"(known: {', '.join(list_objects())}, or the path of your model's sidecar .yaml)"
         )
     return scenario
+
+
+def _is_sidecar(name: str) -> bool:
+    """Does ``name`` point at an object sidecar (``.yaml``) or an SDF file with one?"""
+    path = Path(name).expanduser()
+    if path.suffix.lower() == ".sdf":
+        path = path.with_suffix(".yaml")
+    return path.suffix.lower() in (".yaml", ".yml") and path.is_file()

@@ -56,7 +56,7 @@ from affordance.station.control import (
 )
 from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST, RIGHT_GRIPPER, GripperParams
 from affordance.station.models import add_package
-from affordance.station.objects import ObjectSpec, get_object
+from affordance.station.objects import ObjectSpec, object_spec_for
 from affordance.station.scenario import Scenario, ScenarioError, validate_scenario
 
 try:  # INTEGRATION POINT: affordance.sim (wrist F/T sensor from the weld's reaction)
@@ -198,9 +198,12 @@ def _wrap(scenario: Scenario, key: str, exc: Exception) -> ScenarioError:
 def _add_object(scenario, parser, plant):
     if not scenario.object.name:
         return None, None
-    spec = get_object(scenario.object.name)
+    spec = object_spec_for(scenario.object.name)
     try:
-        (instance,) = parser.AddModels(url=spec.sdf)
+        if "://" in spec.sdf:
+            (instance,) = parser.AddModels(url=spec.sdf)
+        else:  # your own model, outside the package
+            (instance,) = parser.AddModels(file_name=spec.sdf)
     except RuntimeError as exc:
         raise _wrap(scenario, "object.name", exc) from None
     body = plant.GetBodyByName(spec.body, instance)

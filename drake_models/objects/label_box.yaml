@@ -3,7 +3,7 @@
 name: label_box
 sdf: label_box.sdf
 body: body
-mass_kg: 0.3
+mass_kg: 0.1
 size_m: [0.3, 0.05, 0.08]
 mu_static: 0.8
 mu_kinetic: 0.6

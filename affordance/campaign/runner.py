@@ -1,0 +1,495 @@
+"""Run a campaign: every episode of its design, in parallel, resumable, into a dataset.
+
+:func:`run_campaign` (used by ``affordance campaign``):
+
+1. **Validates everything first**: the object (a station object or your own model,
+   :func:`~affordance.campaign.object_check.resolve_object`), the design against the
+   object's size (:func:`~affordance.campaign.design.expand_design`), the procedure
+   selection and the output folder.  Any problem raises
+   :class:`~affordance.campaign.config.CampaignConfigError` before a single episode runs.
+2. **Resumes**: the episodes already committed in ``out_dir`` are verified
+   (:meth:`~affordance.dataset.DatasetWriter.completed_episode_ids` with ``repair=True``;
+   a corrupted or partial episode is deleted and redone) and skipped.  The folder must
+   hold the same campaign (same config, procedures, episode function and options).
+3. **Runs** the others over ``workers`` processes (default: the config's ``workers``, or
+   one per core), at most one episode per worker in flight, committing each episode as it
+   returns (atomic writes in this process: a ``kill -9`` loses only the episodes in
+   flight).  Every episode has its own seed (:func:`~affordance.campaign.design.derive_seed`)
+   and is independent of the others, so the result does not depend on the number of
+   workers or on the order episodes finish in.
+4. **Isolates failures**: an exception in an episode, an invalid outcome, or the death of
+   its worker process becomes a ``failed`` record with the reason; the campaign goes on.
+   When a worker dies, the episodes that were in flight are rerun one by one in fresh
+   processes to find the culprit.
+5. **Finalizes** the dataset (``events.parquet``, ``manifest.json``) and returns a
+   :class:`CampaignResult` summarizing it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses as dc
+import fcntl
+import os
+import time
+import warnings
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+from affordance.campaign._workers import mp_context, ping, run_isolated, run_task, worker_init
+from affordance.campaign.config import PROCEDURES, CampaignConfig, CampaignConfigError
+from affordance.campaign.design import EpisodeSpec, expand_design
+from affordance.dataset import DatasetWarning, DatasetWriter, EpisodeRecord
+
+__all__ = [
+    "CampaignLockedError",
+    "CampaignResult",
+    "WorkerStartError",
+    "plan_campaign",
+    "run_campaign",
+]
+
+LOCK_FILE = ".campaign.lock"
+
+
+class CampaignLockedError(RuntimeError):
+    """Another campaign process is writing into the same output folder."""
+
+
+class WorkerStartError(RuntimeError):
+    """Worker processes cannot start (nothing was run or recorded)."""
+
+
+@dc.dataclass(frozen=True)
+class CampaignResult:
+    """Summary of a campaign's dataset after :func:`run_campaign`.
+
+    ``n_completed`` / ``n_failed`` count the whole dataset (episodes of earlier, resumed
+    runs included); ``n_run`` the episodes run now, ``n_skipped`` those found already
+    committed, ``repaired`` the corrupted or partial episodes found and redone.
+    ``episode_wall_time_s`` / ``episode_cpu_time_s`` sum the episodes run now (in the
+    workers); ``wall_time_s`` is the whole call.
+    ``failures`` lists every failed episode ``(episode_id, reason)``, sorted by id.
+    """
+
+    dataset_path: Path
+    n_total: int
+    n_completed: int
+    n_failed: int
+    n_skipped: int
+    n_run: int
+    failures: tuple[tuple[str, str], ...]
+    repaired: tuple[tuple[str, str], ...]
+    wall_time_s: float
+    workers: int
+    episode_wall_time_s: float
+    episode_cpu_time_s: float
+
+    def to_dict(self) -> dict:
+        d = dc.asdict(self)
+        d["dataset_path"] = str(self.dataset_path)
+        d["failures"] = [list(f) for f in self.failures]
+        d["repaired"] = [list(r) for r in self.repaired]
+        return d
+
+    def summary(self) -> str:
+        """A few lines for a terminal: counts, time, and each failure with its reason."""
+        lines = [
+            f"{self.dataset_path}: {self.n_total} episodes, {self.n_completed} completed, "
+            f"{self.n_failed} failed ({self.n_run} run now, {self.n_skipped} already done"
+            + (f", {len(self.repaired)} corrupted ones redone" if self.repaired else "")
+            + f") in {self.wall_time_s:.1f} s with {self.workers} worker(s)"
+        ]
+        lines += [f"  failed {eid}: {reason}" for eid, reason in self.failures]
+        return "\n".join(lines)
+
+
+def plan_campaign(config: CampaignConfig, procedures=None) -> tuple[object, list[EpisodeSpec]]:
+    """Validate ``config`` and list its episodes: ``(object spec, episode specs)``.
+
+    ``procedures`` keeps only the episodes of those procedures (the design is expanded
+    whole first, so test pushes still avoid the training poses and ids/seeds are the
+    ones of the full campaign).  Raises :class:`CampaignConfigError`; runs no simulation.
+    """
+    from affordance.campaign.object_check import object_path, resolve_object
+
+    if not isinstance(config, CampaignConfig):
+        raise CampaignConfigError(f"config must be a CampaignConfig, got {type(config).__name__}")
+    source = Path(config.source)
+    base = source.parent if source.is_file() else None  # relative to the campaign file
+    try:
+        obj = resolve_object(config.object, base_dir=base)
+        path = object_path(config.object, base_dir=base)
+    except CampaignConfigError as exc:
+        raise CampaignConfigError(f"{config.source}: {exc}") from None
+    # a user model: the episodes get its absolute sidecar path
+    config = dc.replace(config, object=config.object if path is None else str(path))
+    specs = expand_design(config, length_m=float(obj.size_m[0]), height_m=float(obj.size_m[2]))
+    if procedures is not None:
+        wanted = _procedures(procedures)
+        present = {s.procedure for s in specs}
+        missing = [p for p in wanted if p not in present]
+        if missing:
+            raise CampaignConfigError(
+                f"{config.source}: procedures: {missing} not in this campaign's designs "
+                f"(it has {sorted(present)})"
+            )
+        specs = [s for s in specs if s.procedure in wanted]
+    return obj, specs
+
+
+def _procedures(procedures) -> tuple[str, ...]:
+    if isinstance(procedures, str):
+        procedures = (procedures,)
+    out = tuple(procedures)
+    bad = [p for p in out if p not in PROCEDURES]
+    if bad or not out:
+        raise CampaignConfigError(
+            f"procedures: unknown procedure(s) {bad or out!r}, expected some of {PROCEDURES}"
+        )
+    return tuple(sorted(set(out)))
+
+
+def _n_cores() -> int:
+    """The cores this process may run on (its CPU affinity where known)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+def _qualname(fn) -> str:
+    module, name = getattr(fn, "__module__", None), getattr(fn, "__qualname__", None)
+    if not module or not name or "<" in name:
+        raise CampaignConfigError(
+            f"episode_fn must be a module-level function (picklable for worker processes), "
+            f"got {fn!r}"
+        )
+    return f"{module}:{name}"
+
+
+def _options_dict(options) -> dict | None:
+    if options is None:
+        return None
+    if dc.is_dataclass(options) and not isinstance(options, type):
+        return {"type": type(options).__qualname__, **dc.asdict(options)}
+    raise CampaignConfigError(f"options must be a dataclass or None, got {type(options).__name__}")
+
+
+def _default_episode_fn():
+    try:
+        from affordance.procedures import run_episode
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise CampaignConfigError(
+            f"the simulated procedures are not available ({exc}); use a dry run "
+            "(affordance.campaign.synthetic.synthetic_episode / --dry-run)"
+        ) from None
+    return run_episode
+
+
+def _failed(spec: EpisodeSpec, object_name: str, reason: str) -> EpisodeRecord:
+    return EpisodeRecord(
+        episode_id=spec.episode_id,
+        object=object_name,
+        procedure=spec.procedure,
+        pose_x_m=spec.pose_x_m,
+        grip_force_N=spec.grip_force_N,
+        seed=spec.seed,
+        status="failed",
+        failure_reason=reason,
+        pose_extra={"pose_y_m": spec.pose_y_m, "pose_angle_rad": spec.pose_angle_rad},
+    )
+
+
+class _Committer:
+    """Checks each returned episode against its spec and commits it (in this process)."""
+
+    def __init__(self, writer: DatasetWriter, object_name: str, bar) -> None:
+        self.writer, self.object_name, self.bar = writer, object_name, bar
+        self.n_run, self.n_failed, self.episode_wall, self.episode_cpu = 0, 0, 0.0, 0.0
+
+    def __call__(self, spec: EpisodeSpec, result: tuple) -> None:
+        record, signals = None, None
+        if result[0] == "ok":
+            _, record, signals, wall, cpu = result
+            self.episode_wall += wall
+            self.episode_cpu += cpu
+            why = _mismatch(spec, record)
+            if why:
+                record, signals = _failed(spec, self.object_name, why), None
+            elif record.status == "failed" and (signals is None or len(signals) < 2):
+                signals = None  # failed before it recorded anything
+        else:
+            record = _failed(spec, self.object_name, result[1])
+        try:
+            self.writer.write_episode(record, signals)
+        except ValueError as exc:  # invalid signals or record fields
+            record = _failed(spec, self.object_name, f"invalid episode outcome: {exc}")
+            self.writer.write_episode(record, None)
+        self.n_run += 1
+        self.n_failed += record.status == "failed"
+        self.bar.advance(record.status == "failed")
+
+
+def _mismatch(spec: EpisodeSpec, record) -> str | None:
+    if not isinstance(record, EpisodeRecord):
+        return f"episode function returned a {type(record).__name__}, not an EpisodeRecord"
+    for name in ("episode_id", "procedure", "seed"):
+        if getattr(record, name) != getattr(spec, name):
+            return (
+                f"episode function returned {name} {getattr(record, name)!r}, "
+                f"expected {getattr(spec, name)!r}"
+            )
+    return None
+
+
+def _pool(n: int, episode_fn) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(
+        n, mp_context=mp_context(episode_fn), initializer=worker_init, initargs=(os.getpid(),)
+    )
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_all(todo: list[EpisodeSpec], n: int, episode_fn, options, commit: _Committer) -> None:
+    pending = deque(todo)
+    first = True
+    while pending:
+        suspects: list[EpisodeSpec] = []
+        pool = _pool(min(n, len(pending)), episode_fn)
+        inflight: dict = {}
+        try:
+            if first:  # a start-up failure is no episode's fault: stop, record nothing
+                first = False
+                try:
+                    pool.submit(ping, episode_fn).result()
+                except BrokenProcessPool:
+                    raise WorkerStartError(
+                        "worker processes cannot start (each one imports the main module: "
+                        "run from a script file with an `if __name__ == '__main__':` "
+                        "guard, not from stdin)"
+                    ) from None
+                except Exception as exc:  # e.g. episode_fn cannot be unpickled there
+                    raise WorkerStartError(
+                        f"worker processes cannot load the episode function: {exc}"
+                    ) from None
+            while pending or inflight:
+                while pending and len(inflight) < n:
+                    spec = pending.popleft()
+                    inflight[pool.submit(run_task, episode_fn, spec, options)] = spec
+                finished, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                broken = False
+                for fut in sorted(finished, key=lambda f: inflight[f].episode_id):
+                    spec = inflight.pop(fut)
+                    try:
+                        result = fut.result()
+                    except BrokenProcessPool:
+                        suspects.append(spec)
+                        broken = True
+                        continue
+                    commit(spec, result)
+                if broken:
+                    suspects.extend(inflight.values())
+                    inflight.clear()
+                    break
+        except BaseException:
+            _terminate(pool)
+            raise
+        pool.shutdown(wait=True, cancel_futures=True)
+        for spec in sorted(suspects, key=lambda s: s.episode_id):
+            commit(spec, run_isolated(episode_fn, spec, options))
+
+
+class _Bar:
+    """A rich progress bar with ETA (or nothing)."""
+
+    def __init__(self, enabled: bool, total: int, skipped: int, workers: int) -> None:
+        self.progress = None
+        self.failed = 0
+        if enabled and total:
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self.progress = Progress(
+                TextColumn("[bold]campaign[/] {task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[failed]} failed"),
+                TimeElapsedColumn(),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+                transient=False,
+            )
+            note = f"({workers} workers" + (f", {skipped} already done)" if skipped else ")")
+            self.task = self.progress.add_task(note, total=total, failed=0)
+
+    def __enter__(self):
+        if self.progress is not None:
+            self.progress.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+
+    def advance(self, failed: bool) -> None:
+        self.failed += failed
+        if self.progress is not None:
+            self.progress.update(self.task, advance=1, failed=self.failed)
+
+
+def _differences(old, new, where: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = []
+        for key in sorted(set(old) | set(new), key=str):
+            out += _differences(old.get(key), new.get(key), f"{where}.{key}" if where else key)
+        return out
+    if isinstance(old, list) and isinstance(new, list) and len(old) == len(new):
+        return [d for i, (a, b) in enumerate(zip(old, new, strict=True))
+                for d in _differences(a, b, f"{where}[{i}]")]  # fmt: skip
+    return [] if old == new else [f"{where or '<top>'}: {old!r} there, {new!r} now"]
+
+
+def _check_same_campaign(out: Path, seed: int, identity: dict) -> None:
+    """A resumed folder must hold this very campaign; say what differs if not."""
+    import json
+
+    from affordance.dataset._io import dumps_json
+
+    camp = out / "campaign.json"
+    if not camp.is_file():
+        return
+    try:
+        old = json.loads(camp.read_bytes())["campaign"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CampaignConfigError(
+            f"--out: {camp} is unreadable ({exc}); use another folder"
+        ) from None
+    new = json.loads(dumps_json({"seed": seed, "config": identity}))
+    diffs = _differences({"seed": old.get("seed"), "config": old.get("config")}, new)
+    if diffs:
+        more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+        raise CampaignConfigError(
+            f"--out: {out} holds a different campaign ({'; '.join(diffs[:3])}{more}); "
+            "use another folder to run this one"
+        )
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    path.mkdir(parents=True, exist_ok=True)
+    fh = open(path / LOCK_FILE, "a+")  # noqa: SIM115 - held for the whole campaign
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise CampaignLockedError(
+                f"{path}: another campaign is running in this folder (lock {LOCK_FILE})"
+            ) from None
+        yield
+    finally:
+        fh.close()
+
+
+def run_campaign(
+    config: CampaignConfig,
+    out_dir,
+    *,
+    workers: int | None = None,
+    progress: bool = True,
+    episode_fn=None,
+    options=None,
+    procedures=None,
+) -> CampaignResult:
+    """Run (or resume) every episode of ``config`` into the dataset folder ``out_dir``.
+
+    Parameters
+    ----------
+    config : CampaignConfig
+        The campaign (:func:`~affordance.campaign.load_campaign_config`,
+        :func:`~affordance.campaign.default_campaign`).
+    out_dir : str or Path
+        Dataset folder; rerunning on it resumes.
+    workers : int, optional
+        Worker processes (default: ``config.workers``, 0 meaning one per core).
+    progress : bool
+        Show a progress bar with ETA on the terminal.
+    episode_fn : callable, optional
+        ``episode_fn(spec, options=...) -> outcome`` with ``.record`` (an
+        :class:`~affordance.dataset.EpisodeRecord`) and ``.signals`` (a 650 Hz DataFrame);
+        a module-level function.  Default :func:`affordance.procedures.run_episode`;
+        :func:`affordance.campaign.synthetic.synthetic_episode` is a dry run.
+    options : dataclass, optional
+        Passed to ``episode_fn`` (recorded in the dataset's campaign config).
+    procedures : str or sequence of str, optional
+        Run only these procedures' episodes (a separate dataset).
+
+    Raises
+    ------
+    CampaignConfigError
+        Anything wrong with the config, object, selection or ``out_dir`` (nothing ran).
+    CampaignLockedError
+        Another campaign is running in ``out_dir``.
+    """
+    t_start = time.perf_counter()
+    obj, specs = plan_campaign(config, procedures)
+    episode_fn = _default_episode_fn() if episode_fn is None else episode_fn
+    if workers is None:
+        workers = config.workers
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise CampaignConfigError(f"workers: expected a non-negative integer, got {workers!r}")
+    workers = workers or _n_cores()
+    identity = {
+        "campaign": {k: v for k, v in config.to_dict().items() if k not in ("source", "workers")},
+        "procedures": None if procedures is None else list(_procedures(procedures)),
+        "episode_fn": _qualname(episode_fn),
+        "options": _options_dict(options),
+    }
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise CampaignConfigError(f"--out: {out} exists and is not a folder")
+    with _locked(out):
+        _check_same_campaign(out, config.seed, identity)
+        writer = DatasetWriter(out, campaign_seed=config.seed, config=identity)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DatasetWarning)
+            done = set(writer.completed_episode_ids(repair=True))
+        repaired = tuple(writer.problems)
+        todo = [s for s in specs if s.episode_id not in done]
+        n = max(1, min(workers, len(todo)))
+        with _Bar(progress, len(todo), len(specs) - len(todo), n) as bar:
+            commit = _Committer(writer, obj.name, bar)
+            if todo:
+                _run_all(todo, n, episode_fn, options, commit)
+        manifest = writer.finalize()
+    from affordance.dataset import load
+
+    rows = load(out, verify=False).events
+    failures = tuple((r.episode_id, r.failure_reason) for r in rows if r.status == "failed")
+    return CampaignResult(
+        dataset_path=out,
+        n_total=len(rows),
+        n_completed=manifest["counts"]["completed"],
+        n_failed=manifest["counts"]["failed"],
+        n_skipped=len(specs) - len(todo),
+        n_run=commit.n_run,
+        failures=failures,
+        repaired=repaired,
+        wall_time_s=time.perf_counter() - t_start,
+        workers=n,
+        episode_wall_time_s=commit.episode_wall,
+        episode_cpu_time_s=commit.episode_cpu,
+    )

@@ -1,0 +1,58 @@
+"""``affordance fit``: fit the slip-bound GPs of a dataset and save the affordance model."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from affordance.cli import app
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+@app.command("fit")
+def fit_command(
+    data: Path = typer.Option(..., "--data", help="Slip-event dataset folder (affordance run)."),
+    out: Path = typer.Option(..., "--out", help="Where to write the affordance model file."),
+    surface: str = typer.Option(
+        "linear", "--surface", help="Limit surface: linear, elliptic, virtual or fitted."
+    ),
+    backend: str = typer.Option("gpytorch", "--backend", help="GP backend: gpytorch or sklearn."),
+    tau_procedure: str = typer.Option(
+        "auto",
+        "--tau-procedure",
+        help="Procedure that trains tau_slip: pushing, rotating or auto (pushing if present).",
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the GP hyperparameter restarts."),
+) -> None:
+    """Fit f_slip (sliding) and tau_slip (pushing) GPs and save the affordance model."""
+    from affordance.dataset import DatasetError
+    from affordance.pipeline.fit import FitConfig, FitError, fit_dataset
+
+    try:
+        config = FitConfig(
+            surface=surface, backend=backend, tau_procedure=tau_procedure, random_state=seed
+        )
+        if not data.is_dir():
+            raise FitError(f"--data {data}: no such dataset folder")
+        result = fit_dataset(data, config)
+        result.model.save(out)
+    except (FitError, DatasetError, ValueError, OSError) as exc:
+        _fail(str(exc))
+    n, tau_proc = result.n_training, result.tau_procedure
+    typer.echo(
+        f"fitted f_slip on {n['sliding']} sliding and tau_slip on {n[tau_proc]} "
+        f"{tau_proc} episodes (grip {result.training_grip_force_N:g} N, surface "
+        f"{surface}); model written to {out}"
+    )
+    for name, hp in result.hyperparameters().items():
+        typer.echo(
+            f"  {name}: sigma_f={hp['sigma_f']:.4g} length_scale={hp['length_scale_m'][0]:.4g} m "
+            f"sigma_n={hp['sigma_n']:.4g} (n={hp['n_train']})"
+        )
+    for w in result.fit_warnings:
+        typer.echo(f"  warning: {w}", err=True)

@@ -1,0 +1,197 @@
+"""``affordance regulate``: run and score a closed-loop grip-regulation scenario in the station.
+
+affordance regulate --scenario increasing_load --controller slip_avoidance [--variant torque]
+affordance regulate --scenario pivoting --object cereal_box --seed 1 [--release ramp] --json
+affordance regulate --scenario increasing_load --all        # every controller, both loads
+affordance regulate --scenario pivoting --all                # every object, seeds 0, 1, 2
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import typer
+
+from affordance.cli import app
+
+_SCENARIOS = {
+    "increasing_load": "increasing_load",
+    "load": "increasing_load",
+    "pivoting": "pivoting",
+    "pivot": "pivoting",
+    "quick_lift": "quick_lift",
+    "lift": "quick_lift",
+}
+_NOT_YET = {"pouring", "pour"}
+
+_LOAD_COLUMNS = (
+    "variant",
+    "controller",
+    "held",
+    "dropped",
+    "max_slip_m",
+    "max_rotation_rad",
+    "mean_grip_force_N",
+    "peak_grip_force_N",
+    "mean_grip_force_ratio",
+    "peak_grip_force_ratio",
+)
+_PIVOT_COLUMNS = (
+    "object",
+    "variant",
+    "seed",
+    "held",
+    "grip_at_pivot_onset_N",
+    "tau_n_at_pivot_onset_Nm",
+    "R_y_at_pivot_onset",
+    "gt_R_y_at_pivot_onset",
+    "pivot_onset_time_s",
+    "final_rotation_rad",
+)
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def _scenario(name: str) -> str:
+    key = name.strip().lower()
+    if key in _NOT_YET:
+        _fail(
+            f"--scenario {name!r} is not implemented yet; available: increasing_load (load), "
+            "pivoting (pivot), quick_lift (lift)"
+        )
+    if key not in _SCENARIOS:
+        _fail(
+            "--scenario must be increasing_load (load), pivoting (pivot) or quick_lift (lift), "
+            f"got {name!r}"
+        )
+    return _SCENARIOS[key]
+
+
+@app.command("regulate")
+def regulate_command(
+    scenario: str = typer.Option(
+        ..., "--scenario", help="increasing_load (load), pivoting (pivot) or quick_lift (lift)."
+    ),
+    controller: str = typer.Option(
+        "slip_avoidance",
+        "--controller",
+        help="gsm_pi, slip_avoidance, controlled_sliding, pid or constant (pivoting: the "
+        "controller that holds before the release).",
+    ),
+    object_name: str | None = typer.Option(None, "--object", help="Object (default: uniform_box)."),
+    variant: str = typer.Option(
+        "mass", "--variant", help="increasing_load: mass (stepwise to 3x) or torque (ramp)."
+    ),
+    speed: str = typer.Option("slow", "--speed", help="quick_lift: slow or fast arm speed."),
+    release: str = typer.Option(
+        "controlled_sliding", "--release", help="pivoting: controlled_sliding or ramp."
+    ),
+    grasp_x: float | None = typer.Option(None, "--grasp-x", help="Grasp position ^O x_H, m."),
+    seed: int = typer.Option(0, "--seed", help="Sensor-noise (and pivot grasp jitter) seed."),
+    noise: bool = typer.Option(True, "--noise/--no-noise", help="Wrist-sensor noise."),
+    run_all: bool = typer.Option(
+        False,
+        "--all",
+        help="The whole matrix (load: controllers x variants; pivot: objects x 3 seeds).",
+    ),
+    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
+    trace: Path | None = typer.Option(
+        None, "--trace", help="Write the 650 Hz trace of a single run as CSV."
+    ),
+    out: Path | None = typer.Option(None, "--out", help="Write the score table as CSV."),
+    html: Path | None = typer.Option(
+        None, "--html", help="Write a meshcat replay of a single run (offline HTML)."
+    ),
+) -> None:
+    """Run a grip-regulation scenario and score it on ground truth (issue 7)."""
+    which = _scenario(scenario)
+    try:
+        from affordance.regulation import ControllerSpec, ScoreTable
+        from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+        from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table
+        from affordance.regulation.scenarios import (
+            LoadScenarioConfig,
+            PivotScenarioConfig,
+            run_increasing_load,
+            run_pivoting,
+        )
+
+        spec = ControllerSpec(controller)
+        obj = {} if object_name is None else {"object_name": object_name}
+        extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
+        if which == "increasing_load":
+            config = LoadScenarioConfig(variant=variant, noise=noise, seed=seed, **obj, **extra)
+        elif which == "quick_lift":
+            config = LiftScenarioConfig(speed=speed, noise=noise, seed=seed, **obj, **extra)
+        else:
+            config = PivotScenarioConfig(
+                release=release, noise=noise, seed=seed, grasp_x_m=grasp_x, **obj
+            )
+            if object_name is not None and grasp_x is None:
+                config.grasp_x()  # a clear error for an object without a default grasp
+        if (trace is not None or html is not None) and run_all:
+            raise ValueError("--trace and --html need a single run (drop --all)")
+    except ValueError as exc:
+        _fail(str(exc))
+    echo = (
+        None
+        if as_json
+        else (
+            lambda r: typer.echo(
+                f"  done: {r.controller} {r.object} {r.variant} seed {r.seed}", err=True
+            )
+        )
+    )
+    try:
+        if run_all and which == "increasing_load":
+            table = load_matrix(replace(config, variant="mass"), progress=echo)
+        elif run_all and which == "quick_lift":
+            table = lift_matrix(config, progress=echo)
+        elif run_all:
+            objects = (object_name,) if object_name is not None else None
+            kwargs = {} if objects is None else {"objects": objects}
+            table = pivot_table(config, hold=spec.name, progress=echo, **kwargs)
+        else:
+            runner = {
+                "increasing_load": run_increasing_load,
+                "quick_lift": run_quick_lift,
+                "pivoting": run_pivoting,
+            }[which]
+            meshcat = None
+            if html is not None:
+                from pydrake.geometry import Meshcat
+
+                meshcat = Meshcat()
+                meshcat.StartRecording()
+            run = runner(config, spec, meshcat=meshcat)
+            if meshcat is not None:
+                from affordance.station.meshcat import export_html
+
+                meshcat.StopRecording()
+                meshcat.PublishRecording()
+                export_html(meshcat, html)
+            table = ScoreTable([run.result])
+            if trace is not None:
+                _write_csv(trace, run.trace)
+    except (ValueError, RuntimeError) as exc:
+        _fail(str(exc))
+    if out is not None:
+        _write_csv(out, table.to_pandas())
+    if as_json:
+        rows = table.to_dict()
+        typer.echo(json.dumps(rows if run_all else rows[0], indent=2))
+        return
+    cols = list(_PIVOT_COLUMNS if which == "pivoting" else _LOAD_COLUMNS)
+    frame = table.to_pandas()[cols]
+    typer.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+
+
+def _write_csv(path: Path, frame) -> None:
+    from affordance.dataset._io import atomic_write
+
+    atomic_write(Path(path), frame.to_csv(index=False).encode())

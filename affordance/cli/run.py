@@ -1,0 +1,87 @@
+"""``affordance run``: the main job (campaign -> GPs -> affordance model -> report)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import typer
+
+from affordance.cli import app
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def _fmt(v, pct: bool = True) -> str:
+    if v is None:
+        return "n/a"
+    return f"{100 * v:.1f} %" if pct else f"{v:.4g}"
+
+
+@app.command("run")
+def run_command(
+    out: Path = typer.Option(Path("report"), "--out", help="Report folder."),
+    seed: int | None = typer.Option(None, "--seed", help="Campaign seed (default: the config's)."),
+    smoke: bool = typer.Option(
+        False, "--smoke", help="A small campaign (also when the CI environment variable is set)."
+    ),
+    workers: int | None = typer.Option(
+        None, "--workers", help="Campaign processes (default: one per core)."
+    ),
+    config: Path | None = typer.Option(
+        None, "--config", help="Campaign YAML (default: the embedded default campaign)."
+    ),
+    surface: str = typer.Option(
+        "linear", "--surface", help="Limit surface: linear, elliptic, virtual or fitted."
+    ),
+    backend: str = typer.Option("gpytorch", "--backend", help="GP backend: gpytorch or sklearn."),
+    dry_run: bool = typer.Option(
+        False, "--dry-run", help="Synthetic ideal-station episodes instead of the simulation."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
+) -> None:
+    """Run the default campaign, fit the GPs, build the affordance model, write the report."""
+    from affordance.campaign.config import CampaignConfigError
+    from affordance.dataset import DatasetError
+    from affordance.pipeline.fit import FitConfig, FitError
+    from affordance.pipeline.run import RunConfig, run_pipeline
+
+    try:
+        if workers is not None and workers < 0:
+            raise ValueError(f"--workers must be >= 0, got {workers}")
+        if seed is not None and seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {seed}")
+        if config is not None and not config.is_file():
+            raise ValueError(f"--config {config}: no such campaign file")
+        run = RunConfig(
+            out_dir=out,
+            seed=seed,
+            smoke=smoke or "CI" in os.environ,
+            dry_run=dry_run,
+            workers=workers,
+            config_path=config,
+            progress=not quiet,
+            fit=FitConfig(surface=surface, backend=backend),
+        )
+        result = run_pipeline(run)
+    except (CampaignConfigError, DatasetError, FitError, ValueError, OSError) as exc:
+        _fail(str(exc))
+    s = result.summary
+    tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
+                      s["extraction_error"], s["episodes"])  # fmt: skip
+    typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
+    typer.echo(f"episodes: {ep['completed']} completed, {ep['failed']} failed")
+    typer.echo(
+        f"test-push coverage: f_slip {_fmt(tp['f_slip'])}, tau_slip {_fmt(tp['tau_slip'])}; "
+        f"ground truth in band: f_slip {_fmt(gt['f_slip'])}, tau_slip {_fmt(gt['tau_slip'])}"
+    )
+    typer.echo(f"extraction error: median {_fmt(ex['median'])}, max {_fmt(ex['max'])}")
+    for proc in ("pushing", "rotating"):
+        c = s["consistency"][proc]
+        flag = {True: "FLAGGED", False: "consistent", None: "n/a"}[c["flagged"]]
+        typer.echo(f"consistency of tau_slip[{proc}] with the test pushes: {flag} "
+                   f"(statistic {_fmt(c['statistic'], pct=False)})")  # fmt: skip
+    typer.echo(f"wall time: {s['wall_time_s']:.1f} s")

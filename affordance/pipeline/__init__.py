@@ -1,0 +1,1 @@
+"""The main job: campaign -> slip GPs -> affordance model -> report (seed 001 Secs. IV-V)."""

@@ -1,0 +1,306 @@
+"""Fit the slip-bound GPs of a campaign dataset and build the affordance model.
+
+Seed 001 Sec. III-B / V-B: one GP learns ``f_slip`` from the *sliding* episodes, one learns
+``tau_slip`` from the *pushing* episodes (the paper's choice, default here), both against the
+grasp pose ``^O x_H`` (``pose_x_m``, Eq. 7).  A second ``tau_slip`` GP is learned from the
+*rotating* episodes for the procedure-consistency check of Fig. 12.  The two main GPs and a
+limit-surface shape make an :class:`~affordance.query.AffordanceModel`.
+
+Only completed episodes and only the learning columns are used; ``gt_*`` columns are never
+touched here (they are validation-only, see :mod:`affordance.pipeline.report`).  The
+``fitted`` surface's exponent is fitted to the test pushes, normalized by the GP means: the
+only combined-load events of a campaign (say so when you then evaluate on them).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from affordance.gp import SlipBoundGP
+from affordance.query import AffordanceModel, fit_superellipse_exponent
+from affordance.query.shapes import SHAPES
+
+__all__ = ["FitConfig", "FitError", "FitResult", "fit_dataset", "fit_events", "training_sets"]
+
+BACKENDS = ("gpytorch", "sklearn")
+TAU_PROCEDURES = ("pushing", "rotating")
+_VALUE = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
+
+
+class FitError(ValueError):
+    """A dataset the GPs cannot be fitted on (the message says what is missing)."""
+
+
+@dc.dataclass(frozen=True)
+class FitConfig:
+    """How to fit: surface shape, GP backend and settings, which procedure trains tau_slip.
+
+    ``mean``: the GP prior mean, ``"zero"`` (seed 001's, default) or ``"constant"`` (learned
+    by ML-II).  On an object whose friction changes within a few grasp-pose spacings (the
+    label box) the constant mean lets ML-II explain the data as nearly noise-free and the
+    band gets far too narrow between the poses; the zero mean attributes the unresolved
+    variation to noise and keeps the ground truth inside the band.
+    ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
+    sphere pads); it also moves slip values measured at another grip force to the reference
+    grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).
+    ``tau_procedure``: which procedure trains the model's tau_slip GP; ``"auto"`` (default):
+    pushing (seed 001's choice) when the dataset has completed pushing episodes, else rotating.
+    """
+
+    surface: str = "linear"
+    backend: str = "gpytorch"
+    tau_procedure: str = "auto"
+    mean: str = "zero"
+    n_restarts: int = 3
+    random_state: int = 0
+    k_sigma: float = 2.0
+    torsion_exponent: float = 1.25
+    max_std_ratio: float = 0.5
+    pressure: str = "hertz"
+
+    def __post_init__(self) -> None:
+        if self.surface not in SHAPES:
+            raise FitError(f"surface must be one of {SHAPES}, got {self.surface!r}")
+        if self.backend not in BACKENDS:
+            raise FitError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.tau_procedure not in (*TAU_PROCEDURES, "auto"):
+            raise FitError(
+                f"tau_procedure must be one of {(*TAU_PROCEDURES, 'auto')}, got "
+                f"{self.tau_procedure!r}"
+            )
+        if self.mean not in ("zero", "constant"):
+            raise FitError(f"mean must be 'zero' or 'constant', got {self.mean!r}")
+
+    def to_dict(self) -> dict:
+        return dc.asdict(self)
+
+
+@dc.dataclass(frozen=True)
+class FitResult:
+    """The fitted GPs, the affordance model and what they were trained on."""
+
+    model: AffordanceModel
+    tau_procedure: str
+    f_slip_gp: SlipBoundGP
+    tau_slip_gp: SlipBoundGP
+    tau_slip_gp_rotating: SlipBoundGP | None
+    tau_slip_gp_pushing: SlipBoundGP | None
+    training_grip_force_N: float
+    n_training: dict[str, int]
+    config: FitConfig
+    fitted_exponent: float | None
+    fit_warnings: tuple[str, ...]
+
+    def push_loads(self, events: pd.DataFrame):
+        """:func:`push_loads` at this fit's reference grip force."""
+        return push_loads(
+            events,
+            reference_grip_N=self.training_grip_force_N,
+            torsion_exponent=self.config.torsion_exponent,
+        )
+
+    def tau_gp(self, procedure: str) -> SlipBoundGP | None:
+        """The tau_slip GP trained on ``procedure`` ("pushing" or "rotating"), or None."""
+        return {"pushing": self.tau_slip_gp_pushing, "rotating": self.tau_slip_gp_rotating}[
+            procedure
+        ]
+
+    def hyperparameters(self) -> dict:
+        """Fitted hyperparameters of every GP (paper parameterization), JSON-ready."""
+        out = {}
+        for name, gp in (
+            ("f_slip", self.f_slip_gp),
+            ("tau_slip_pushing", self.tau_slip_gp_pushing),
+            ("tau_slip_rotating", self.tau_slip_gp_rotating),
+        ):
+            if gp is None:
+                continue
+            out[name] = {
+                "sigma_f": float(gp.sigma_f_),
+                "length_scale_m": [float(v) for v in np.atleast_1d(gp.length_scale_)],
+                "sigma_n": float(gp.sigma_n_),
+                "mean_constant": float(getattr(gp, "mean_constant_", 0.0)),
+                "log_marginal_likelihood": float(gp.log_marginal_likelihood_),
+                "n_train": int(gp.X_train_.shape[0]),
+            }
+        return out
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per GP with its hyperparameters."""
+        rows = [{"gp": k, **v} for k, v in self.hyperparameters().items()]
+        return pd.DataFrame(rows)
+
+
+def _grip_scale(rows: pd.DataFrame, reference_grip_N, exponent: float) -> np.ndarray:
+    if reference_grip_N is None:
+        return np.ones(len(rows))
+    g = rows["grip_force_N"].to_numpy(dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (float(reference_grip_N) / g) ** exponent
+
+
+def training_sets(
+    events: pd.DataFrame, *, reference_grip_N: float | None = None, torsion_exponent: float = 1.25
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``procedure -> (X (n, 1) pose_x_m, y (n,))`` of completed training episodes.
+
+    With ``reference_grip_N`` the slip values are moved to that grip force (f_slip by
+    ``g0 / g``, tau_slip by ``(g0 / g)^k``).  Rows whose value is not finite are dropped.
+    """
+    _check_columns(events)
+    ok = events["status"] == "completed"
+    out = {}
+    for proc, col in _VALUE.items():
+        rows = events[ok & (events["procedure"] == proc)]
+        k = 1.0 if proc == "sliding" else torsion_exponent
+        y = rows[col].to_numpy(dtype=float) * _grip_scale(rows, reference_grip_N, k)
+        x = rows["pose_x_m"].to_numpy(dtype=float)
+        keep = np.isfinite(y) & np.isfinite(x)
+        out[proc] = (x[keep].reshape(-1, 1), y[keep])
+    return out
+
+
+def _check_columns(events: pd.DataFrame) -> None:
+    need = ("procedure", "status", "pose_x_m", "grip_force_N", "f_slip_N", "tau_slip_Nm")
+    missing = [c for c in need if c not in events.columns]
+    if missing:
+        raise FitError(f"event table lacks column(s) {missing} (not a slip-event table?)")
+
+
+def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
+    """The reference grip force: the median over completed training episodes."""
+    ok = (events["status"] == "completed") & events["procedure"].isin(list(_VALUE))
+    g = events.loc[ok, "grip_force_N"].to_numpy(dtype=float)
+    if g.size == 0:
+        raise FitError("no completed training episodes (sliding, pushing or rotating)")
+    if np.any(~np.isfinite(g) | (g <= 0)):
+        raise FitError(f"grip_force_N must be positive and finite, got {g[~(g > 0)][:3]}")
+    g0 = float(np.median(g))
+    lo, hi = float(np.min(g)), float(np.max(g))
+    if hi - lo > 1e-9 * hi:
+        caught.append(
+            f"training episodes at grip forces {lo:g} .. {hi:g} N: slip values moved to the "
+            f"median {g0:g} N with the friction laws (seed 001 Eqs. 2-3)"
+        )
+    return g0
+
+
+def _fit_gp(X: np.ndarray, y: np.ndarray, config: FitConfig, caught: list[str], name: str):
+    gp = SlipBoundGP(
+        backend=config.backend,
+        mean=config.mean,
+        n_restarts=config.n_restarts,
+        random_state=config.random_state,
+    )
+    with warnings.catch_warnings(record=True) as ws:
+        warnings.simplefilter("always")
+        gp.fit(X, y)
+    for w in ws:
+        caught.append(f"{name}: {w.category.__name__}: {w.message}")
+    return gp
+
+
+def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResult:
+    """Fit the GPs on an event table (the ``Dataset.to_pandas()`` layout).
+
+    Raises :class:`FitError` when there are no completed sliding episodes or no completed
+    episodes of the tau procedure, naming what is missing.
+    """
+    config = FitConfig() if config is None else config
+    if not isinstance(events, pd.DataFrame):
+        raise FitError(f"events must be a pandas DataFrame, got {type(events).__name__}")
+    _check_columns(events)
+    caught: list[str] = []
+    g0 = _grip_force(events, caught)
+    sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent)
+    if sets["sliding"][1].size == 0:
+        raise FitError(
+            "no completed sliding episodes: f_slip cannot be learned (the dataset needs "
+            "procedure 'sliding' episodes with status 'completed')"
+        )
+    tau_proc = config.tau_procedure
+    if tau_proc == "auto":
+        tau_proc = "pushing" if sets["pushing"][1].size else "rotating"
+        if not sets["rotating"][1].size and tau_proc == "rotating":
+            raise FitError("no completed pushing or rotating episodes: tau_slip cannot be learned")
+    if sets[tau_proc][1].size == 0:
+        raise FitError(
+            f"no completed {tau_proc} episodes: tau_slip cannot be learned (choose "
+            f"the other tau procedure or add {tau_proc!r} episodes)"
+        )
+    f_gp = _fit_gp(*sets["sliding"], config, caught, "f_slip")
+    tau = {
+        proc: _fit_gp(*sets[proc], config, caught, f"tau_slip[{proc}]")
+        if sets[proc][1].size
+        else None
+        for proc in TAU_PROCEDURES
+    }
+    tau_gp = tau[tau_proc]
+    exponent = None
+    model_kw = {
+        "training_grip_force_N": g0,
+        "torsion_exponent": config.torsion_exponent,
+        "k_sigma": config.k_sigma,
+        "max_std_ratio": config.max_std_ratio,
+        "pressure": config.pressure,
+    }
+    if config.surface == "fitted":
+        exponent = _fit_exponent(events, f_gp, tau_gp, g0, config.torsion_exponent)
+        model_kw["fitted_exponent"] = exponent
+    model = AffordanceModel(f_gp, tau_gp, surface=config.surface, **model_kw)
+    return FitResult(
+        model=model,
+        tau_procedure=tau_proc,
+        f_slip_gp=f_gp,
+        tau_slip_gp=tau_gp,
+        tau_slip_gp_rotating=tau["rotating"],
+        tau_slip_gp_pushing=tau["pushing"],
+        training_grip_force_N=g0,
+        n_training={p: int(s[1].size) for p, s in sets.items()},
+        config=config,
+        fitted_exponent=exponent,
+        fit_warnings=tuple(caught),
+    )
+
+
+def push_loads(
+    events: pd.DataFrame, *, reference_grip_N: float | None = None, torsion_exponent: float = 1.25
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(pose_x_m, f_t*, |tau_n*|)`` of the completed test pushes.
+
+    With ``reference_grip_N`` the loads are moved to that grip force like the training
+    values (exact for a limit surface whose shape does not change with the grip force).
+    """
+    rows = events[(events["status"] == "completed") & (events["procedure"] == "test_push")]
+    x = rows["pose_x_m"].to_numpy(dtype=float)
+    f = rows["f_t_star_N"].to_numpy(dtype=float) * _grip_scale(rows, reference_grip_N, 1.0)
+    t = np.abs(rows["tau_n_star_Nm"].to_numpy(dtype=float)) * _grip_scale(
+        rows, reference_grip_N, torsion_exponent
+    )
+    keep = np.isfinite(x) & np.isfinite(f) & np.isfinite(t)
+    return x[keep], f[keep], t[keep]
+
+
+def _fit_exponent(events, f_gp, tau_gp, g0: float, k: float) -> float:
+    x, f, t = push_loads(events, reference_grip_N=g0, torsion_exponent=k)
+    if x.size < 2:
+        raise FitError(
+            f"surface 'fitted' needs >= 2 completed test pushes (combined loads), got {x.size}"
+        )
+    X = x.reshape(-1, 1)
+    return fit_superellipse_exponent(f / f_gp.predict(X), t / tau_gp.predict(X))
+
+
+def fit_dataset(path, config: FitConfig | None = None) -> FitResult:
+    """Load the dataset at ``path`` (:func:`affordance.dataset.load`) and fit it."""
+    from affordance.dataset import load
+
+    path = Path(path)
+    if not path.is_dir():
+        raise FitError(f"{path}: no such dataset folder")
+    return fit_events(load(path).to_pandas(), config)

@@ -1,0 +1,397 @@
+"""Calibration of a fitted campaign against its test pushes and the simulator's ground truth.
+
+The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
+
+* **Test-push coverage.**  A test push slips under a *combined* load ``(f_t*, |tau_n*|)``,
+  so it is compared with the limit surface, not with one GP alone.  For ``f_slip`` an event is
+  *covered* when it lies on or outside the surface spanned by the f_slip GP's **lower bound**
+  and the tau_slip GP's mean (``lambda(f*/F_lo, tau*/T_mean) >= 1``): equivalently, the
+  force limit the event implies along that surface, ``F_imp = f* / F_max(tau*/T_mean)``, is
+  above the lower bound, exactly as a pure-force test point above the bound in Fig. 10.  Same
+  for ``tau_slip`` with the roles swapped.  An event whose other component alone exceeds that
+  GP's mean (``tau* >= T_mean`` for f_slip) implies nothing about this bound and is left out
+  (the counts are reported).  ``joint``: the event lies on or outside the lower-bound surface
+  of both GPs (the model would not have called it safe).  The surface is the model's.
+* **Ground-truth coverage.**  The object's analytic slip limits
+  (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`) on a dense grid over
+  the training poses, at the training grip force: the fraction inside the model's two-sided
+  ``k``-sigma *observation* band (the band its stability boundary ``mean - k sigma`` is taken
+  from), plus the latent band's and the lower bound's coverage and the mean band width
+  relative to the mean signal and to its range.
+* **Simulated truth.**  The simulator's slip-onset loads of the training episodes (their
+  ``gt_`` values, from the contact results) inside the band, and their difference from the
+  object's analytic values: where the two disagree, the analytic coverage above measures the
+  simulator's deviation from its object model as much as the GP's calibration.
+* **Extraction error.**  ``|value - gt| / gt`` of every completed sliding (``f_slip_N`` vs
+  ``gt_f_slip_N``), pushing and rotating (``tau_slip_Nm`` vs ``gt_tau_slip_Nm``) episode.
+* **Consistency** (Fig. 12).  :func:`affordance.gp.consistency_test` of each tau_slip GP
+  (pushing-, rotating-trained) on the test pushes' implied slip torques
+  ``T_imp = |tau*| / M_max(f*/F_mean)`` on the ``projection`` surface (default the virtual
+  surface of the pads' pressure, seed 002), for torque-dominated pushes
+  (``f*/F_mean <= max_force_ratio``) where the projection is well conditioned.
+
+``gt_*`` columns and the object's ground truth are used here only, never for fitting.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from affordance.gp import consistency_test
+from affordance.pipeline.fit import FitResult
+from affordance.query.shapes import unit_shape
+
+__all__ = [
+    "build_summary",
+    "consistency",
+    "extraction_error",
+    "ground_truth_coverage",
+    "implied_limits",
+    "object_spec_for",
+    "push_coverage",
+    "sanitize",
+    "versions",
+    "write_summary",
+]
+
+_KEYS = ("f_slip", "tau_slip")
+
+
+def sanitize(obj):
+    """JSON-ready copy: numpy scalars to Python, NaN / inf to ``None``, tuples to lists."""
+    if isinstance(obj, dict):
+        return {str(k): sanitize(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [sanitize(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [sanitize(v) for v in obj.tolist()]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
+
+
+def _frac(mask: np.ndarray) -> float | None:
+    return float(np.mean(mask)) if mask.size else None
+
+
+# ------------------------------------------------------------------------------ test pushes
+def implied_limits(shape, f, tau, F_ref, T_ref):
+    """Limits a slip event implies along a unit ``shape`` (nan where it implies none).
+
+    ``F_imp = f / F_max(tau / T_ref)`` (the force limit, given the torque limit ``T_ref``) and
+    ``T_imp = tau / M_max(f / F_ref)``; nan where the other component alone is at or beyond
+    its reference (``tau >= T_ref`` for ``F_imp``).
+
+    >>> from affordance.query.shapes import unit_shape
+    >>> F, T = implied_limits(unit_shape("linear"), 2.0, 0.05, 4.0, 0.1)
+    >>> float(F), float(T)
+    (4.0, 0.1)
+    """
+    arrays = (np.asarray(v, dtype=float) for v in (f, tau, F_ref, T_ref))
+    f, tau, F_ref, T_ref = np.broadcast_arrays(*arrays)
+    y = np.divide(tau, T_ref, out=np.full(f.shape, np.inf), where=T_ref > 0)
+    x = np.divide(f, F_ref, out=np.full(f.shape, np.inf), where=F_ref > 0)
+    cap_f = np.asarray(shape.max_force_at_torque(np.clip(y, 0.0, 1.0)), float)
+    cap_t = np.asarray(shape.max_torque_at_force(np.clip(x, 0.0, 1.0)), float)
+    F_imp = np.where((y < 1.0) & (cap_f > 0), f / np.where(cap_f > 0, cap_f, 1.0), np.nan)
+    T_imp = np.where((x < 1.0) & (cap_t > 0), tau / np.where(cap_t > 0, cap_t, 1.0), np.nan)
+    return F_imp, T_imp
+
+
+def push_coverage(result: FitResult, events: pd.DataFrame) -> dict:
+    """Coverage of the test pushes by the lower-bound limit surface (see the module doc)."""
+    x, f, t = result.push_loads(events)
+    model = result.model
+    out = {"n_events": int(x.size), "surface": model.surface, "k_sigma": model.k_sigma}
+    if x.size == 0:
+        return {**out, "f_slip": None, "tau_slip": None, "joint": None,
+                "n_informative": {"f_slip": 0, "tau_slip": 0}}  # fmt: skip
+    mf, sf, mt, st, _ = model.slip_limits(x.reshape(-1, 1))
+    k = model.k_sigma
+    F_lo, T_lo = np.maximum(mf - k * sf, 0.0), np.maximum(mt - k * st, 0.0)
+    F_imp, _ = implied_limits(model.shape_, f, t, mf, mt)
+    _, T_imp = implied_limits(model.shape_, f, t, mf, mt)
+    inf_f, inf_t = np.isfinite(F_imp), np.isfinite(T_imp)
+    held = (F_lo > 0) & (T_lo > 0)
+    lam = np.where(
+        held,
+        np.asarray(model.shape_.load_ratio(f / np.where(held, F_lo, 1.0),
+                                           t / np.where(held, T_lo, 1.0)), float),
+        np.inf,
+    )  # fmt: skip
+    return {
+        **out,
+        "f_slip": _frac(F_imp[inf_f] >= F_lo[inf_f]),
+        "tau_slip": _frac(T_imp[inf_t] >= T_lo[inf_t]),
+        "joint": _frac(lam >= 1.0 - 1e-9),
+        "n_informative": {"f_slip": int(inf_f.sum()), "tau_slip": int(inf_t.sum())},
+    }
+
+
+# ------------------------------------------------------------------------------ ground truth
+def object_spec_for(events: pd.DataFrame, manifest: dict | None = None):
+    """The :class:`ObjectSpec` of the dataset's object, or ``None`` if it cannot be found.
+
+    A shipped object by name, else the campaign config's ``object`` as a sidecar path.
+    """
+    from affordance.station.objects import get_object, load_object_spec
+
+    names = sorted(set(events["object"].astype(str)))
+    if len(names) != 1:
+        return None
+    try:
+        return get_object(names[0])
+    except ValueError:
+        pass
+    cfg = ((manifest or {}).get("campaign") or {}).get("config") or {}
+    for candidate in (cfg.get("object"), names[0]):
+        if isinstance(candidate, str) and candidate.endswith((".yaml", ".yml")):
+            try:
+                return load_object_spec(candidate)
+            except ValueError:
+                continue
+    return None
+
+
+def _pose_range(result: FitResult) -> tuple[float, float]:
+    X = np.vstack([gp.X_train_ for gp in (result.f_slip_gp, result.tau_slip_gp)])
+    return float(X[:, 0].min()), float(X[:, 0].max())
+
+
+def ground_truth_curves(result: FitResult, spec, n_grid: int = 201):
+    """``(x, f_gt, tau_gt)`` on a dense grid over the training poses at the training grip."""
+    lo, hi = _pose_range(result)
+    x = np.linspace(lo, hi, int(n_grid))
+    g = result.training_grip_force_N
+    f_gt = np.asarray(spec.ground_truth_f_slip_N(x, g), float)
+    t_gt = np.asarray(spec.ground_truth_tau_slip_Nm(x, g), float)
+    return x, f_gt, t_gt
+
+
+def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
+    """The simulator's own slip-onset loads (``gt_f_slip_N`` / ``gt_tau_slip_Nm`` of the
+    training episodes) against the band, and against the object's analytic values
+    (``gt_expected_*`` columns, where the procedures record them)."""
+    k = result.model.k_sigma
+    ok = events["status"] == "completed"
+    out = {}
+    for key, proc, col, gp in (
+        ("f_slip", "sliding", "f_slip_N", result.f_slip_gp),
+        ("tau_slip", result.tau_procedure, "tau_slip_Nm", result.tau_slip_gp),
+    ):
+        rows = events[ok & (events["procedure"] == proc)]
+        gt = rows[f"gt_{col}"].to_numpy(float)
+        x = rows["pose_x_m"].to_numpy(float)
+        keep = np.isfinite(gt) & np.isfinite(x)
+        entry: dict = {"n": int(keep.sum()), "in_band": None, "vs_analytic_median": None,
+                       "vs_analytic_max": None}  # fmt: skip
+        if keep.any():
+            m, sd = gp.predict(x[keep].reshape(-1, 1), return_std=True, kind="observation")
+            entry["in_band"] = float(np.mean(np.abs(gt[keep] - m) <= k * sd))
+        exp_col = f"gt_expected_{col}"
+        if exp_col in rows:
+            e = rows[exp_col].to_numpy(float)
+            both = keep & np.isfinite(e) & (e > 0)
+            if both.any():
+                rel = np.abs(gt[both] - e[both]) / e[both]
+                entry["vs_analytic_median"] = float(np.median(rel))
+                entry["vs_analytic_max"] = float(np.max(rel))
+        out[key] = entry
+    return out
+
+
+def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201) -> dict:
+    """Coverage of the object's ground truth by the 2-sigma bands (see the module doc)."""
+    x, f_gt, t_gt = ground_truth_curves(result, spec, n_grid)
+    k = result.model.k_sigma
+    X = x.reshape(-1, 1)
+    out: dict = {"f_slip": None, "tau_slip": None, "n_grid": int(x.size), "k_sigma": k,
+                 "band": "observation", "pose_range_m": [float(x[0]), float(x[-1])]}  # fmt: skip
+    detail = {}
+    for key, gp, gt in (("f_slip", result.f_slip_gp, f_gt), ("tau_slip", result.tau_slip_gp, t_gt)):
+        mo, so = gp.predict(X, return_std=True, kind="observation")
+        ml, sl = gp.predict(X, return_std=True, kind="latent")
+        out[key] = float(np.mean(np.abs(gt - mo) <= k * so))
+        width = 2.0 * k * float(np.mean(so))
+        span = float(np.ptp(gt))
+        detail[key] = {
+            "observation_band": out[key],
+            "latent_band": float(np.mean(np.abs(gt - ml) <= k * sl)),
+            "above_lower_bound": float(np.mean(gt >= mo - k * so)),
+            "mean_band_width": width,
+            "relative_band_width_to_mean": width / float(np.mean(np.abs(gt))),
+            "relative_band_width_to_range": width / span if span > 0 else None,
+            "rmse_of_mean": float(np.sqrt(np.mean((ml - gt) ** 2))),
+            "max_abs_error_of_mean": float(np.max(np.abs(ml - gt))),
+        }
+    out["detail"] = detail
+    return out
+
+
+# ------------------------------------------------------------------------------ extraction
+def extraction_error(events: pd.DataFrame) -> dict:
+    """Relative error of the extracted slip values against the ``gt_`` columns."""
+    ok = events["status"] == "completed"
+    parts, per = [], {}
+    for proc, col, gt_col in (
+        ("sliding", "f_slip_N", "gt_f_slip_N"),
+        ("pushing", "tau_slip_Nm", "gt_tau_slip_Nm"),
+        ("rotating", "tau_slip_Nm", "gt_tau_slip_Nm"),
+    ):
+        rows = events[ok & (events["procedure"] == proc)]
+        v, gt = rows[col].to_numpy(float), rows[gt_col].to_numpy(float)
+        keep = np.isfinite(v) & np.isfinite(gt) & (gt > 0)
+        rel = np.abs(v[keep] - gt[keep]) / gt[keep]
+        parts.append(rel)
+        per[proc] = {
+            "n": int(rel.size),
+            "median": float(np.median(rel)) if rel.size else None,
+            "max": float(np.max(rel)) if rel.size else None,
+        }
+    rel = np.concatenate(parts)
+    return {
+        "median": float(np.median(rel)) if rel.size else None,
+        "max": float(np.max(rel)) if rel.size else None,
+        "n": int(rel.size),
+        "per_procedure": per,
+    }
+
+
+# ------------------------------------------------------------------------------ consistency
+def consistency(
+    result: FitResult,
+    events: pd.DataFrame,
+    *,
+    projection: str = "virtual",
+    max_force_ratio: float = 0.5,
+    alpha: float = 0.01,
+) -> dict:
+    """Fig. 12: are the test pushes consistent with each tau_slip GP? (see the module doc)."""
+    x, f, t = result.push_loads(events)
+    shape = unit_shape(projection, pressure=result.model.pressure)
+    out: dict = {"projection_surface": projection, "max_force_ratio": max_force_ratio,
+                 "alpha": alpha}  # fmt: skip
+    X = x.reshape(-1, 1)
+    mf = result.f_slip_gp.predict(X) if x.size else np.empty(0)
+    keep = (f / np.where(mf > 0, mf, np.inf)) <= max_force_ratio if x.size else np.zeros(0, bool)
+    _, T_imp = implied_limits(shape, f, t, mf, np.ones_like(mf)) if x.size else (None, np.empty(0))
+    keep &= np.isfinite(T_imp)
+    for proc in ("pushing", "rotating"):
+        gp = result.tau_gp(proc)
+        if gp is None or not keep.any():
+            why = "no GP (no completed episodes)" if gp is None else "no torque-dominated pushes"
+            out[proc] = {"statistic": None, "flagged": None, "n": int(keep.sum()), "reason": why}
+            continue
+        r = consistency_test(gp, X[keep], T_imp[keep], alpha=alpha)
+        out[proc] = {
+            "statistic": r.chi2_statistic,
+            "dof": r.chi2_dof,
+            "pvalue": r.pvalue,
+            "mean_shift_z": r.mean_shift_z,
+            "fraction_outside": r.fraction_outside,
+            "flagged": bool(r.flagged),
+            "n": r.n,
+            "message": r.message,
+        }
+    return out
+
+
+# ------------------------------------------------------------------------------ summary
+def versions() -> dict:
+    """Versions of the software that made the summary."""
+    from importlib import metadata
+
+    from affordance.dataset import software_versions
+
+    out = dict(software_versions())
+    out["python"] = platform.python_version()
+    for pkg in ("torch", "gpytorch", "scikit-learn", "scipy", "pandas"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:  # pragma: no cover
+            out[pkg] = "not installed"
+    return out
+
+
+def episode_counts(events: pd.DataFrame) -> dict:
+    """Completed / failed episodes, per procedure and the failures' reasons."""
+    counts = {
+        "completed": int((events["status"] == "completed").sum()),
+        "failed": int((events["status"] == "failed").sum()),
+        "per_procedure": {},
+        "failures": [],
+    }
+    for proc, rows in events.groupby("procedure", sort=True):
+        counts["per_procedure"][str(proc)] = {
+            "completed": int((rows["status"] == "completed").sum()),
+            "failed": int((rows["status"] == "failed").sum()),
+        }
+    bad = events[events["status"] == "failed"].sort_values("episode_id")
+    counts["failures"] = [
+        [str(e), str(r)] for e, r in zip(bad["episode_id"], bad["failure_reason"], strict=True)
+    ]
+    return counts
+
+
+def build_summary(
+    result: FitResult,
+    events: pd.DataFrame,
+    *,
+    spec=None,
+    seed: int | None = None,
+    wall_time_s: float | None = None,
+    extra: dict | None = None,
+) -> dict:
+    """Every number of ``summary.json`` (JSON-ready; ``None`` where not computable)."""
+    gt = (
+        ground_truth_coverage(result, spec)
+        if spec is not None
+        else {"f_slip": None, "tau_slip": None, "reason": "object ground truth not found"}
+    )
+    push = push_coverage(result, events)
+    summary = {
+        "seed": seed,
+        "test_push_coverage": {k: push[k] for k in _KEYS},
+        "test_push_detail": push,
+        "ground_truth_coverage": {k: gt[k] for k in _KEYS},
+        "ground_truth_detail": gt,
+        "simulated_truth": simulated_truth(result, events),
+        "extraction_error": extraction_error(events),
+        "consistency": consistency(result, events),
+        "episodes": episode_counts(events),
+        "model": {
+            **result.model.settings(),
+            "tau_procedure": result.tau_procedure,
+            "fit": result.config.to_dict(),
+            "n_training": result.n_training,
+            "hyperparameters": result.hyperparameters(),
+            "fit_warnings": list(result.fit_warnings),
+        },
+        "object": None if spec is None else spec.name,
+        "versions": versions(),
+        "wall_time_s": wall_time_s,
+    }
+    if extra:
+        summary.update(extra)
+    return sanitize(summary)
+
+
+def write_summary(summary: dict, path) -> Path:
+    """Write ``summary`` as strict, sorted JSON atomically."""
+    from affordance.dataset._io import atomic_write
+
+    path = Path(path)
+    text = json.dumps(sanitize(summary), indent=2, sort_keys=True, allow_nan=False) + "\n"
+    atomic_write(path, text.encode())
+    return path

@@ -1,0 +1,191 @@
+"""The main job: run a campaign, fit the GPs, build the affordance model, write the report.
+
+Report folder layout (default ``report/``)::
+
+    report/
+      summary.json      calibration and run summary (see affordance.pipeline.report)
+      model             the affordance model (affordance query --model report/model)
+      tau_slip_rotating_gp.*   the rotating-trained tau_slip GP (consistency check)
+      dataset/          the campaign's slip-event dataset (affordance.dataset.load)
+      figures/          fig10_f_slip.png, fig11_tau_slip_pushing.png,
+                        fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
+
+The same seed gives the same ``summary.json`` except for the timings (``wall_time_s`` and
+``timing``): the campaign is deterministic per episode seed and every fit is seeded.  A rerun
+into the same folder resumes the campaign (finished episodes are kept).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from affordance.pipeline.fit import FitConfig, FitError, FitResult, fit_dataset
+
+__all__ = ["RunConfig", "RunResult", "campaign_config", "run_pipeline"]
+
+TIMING_KEYS = ("wall_time_s", "timing")
+"""Keys of ``summary.json`` that differ between two runs with the same seed."""
+
+
+@dc.dataclass(frozen=True)
+class RunConfig:
+    """Settings of :func:`run_pipeline` (the ``affordance run`` options).
+
+    ``dry_run``: episodes from :func:`affordance.campaign.synthetic.synthetic_episode` (the
+    object's ground truth as ideal F/T signals, no simulation) instead of the Drake procedures.
+    """
+
+    out_dir: Path = Path("report")
+    seed: int | None = None
+    smoke: bool = False
+    dry_run: bool = False
+    workers: int | None = None
+    config_path: Path | None = None
+    progress: bool = True
+    figures: bool = True
+    fit: FitConfig = dc.field(default_factory=FitConfig)
+
+
+@dc.dataclass(frozen=True)
+class RunResult:
+    """What the main job produced: paths, the fitted model and the summary."""
+
+    out_dir: Path
+    summary_path: Path
+    model_path: Path
+    dataset_path: Path
+    figures: tuple[Path, ...]
+    summary: dict
+    fit: FitResult
+
+    def to_dict(self) -> dict:
+        return {
+            "out_dir": str(self.out_dir),
+            "summary_path": str(self.summary_path),
+            "model_path": str(self.model_path),
+            "dataset_path": str(self.dataset_path),
+            "figures": [str(p) for p in self.figures],
+        }
+
+
+def campaign_config(run: RunConfig):
+    """The campaign of a run: ``--config`` YAML, else the default (smoke) one; ``--seed``."""
+    from affordance.campaign import default_campaign
+    from affordance.campaign.config import load_campaign_config
+
+    if run.config_path is not None:
+        config = load_campaign_config(run.config_path)
+    else:
+        config = default_campaign(smoke=run.smoke)
+    if run.seed is not None:
+        if isinstance(run.seed, bool) or not isinstance(run.seed, int) or run.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {run.seed!r}")
+        config = dc.replace(config, seed=int(run.seed))
+    return config
+
+
+def _say(progress: bool, message: str) -> None:
+    if progress:
+        print(f"[affordance run] {message}", file=sys.stderr, flush=True)
+
+
+def _partial_summary(dataset_dir: Path, config, error: str, wall_time_s: float) -> dict:
+    """What can be said of a campaign whose GPs cannot be fitted (the same top-level keys)."""
+    from affordance.dataset import load
+    from affordance.pipeline import report
+
+    events = load(dataset_dir).to_pandas()
+    none = {"f_slip": None, "tau_slip": None}
+    return report.sanitize(
+        {
+            "seed": config.seed,
+            "error": error,
+            "test_push_coverage": none,
+            "ground_truth_coverage": none,
+            "extraction_error": report.extraction_error(events),
+            "consistency": {
+                p: {"statistic": None, "flagged": None} for p in ("pushing", "rotating")
+            },
+            "episodes": report.episode_counts(events),
+            "versions": report.versions(),
+            "wall_time_s": wall_time_s,
+        }
+    )
+
+
+def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None = None) -> RunResult:
+    """Run the whole job (see the module doc); returns a :class:`RunResult`.
+
+    ``campaign_fn(config, out_dir, workers=, progress=[, episode_fn=])`` runs the campaign
+    (default :func:`affordance.campaign.runner.run_campaign`).
+    """
+    from affordance.dataset import load
+    from affordance.pipeline import figures as figs
+    from affordance.pipeline import report
+
+    run = RunConfig() if run is None else run
+    t0 = time.perf_counter()
+    config = campaign_config(run)
+    out = Path(run.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    dataset_dir = out / "dataset"
+    if campaign_fn is None:
+        from affordance.campaign.runner import run_campaign as campaign_fn
+    n_designs = sum(d.count for d in config.designs)
+    _say(run.progress, f"campaign: object {config.object!r}, seed {config.seed}, "
+                       f"~{n_designs} episodes -> {dataset_dir}")  # fmt: skip
+    kw = {}
+    if run.dry_run:
+        from affordance.campaign.synthetic import synthetic_episode
+
+        kw["episode_fn"] = synthetic_episode
+    campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
+    t1 = time.perf_counter()
+    _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
+    try:
+        fit = fit_dataset(dataset_dir, run.fit)
+    except FitError as exc:
+        partial = _partial_summary(dataset_dir, config, str(exc), time.perf_counter() - t0)
+        path = report.write_summary(partial, out / "summary.json")
+        raise FitError(f"{exc} (campaign summary without a model: {path})") from None
+    model_path = out / "model"
+    fit.model.save(model_path)
+    if fit.tau_slip_gp_rotating is not None:
+        fit.tau_slip_gp_rotating.save(out / "tau_slip_rotating_gp")
+    t2 = time.perf_counter()
+    _say(run.progress, f"fit done in {t2 - t1:.1f} s; writing the report")
+    ds = load(dataset_dir)
+    events = ds.to_pandas()
+    spec = report.object_spec_for(events, ds.manifest)
+    paths: tuple[Path, ...] = ()
+    if run.figures:
+        paths = tuple(figs.write_figures(fit, events, out / "figures", spec=spec))
+    t3 = time.perf_counter()
+    extra = {
+        "campaign": {
+            "object": config.object,
+            "seed": config.seed,
+            "smoke": bool(run.smoke),
+            "dry_run": bool(run.dry_run),
+            "dataset_sha256": ds.manifest["event_table"]["sha256"],
+        },
+        "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2},
+    }
+    summary = report.build_summary(
+        fit, events, spec=spec, seed=config.seed, wall_time_s=t3 - t0, extra=extra
+    )
+    summary_path = report.write_summary(summary, out / "summary.json")
+    _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
+    return RunResult(
+        out_dir=out,
+        summary_path=summary_path,
+        model_path=model_path,
+        dataset_path=dataset_dir,
+        figures=paths,
+        summary=summary,
+        fit=fit,
+    )

@@ -1,0 +1,158 @@
+"""What the study notebooks (``studies/``) compute, kept here so that they stay thin.
+
+* :func:`study_data`: the data a notebook works on -- the main job's report (``report/``,
+  made by ``affordance run`` and run if missing), or in smoke mode (CI) the default campaign
+  as a dry run (:func:`affordance.campaign.synthetic.synthetic_episode`) in a temporary folder.
+* :func:`limit_surface_errors`: linear, elliptic, virtual and fitted limit surfaces on the
+  combined-load test pushes, with the error figures of seed 000 App. A.
+* :func:`pouring_affordance`: seed 001 Fig. 6 -- which grasp poses let a box pivot against a
+  bowl's edge (rotate about x_H) before it translates.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import hashlib
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from affordance.limit_surface import fit_errors
+from affordance.pipeline.fit import FitConfig, FitResult, fit_dataset
+from affordance.pipeline.report import object_spec_for
+from affordance.query.shapes import fit_superellipse_exponent, unit_shape
+
+__all__ = ["StudyData", "limit_surface_errors", "pouring_affordance", "study_data"]
+
+
+@dc.dataclass(frozen=True)
+class StudyData:
+    """A campaign dataset, its event table, the fitted GPs and the object's ground truth."""
+
+    dataset_path: Path
+    events: pd.DataFrame
+    fit: FitResult
+    spec: object
+    source: str
+
+
+def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None) -> StudyData:
+    """Load (or make) the data of a study notebook; see the module doc.
+
+    Smoke mode fits with the scikit-learn backend (same answers, no torch start-up).
+    """
+    from affordance.dataset import load
+
+    if smoke:
+        from affordance import __version__
+        from affordance.campaign import default_campaign, run_campaign
+        from affordance.campaign.synthetic import synthetic_episode
+
+        # shared by the notebooks of one session: a rerun resumes (skips every episode);
+        # keyed by the campaign so a changed default never meets an old folder
+        config = default_campaign()
+        key = hashlib.sha256(repr(dc.asdict(config)).encode()).hexdigest()[:12]
+        tag = f"affordance-study-smoke-{__version__}-{key}"
+        path = Path(tempfile.gettempdir()) / tag / "dataset"
+        run_campaign(config, path, workers=1, progress=False, episode_fn=synthetic_episode)
+        source = "dry run of the default campaign (smoke mode)"
+        fit = FitConfig(backend="sklearn") if fit is None else fit
+    else:
+        path = Path(report_dir) / "dataset"
+        if not (path / "manifest.json").is_file():
+            from affordance.pipeline.run import RunConfig, run_pipeline
+
+            run_pipeline(RunConfig(out_dir=Path(report_dir)))
+        source = f"simulated campaign in {path}"
+    ds = load(path)
+    events = ds.to_pandas()
+    result = fit_dataset(path, fit)
+    return StudyData(path, events, result, object_spec_for(events, ds.manifest), source)
+
+
+def _limits(data: StudyData, x: np.ndarray, which: str):
+    if which == "gp_mean":
+        mf, _, mt, _, _ = data.fit.model.slip_limits(x.reshape(-1, 1))
+        return mf, mt
+    g = data.fit.training_grip_force_N
+    return (
+        np.asarray(data.spec.ground_truth_f_slip_N(x, g), float),
+        np.asarray(data.spec.ground_truth_tau_slip_Nm(x, g), float),
+    )
+
+
+def limit_surface_errors(data: StudyData, *, limits: str = "gp_mean") -> pd.DataFrame:
+    """Error of each limit-surface shape on the test pushes (seed 000 App. A figures).
+
+    Each test push ``(f*, |tau*|)`` slipped, so it lies on the true surface.  A shape scaled
+    by the pure limits ``(F, T)`` at the push's pose (``limits="gp_mean"``: the GP means,
+    ``"ground_truth"``: the object's analytic limits) predicts the slip load on the push's
+    ray at ``(f*, tau*) / lambda``; the error is measured along the ray in the normalized
+    plane ``(f/F, tau/T)``: measured radius ``r`` vs predicted ``r / lambda``.  The fitted
+    superellipse's exponent is fitted leave-one-out (never on the push it predicts).
+    One row per shape: ``n``, ``mae``, ``rmse``, ``mean_abs_relative_error``,
+    ``p90_relative_error`` (fractions), ``exponent`` (fitted only).
+    """
+    x, f, t = data.fit.push_loads(data.events)
+    if x.size < 3:
+        raise ValueError(f"need >= 3 completed test pushes, got {x.size}")
+    F, T = _limits(data, x, limits)
+    u, v = f / F, t / T
+    r = np.hypot(u, v)
+    rows = []
+    for name in ("linear", "elliptic", "virtual", "fitted"):
+        exponent = None
+        if name == "fitted":
+            lam = np.empty_like(r)
+            ps = []
+            for i in range(r.size):
+                keep = np.arange(r.size) != i
+                p = fit_superellipse_exponent(u[keep], v[keep])
+                ps.append(p)
+                lam[i] = float(unit_shape("fitted", exponent=p).load_ratio(u[i], v[i]))
+            exponent = float(np.median(ps))
+        else:
+            shape = unit_shape(name, pressure=data.fit.model.pressure)
+            lam = np.asarray(shape.load_ratio(u, v), float)
+        e = fit_errors(r, r / lam)
+        rows.append({"surface": name, **e.to_dict(), "exponent": exponent, "limits": limits})
+    return pd.DataFrame(rows)
+
+
+def pouring_affordance(
+    model, poses_m, *, edge_x_m: float, force_N: float = 1.0, grip_force_N=None
+) -> pd.DataFrame:
+    """Seed 001 Fig. 6: does the grasp let the box pivot on the bowl's edge?
+
+    The box rests with its end at ``x_O = edge_x_m`` on the bowl's rim; the rim pushes on it
+    with a tangential force ``f`` (in the y_H-z_H plane), which at the grasp is ``f`` plus a
+    torque ``f d`` about x_H with the lever arm ``d = |edge_x_m - x|``.  Growing ``f`` along
+    that ray, the grasp either rotates about the fingertips first (``slip_mode ==
+    "rotate"``: the box pivots, what pouring needs) or translates.  Returns per pose the lever
+    arm, the slip mode, the largest rim force held (lower bound: ``max_force_N``) and
+    ``pivots`` (rotates first and is not extrapolating).
+    """
+    x = np.asarray(poses_m, dtype=float).reshape(-1)
+    d = np.abs(float(edge_x_m) - x)
+    W = np.zeros((x.size, 6))
+    W[:, 1] = force_N
+    W[:, 3] = force_N * d
+    rep = model.query(x, W, grip_force_N=grip_force_N)
+    lam = np.asarray(rep.load_ratio, float)
+    with np.errstate(divide="ignore"):
+        max_force = np.where(lam > 0, force_N / lam, np.inf)
+    mode = np.asarray(rep.slip_mode)
+    extrap = np.asarray(rep.extrapolating, bool)
+    return pd.DataFrame(
+        {
+            "pose_x_m": x,
+            "lever_arm_m": d,
+            "slip_mode": mode,
+            "max_force_N": max_force,
+            "slip_probability_at_force": np.asarray(rep.slip_probability, float),
+            "extrapolating": extrap,
+            "pivots": (mode == "rotate") & ~extrap,
+        }
+    )

@@ -1,0 +1,514 @@
+"""What every procedure shares: the scene of one grasp, stepping with the stick/slip law,
+ground truth per step, taring, moving the wrench into H, and the signal table.
+
+The episode's world is the dual-arm station (:mod:`affordance.station`) built from the
+object's scenario with the left hand's initial grasp moved to the episode's pose: the
+station places both arms by IK at their pre-grasp configurations (pads 1 mm off the
+faces), so no approach needs simulating.  Per plant step (1/650 s = one F/T sample) the
+loop advances the simulator, updates the stick/slip law, records the GROUND TRUTH of the
+left pads' contact (validation only) and runs the procedure's callbacks; it stops
+``post_slip_s`` after the first slip during the action.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from affordance.grasp import transform_wrench
+from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
+from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S
+from affordance.sim.stick_slip import StickSlipFriction
+from affordance.station import SCENARIOS_URL, build_station, load_scenario
+from affordance.station.control import connect_plan
+from affordance.station.hardware import LEFT_HAND
+from affordance.station.objects import object_spec_for
+
+__all__ = [
+    "OBJECT_ALIASES",
+    "EpisodeFailure",
+    "EpisodeWorld",
+    "Outcome",
+    "Run",
+    "grip_sequence",
+    "make_scenario",
+    "resolve_object",
+    "right_grasp_x",
+    "slip_window",
+]
+
+#: Names a user may type for the shipped objects (the campaign's default is ``"box"``).
+OBJECT_ALIASES = {
+    "box": "uniform_box",
+    "uniform": "uniform_box",
+    "label": "label_box",
+    "label_box_fast": "label_box",
+    "cereal": "cereal_box",
+}
+_GRASPABLE = ("uniform_box", "label_box", "cereal_box")
+_RIGHT_X_M = -0.10  # the right gripper's default grasp position ^O x (the object's end)
+_MIN_HAND_GAP_M = 0.07  # closest the two hands' H frames may come along x_O
+_FACE_MARGIN_M = 0.012  # pad centre at least this far inside the grasp face's edges
+_GRASP_DEPTH_M = 0.02  # H below the top edge in the station's top-down grasps
+_MIN_OPENING_M = 0.002  # pad clearance on each side when the hand opens around the object
+_MIN_WINDOW_S = 0.42  # the slip extraction needs 2 fit windows (0.2 s) after act start
+
+
+class EpisodeFailure(RuntimeError):
+    """An episode could not complete (grasp, IK, divergence); the message is the reason."""
+
+
+def resolve_object(name: str) -> str:
+    """The object a user's name means: a shipped object (``"box"`` -> ``"uniform_box"``)
+    or, for your own model, the absolute path of its sidecar YAML (or SDF file).
+
+    >>> resolve_object("box"), resolve_object("label_box")
+    ('uniform_box', 'label_box')
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"object must be a non-empty name, got {name!r}")
+    out = OBJECT_ALIASES.get(name, name)
+    if out in _GRASPABLE:
+        return out
+    path = Path(name).expanduser()
+    if path.suffix.lower() in (".yaml", ".yml", ".sdf"):
+        if not path.is_file():
+            raise ValueError(f"object {name!r}: no such object model file")
+        return str(path.resolve())
+    known = sorted({*_GRASPABLE, *OBJECT_ALIASES})
+    raise ValueError(
+        f"unknown object {name!r} for an episode; expected one of {known} or the path of "
+        "your model's sidecar .yaml / .sdf"
+    )
+
+
+def grasp_heights(spec) -> tuple[float, float]:
+    """Range of H's ``z_O`` that keeps the pads on the grasp face (top-down grasps)."""
+    h = float(spec.size_m[2]) / 2
+    return -h + _FACE_MARGIN_M, h - _FACE_MARGIN_M
+
+
+def right_grasp_x(spec, pose_x_m: float) -> float:
+    """Where the right gripper holds (its side of the object, away from the left hand)."""
+    lo = -spec.length_m / 2 + _FACE_MARGIN_M
+    return max(lo, min(_RIGHT_X_M, pose_x_m - 0.11))
+
+
+def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, *,
+                  noise: bool, seed: int, fast_pad_mesh: bool,
+                  arm_gain_scale: float = 1.0):  # fmt: skip
+    """The object's station scenario with the left grasp at the episode's pose.
+
+    ``pose_y_m`` moves H along ``z_O`` from the standard depth (2 cm below the top edge);
+    ``angle_rad`` turns the hand about its grasp axis ``x_H``.
+    """
+    spec = object_spec_for(obj)
+    template = obj if obj in _GRASPABLE else "uniform_box"  # your model: the box's scene
+    if fast_pad_mesh and template == "label_box":
+        template = "label_box_fast"
+    scenario = load_scenario(SCENARIOS_URL, scenario_name=template)
+    if fast_pad_mesh and template != "label_box_fast":
+        scenario.directives = load_scenario(
+            SCENARIOS_URL, scenario_name="label_box_fast"
+        ).directives
+    scenario.object.name = obj
+    width = LEFT_HAND.max_width_m - 2 * _MIN_OPENING_M
+    xs = np.linspace(-spec.length_m / 2, spec.length_m / 2, 9)
+    if float(np.max(spec.thickness_at(xs))) > width:
+        raise ValueError(
+            f"object {spec.name!r} is too thick for the hands (grasp faces up to "
+            f"{width:.3f} m apart fit), got thickness {spec.size_m[1]!r} m"
+        )
+    left, right = scenario.sides["left"], scenario.sides["right"]
+    X_OH0 = left.grasp.X_OH.GetDeterministicValue()
+    z0 = float(spec.size_m[2]) / 2 - _GRASP_DEPTH_M  # H 2 cm below the top edge
+    z = z0 + pose_y_m
+    lo, hi = grasp_heights(spec)
+    if not lo <= z <= hi:
+        raise ValueError(
+            f"pose_y_m {pose_y_m!r} puts the pads off the grasp face (H at z_O = {z:.4f} m, "
+            f"allowed [{lo:.4f}, {hi:.4f}] m)"
+        )
+    R = X_OH0.rotation() @ RotationMatrix.MakeXRotation(angle_rad)
+    left.grasp.X_OH = Transform(RigidTransform(R, [pose_x_m, 0.0, z]))
+    X_OR = right.grasp.X_OH.GetDeterministicValue()
+    p = X_OR.translation().copy()
+    p[0] = right_grasp_x(spec, pose_x_m)
+    p[2] = z0
+    right.grasp.X_OH = Transform(RigidTransform(X_OR.rotation(), p))
+    for i, side in enumerate(scenario.sides.values()):
+        side.arm_driver.kp = [k * arm_gain_scale for k in side.arm_driver.kp]
+        side.arm_driver.kd = [k * math.sqrt(arm_gain_scale) for k in side.arm_driver.kd]
+        side.ft_sensor.noise = bool(noise)
+        side.ft_sensor.seed = int((seed * 2 + i) % 2**63)
+    return scenario, spec
+
+
+@dataclass
+class Truth:
+    """Ground truth of the left pads per step (hand frame H, F/T sign convention)."""
+
+    t: list = field(default_factory=list)
+    rows: list = field(default_factory=list)
+
+    NAMES = (
+        "gt_f_t_N",
+        "gt_f_y_N",
+        "gt_f_z_N",
+        "gt_tau_n_Nm",
+        "gt_normal_force_a_N",
+        "gt_normal_force_b_N",
+        "gt_max_slip_speed_m_s",
+        "gt_slipping",
+    )
+
+
+class EpisodeWorld:
+    """The station of one episode, its simulator, the stick/slip law and the loggers.
+
+    Parameters
+    ----------
+    scenario, spec
+        From :func:`make_scenario`.
+    plans
+        ``callable(station, probe_context) -> {side: JointPlan}``: the arm motions of the
+        procedure, planned from the pre-grasp configuration (the other arms hold still).
+    meshcat
+        Optional ``Meshcat`` to record the episode in.
+    """
+
+    def __init__(self, scenario, spec, plans: Callable | None, *, options, meshcat=None):
+        self.options = options
+        self.spec = spec
+        try:
+            self.station = st = build_station(scenario, meshcat=meshcat)
+        except ValueError as exc:  # IK of the initial grasp (ScenarioError)
+            raise EpisodeFailure(f"cannot place the arms at the grasp: {exc}") from None
+        probe = st.diagram.CreateDefaultContext()
+        try:
+            self.plans = plans(st, probe) if plans is not None else {}
+        except (RuntimeError, ValueError) as exc:
+            raise EpisodeFailure(f"cannot plan the motion: {exc}") from None
+        builder = DiagramBuilder()
+        system = builder.AddSystem(st.diagram)
+        for side, plan in self.plans.items():
+            connect_plan(builder, system, st, side, plan)
+        period = 1.0 / 650.0
+        self.loggers = {
+            f"ft_{s}": LogVectorOutput(system.GetOutputPort(f"ft_{s}.wrench_S"), builder, period)
+            for s in st.sides
+        }
+        self.loggers["state"] = LogVectorOutput(system.GetOutputPort("state"), builder, period)
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.root = self.simulator.get_mutable_context()
+        st.hold(self.root, sides=[s for s in st.sides if s not in self.plans])
+        for s in st.sides:  # hands open where they are until the procedure closes them
+            st.set_gripper_command(
+                self.root, s, width_m=st.hand_width_m(self.root, s), force_N=10.0
+            )
+        self.plant = st.plant
+        self.pads = st.side("left").pad_bodies
+        self.law = StickSlipFriction(
+            st.plant,
+            st.scene_graph,
+            st.object_body,
+            self.pads,
+            spec.mu_static,
+            spec.mu_kinetic,
+            thresholds=options.thresholds,
+            geometry_friction=st.geometry_friction(),
+        )
+        self._gbody = geometry_body_map(st.plant, [st.object_body, *self.pads])
+        self.truth = Truth()
+        pc = st.plant_context(self.root)
+        self.X_HS = st.side("left").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("left"))
+        self.X_HS_right = (
+            st.side("right").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("right"))
+        )
+        self.p_WO0 = st.object_body.EvalPoseInWorld(pc).translation().copy()
+        self.wall_sim_s = 0.0
+
+    # ------------------------------------------------------------------ per step
+    def record_truth(self) -> None:
+        st, pc = self.station, self.station.plant_context(self.root)
+        plant = st.plant
+        truth = compute_pad_contact_truth(
+            plant.get_contact_results_output_port().Eval(pc),
+            plant.get_body_poses_output_port().Eval(pc),
+            plant.get_body_spatial_velocities_output_port().Eval(pc),
+            int(st.object_body.index()),
+            [int(b.index()) for b in self.pads],
+            self._gbody,
+            need_normals=False,
+        )
+        X_WH = st.X_WH(self.root, "left")
+        p_WH = X_WH.translation()
+        f = np.zeros(3)
+        m = np.zeros(3)
+        for tr in truth:
+            if tr.in_contact:
+                f += tr.force_W
+                m += tr.moment_C_W + _cross(tr.p_WC - p_WH, tr.force_W)
+        R_HW = X_WH.rotation().inverse()
+        f_H = -R_HW.multiply(f)  # the load on the hand, as the F/T sensor reads it
+        m_H = -R_HW.multiply(m)
+        slip = max((tr.max_slip_speed_m_s for tr in truth if tr.in_contact), default=0.0)
+        self.truth.t.append(self.root.get_time())
+        self.truth.rows.append(
+            (
+                math.hypot(f_H[1], f_H[2]),
+                f_H[1],
+                f_H[2],
+                m_H[0],
+                truth[0].normal_force_N,
+                truth[1].normal_force_N,
+                slip,
+                1.0 if self.law.state == "slip" else 0.0,
+            )
+        )
+
+    def object_moved_m(self) -> float:
+        pc = self.station.plant_context(self.root)
+        p = self.station.object_body.EvalPoseInWorld(pc).translation()
+        return float(np.linalg.norm(p - self.p_WO0))
+
+    def run(self, t_end: float, callbacks=(), *, act_start_s: float,
+            window_start_s: float | None = None) -> Run:  # fmt: skip
+        """Step to ``t_end`` (or ``post_slip_s`` after the first slip after ``act_start_s``,
+        but at least until the slip extraction's window from ``window_start_s`` (default
+        ``act_start_s``) is long enough)."""
+        w0 = act_start_s if window_start_s is None else window_start_s
+        min_end = w0 + _MIN_WINDOW_S
+        h = self.plant.time_step()
+        o = self.options
+        start = time.perf_counter()
+        self.law.reset(self.root)
+        self.record_truth()
+        n_end = math.floor(t_end / h + 1e-9)
+        t_slip = None
+        stop = n_end
+        for k in range(1, n_end + 1):
+            t = k * h
+            try:
+                self.simulator.AdvanceTo(t)
+            except RuntimeError as exc:
+                raise EpisodeFailure(f"the simulation failed at t = {t:.4f} s: {exc}") from None
+            self.law.update(self.root)
+            self.record_truth()
+            for cb in callbacks:
+                cb(self.root, t)
+            if t_slip is None and t >= act_start_s:
+                slips = [x for x in self.law.transitions
+                         if x.state == "slip" and x.time_s >= act_start_s]  # fmt: skip
+                if slips:
+                    t_slip = slips[0].time_s
+                    stop = min(n_end, k + round(o.post_slip_s / h))
+            if k % 65 == 0:
+                moved = self.object_moved_m()
+                # After the first slip the object may fall out of the hand: only a
+                # non-finite state counts as divergence then.
+                if not math.isfinite(moved) or (t_slip is None and moved > o.divergence_m):
+                    raise EpisodeFailure(
+                        f"the simulation diverged: the object moved {moved:.3g} m by t = {t:.3f} s"
+                    )
+            if k >= stop and (t >= min_end or t_slip < w0):  # t_slip is set when k < n_end
+                break
+        self.wall_sim_s = time.perf_counter() - start
+        return self._collect(t_slip)
+
+    # ------------------------------------------------------------------ signals
+    def _hand_gravity(self):
+        """Mass and mass centre (in S) of what hangs on the left sensor: palm and fingers."""
+        st = self.station
+        s = st.side("left")
+        pc = st.plant_context(self.root)
+        S = s.ft_weld.frame_on_child()
+        mass, moment = 0.0, np.zeros(3)
+        for name in ("palm", "finger_a", "finger_b"):
+            b = st.plant.GetBodyByName(name, s.hand)
+            m = b.default_mass()
+            p = b.body_frame().CalcPose(pc, S).multiply(b.default_com())
+            mass += m
+            moment += m * p
+        return mass, moment / mass
+
+    def _collect(self, t_slip) -> Run:
+        st, o = self.station, self.options
+        logs = {k: v.FindLog(self.root) for k, v in self.loggers.items()}
+        t = logs["state"].sample_times().copy()
+        n = t.size
+        state = logs["state"].data().T[:n]
+        w = {s: logs[f"ft_{s}"].data().T[:n].copy() for s in st.sides}
+        window = (o.tare_start_s, o.tare_end_s)
+        tared = {s: Tare(*window).fit_transform(t, w[s]) for s in st.sides}
+        # the left wrist moves in some procedures: remove the change of the hand's own
+        # weight since the tare (known hand model and kinematics, as a robot does)
+        # and its inertia (reading = contact + gravity - d/dt momentum of the hand)
+        R_WS, dL = self._hand_motion(t, state)
+        mass, p_SCm = self._hand_gravity()
+        G = gravity_wrench_S(mass, p_SCm, R_WS, st.plant.gravity_field().gravity_vector())
+        in_tare = (t >= window[0]) & (t < window[1])
+        left_S = tared["left"] - (G - G[in_tare].mean(axis=0)) + (dL - dL[in_tare].mean(axis=0))
+        left_H = transform_wrench(left_S, self.X_HS)
+        right_H = transform_wrench(tared["right"], self.X_HS_right)
+        tt = np.asarray(self.truth.t)
+        idx = np.searchsorted(tt, t - 1e-9)
+        ok = (idx < tt.size) & (np.abs(tt[np.minimum(idx, tt.size - 1)] - t) < 1e-7)
+        truth = np.full((n, len(Truth.NAMES)), np.nan)
+        rows = np.asarray(self.truth.rows)
+        truth[ok] = rows[idx[ok]]
+        cols = {"t": t}
+        for side, arr in (("left", left_H), ("right", right_H)):
+            for i, c in enumerate(WRENCH_NAMES):
+                cols[f"{side}_{c}"] = arr[:, i]
+        plant = st.plant
+        for side in ("left", "right"):
+            s = st.side(side)
+            for kind, offset in (("q", 0), ("v", plant.num_positions())):
+                for j, a in enumerate(_joints(plant, s.arm), start=1):
+                    start = (a.position_start() if kind == "q" else a.velocity_start()) + (
+                        offset if kind == "v" else 0
+                    )
+                    cols[f"{kind}_{side}_j{j}"] = state[:, start]
+            fa = plant.GetJointByName("finger_a_joint", s.hand)
+            fb = plant.GetJointByName("finger_b_joint", s.hand)
+            cols[f"gripper_{side}_width_m"] = (
+                state[:, fa.position_start()] + state[:, fb.position_start()]
+            )
+        for i, name in enumerate(Truth.NAMES):
+            cols[name] = truth[:, i]
+        df = pd.DataFrame(cols)
+        return Run(
+            signals=df,
+            t=t,
+            left_S=left_S,
+            left_H=left_H,
+            truth=truth,
+            t_slip=t_slip,
+            sim_time_s=float(t[-1]),
+            wall_sim_s=self.wall_sim_s,
+            transitions=list(self.law.transitions),
+        )
+
+    def _hand_motion(self, t, state) -> tuple[np.ndarray, np.ndarray]:
+        """``R_WS`` per sample and the wrench ``d/dt`` (spatial momentum) of the hand's
+        palm and fingers, about S in S (force first), from the joint states.
+
+        What a robot knows: its kinematics, the hand's mass properties and the joint
+        encoders; the momentum rate is a finite difference of the logged velocities.
+        """
+        st = self.station
+        plant = st.plant
+        ctx = plant.CreateDefaultContext()
+        s = st.side("left")
+        S = s.ft_weld.frame_on_child()
+        bodies = [plant.GetBodyByName(n, s.hand) for n in ("palm", "finger_a", "finger_b")]
+        inertia = [b.default_spatial_inertia() for b in bodies]
+        n = state.shape[0]
+        R_WS = np.empty((n, 3, 3))
+        p_WS = np.empty((n, 3))
+        h = np.empty((n, 6))  # momentum about the world origin, in W: [linear, angular]
+        for i, x in enumerate(state):
+            plant.SetPositionsAndVelocities(ctx, x)
+            X = S.CalcPoseInWorld(ctx)
+            R_WS[i], p_WS[i] = X.rotation().matrix(), X.translation()
+            lin, ang = np.zeros(3), np.zeros(3)
+            for b, M_BBo_B in zip(bodies, inertia, strict=True):
+                X_WB = b.EvalPoseInWorld(ctx)
+                V = b.EvalSpatialVelocityInWorld(ctx)
+                M_BBo_W = M_BBo_B.ReExpress(X_WB.rotation())
+                L = M_BBo_W * V  # SpatialMomentum about Bo, in W
+                lin += L.translational()
+                ang += L.rotational() + np.cross(X_WB.translation(), L.translational())
+            h[i, :3], h[i, 3:] = lin, ang
+        dh = np.gradient(h, t, axis=0) if n > 2 else np.zeros_like(h)
+        # d/dt momentum about O = net wrench on the hand about O; about S: m_S = m_O - p_S x f
+        m_S = dh[:, 3:] - np.cross(p_WS, dh[:, :3])
+        f_S = np.einsum("nji,nj->ni", R_WS, dh[:, :3])
+        m_S = np.einsum("nji,nj->ni", R_WS, m_S)
+        return R_WS, np.concatenate([f_S, m_S], axis=1)
+
+
+def _joints(plant, arm) -> list:
+    from affordance.station.control import actuators_of
+
+    return [a.joint() for a in actuators_of(plant, arm)]
+
+
+@dataclass
+class Run:
+    """What :meth:`EpisodeWorld.run` recorded (signals table and the arrays behind it)."""
+
+    signals: pd.DataFrame
+    t: np.ndarray
+    left_S: np.ndarray  # tared, hand weight compensated, sensor frame S
+    left_H: np.ndarray  # the same in H
+    truth: np.ndarray  # Truth.NAMES columns, NaN where not sampled
+    t_slip: float | None
+    sim_time_s: float
+    wall_sim_s: float
+    transitions: list
+
+    def truth_column(self, name: str) -> np.ndarray:
+        return self.truth[:, Truth.NAMES.index(name)]
+
+    def gt_peak(self, name: str, act_start_s: float, *, absolute: bool = True) -> float:
+        """Ground-truth load at slip onset: the peak of ``name`` from the action's start to
+        the first slip (one sample after the law switched), NaN if there was no slip."""
+        if self.t_slip is None:
+            return math.nan
+        x = self.truth_column(name)
+        sel = (self.t >= act_start_s) & (self.t <= self.t_slip + 1.5 / 650.0)
+        v = np.abs(x[sel]) if absolute else x[sel]
+        return float(np.nanmax(v)) if v.size else math.nan
+
+    def gt_at_onset(self, name: str) -> float:
+        """Ground truth ``name`` at the sample of the first slip (NaN if none)."""
+        if self.t_slip is None:
+            return math.nan
+        i = int(np.argmin(np.abs(self.t - self.t_slip)))
+        return float(self.truth_column(name)[i])
+
+
+@dataclass
+class Outcome:
+    """A procedure's result before it becomes a record: the F/T event and the truth."""
+
+    event: object  # affordance.signals.SlipEvent
+    run: Run
+    world: EpisodeWorld
+    gt: dict
+
+
+def grip_sequence(world: EpisodeWorld, grip_force_N: float) -> list:
+    """Close the right gripper now (firm hold) and the left hand after the tare.
+
+    Returns the step callbacks to pass to :meth:`EpisodeWorld.run`.
+    """
+    st, o = world.station, world.options
+    st.grip(world.root, "right", o.right_grip_force_N)
+    done = {"left": False}
+
+    def close_left(root, t):
+        if not done["left"] and t >= o.tare_end_s - 1e-12:
+            st.grip(root, "left", grip_force_N)
+            done["left"] = True
+
+    return [close_left]
+
+
+def slip_window(run: Run, act_start_s: float) -> dict:
+    """Keyword arguments of the slip extraction: the action's window."""
+    return {"act_start_s": act_start_s, "act_end_s": None}

@@ -1,0 +1,136 @@
+"""Settings of the autonomous training procedures (:class:`EpisodeOptions`)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+from affordance._validation import as_nonnegative, as_positive
+from affordance.signals import SlipSettings
+from affordance.sim.stick_slip import SlipThresholds
+
+__all__ = ["EpisodeOptions"]
+
+
+@dataclass(frozen=True)
+class EpisodeOptions:
+    """How an episode runs (SI units).  The defaults are what the default campaign uses.
+
+    Timeline of every episode (simulated seconds from the scenario's pre-grasp
+    configuration, where the left hand is open 1 mm from the object's faces and the right
+    gripper around its end): the right gripper closes at once (it holds the object in
+    sliding / rotating and until the release in pushing / test pushes); the left wrist
+    sensor is tared over ``[tare_start_s, tare_end_s)`` (left hand empty and at rest, as a
+    real robot does before grasping); the left hand closes at ``tare_end_s`` with the
+    episode's grip force; the action starts at ``act_start_s``; the episode ends
+    ``post_slip_s`` after the simulated world first slips (the stick/slip law of
+    :mod:`affordance.sim.stick_slip`), or at the action's end.
+
+    Attributes
+    ----------
+    noise : bool
+        ATI Mini45 noise and quantization on both wrist sensors (seeded by the episode).
+    fast_pad_mesh : bool
+        Use the left hand with the level-1 pad mesh (``SpherePad.fast()``): about half the
+        contact cost; translational limits are as accurate, torsional ones are right only on
+        average over grip forces (see :class:`affordance.sim.pads.SpherePad`).
+    right_grip_force_N : float
+        Grip force of the right (holding) gripper.
+    slide_speed_m_s, slide_max_s : float
+        Sliding (seed 001 Fig. 7): speed of the left hand along ``y_H`` and the longest
+        motion.
+    ramp_s : float
+        Velocity ramp of every arm motion (smooth start and stop,
+        :func:`~affordance.station.control.time_scaling`).
+    rotate_rate_rad_s, rotate_max_s : float
+        Rotating (Fig. 9): rate of the left hand about its ``x_H``, the longest motion.
+    push_rate_rad_s, push_max_s : float
+        Pushing (Fig. 8): rate at which the right gripper pushes the object's end around
+        the left fingertips' ``x_H`` axis, the longest push.
+    release_s : float
+        Test pushes: the right gripper lets go by ramping its grip force to zero over this
+        time (so the object's weight passes smoothly to the left hand), then opens.
+    test_push_rate_N_s, test_push_max_s : float
+        Test pushes: rate of the external force ramp for a 10 N grasp (scaled with the
+        episode's grip force, which the robot knows) and its longest duration.
+    post_slip_s : float
+        How long to keep simulating after the slip (the extraction needs the drop).
+    thresholds : SlipThresholds
+        Stick/slip hysteresis of the simulated world: stick -> slip at a slip speed of
+        4 mm/s (anywhere in a pad's patch), back at 0.5 mm/s.  Measured in the station
+        (uniform box, 10 N): with 2 mm/s the switch came at 97.8 % of ``2 mu_s f_n`` when
+        sliding at 30 mm/s and at 70-95 % of the torsional limit (regularized friction is
+        not yet saturated over the patch); 4 mm/s with 15 mm/s slides gives 100.0 %.  The
+        rotation rates must keep the rim of the patch above it (``rate * a > 4 mm/s``,
+        ``a`` ~ 5-8 mm).
+    divergence_m : float
+        An object that moves farther than this from its start before the first slip marks
+        the episode failed (after the slip it may fall out of the hand).
+    arm_gain_scale : float
+        Scales both arms' joint stiffness (``kp``; ``kd`` by its square root) over the
+        station's defaults: stiffer arms track a motion with less lag, so a rotation loads
+        the grasp with less stray force.
+    force_settings, torque_settings : SlipSettings
+        Slip extraction (:func:`affordance.signals.extract_force_slip`, ...) of sliding and
+        of the torsional procedures and test pushes.  The torque about ``x_H`` carries the
+        sensor's force noise times the 12 cm from S to H (0.004-0.005 N m, about a tenth of
+        a 10 N grasp's limit), so the torque extraction accepts a smaller rise and drop
+        (5 sigma), smooths more (10 Hz) and fits over 0.1 s: the torque peaks within
+        ~0.1 s of the twist's start.
+    """
+
+    noise: bool = True
+    fast_pad_mesh: bool = False
+    right_grip_force_N: float = 40.0
+    tare_start_s: float = 0.005
+    tare_end_s: float = 0.035
+    act_start_s: float = 0.15
+    slide_speed_m_s: float = 0.015
+    slide_max_s: float = 3.0
+    rotate_rate_rad_s: float = 1.0
+    rotate_max_s: float = 1.0
+    ramp_s: float = 0.4
+    push_rate_rad_s: float = 1.0
+    push_max_s: float = 1.0
+    release_s: float = 0.25
+    test_push_rate_N_s: float = 4.0
+    test_push_max_s: float = 3.0
+    post_slip_s: float = 0.1
+    thresholds: SlipThresholds = field(default_factory=lambda: SlipThresholds(4e-3, 5e-4))
+    divergence_m: float = 0.1
+    arm_gain_scale: float = 1.0
+    force_settings: SlipSettings = field(default_factory=SlipSettings)
+    torque_settings: SlipSettings = field(
+        default_factory=lambda: SlipSettings(
+            min_rise_sigma=5.0, drop_sigma=5.0, cutoff_hz=10.0, fit_window_s=0.1
+        )
+    )
+
+    def __post_init__(self) -> None:
+        for name in (
+            "right_grip_force_N",
+            "tare_end_s",
+            "act_start_s",
+            "slide_speed_m_s",
+            "slide_max_s",
+            "rotate_rate_rad_s",
+            "rotate_max_s",
+            "ramp_s",
+            "push_rate_rad_s",
+            "push_max_s",
+            "release_s",
+            "test_push_rate_N_s",
+            "test_push_max_s",
+            "post_slip_s",
+            "divergence_m",
+            "arm_gain_scale",
+        ):
+            as_positive(name, getattr(self, name))
+        as_nonnegative("tare_start_s", self.tare_start_s)
+        if not self.tare_start_s < self.tare_end_s < self.act_start_s:
+            raise ValueError(
+                "need tare_start_s < tare_end_s < act_start_s, got "
+                f"{self.tare_start_s!r}, {self.tare_end_s!r}, {self.act_start_s!r}"
+            )
+
+    def to_dict(self) -> dict:
+        return asdict(self)

@@ -1,0 +1,62 @@
+"""Closed-loop grip regulation in the dual-arm station, scored on ground truth (issue 7).
+
+* :mod:`~affordance.regulation.grip_model` -- the two sphere pads' virtual limit surface
+  (:class:`TwoPadGripModel`): the controllers' bounds and the scoring truth;
+* :mod:`~affordance.regulation.systems` -- Drake glue (tared wrench in H, force-mode command,
+  servo grip force, the PID's target);
+* :mod:`~affordance.regulation.controllers` -- controllers by name (:func:`make_controller`);
+* :mod:`~affordance.regulation.closed_loop` -- :func:`build_closed_loop` and the
+  ground-truth :class:`Recorder`;
+* :mod:`~affordance.regulation.scenarios` -- (a) :func:`run_increasing_load`, (c)
+  :func:`run_pivoting` with their configs; :mod:`~affordance.regulation.lift` -- (b)
+  :func:`run_quick_lift`;
+* :mod:`~affordance.regulation.score` -- :class:`RegulationResult`, :class:`ScoreTable`;
+* :mod:`~affordance.regulation.matrix` -- the score matrices of ``affordance regulate --all``.
+
+Needs pydrake (imported on first use of the scenario functions).
+"""
+
+from __future__ import annotations
+
+from affordance.regulation.controllers import CONTROLLERS, ControllerSpec, make_controller
+from affordance.regulation.grip_model import TwoPadGripModel
+from affordance.regulation.score import RegulationResult, RegulationRun, ScoreTable
+
+__all__ = [
+    "CONTROLLERS",
+    "ControllerSpec",
+    "LiftScenarioConfig",
+    "LoadScenarioConfig",
+    "PivotScenarioConfig",
+    "RegulationResult",
+    "RegulationRun",
+    "ScoreTable",
+    "TwoPadGripModel",
+    "lift_matrix",
+    "load_matrix",
+    "make_controller",
+    "pivot_table",
+    "run_increasing_load",
+    "run_pivoting",
+    "run_quick_lift",
+]
+
+_LAZY = {
+    "LoadScenarioConfig": "scenarios",
+    "PivotScenarioConfig": "scenarios",
+    "run_increasing_load": "scenarios",
+    "run_pivoting": "scenarios",
+    "LiftScenarioConfig": "lift",
+    "run_quick_lift": "lift",
+    "lift_matrix": "matrix",
+    "load_matrix": "matrix",
+    "pivot_table": "matrix",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

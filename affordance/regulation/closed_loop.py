@@ -1,0 +1,346 @@
+"""One closed grip-control loop in the station, with a ground-truth recorder for scoring.
+
+:func:`build_closed_loop` wires, around ``build_station(scenario)``::
+
+    ft_left.wrench_S -> HandWrenchSystem (tare, S -> H) -> wrench_H --+--> controller k (650 Hz)
+    hand state + command -> GripForceEstimateSystem -> grip_force_measured_N --^     |
+                                     GripCommandSystem (set-up force, then phase k) <-+
+                                                        -> <hand>.command
+
+Each phase's controller is a :class:`~affordance.control.drake_systems.GripControllerSystem`;
+:meth:`ClosedLoop.switch_to` loads a fresh controller state (bumpless, from the grip it takes
+over) at the phase's start.  The plant's stick/slip law
+(:class:`~affordance.sim.stick_slip.StickSlipFriction`) makes slip onset physical; the
+:class:`Recorder` samples, after every plant step (650 Hz), what the controller saw and the
+GROUND TRUTH used only to score: the object's pose in the hand ``X_HO``, the noiseless wrench
+and the friction state.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from affordance.control.drake_systems import GripControllerSystem
+from affordance.control.pid import DeadZonePIDController
+from affordance.regulation.controllers import ControllerSpec, make_controller
+from affordance.regulation.grip_model import TwoPadGripModel
+from affordance.regulation.systems import (
+    GripCommandSystem,
+    GripForceEstimateSystem,
+    GripTargetSystem,
+    HandWrenchSystem,
+    hand_tare_S,
+    sensor_to_hand,
+)
+from affordance.sim.stick_slip import StickSlipFriction, simulate_with_stick_slip
+from affordance.station import build_station
+from affordance.station.control import connect_plan
+
+__all__ = ["ClosedLoop", "Phase", "Recorder", "build_closed_loop"]
+
+SIDE = "left"
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A controller that takes over the grip at ``start_s``."""
+
+    spec: ControllerSpec
+    start_s: float
+
+
+class _PhaseSwitch(GripCommandSystem):
+    """:class:`GripCommandSystem` with one input per phase, selected by time."""
+
+    def __init__(self, setup_force_N: float, starts_s: list[float], max_force_N: float) -> None:
+        super().__init__(setup_force_N, starts_s[0], max_force_N)
+        self._starts = list(starts_s)
+        for k in range(1, len(starts_s)):
+            self.DeclareVectorInputPort(f"grip_force_N_{k}", 1)
+
+    def _calc(self, context, output) -> None:
+        t = context.get_time()
+        # phase k commands the steps after its start (at ``start`` the previous one still
+        # acts, so the grip it takes over is the one the previous phase applied)
+        k = max((i for i, s in enumerate(self._starts) if t > s + 1e-9), default=None)
+        if k is None:
+            output.SetFromVector([0.0, self._setup])
+            return
+        f = float(self.get_input_port(k).Eval(context)[0])
+        f = self._setup if not np.isfinite(f) else min(max(f, 0.0), self._max)
+        output.SetFromVector([0.0, f])
+
+
+@dataclass
+class ClosedLoop:
+    """The built loop: station, simulator, the phases' systems and the stick/slip law."""
+
+    station: object
+    diagram: object
+    simulator: Simulator
+    model: TwoPadGripModel
+    phases: list[Phase]
+    controllers: list[GripControllerSystem]
+    wrench: HandWrenchSystem
+    wrench_true: HandWrenchSystem
+    grip_estimate: GripForceEstimateSystem
+    command: _PhaseSwitch
+    law: StickSlipFriction
+    setup_force_N: float
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def root_context(self):
+        return self.simulator.get_mutable_context()
+
+    def measured_grip_N(self) -> float:
+        ctx = self.grip_estimate.GetMyContextFromRoot(self.root_context)
+        return float(self.grip_estimate.get_output_port().Eval(ctx)[0])
+
+    def commanded_grip_N(self) -> float:
+        ctx = self.command.GetMyContextFromRoot(self.root_context)
+        return float(self.command.get_output_port().Eval(ctx)[1])
+
+    def switch_to(self, k: int, initial_force_N: float) -> None:
+        """Load a fresh state for phase ``k``'s controller, starting at ``initial_force_N``."""
+        system = self.controllers[k]
+        fresh = make_controller(self.phases[k].spec, self.model, initial_force_N)
+        if type(fresh) is not type(system.controller):  # pragma: no cover - programming error
+            raise TypeError("phase controller changed type")
+        ctx = system.GetMyMutableContextFromRoot(self.root_context)
+        ctx.get_mutable_discrete_state(0).SetFromVector(np.asarray(fresh.get_state(), float))
+
+    def advance(self, t_final: float, callbacks=()) -> None:
+        """Step to ``t_final`` (plant steps, stick/slip law, then ``callbacks``)."""
+        simulate_with_stick_slip(
+            self.simulator, self.law, t_final, callbacks=callbacks, reset=False
+        )
+
+
+def build_closed_loop(
+    scenario,
+    phases: list[Phase],
+    model: TwoPadGripModel,
+    *,
+    setup_force_N: float,
+    arm_plan=None,
+    wrench_filter_s: float = 0.0,
+    meshcat=None,
+) -> ClosedLoop:
+    """Build the station of ``scenario`` with ``phases`` controlling the left hand's grip.
+
+    ``model`` is the controllers' grip model.  The left arm holds its start pose, or follows
+    ``arm_plan(station, station_context) -> JointPlan`` (e.g. a
+    :func:`~affordance.station.plan_line` from the start pose) when one is given; the right
+    side holds still.  ``wrench_filter_s``: time constant of the low-pass on the wrench the
+    controllers see (:class:`HandWrenchSystem`; 0: none).  ``meshcat``: an optional
+    ``pydrake.geometry.Meshcat`` to visualize in (never started here).
+    """
+    if not phases:
+        raise ValueError("phases must name at least one controller")
+    starts = [p.start_s for p in phases]
+    if any(b <= a for a, b in itertools.pairwise(starts)) or starts[0] < 0:
+        raise ValueError(f"phase start times must be >= 0 and increasing, got {starts!r}")
+    station = build_station(scenario, meshcat=meshcat)
+    side = station.side(SIDE)
+    builder = DiagramBuilder()
+    st = builder.AddSystem(station.diagram)
+    probe = station.plant.CreateDefaultContext()
+    R_HS, p_SH = sensor_to_hand(station, probe, SIDE)
+    tare = hand_tare_S(station, probe, SIDE)
+    wrench = builder.AddNamedSystem(
+        "wrench_H", HandWrenchSystem(R_HS, p_SH, tare, filter_time_constant_s=wrench_filter_s)
+    )
+    wrench_true = builder.AddNamedSystem("wrench_H_true", HandWrenchSystem(R_HS, p_SH, tare))
+    builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S"), wrench.get_input_port())
+    builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S_true"), wrench_true.get_input_port())
+    cfg = scenario.sides[SIDE].gripper_driver
+    max_force = side.gripper.max_force_N
+    estimate = builder.AddNamedSystem(
+        "grip_estimate",
+        GripForceEstimateSystem(
+            kd_N_s_per_m=cfg.kd_N_s_per_m,
+            position_gain_per_s=cfg.position_gain_per_s,
+            max_force_N=max_force,
+            max_width_m=side.gripper.max_width_m,
+        ),
+    )
+    command = builder.AddNamedSystem("grip_command", _PhaseSwitch(setup_force_N, starts, max_force))
+    builder.Connect(command.get_output_port(), st.GetInputPort(f"{side.hand_name}.command"))
+    builder.Connect(command.get_output_port(), estimate.GetInputPort("command"))
+    builder.Connect(st.GetOutputPort(f"{side.hand_name}.state"), estimate.GetInputPort("state"))
+    plan = None
+    if arm_plan is not None:
+        plan = arm_plan(station, station.diagram.CreateDefaultContext())
+        connect_plan(builder, st, station, SIDE, plan)
+    systems = []
+    for k, phase in enumerate(phases):
+        ctrl = make_controller(phase.spec, model, setup_force_N)
+        system = builder.AddNamedSystem(
+            f"controller_{k}_{phase.spec.name}", GripControllerSystem(ctrl)
+        )
+        if isinstance(ctrl, DeadZonePIDController):
+            target = builder.AddNamedSystem(
+                f"target_{k}", GripTargetSystem(model.min_grip_force, phase.spec.alpha_s)
+            )
+            builder.Connect(wrench.get_output_port(), target.get_input_port())
+            builder.Connect(target.get_output_port(), system.GetInputPort("grip_force_target_N"))
+        else:
+            builder.Connect(wrench.get_output_port(), system.GetInputPort("wrench_H"))
+        builder.Connect(estimate.get_output_port(), system.GetInputPort("grip_force_measured_N"))
+        builder.Connect(system.GetOutputPort("grip_force_command_N"), command.get_input_port(k))
+        systems.append(system)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    station.hold(root, sides=[n for n in station.sides if n != SIDE])
+    if plan is None:
+        station.set_arm_command(root, SIDE, station.arm_positions(root, SIDE))
+    spec = station.object_spec
+    law = StickSlipFriction(
+        station.plant,
+        station.scene_graph,
+        station.object_body,
+        side.pad_bodies,
+        spec.mu_static,
+        spec.mu_kinetic,
+        geometry_friction=station.geometry_friction(),
+    )
+    law.reset(root)
+    return ClosedLoop(
+        station=station,
+        diagram=diagram,
+        simulator=simulator,
+        model=model,
+        phases=list(phases),
+        controllers=systems,
+        wrench=wrench,
+        wrench_true=wrench_true,
+        grip_estimate=estimate,
+        command=command,
+        law=law,
+        setup_force_N=float(setup_force_N),
+        extra={} if plan is None else {"arm_plan": plan},
+    )
+
+
+class Recorder:
+    """Per-step record of the loop (a callback of :meth:`ClosedLoop.advance`).
+
+    Columns: ``t``; what the controllers see -- ``f_t_N``, ``tau_n_Nm`` (tared wrench in H),
+    ``grip_measured_N``, ``grip_command_N``, ``R_y_pred`` (the controllers' model at the
+    measured grip), ``fault``; and GROUND TRUTH -- ``gt_f_t_N``, ``gt_tau_n_Nm`` (noiseless
+    wrench), ``gt_min_grip_N`` (the truth model's f_nLS of that load), ``gt_R_y``,
+    ``gt_slip_m`` (how far the object's material point that was at H's origin at t_ref has
+    moved in H: translational slip at the grasp centre), ``gt_rotation_rad`` (angle of
+    ``R_HO R_HO(t_ref)^T``), ``gt_rotation_x_rad`` (its component about x_H: pivoting),
+    ``gt_slipping`` (the stick/slip law's state); ``omega_hat_rad_s``: the slipping-avoidance
+    observer's estimate (NaN when another controller acts).
+    """
+
+    def __init__(self, loop: ClosedLoop, truth: TwoPadGripModel) -> None:
+        self.loop = loop
+        self.truth = truth
+        self.rows: list[tuple] = []
+        self.X_HO_ref: RigidTransform | None = None
+        self._omega_index = [
+            (system, system.state_names().index("observer.omega_hat"))
+            for system in loop.controllers
+            if "observer.omega_hat" in system.state_names()
+        ]
+
+    def set_reference(self) -> None:
+        """Measure slip and rotation from the current pose of O in H."""
+        self.X_HO_ref = self._X_HO()
+
+    def _X_HO(self) -> RigidTransform:
+        return self.loop.station.X_OH(self.loop.root_context, SIDE).inverse()
+
+    def __call__(self, root) -> None:
+        loop = self.loop
+        w = loop.wrench.get_output_port().Eval(loop.wrench.GetMyContextFromRoot(root))
+        w_true = loop.wrench_true.get_output_port().Eval(
+            loop.wrench_true.GetMyContextFromRoot(root)
+        )
+        grip = loop.measured_grip_N()
+        cmd = loop.commanded_grip_N()
+        f_t, tau = float(np.hypot(w[1], w[2])), float(w[3])
+        gf_t, gtau = float(np.hypot(w_true[1], w_true[2])), float(w_true[3])
+        X = self._X_HO()
+        if self.X_HO_ref is None:
+            slip = rot = rot_x = 0.0
+        else:
+            # where the object's material point that was at H's origin (the grasp centre) is
+            p_O = self.X_HO_ref.inverse().translation()
+            slip = float(np.linalg.norm(X.multiply(p_O)))
+            # rotation of O relative to H since t_ref, expressed in H (axis components in H)
+            aa = (X.rotation() @ self.X_HO_ref.rotation().inverse()).ToAngleAxis()
+            rot = float(aa.angle())
+            rot_x = float(aa.angle() * aa.axis()[0])
+        fault = max(
+            float(s.GetOutputPort("fault").Eval(s.GetMyContextFromRoot(root))[0])
+            for s in loop.controllers
+        )
+        omega = math.nan  # the LuGre observer's estimate of the active slip-avoidance phase
+        for system, k in self._omega_index:
+            if system is self._active(root):
+                x = system.GetMyContextFromRoot(root).get_discrete_state(0).get_value()
+                omega = float(x[k])
+        self.rows.append(
+            (
+                root.get_time(),
+                f_t,
+                tau,
+                grip,
+                cmd,
+                loop.model.r_y(max(grip, 1e-3), f_t, tau),
+                fault,
+                gf_t,
+                gtau,
+                self.truth.min_grip_force(gf_t, gtau),
+                self.truth.r_y(max(grip, 1e-3), gf_t, gtau),
+                slip,
+                rot,
+                rot_x,
+                1.0 if loop.law.state == "slip" else 0.0,
+                omega,
+            )
+        )
+
+    def _active(self, root):
+        t = root.get_time()
+        active = None
+        for phase, system in zip(self.loop.phases, self.loop.controllers, strict=True):
+            if t > phase.start_s + 1e-9:
+                active = system
+        return active
+
+    COLUMNS = (
+        "t",
+        "f_t_N",
+        "tau_n_Nm",
+        "grip_measured_N",
+        "grip_command_N",
+        "R_y_pred",
+        "fault",
+        "gt_f_t_N",
+        "gt_tau_n_Nm",
+        "gt_min_grip_N",
+        "gt_R_y",
+        "gt_slip_m",
+        "gt_rotation_rad",
+        "gt_rotation_x_rad",
+        "gt_slipping",
+        "omega_hat_rad_s",
+    )
+
+    def to_pandas(self) -> pd.DataFrame:
+        return pd.DataFrame(self.rows, columns=list(self.COLUMNS))

@@ -1,0 +1,192 @@
+"""The controllers a regulation scenario can run, by name, on one grip model.
+
+``make_controller(spec, model, initial_force_N)`` returns a
+:class:`~affordance.control.base.GripController` for
+:class:`~affordance.control.drake_systems.GripControllerSystem`:
+
+==================== ======================================================================
+name                 controller
+==================== ======================================================================
+``gsm_pi``           PI on R_y at 40 % (seed 000 Sec. III-H; :class:`GsmPIController`)
+``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14)
+``controlled_sliding`` first-order descent to ``f_t / mu`` (seed 002 Eq. 15)
+``pid``              dead-zone PID on the target ``alpha_s f_nLS`` (seed 004 Sec. 3.3)
+``constant``         a constant grip (the baseline "just sufficient for the initial load")
+``ramp``             a linear release at a fixed rate (seed 000 Sec. III-G's pivoting)
+==================== ======================================================================
+
+Every model-based controller gets its bounds from the same :class:`TwoPadGripModel` (the
+virtual limit surface of the two pads at the controller's friction coefficient).  The
+published gains are used as :mod:`affordance.control` rescales them; only the force limits
+are the left hand's (40 N) and the GSM PI's offset ``base_force_N`` is the grip at the
+switch (bumpless start).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from affordance._validation import as_nonnegative, as_positive
+from affordance.control import (
+    ControlledSlidingConfig,
+    ControlledSlidingController,
+    DeadZonePIDConfig,
+    DeadZonePIDController,
+    GripController,
+    GsmPIConfig,
+    GsmPIController,
+    SlipAvoidanceConfig,
+    SlipAvoidanceController,
+)
+from affordance.regulation.grip_model import TwoPadGripModel
+
+__all__ = [
+    "CONTROLLERS",
+    "ConstantGripController",
+    "ControllerSpec",
+    "RampDownController",
+    "make_controller",
+]
+
+CONTROLLERS = ("gsm_pi", "slip_avoidance", "controlled_sliding", "pid", "constant", "ramp")
+"""Names accepted by :func:`make_controller`."""
+
+
+class ConstantGripController(GripController):
+    """Commands ``force_N`` whatever it measures (NaN input: fault flag, same command).
+
+    >>> c = ConstantGripController(4.0)
+    >>> c.step_wrench([0, 1, 2, 0.01, 0, 0], 1 / 650)
+    4.0
+    """
+
+    _STATE = ()
+
+    def __init__(self, force_N: float) -> None:
+        self.force_N = float(as_nonnegative("force_N", force_N))
+        self.reset()
+
+    def reset(self, initial_force_N: float | None = None) -> None:
+        self._reset_common(self.force_N)
+
+    def step_wrench(self, wrench_H, dt_s: float, grip_force_N: float | None = None) -> float:
+        self._check_dt(dt_s)
+        if not all(math.isfinite(float(v)) for v in wrench_H):
+            return self._hold()
+        self.fault = False
+        return self.command_N
+
+
+class RampDownController(GripController):
+    """Lowers the grip linearly at ``rate_N_per_s`` from the grip it is reset with, to
+    ``min_force_N`` (seed 000: "the grip force was gradually decreased").
+
+    >>> r = RampDownController(10.0)
+    >>> r.reset(5.0)
+    >>> round(r.step_wrench([0.0] * 6, 0.1), 6)
+    4.0
+    """
+
+    _STATE = ()
+
+    def __init__(self, rate_N_per_s: float, min_force_N: float = 0.0) -> None:
+        self.rate_N_per_s = float(as_positive("rate_N_per_s", rate_N_per_s))
+        self.min_force_N = float(as_nonnegative("min_force_N", min_force_N))
+        self.reset()
+
+    def reset(self, initial_force_N: float | None = None) -> None:
+        f0 = self.min_force_N if initial_force_N is None else float(initial_force_N)
+        self._reset_common(max(f0, self.min_force_N))
+
+    def step_wrench(self, wrench_H, dt_s: float, grip_force_N: float | None = None) -> float:
+        dt = self._check_dt(dt_s)
+        if not all(math.isfinite(float(v)) for v in wrench_H):
+            return self._hold()
+        self.command_N = max(self.command_N - self.rate_N_per_s * dt, self.min_force_N)
+        self.fault = False
+        return self.command_N
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Which controller and its few scenario-level settings.
+
+    Attributes
+    ----------
+    name : str
+        One of :data:`CONTROLLERS`.
+    alpha_s : float
+        Static safety gain of slipping avoidance and of the PID's target (seed 002: 1.1).
+    gsm_setpoint : float
+        R_y set-point of the GSM PI (seed 000: 0.40).
+    constant_force_N : float or None
+        Grip of ``constant`` (None: the scenario's choice).
+    ramp_rate_N_per_s : float
+        Release rate of ``ramp``.
+    max_force_N : float
+        Command limit (the left hand: 40 N).
+    """
+
+    name: str = "slip_avoidance"
+    alpha_s: float = 1.1
+    gsm_setpoint: float = 0.40
+    constant_force_N: float | None = None
+    ramp_rate_N_per_s: float = 5.0
+    max_force_N: float = 40.0
+
+    def __post_init__(self) -> None:
+        if self.name not in CONTROLLERS:
+            raise ValueError(
+                f"controller must be one of {', '.join(CONTROLLERS)}, got {self.name!r}"
+            )
+        as_positive("alpha_s", self.alpha_s)
+        as_positive("max_force_N", self.max_force_N)
+        as_positive("ramp_rate_N_per_s", self.ramp_rate_N_per_s)
+        if not -1.0 < self.gsm_setpoint < 1.0:
+            raise ValueError(f"gsm_setpoint must be in (-1, 1), got {self.gsm_setpoint!r}")
+        if self.constant_force_N is not None:
+            as_nonnegative("constant_force_N", self.constant_force_N)
+
+    def with_name(self, name: str) -> ControllerSpec:
+        return replace(self, name=name)
+
+
+def make_controller(
+    spec: ControllerSpec, model: TwoPadGripModel, initial_force_N: float
+) -> GripController:
+    """The controller ``spec.name`` on ``model``, starting at ``initial_force_N``.
+
+    ``pid`` needs the target system too (:class:`~affordance.regulation.systems.GripTargetSystem`
+    with ``spec.alpha_s``); its integrator is pre-loaded so that the command starts at
+    ``initial_force_N`` (bumpless transfer).
+    """
+    f0 = float(as_nonnegative("initial_force_N", initial_force_N))
+    f_max = spec.max_force_N
+    if spec.name == "gsm_pi":
+        config = GsmPIConfig(
+            setpoint=spec.gsm_setpoint,
+            base_force_N=min(f0, f_max),
+            min_force_N=1.0,
+            max_force_N=f_max,
+        )
+        ctrl = GsmPIController(model.r_y, config)
+    elif spec.name == "slip_avoidance":
+        config = SlipAvoidanceConfig(alpha_s=spec.alpha_s, max_force_N=f_max)
+        ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
+    elif spec.name == "controlled_sliding":
+        ctrl = ControlledSlidingController(
+            ControlledSlidingConfig(mu=model.virtual_mu, max_force_N=f_max)
+        )
+    elif spec.name == "pid":
+        ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max))
+        ctrl.reset(f0)
+        ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
+        return ctrl
+    elif spec.name == "constant":
+        force = f0 if spec.constant_force_N is None else spec.constant_force_N
+        ctrl = ConstantGripController(min(force, f_max))
+    else:  # ramp
+        ctrl = RampDownController(spec.ramp_rate_N_per_s)
+    ctrl.reset(f0)
+    return ctrl

@@ -1,0 +1,434 @@
+"""Closed-loop grip-regulation scenarios in the dual-arm station (issue 7), scored on truth.
+
+(a) :func:`run_increasing_load` -- safe grasp under increasing load (seed 000 Sec. IV-C,
+    the cup filled with candies).  The left hand holds the object alone (the right side has
+    no grasp: its arm stays in its ready pose, away), close to the mass centre.  Variant
+    ``"mass"``: the object's mass is raised stepwise to ``mass_factor_max`` times its own
+    IN THE PLANT CONTEXT (``RigidBody.SetMass``; Drake keeps the unit inertia, so the
+    rotational inertia grows alike): candies that settle in the cup add weight AND inertia
+    and load the grasp through the object, so both the wrist sensor and the contact see
+    them as they would; an external force would add weight without inertia.  Variant
+    ``"torque"``: an external torque about ``x_H`` ramps up on the object (in the sense of
+    the gravity torque) until the torsional load is ``mass_factor_max`` times the initial one.
+(c) :func:`run_pivoting` -- pivoting (seed 000 Sec. IV-D, Table I; seed 002 object pivoting):
+    grasp off the mass centre, hold safely with slipping avoidance, then release (controlled
+    sliding, seed 002 Eq. 15, or a linear ramp, seed 000) until the object pivots under
+    gravity; the predicted R_y at the ground-truth onset of slip is the score (goal
+    ``|R_y| <= 0.05``).
+
+Timeline of every run: ``[0, settle_s)`` the hand grips with a set-up force (the pads start
+pressed into the object with it, so it does not drop while the grip builds); at ``settle_s``
+the controller takes over from that grip and the slip reference pose is taken.
+
+The controllers see only the tared wrist wrench in H (noise on by default, seeded) and the
+servo's grip force; their grip model is :class:`TwoPadGripModel` with ``model_mu`` (default:
+the object's nominal static coefficient at the grasp, seed 002's "nominal friction
+coefficient"; a learned affordance model would supply it, none is trained here, so the
+controllers' bound is the exact virtual limit surface of the pads and the scores measure the
+control laws, not a learned bound).  Ground truth (object pose, noiseless wrench, the
+friction law's state) is recorded to score only.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.geometry import Meshcat
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+from affordance._validation import as_in_range, as_nonnegative, as_positive
+from affordance.regulation.closed_loop import SIDE, Phase, Recorder, build_closed_loop
+from affordance.regulation.controllers import ControllerSpec
+from affordance.regulation.grip_model import TwoPadGripModel
+from affordance.regulation.score import (
+    ONSET_ROTATION_RAD,
+    RegulationResult,
+    RegulationRun,
+    pivot_onset,
+    score_trace,
+)
+from affordance.sim.pads import sphere_pad_penetration
+from affordance.station import SCENARIOS_URL, get_object, load_scenario
+
+__all__ = [
+    "PIVOT_GRASPS",
+    "LoadScenarioConfig",
+    "PivotScenarioConfig",
+    "grasp_scenario",
+    "run_increasing_load",
+    "run_pivoting",
+]
+
+G = 9.81
+_ROT_X = Recorder.COLUMNS.index("gt_rotation_x_rad")
+
+#: Default off-centre grasp position ^O x_H (m) of the pivoting runs per object: where the
+#: initial safe grip stays well inside the hand's 40 N (uniform 15.6 N, cereal 16.3 N, the
+#: label box's glossy label mu 0.3: 25 N).
+PIVOT_GRASPS = {"uniform_box": 0.03, "cereal_box": 0.02, "label_box": 0.02}
+
+
+#: Friction regularization of the regulation runs (m/s): Drake's default 1e-4 lets a held
+#: object creep by ~0.02 rad/s under a torsional load at 50 % of its limit; 1e-5 cuts the
+#: creep tenfold (measured) at the same cost, 1e-6 gains little more.
+STICTION_TOLERANCE_M_S = 1e-5
+
+#: Low-pass time constant (s) of the wrench the controllers see
+#: (:class:`~affordance.regulation.systems.HandWrenchSystem`): the torque moved from the wrist
+#: to the grasp centre carries 0.12 m x the force noise; 10 ms (half seed 000's 20 ms input
+#: filter) cuts it about fourfold for 10 ms of lag.
+WRENCH_FILTER_S = 0.0
+
+
+def grasp_scenario(
+    object_name: str,
+    grasp_x_m: float,
+    setup_force_N: float,
+    *,
+    noise: bool,
+    seed: int,
+    stiction_tolerance_m_s: float | None = STICTION_TOLERANCE_M_S,
+):
+    """The station scenario of ``object_name`` with only the left hand grasping at
+    ``^O x_H = grasp_x_m`` (height and orientation of the YAML's grasp), the pads starting
+    pressed in by the depth of ``setup_force_N``, the right side without grasp, and the
+    plant's ``stiction_tolerance`` set (None: the scenario's)."""
+    try:
+        scenario = load_scenario(SCENARIOS_URL, scenario_name=object_name)
+    except Exception as exc:  # unknown scenario name: say which exist
+        raise ValueError(f"no station scenario for object {object_name!r}: {exc}") from None
+    spec = get_object(object_name)
+    left = scenario.sides[SIDE].grasp
+    if left is None:
+        raise ValueError(f"scenario {object_name!r} has no left grasp to start from")
+    X = left.X_OH.GetDeterministicValue()
+    p = X.translation().copy()
+    p[0] = float(grasp_x_m)
+    left.X_OH = Transform(RigidTransform(X.rotation(), p))
+    pad = scenario_pad()
+    depth = sphere_pad_penetration(setup_force_N, pad.radius_m, pad.modulus_Pa)
+    left.width_m = float(spec.thickness_at(grasp_x_m) - 2.0 * depth)
+    if stiction_tolerance_m_s is not None:
+        scenario.plant_config.stiction_tolerance = float(
+            as_positive("stiction_tolerance_m_s", stiction_tolerance_m_s)
+        )
+    for name, side in scenario.sides.items():
+        if name != SIDE:
+            side.grasp = None
+        side.ft_sensor.noise = bool(noise)
+        side.ft_sensor.seed = int(seed)
+    return scenario
+
+
+def scenario_pad():
+    from affordance.station.hardware import LEFT_HAND
+
+    return LEFT_HAND.sphere_pad
+
+
+@dataclass(frozen=True)
+class LoadScenarioConfig:
+    """Scenario (a): safe grasp under increasing load.
+
+    Attributes
+    ----------
+    object_name : str
+        A station object with a scenario of the same name.
+    grasp_x_m : float
+        ``^O x_H`` of the grasp (near the mass centre: a 3x load must stay holdable by 40 N).
+    variant : {"mass", "torque"}
+        Stepwise mass growth or an external torque ramp (module docstring).
+    mass_factor_max : float
+        Final load over the initial one (mass, or torsional load).
+    n_steps : int
+        Mass steps (``"mass"``), equally spaced from 1 to ``mass_factor_max``.
+    step_period_s : float
+        Time between mass steps; the first comes one period after the take-over.
+    torque_ramp_s : float
+        Duration of the torque ramp (``"torque"``), starting one step period after take-over.
+    hold_s : float
+        Time held at the final load.
+    settle_s : float
+        Set-up phase before the controller takes over.
+    setup_factor : float
+        Set-up grip over the ground-truth minimum of the initial load.
+    constant_factor : float
+        The ``constant`` baseline's grip over that minimum (1.1: "just sufficient", with the
+        same static margin as slipping avoidance's alpha_s).
+    model_mu : float or None
+        Controllers' friction coefficient (None: the object's nominal static one at the grasp).
+    noise : bool
+        Wrist-sensor noise (seeded).
+    seed : int
+        Sensor noise seed.
+    """
+
+    object_name: str = "uniform_box"
+    grasp_x_m: float = 0.01
+    variant: str = "mass"
+    mass_factor_max: float = 3.0
+    n_steps: int = 4
+    step_period_s: float = 0.5
+    torque_ramp_s: float = 2.0
+    hold_s: float = 0.5
+    settle_s: float = 0.3
+    setup_factor: float = 1.5
+    constant_factor: float = 1.1
+    model_mu: float | None = None
+    wrench_filter_s: float = WRENCH_FILTER_S
+    noise: bool = True
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        as_nonnegative("wrench_filter_s", self.wrench_filter_s)
+        if self.variant not in ("mass", "torque"):
+            raise ValueError(f"variant must be 'mass' or 'torque', got {self.variant!r}")
+        as_in_range("mass_factor_max", self.mass_factor_max, 1.0, 10.0)
+        if int(self.n_steps) != self.n_steps or self.n_steps < 1:
+            raise ValueError(f"n_steps must be a positive integer, got {self.n_steps!r}")
+        for name in ("step_period_s", "torque_ramp_s", "settle_s", "setup_factor"):
+            as_positive(name, getattr(self, name))
+        as_nonnegative("hold_s", self.hold_s)
+        as_positive("constant_factor", self.constant_factor)
+        if self.model_mu is not None:
+            as_positive("model_mu", self.model_mu)
+
+    @property
+    def duration_s(self) -> float:
+        ramp = (
+            self.n_steps * self.step_period_s
+            if self.variant == "mass"
+            else (self.step_period_s + self.torque_ramp_s)
+        )
+        return self.settle_s + ramp + self.hold_s
+
+
+def _models(spec, x: float, model_mu: float | None) -> tuple[TwoPadGripModel, TwoPadGripModel]:
+    pad = scenario_pad()
+    truth = TwoPadGripModel(float(spec.mu_static_at(x)), pad)
+    model = truth if model_mu is None else TwoPadGripModel(model_mu, pad)
+    return model, truth
+
+
+def run_increasing_load(
+    config: LoadScenarioConfig,
+    controller: ControllerSpec | str = "slip_avoidance",
+    *,
+    meshcat: Meshcat | None = None,
+) -> RegulationRun:
+    """Run scenario (a) with ``controller`` and score it (ground truth); ``meshcat``: an
+    optional visualizer to draw in (record on it to export a replay)."""
+    spec_c = ControllerSpec(controller) if isinstance(controller, str) else controller
+    c = config
+    obj = get_object(c.object_name)
+    model, truth = _models(obj, c.grasp_x_m, c.model_mu)
+    # the initial load's ground-truth minimum grip (scenario geometry and true mass)
+    probe = grasp_scenario(c.object_name, c.grasp_x_m, 10.0, noise=False, seed=c.seed)
+    f_t0, tau0 = _initial_load(probe, obj.mass_kg)
+    need0 = truth.min_grip_force(f_t0, tau0)
+    setup = min(c.setup_factor * need0, spec_c.max_force_N)
+    if spec_c.name == "constant" and spec_c.constant_force_N is None:
+        spec_c = replace(spec_c, constant_force_N=c.constant_factor * need0)
+    scenario = grasp_scenario(c.object_name, c.grasp_x_m, setup, noise=c.noise, seed=c.seed)
+    loop = build_closed_loop(
+        scenario,
+        [Phase(spec_c, c.settle_s)],
+        model,
+        setup_force_N=setup,
+        wrench_filter_s=c.wrench_filter_s,
+        meshcat=meshcat,
+    )
+    rec = Recorder(loop, truth)
+    station, root = loop.station, loop.root_context
+    body = station.object_body
+    pc = station.plant.GetMyMutableContextFromRoot(root)
+    m0 = body.get_mass(pc)
+    t_load = c.settle_s + c.step_period_s
+    x_H = station.X_WH(root, SIDE).rotation().matrix()[:, 0].copy()
+    sign = np.sign(tau0) if tau0 != 0 else 1.0
+    extra_tau = (c.mass_factor_max - 1.0) * abs(tau0)
+    port = station.plant.get_applied_spatial_force_input_port()
+
+    def apply_load(root_context) -> None:
+        t = root_context.get_time()
+        if c.variant == "mass":
+            k = int(np.clip(np.floor((t - c.settle_s) / c.step_period_s + 1e-9), 0, c.n_steps))
+            factor = 1.0 + (c.mass_factor_max - 1.0) * k / c.n_steps
+            if abs(body.get_mass(pc) - m0 * factor) > 1e-12:
+                body.SetMass(pc, m0 * factor)
+        else:
+            s = float(np.clip((t - t_load) / c.torque_ramp_s, 0.0, 1.0))
+            force = ExternallyAppliedSpatialForce()
+            force.body_index = body.index()
+            force.p_BoBq_B = np.zeros(3)
+            force.F_Bq_W = SpatialForce(sign * s * extra_tau * x_H, np.zeros(3))
+            port.FixValue(pc, [force])
+
+    apply_load(root)
+    start = time.perf_counter()
+    loop.advance(c.settle_s, callbacks=[apply_load, rec])
+    rec.set_reference()
+    loop.advance(c.duration_s, callbacks=[apply_load, rec])
+    wall = time.perf_counter() - start
+    trace = rec.to_pandas()
+    scores = score_trace(trace, t_ref_s=c.settle_s)
+    result = RegulationResult(
+        scenario="increasing_load",
+        controller=spec_c.name,
+        object=c.object_name,
+        variant=c.variant,
+        seed=c.seed,
+        sim_time_s=c.duration_s,
+        wall_time_s=wall,
+        **scores,
+    )
+    return RegulationRun(result, trace)
+
+
+def _initial_load(scenario, mass_kg: float) -> tuple[float, float]:
+    """Ground truth ``(f_t, tau about x_H)`` of the weight at the scenario's start pose
+    (the shipped objects have their mass centre at O's origin)."""
+    X_WO = scenario.object.X_WO.GetDeterministicValue()
+    X_WH = X_WO @ scenario.sides[SIDE].grasp.X_OH.GetDeterministicValue()
+    x_H = X_WH.rotation().matrix()[:, 0]
+    f_W = np.array([0.0, 0.0, -G * mass_kg])
+    tau = float(np.cross(X_WO.translation() - X_WH.translation(), f_W) @ x_H)
+    return float(np.linalg.norm(f_W)), tau
+
+
+@dataclass(frozen=True)
+class PivotScenarioConfig:
+    """Scenario (c): hold, then release until the object pivots.
+
+    Attributes
+    ----------
+    object_name : str
+        A station object with a scenario of the same name.
+    grasp_x_m : float or None
+        ``^O x_H`` (None: :data:`PIVOT_GRASPS`); a seeded jitter of +-``grasp_jitter_m`` is
+        added per run.
+    release : {"controlled_sliding", "ramp"}
+        Seed 002 Eq. 15 (to ``f_t / mu``, time constant 0.5 s) or a linear ramp.
+    ramp_rate_N_per_s : float
+        Rate of the ramp release.
+    settle_s, hold_s : float
+        Set-up phase, then slipping avoidance holding, before the release.
+    max_release_s : float
+        Longest release phase; the run stops ``after_onset_s`` after the onset.
+    model_mu : float or None
+        Controllers' friction coefficient (None: the object's nominal static one).
+    noise, seed
+        Sensor noise; the seed also draws the grasp jitter.
+    """
+
+    object_name: str = "uniform_box"
+    grasp_x_m: float | None = None
+    grasp_jitter_m: float = 1e-3
+    release: str = "controlled_sliding"
+    ramp_rate_N_per_s: float = 10.0
+    settle_s: float = 0.3
+    hold_s: float = 0.4
+    max_release_s: float = 3.0
+    after_onset_s: float = 0.2
+    setup_factor: float = 1.5
+    model_mu: float | None = None
+    wrench_filter_s: float = WRENCH_FILTER_S
+    noise: bool = True
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        as_nonnegative("wrench_filter_s", self.wrench_filter_s)
+        if self.release not in ("controlled_sliding", "ramp"):
+            raise ValueError(
+                f"release must be 'controlled_sliding' or 'ramp', got {self.release!r}"
+            )
+        for name in ("settle_s", "hold_s", "max_release_s", "ramp_rate_N_per_s", "setup_factor"):
+            as_positive(name, getattr(self, name))
+        as_nonnegative("after_onset_s", self.after_onset_s)
+        as_nonnegative("grasp_jitter_m", self.grasp_jitter_m)
+        if self.model_mu is not None:
+            as_positive("model_mu", self.model_mu)
+
+    def grasp_x(self) -> float:
+        x = PIVOT_GRASPS.get(self.object_name) if self.grasp_x_m is None else self.grasp_x_m
+        if x is None:
+            raise ValueError(
+                f"no default pivoting grasp for {self.object_name!r}; give grasp_x_m "
+                f"(defaults exist for {', '.join(PIVOT_GRASPS)})"
+            )
+        rng = np.random.default_rng([7, int(self.seed)])
+        return float(x + rng.uniform(-self.grasp_jitter_m, self.grasp_jitter_m))
+
+
+def run_pivoting(
+    config: PivotScenarioConfig,
+    hold: ControllerSpec | str = "slip_avoidance",
+    *,
+    meshcat: Meshcat | None = None,
+) -> RegulationRun:
+    """Run scenario (c): ``hold`` keeps the grasp, then ``config.release`` lets it pivot
+    (``meshcat`` as in :func:`run_increasing_load`)."""
+    spec_h = ControllerSpec(hold) if isinstance(hold, str) else hold
+    c = config
+    x = c.grasp_x()
+    obj = get_object(c.object_name)
+    model, truth = _models(obj, x, c.model_mu)
+    probe = grasp_scenario(c.object_name, x, 10.0, noise=False, seed=c.seed)
+    f_t0, tau0 = _initial_load(probe, obj.mass_kg)
+    setup = min(c.setup_factor * truth.min_grip_force(f_t0, tau0), spec_h.max_force_N)
+    release = ControllerSpec(
+        "controlled_sliding" if c.release == "controlled_sliding" else "ramp",
+        ramp_rate_N_per_s=c.ramp_rate_N_per_s,
+    )
+    t_release = c.settle_s + c.hold_s
+    scenario = grasp_scenario(c.object_name, x, setup, noise=c.noise, seed=c.seed)
+    loop = build_closed_loop(
+        scenario,
+        [Phase(spec_h, c.settle_s), Phase(release, t_release)],
+        model,
+        setup_force_N=setup,
+        wrench_filter_s=c.wrench_filter_s,
+        meshcat=meshcat,
+    )
+    rec = Recorder(loop, truth)
+    start = time.perf_counter()
+    loop.advance(c.settle_s, callbacks=[rec])
+    rec.set_reference()
+    loop.advance(t_release, callbacks=[rec])
+    loop.switch_to(1, loop.measured_grip_N())
+    rot_x_release = rec.rows[-1][_ROT_X]
+    t, t_stop, chunk = t_release, t_release + c.max_release_s, 0.05
+    onset = None
+    while t < t_stop - 1e-9:
+        t = min(t + chunk, t_stop)
+        loop.advance(t, callbacks=[rec])
+        if onset is None and (
+            any(tr.state == "slip" and tr.time_s >= t_release for tr in loop.law.transitions)
+            or abs(rec.rows[-1][_ROT_X] - rot_x_release) > ONSET_ROTATION_RAD
+        ):
+            onset = t
+            t_stop = min(t_stop, t + c.after_onset_s)
+    wall = time.perf_counter() - start
+    trace = rec.to_pandas()
+    scores = score_trace(trace, t_ref_s=c.settle_s, t_end_s=t_release)
+    result = RegulationResult(
+        scenario="pivoting",
+        controller=f"{spec_h.name}+{release.name}",
+        object=c.object_name,
+        variant=c.release,
+        seed=c.seed,
+        sim_time_s=float(trace["t"].iloc[-1]),
+        wall_time_s=wall,
+        **{
+            **scores,
+            "final_slip_m": float(trace["gt_slip_m"].iloc[-1]),
+            "final_rotation_rad": float(trace["gt_rotation_rad"].iloc[-1]),
+        },
+        **pivot_onset(trace, t_release),
+    )
+    return RegulationRun(result, trace)

@@ -1,0 +1,232 @@
+"""Drake glue between the station and the grip controllers (no ground truth in here).
+
+* :class:`HandWrenchSystem` -- the 650 Hz wrist reading ``wrench_S`` tared and moved to the
+  hand frame H (``x_H`` the grasp axis): the controllers' ``wrench_H`` input.
+* :class:`GripCommandSystem` -- a grip-force command (N) to the hand's force-mode command
+  ``[0, force_N]``, holding a fixed set-up force until the controller takes over.
+* :class:`GripForceEstimateSystem` -- the grip force the finger servo applies, from its own
+  command and the finger state (what a real gripper reports from its motor current).
+* :class:`GripTargetSystem` -- ``alpha_s f_nLS`` of the measured wrench (seed 002 Eq. 12),
+  the grip-force target of the PID baseline.
+
+Tare.  The station's sensor reads the hand's own weight; a robot tares with the empty hand in
+the grasp pose.  The objects here start in the hand, so the tare is the hand's gravity wrench
+computed from the hand model's mass properties at the start pose
+(:func:`hand_tare_S`, :func:`affordance.sim.ft_sensor.gravity_wrench_S`): the reading such a
+tare would average, minus the sensor noise (``tests/test_regulation.py`` checks it on the
+empty station).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from affordance._validation import as_finite, as_nonnegative, as_positive
+from affordance.sim.ft_sensor import gravity_wrench_S
+
+__all__ = [
+    "GripCommandSystem",
+    "GripForceEstimateSystem",
+    "GripTargetSystem",
+    "HandWrenchSystem",
+    "hand_tare_S",
+    "sensor_to_hand",
+]
+
+
+def sensor_to_hand(station, plant_context, side: str = "left") -> tuple[np.ndarray, np.ndarray]:
+    """``(R_HS, p_SH)``: rotation from S to H and H's origin in S (fixed in the hand)."""
+    s = station.side(side)
+    frame_S = s.ft_weld.frame_on_child()
+    X_SH = s.frame_H.CalcPose(plant_context, frame_S)
+    return X_SH.rotation().matrix().T.copy(), X_SH.translation().copy()
+
+
+def hand_tare_S(station, plant_context, side: str = "left") -> np.ndarray:
+    """The wrist reading of the empty hand at rest in the current pose (its gravity wrench).
+
+    Sums the bodies of the hand model below the sensor weld (mass and mass centre from the
+    plant context) and applies :func:`~affordance.sim.ft_sensor.gravity_wrench_S`.
+    """
+    plant = station.plant
+    s = station.side(side)
+    frame_S = s.ft_weld.frame_on_child()
+    parent = s.ft_weld.parent_body().index()
+    mass, moment = 0.0, np.zeros(3)
+    for index in plant.GetBodyIndices(s.hand):
+        if index == parent:
+            continue
+        body = plant.get_body(index)
+        m = body.get_mass(plant_context)
+        p_BBcm = body.CalcCenterOfMassInBodyFrame(plant_context)
+        p_SBcm = body.body_frame().CalcPose(plant_context, frame_S).multiply(p_BBcm)
+        mass += m
+        moment += m * p_SBcm
+    R_WS = frame_S.CalcPoseInWorld(plant_context).rotation().matrix()
+    g_W = plant.gravity_field().gravity_vector()
+    return gravity_wrench_S(mass, moment / mass, R_WS, g_W)
+
+
+class HandWrenchSystem(LeafSystem):
+    """``wrench_H = [R_HS f, R_HS (t - p_SH x f)]`` with ``[f, t] = wrench_S - tare_S``.
+
+    Input ``wrench_S`` (6), output ``wrench_H`` (6).  Non-finite readings pass through as
+    they are (the controllers' fault policy handles them).
+
+    ``filter_time_constant_s > 0`` adds the sensor driver's first-order low-pass, sampled at
+    ``period_s`` (exact ZOH pole ``a = exp(-dt / tau)``; the output is the filter state, so a
+    reading reaches it one period later).  Why one is needed: moving the moment from the
+    sensor to the grasp centre, 0.12 m below it, adds ``0.12 m x f_y`` -- the Mini45's force
+    noise and 1/16 N quantization become ~4 mN m of torque noise, 10 % of a typical
+    torsional load.  A
+    non-finite reading is not filtered in: the state keeps its last value and the output
+    turns NaN for that sample (the controllers then hold and flag a fault).
+    """
+
+    def __init__(
+        self,
+        R_HS,
+        p_SH_m,
+        tare_S,
+        *,
+        filter_time_constant_s: float = 0.0,
+        period_s: float = 1.0 / 650.0,
+    ) -> None:
+        super().__init__()
+        self._R = as_finite("R_HS", R_HS)
+        self._p = as_finite("p_SH_m", p_SH_m)
+        self._tare = as_finite("tare_S", tare_S)
+        if self._R.shape != (3, 3) or self._p.shape != (3,) or self._tare.shape != (6,):
+            raise ValueError(
+                f"need R_HS (3, 3), p_SH_m (3,), tare_S (6,), got {self._R.shape}, "
+                f"{self._p.shape}, {self._tare.shape}"
+            )
+        tau = float(as_nonnegative("filter_time_constant_s", filter_time_constant_s))
+        dt = float(as_positive("period_s", period_s))
+        self.DeclareVectorInputPort("wrench_S", 6)
+        if tau > 0.0:
+            self._a = math.exp(-dt / tau)
+            # state: filtered wrench (6), last reading bad (0/1), primed (0/1)
+            self._state = self.DeclareDiscreteState(8)
+            self.DeclarePeriodicDiscreteUpdateEvent(dt, 0.0, self._update)
+            self.DeclareVectorOutputPort(
+                "wrench_H",
+                6,
+                self._calc_filtered,
+                prerequisites_of_calc={self.discrete_state_ticket(self._state)},
+            )
+        else:
+            self.DeclareVectorOutputPort("wrench_H", 6, self._calc)
+
+    def _update(self, context, discrete_state) -> None:
+        x = context.get_discrete_state(self._state).get_value()
+        w = self.transform(self.get_input_port(0).Eval(context))
+        out = discrete_state.get_mutable_vector(self._state)
+        if not np.all(np.isfinite(w)):
+            out.SetFromVector([*x[:6], 1.0, x[7]])
+            return
+        y = self._a * x[:6] + (1.0 - self._a) * w if x[7] > 0.5 else w  # start at the reading
+        out.SetFromVector([*y, 0.0, 1.0])
+
+    def _calc_filtered(self, context, output: BasicVector) -> None:
+        x = context.get_discrete_state(self._state).get_value()
+        output.SetFromVector(x[:6] if x[6] < 0.5 else np.full(6, math.nan))
+
+    def transform(self, wrench_S) -> np.ndarray:
+        """The same map on an array of readings (..., 6)."""
+        w = np.asarray(wrench_S, dtype=float) - self._tare
+        f, t = w[..., :3], w[..., 3:]
+        t_H = t - np.cross(self._p, f)
+        return np.concatenate([f @ self._R.T, t_H @ self._R.T], axis=-1)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.transform(self.get_input_port(0).Eval(context)))
+
+
+class GripCommandSystem(LeafSystem):
+    """Input ``grip_force_N`` (1) -> output ``command`` (2) = ``[0, f]`` (force mode).
+
+    Up to ``switch_time_s`` the output is ``[0, setup_force_N]`` whatever the input (the
+    grasp is being set up); afterwards the input clipped to ``[0, max_force_N]``.  A
+    non-finite input (the controllers never send one) falls back to the set-up force.
+    """
+
+    def __init__(self, setup_force_N: float, switch_time_s: float, max_force_N: float) -> None:
+        super().__init__()
+        self._setup = float(as_nonnegative("setup_force_N", setup_force_N))
+        self._switch = float(as_nonnegative("switch_time_s", switch_time_s))
+        self._max = float(as_positive("max_force_N", max_force_N))
+        self.DeclareVectorInputPort("grip_force_N", 1)
+        self.DeclareVectorOutputPort("command", 2, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        if context.get_time() <= self._switch + 1e-9:
+            f = self._setup
+        else:
+            f = float(self.get_input_port(0).Eval(context)[0])
+            f = self._setup if not math.isfinite(f) else min(max(f, 0.0), self._max)
+        output.SetFromVector([0.0, f])
+
+
+class GripForceEstimateSystem(LeafSystem):
+    """The finger servo's force ``kd (v_d - v)`` (mean of both fingers, squeezing positive).
+
+    Inputs ``command`` (2, the hand command) and ``state`` (4, the hand state); output
+    ``grip_force_N`` (1).  ``v_d`` is the servo's velocity target
+    (:func:`affordance.station.control.gripper_servo_law`); a finger stalled on the object
+    pushes with the commanded force, a moving one with less.
+    """
+
+    def __init__(
+        self,
+        *,
+        kd_N_s_per_m: float,
+        position_gain_per_s: float,
+        max_force_N: float,
+        max_width_m: float,
+    ) -> None:
+        super().__init__()
+        self._kd = float(as_positive("kd_N_s_per_m", kd_N_s_per_m))
+        self._gain = float(as_positive("position_gain_per_s", position_gain_per_s))
+        self._fmax = float(as_positive("max_force_N", max_force_N))
+        self._qmax = float(as_positive("max_width_m", max_width_m)) / 2.0
+        self.DeclareVectorInputPort("command", 2)
+        self.DeclareVectorInputPort("state", 4)
+        self.DeclareVectorOutputPort("grip_force_N", 1, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        width, force = self.get_input_port(0).Eval(context)
+        q_a, q_b, v_a, v_b = self.get_input_port(1).Eval(context)
+        q_t = min(max(width / 2.0, 0.0), self._qmax)
+        v_max = min(max(force, 0.0), self._fmax) / self._kd
+        v_d = min(max(self._gain * (q_t - 0.5 * (q_a + q_b)), -v_max), v_max)
+        u = self._kd * (v_d - 0.5 * (v_a + v_b))
+        output.SetAtIndex(0, min(max(-u, 0.0), self._fmax))
+
+
+class GripTargetSystem(LeafSystem):
+    """Input ``wrench_H`` (6) -> output ``grip_force_target_N`` (1) = ``alpha_s f_nLS``.
+
+    ``min_grip_force(f_t_N, tau_n_Nm)`` is seed 002 Eq. 13 (e.g.
+    :meth:`~affordance.regulation.grip_model.TwoPadGripModel.min_grip_force`); a
+    non-finite wrench gives NaN (the PID then holds its command and flags a fault).
+    """
+
+    def __init__(self, min_grip_force, alpha_s: float = 1.1, min_force_N: float = 0.0) -> None:
+        super().__init__()
+        self._f = min_grip_force
+        self._alpha = float(as_positive("alpha_s", alpha_s))
+        self._min = float(as_nonnegative("min_force_N", min_force_N))
+        self.DeclareVectorInputPort("wrench_H", 6)
+        self.DeclareVectorOutputPort("grip_force_target_N", 1, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        w = self.get_input_port(0).Eval(context)
+        if not np.all(np.isfinite(w)):
+            output.SetAtIndex(0, math.nan)
+            return
+        f_t, tau = math.hypot(w[1], w[2]), float(w[3])
+        output.SetAtIndex(0, max(self._alpha * self._f(f_t, tau), self._min))

@@ -1,0 +1,214 @@
+"""Speed and accuracy of one training episode in the dual-arm station.
+
+Run: ``.venv/bin/python benchmarks/bench_episode.py`` (speed table and profile), add
+``--accuracy`` for the per-procedure accuracy table (several seeds and poses), ``--fast``
+to include the level-1 pad mesh.
+
+Speed: the real-time factor (simulated s / wall s of the stepping loop) of a sliding
+episode in the full dual-arm station (:func:`affordance.procedures.run_episode`) and of
+the same slide (grip 10 N, 15 mm/s, the same simulated time, stick/slip law, 650 Hz F/T)
+in the minimal two-pad rig (:mod:`affordance.sim.rig`), side by side, medians of
+``--repeats`` runs; CPU-time RTFs too (steadier when other jobs share the cores), and the
+whole episode's wall time (build + simulate + extract).  The profile splits one station
+episode into building, plant stepping, Python systems and post-processing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import os
+import pstats
+import statistics
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np
+
+
+def _spec(procedure="sliding", obj="box", x=0.0, f=10.0, seed=0):
+    from affordance.campaign.design import EpisodeSpec
+
+    return EpisodeSpec(f"{procedure}-bench", procedure, obj, x, 0.0, 0.0, f, seed)
+
+
+def station_slide(fast: bool = False) -> dict:
+    """One sliding episode in the station: RTFs and wall times."""
+    from affordance.procedures import EpisodeOptions, run_episode
+
+    c0 = time.process_time()
+    out = run_episode(_spec(), options=EpisodeOptions(fast_pad_mesh=fast))
+    cpu = time.process_time() - c0
+    return {
+        "rtf": out.real_time_factor,
+        "wall_episode_s": out.wall_time_s,
+        "cpu_episode_s": cpu,
+        "sim_s": out.sim_time_s,
+        "f_slip_N": out.record.f_slip_N,
+        "gt_f_slip_N": out.record.gt_f_slip_N,
+    }
+
+
+def rig_slide(sim_s: float) -> dict:
+    """The same slide in the minimal two-pad rig (same grip, speed, simulated time)."""
+    from affordance.sim.pads import SpherePad
+    from affordance.sim.rig import RigConfig, run_rig
+
+    k = 2 * 10.0 / (0.02 * 0.3)
+    config = RigConfig(
+        motion="slide",
+        grip_force_N=10.0,
+        mu_static=0.8,
+        mu_kinetic=0.6,
+        pad=SpherePad(),
+        slide_speed_m_s=0.015,
+        bushing_stiffness_N_per_m=k,
+        bushing_damping_N_s_per_m=2.8 * np.sqrt(k * 0.1),
+        duration_s=max(sim_s - 0.12, 0.1),
+        log_truth=True,
+    )
+    c0 = time.process_time()
+    t0 = time.perf_counter()
+    r = run_rig(config)
+    return {
+        "rtf": r.real_time_factor,
+        "rtf_cpu": r.sim_time_s / r.cpu_time_s,
+        "wall_episode_s": time.perf_counter() - t0,
+        "cpu_episode_s": time.process_time() - c0,
+        "sim_s": r.sim_time_s,
+    }
+
+
+def speed_table(repeats: int, fast: bool) -> None:
+    station_slide()  # warm the caches (object catalog, noise blocks, imports)
+    kinds = [("station (level-2 pads)", False)]
+    if fast:
+        kinds.append(("station (level-1 pads)", True))
+    rows = {}
+    sim_s = None
+    for name, flag in kinds:
+        runs = [station_slide(flag) for _ in range(repeats)]
+        sim_s = sim_s or statistics.median(r["sim_s"] for r in runs)
+        rows[name] = runs
+    rows["minimal rig"] = [rig_slide(sim_s) for _ in range(repeats)]
+    print(f"\nSliding episode, 10 N, 15 mm/s, {sim_s:.2f} s simulated; medians of {repeats} runs")
+    cols = ("RTF loop", "wall episode s", "cpu episode s", "RTF cpu")
+    print(f"{'':24s} {cols[0]:>9s} {cols[1]:>15s} {cols[2]:>14s} {cols[3]:>8s}")
+    for name, runs in rows.items():
+        rtf = statistics.median(r["rtf"] for r in runs)
+        wall = statistics.median(r["wall_episode_s"] for r in runs)
+        cpu = statistics.median(r["cpu_episode_s"] for r in runs)
+        sim = statistics.median(r["sim_s"] for r in runs)
+        print(f"{name:24s} {rtf:9.3f} {wall:15.2f} {cpu:14.2f} {sim / cpu:8.3f}")
+    st = statistics.median(r["cpu_episode_s"] for r in rows["station (level-2 pads)"])
+    rig = statistics.median(r["cpu_episode_s"] for r in rows["minimal rig"])
+    print(f"station / rig CPU time per episode: {st / rig:.2f}x")
+
+
+def profile() -> None:
+    from affordance.procedures import run_episode
+
+    run_episode(_spec())
+    pr = cProfile.Profile()
+    pr.enable()
+    out = run_episode(_spec())
+    pr.disable()
+    stats = pstats.Stats(pr)
+    total = sum(v[2] for v in stats.stats.values())  # tottime
+    groups = {
+        "plant stepping (C++: contact, solver)": ("AdvanceTo",),
+        "model parsing + IK (build)": ("ProcessModelDirectives", "AddModels", "Solve", "_track"),
+        "F/T sensor (Python LeafSystems)": ("ft_sensor.py",),
+        "stick/slip law": ("stick_slip.py",),
+        "ground-truth recording": ("contact_truth.py", "record_truth"),
+        "signals + extraction": ("_hand_motion", "_collect", "_detect.py", "kalman.py", "_fits"),
+    }
+    sums = dict.fromkeys(groups, 0.0)
+    other = []
+    for (file, line, func), v in stats.stats.items():
+        for g, keys in groups.items():
+            if any(k in file or k in func for k in keys):
+                sums[g] += v[2]
+                break
+        else:
+            other.append((v[2], f"{os.path.basename(file)}:{line}({func})"))
+    print(f"\nProfile of one station sliding episode ({out.sim_time_s:.2f} s simulated, "
+          f"{total:.2f} s profiled, own time per group):")  # fmt: skip
+    for g, s in sums.items():
+        print(f"  {g:42s} {s:6.2f} s  {100 * s / total:5.1f} %")
+    print(f"  {'other Python':42s} {total - sum(sums.values()):6.2f} s, largest:")
+    for t, name in sorted(other, reverse=True)[:6]:
+        print(f"    {name[:60]:60s} {t:6.3f} s")
+    steps = round(out.sim_time_s * 650)
+    print(f"  plant stepping per step: {1e3 * sums[next(iter(groups))] / steps:.2f} ms")
+
+
+ACCURACY_CASES = [
+    ("sliding", "box", 0.0, 10.0),
+    ("sliding", "box", 0.06, 5.0),
+    ("sliding", "box", -0.05, 20.0),
+    ("pushing", "box", 0.0, 10.0),
+    ("pushing", "box", 0.05, 20.0),
+    ("rotating", "box", 0.0, 10.0),
+    ("rotating", "box", -0.05, 20.0),
+    ("sliding", "label_box", 0.03, 10.0),
+    ("sliding", "label_box", -0.015, 10.0),
+    ("test_push", "box", 0.0, 10.0),
+    ("test_push", "box", 0.01, 20.0),
+]
+
+
+def accuracy(seeds: int) -> None:
+    from affordance.procedures import EpisodeOptions, run_episode
+
+    print("\nAccuracy (errors in %; F/T = extracted from the wrist signal, GT = simulator's")
+    print("slip-onset load from contact results, theory = the ObjectSpec's analytic value)")
+    hdr = f"{'case':36s} {'noise':>5s} {'F/T-theory':>11s} {'GT-theory':>10s} {'F/T-GT':>8s} ok"
+    print(hdr)
+    for proc, obj, x, f in ACCURACY_CASES:
+        for noise in (False, True):
+            errs = []
+            n_ok = 0
+            for seed in range(seeds if noise else 1):
+                out = run_episode(_spec(proc, obj, x, f, seed), options=EpisodeOptions(noise=noise))
+                r, g = out.record, out.record.gt_extra
+                if r.status != "completed":
+                    continue
+                n_ok += 1
+                if proc == "sliding":
+                    v, gt, th = r.f_slip_N, r.gt_f_slip_N, g["gt_expected_f_slip_N"]
+                elif proc == "test_push":  # compare tau_n*; f_t* in the next column pair
+                    v, gt, th = abs(r.tau_n_star_Nm), abs(g["gt_tau_n_star_Nm"]), r.gt_tau_slip_Nm
+                    errs.append((np.nan, np.nan, 100 * (v / gt - 1),
+                                 100 * (r.f_t_star_N / g["gt_f_t_star_N"] - 1)))  # fmt: skip
+                    continue
+                else:
+                    v, gt, th = r.tau_slip_Nm, r.gt_tau_slip_Nm, g["gt_expected_tau_slip_Nm"]
+                errs.append((100 * (v / th - 1), 100 * (gt / th - 1), 100 * (v / gt - 1), np.nan))
+            e = np.array(errs) if errs else np.full((1, 4), np.nan)
+            med = np.nanmedian(e, axis=0) if errs else e[0]
+            spread = np.nanmax(np.abs(e[:, 2])) if errs else np.nan
+            name = f"{proc} {obj} x={x:+.3f} f={f:g}"
+            extra = f"  f_t*: {med[3]:+.2f}" if proc == "test_push" else ""
+            print(f"{name:36s} {noise!s:>5s} {med[0]:+11.2f} {med[1]:+10.2f} {med[2]:+8.2f} "
+                  f"{n_ok}/{seeds if noise else 1}  max|F/T-GT| {spread:.2f}{extra}")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--fast", action="store_true", help="also the level-1 pad mesh")
+    parser.add_argument("--accuracy", action="store_true", help="the accuracy table")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per noisy accuracy case")
+    parser.add_argument("--no-speed", action="store_true")
+    args = parser.parse_args()
+    if not args.no_speed:
+        speed_table(args.repeats, args.fast)
+        profile()
+    if args.accuracy:
+        accuracy(args.seeds)
+
+
+if __name__ == "__main__":
+    main()

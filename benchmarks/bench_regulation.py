@@ -1,0 +1,134 @@
+"""The grip-regulation score matrix (issue 7): tables and time plots like seed 000 Figs. 12-13.
+
+Run::
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_regulation.py --out bench_out/regulation
+
+Writes ``load.csv`` (scenario (a): every controller x {mass, torque}), ``pivot.csv``
+(scenario (c): every object x seeds 0-2 x {controlled_sliding, ramp}), ``lift.csv``
+(scenario (b): every controller x {slow, fast}), ``summary.md`` and PNG plots of grip force,
+ground-truth minimum grip, load, predicted R_y and slip over time.  About 5 to 10 minutes on
+one core.  ``--quick`` runs one controller/object per scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+from affordance.dataset._io import atomic_write
+from affordance.regulation import ScoreTable
+from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+from affordance.regulation.matrix import LOAD_CONTROLLERS
+from affordance.regulation.scenarios import (
+    PIVOT_GRASPS,
+    LoadScenarioConfig,
+    PivotScenarioConfig,
+    run_increasing_load,
+    run_pivoting,
+)
+
+
+def _plot(run, path: Path, title: str, t0: float) -> None:
+    tr = run.trace
+    t = tr["t"] - t0
+    fig, ax = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
+    ax[0].plot(t, tr["grip_measured_N"], label="grip (servo)")
+    ax[0].plot(t, tr["gt_min_grip_N"], "--", label="min grip (truth)")
+    ax[0].set_ylabel("N")
+    ax[0].legend(loc="upper left")
+    ax[1].plot(t, tr["f_t_N"], label="f_t (F/T)")
+    ax[1].set_ylabel("N")
+    twin = ax[1].twinx()
+    twin.plot(t, 1e3 * tr["tau_n_Nm"].abs(), "C3", label="|tau_n| (F/T)")
+    twin.set_ylabel("N mm")
+    ax[1].legend(loc="upper left")
+    twin.legend(loc="upper right")
+    ax[2].plot(t, tr["R_y_pred"], label="R_y predicted")
+    ax[2].plot(t, tr["gt_R_y"], "--", label="R_y truth")
+    ax[2].set_ylim(-0.5, 1.0)
+    ax[2].legend(loc="upper left")
+    ax[3].plot(t, 1e3 * tr["gt_slip_m"], label="slip (mm)")
+    ax[3].plot(t, tr["gt_rotation_rad"], label="rotation (rad)")
+    ax[3].set_xlabel("t (s) since the take-over")
+    ax[3].legend(loc="upper left")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _save(table: ScoreTable, path: Path) -> None:
+    atomic_write(path, table.to_pandas().to_csv(index=False).encode())
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("bench_out/regulation"))
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    controllers = ("slip_avoidance", "constant") if args.quick else LOAD_CONTROLLERS
+
+    load = ScoreTable()
+    base = LoadScenarioConfig()
+    for variant in ("mass", "torque"):
+        for name in controllers:
+            run = run_increasing_load(replace(base, variant=variant), name)
+            load.append(run.result)
+            _plot(run, out / f"load_{variant}_{name}.png", f"(a) {variant}: {name}", base.settle_s)
+            print(f"(a) {variant:6s} {name:18s} held={run.result.held}", flush=True)
+    _save(load, out / "load.csv")
+
+    lift = ScoreTable()
+    for speed in ("slow", "fast"):
+        for name in controllers:
+            cfg = LiftScenarioConfig(speed=speed)
+            run = run_quick_lift(cfg, name)
+            lift.append(run.result)
+            _plot(run, out / f"lift_{speed}_{name}.png", f"(b) {speed}: {name}", cfg.lift_start_s)
+            print(f"(b) {speed:6s} {name:18s} held={run.result.held}", flush=True)
+    _save(lift, out / "lift.csv")
+
+    pivot = ScoreTable()
+    objects = ("uniform_box",) if args.quick else tuple(PIVOT_GRASPS)
+    for release in ("controlled_sliding", "ramp"):
+        for obj in objects:
+            for seed in (0, 1, 2):
+                cfg = PivotScenarioConfig(object_name=obj, release=release, seed=seed)
+                run = run_pivoting(cfg)
+                pivot.append(run.result)
+                if seed == 0:
+                    _plot(run, out / f"pivot_{release}_{obj}.png", f"(c) {release}: {obj}",
+                          cfg.settle_s)  # fmt: skip
+                print(f"(c) {release} {obj} {seed} R_y={run.result.R_y_at_pivot_onset:.3f}")
+    _save(pivot, out / "pivot.csv")
+
+    lines = [f"# Grip regulation scores ({time.perf_counter() - start:.0f} s)", ""]
+    for name, table, cols in (
+        ("(a) increasing load", load, ["variant", "controller", "held", "dropped", "max_slip_m",
+                                       "max_rotation_rad", "mean_grip_force_ratio",
+                                       "peak_grip_force_N"]),
+        ("(b) quick lift", lift, ["variant", "controller", "held", "dropped", "max_slip_m",
+                                  "max_rotation_rad", "mean_grip_force_ratio"]),
+        ("(c) pivoting", pivot, ["object", "variant", "seed", "grip_at_pivot_onset_N",
+                                 "tau_n_at_pivot_onset_Nm", "R_y_at_pivot_onset",
+                                 "gt_R_y_at_pivot_onset"]),
+    ):  # fmt: skip
+        text = table.to_pandas()[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}")
+        lines += [f"## {name}", "", "```", text, "```", ""]
+    atomic_write(out / "summary.md", "\n".join(lines).encode())
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

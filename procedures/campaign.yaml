@@ -1,0 +1,36 @@
+# The default training/test campaign (seed 001 Sec. V-A/B: 14 sliding, 10 pushing and
+# 10 rotating grasp poses along ^O x_H, plus 10 test pushes at other poses).
+#
+# Run it:    affordance campaign --config procedures/campaign.yaml --out data/campaign
+# Dry run:   affordance campaign --config procedures/campaign.yaml --out /tmp/dry --dry-run
+# Fields:    affordance/campaign/config.py (designs may be N-D: pose_y_m, pose_angle_rad,
+#            grip_force_N as ranges or lists; layout grid | random | list).
+#
+# This file is procedures/campaign.yaml and, identical, affordance/campaign/default.yaml
+# (package data, affordance.campaign.default_campaign()).
+seed: 0
+# The box with a glossy label on its grasp faces (0 <= x_O < 0.06 m, faded in and out over
+# 30 mm): f_slip and tau_slip vary along x_O.  uniform_box is the control case; a path to
+# your own model's .sdf or sidecar .yaml works too (docs/OBJECTS.md).
+object: label_box
+grip_force_N: 25.0
+workers: 0                 # 0: one process per core
+designs:
+  # The right gripper holds the object near x_O = -0.11 m; the left hand's poses stay clear.
+  - procedure: sliding
+    count: 14
+    layout: grid
+    pose_x_m: [-0.045, 0.12]
+  - procedure: pushing
+    count: 10
+    layout: grid
+    pose_x_m: [-0.045, 0.12]
+  - procedure: rotating
+    count: 10
+    layout: grid
+    pose_x_m: [-0.045, 0.12]
+  - procedure: test_push
+    count: 10
+    layout: random           # seeded Latin hypercube
+    pose_x_m: [-0.045, 0.12]
+    avoid_training: true     # at least a third of the training spacing from every training pose

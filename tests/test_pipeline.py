@@ -1,0 +1,271 @@
+"""The main job: fit on a campaign dataset, calibration numbers, ``affordance fit`` / ``run``.
+
+The dataset fixture is a real campaign run by :func:`affordance.campaign.run_campaign` with
+the dry-run episode function (the label box's ground truth as 650 Hz F/T signals with sensor
+noise, slip values extracted by the detector): its truth is known, so the GP band, the
+coverage definitions and the consistency flag can be checked against it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from affordance.campaign import default_campaign, run_campaign
+from affordance.campaign.synthetic import synthetic_episode
+from affordance.cli import app
+from affordance.dataset import load
+from affordance.pipeline import report
+from affordance.pipeline.fit import FitConfig, FitError, fit_dataset, fit_events
+from affordance.pipeline.run import TIMING_KEYS
+from affordance.query import AffordanceModel
+from affordance.query.shapes import unit_shape
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("campaign") / "dataset"
+    run_campaign(default_campaign(), out, workers=1, progress=False, episode_fn=synthetic_episode)
+    return out
+
+
+@pytest.fixture(scope="module")
+def fitted(dataset):
+    return fit_dataset(dataset, FitConfig(backend="sklearn"))
+
+
+@pytest.fixture(scope="module")
+def events(dataset):
+    return load(dataset).to_pandas()
+
+
+def test_fit_recovers_the_ground_truth_within_the_band(fitted, events):
+    spec = report.object_spec_for(events)
+    assert spec is not None and spec.name == "label_box"
+    gt = report.ground_truth_coverage(fitted, spec)
+    for key in ("f_slip", "tau_slip"):
+        assert gt[key] >= 0.95, (key, gt)
+        d = gt["detail"][key]
+        # not absurdly wide: the band is a fraction of the signal (label box: 6 .. 16 N)
+        assert d["relative_band_width_to_mean"] < 0.5, d
+        gt_col = "gt_f_slip_N" if key == "f_slip" else "gt_tau_slip_Nm"
+        assert d["rmse_of_mean"] < 0.1 * float(np.mean(events[gt_col]))
+    assert fitted.n_training == {"sliding": 14, "pushing": 10, "rotating": 10}
+    assert fitted.training_grip_force_N == default_campaign().grip_force_N
+
+
+def test_gpytorch_and_sklearn_fits_agree(dataset, fitted):
+    other = fit_dataset(dataset, FitConfig(backend="gpytorch"))
+    x = np.linspace(-0.04, 0.11, 7).reshape(-1, 1)
+    for a, b in ((fitted.f_slip_gp, other.f_slip_gp), (fitted.tau_slip_gp, other.tau_slip_gp)):
+        np.testing.assert_allclose(a.lower_bound(x), b.lower_bound(x), rtol=1e-3)
+
+
+def _pushes(x, f, tau) -> pd.DataFrame:
+    n = len(x)
+    return pd.DataFrame({"procedure": ["test_push"] * n, "status": ["completed"] * n,
+                         "pose_x_m": x, "grip_force_N": default_campaign().grip_force_N, "f_t_star_N": f,
+                         "tau_n_star_Nm": tau})  # fmt: skip
+
+
+@pytest.mark.parametrize("scale, covered", [(1.0, True), (1.02, True), (0.9, False)])
+def test_push_coverage_uses_the_lower_bound_surface(fitted, scale, covered):
+    """A push at ``scale`` x the lower-bound boundary (linear surface): covered iff >= 1."""
+    x = np.array([0.0, 0.05])
+    mf, sf, mt, st, _ = fitted.model.slip_limits(x.reshape(-1, 1))
+    F_lo, T_lo = mf - 2 * sf, mt - 2 * st
+    # half force, half torque: on the linear lower-bound surface when scale = 1
+    cov = report.push_coverage(fitted, _pushes(x, scale * 0.5 * F_lo, -scale * 0.5 * T_lo))
+    assert cov["joint"] == float(covered)
+    assert cov["n_informative"] == {"f_slip": 2, "tau_slip": 2}
+    # per quantity: the other GP at its mean makes the push's implied limit larger
+    F_imp, _ = report.implied_limits(unit_shape("linear"), scale * 0.5 * F_lo, 0.5 * T_lo * scale,
+                                     mf, mt)  # fmt: skip
+    assert cov["f_slip"] == float(np.mean(F_imp >= F_lo))
+
+
+@pytest.fixture(scope="module")
+def many_pushes(tmp_path_factory):
+    """The default campaign with 40 test pushes (enough torque-dominated ones to test)."""
+    import dataclasses as dc
+
+    config = default_campaign()
+    designs = tuple(
+        dc.replace(d, count=40) if d.procedure == "test_push" else d for d in config.designs
+    )
+    out = tmp_path_factory.mktemp("pushes") / "dataset"
+    config = dc.replace(config, designs=designs)
+    run_campaign(config, out, workers=1, progress=False, episode_fn=synthetic_episode)
+    events = load(out).to_pandas()
+    return fit_events(events, FitConfig(backend="sklearn")), events
+
+
+def test_consistency_flags_a_biased_procedure(many_pushes):
+    """Rotating slip torques 30 % high (as seed 001 Fig. 12): only that GP is flagged."""
+    fitted, events = many_pushes
+    base = report.consistency(fitted, events)
+    assert base["rotating"]["n"] >= 5, base
+    assert base["pushing"]["flagged"] is False and base["rotating"]["flagged"] is False
+    biased = events.copy()
+    rot = biased["procedure"] == "rotating"
+    biased.loc[rot, "tau_slip_Nm"] *= 1.3
+    res = fit_events(biased, FitConfig(backend="sklearn"))
+    c = report.consistency(res, biased)
+    assert c["pushing"]["flagged"] is False
+    assert c["rotating"]["flagged"] is True
+    assert c["rotating"]["mean_shift_z"] < 0  # test pushes sit below the rotating GP
+
+
+def test_summary_has_every_field(fitted, events):
+    spec = report.object_spec_for(events)
+    s = report.build_summary(fitted, events, spec=spec, seed=0, wall_time_s=1.5)
+    for key in ("test_push_coverage", "ground_truth_coverage"):
+        assert set(s[key]) == {"f_slip", "tau_slip"}
+        assert all(0.0 <= v <= 1.0 for v in s[key].values())
+    assert set(s["extraction_error"]) >= {"median", "max"}
+    assert 0 <= s["extraction_error"]["median"] <= s["extraction_error"]["max"] < 0.05
+    for proc in ("pushing", "rotating"):
+        assert set(s["consistency"][proc]) >= {"statistic", "flagged"}
+        assert math.isfinite(s["consistency"][proc]["statistic"])
+    assert s["episodes"]["completed"] == 44 and s["episodes"]["failed"] == 0
+    assert s["simulated_truth"]["f_slip"]["in_band"] >= 0.9
+    assert s["wall_time_s"] == 1.5 and s["seed"] == 0
+    assert {"affordance", "drake", "numpy", "torch"} <= set(s["versions"])
+    json.dumps(s, allow_nan=False)  # strict JSON
+
+
+def test_fit_errors_name_what_is_missing(events):
+    with pytest.raises(FitError, match="no completed sliding episodes"):
+        fit_events(events[events["procedure"] != "sliding"])
+    with pytest.raises(FitError, match="no completed rotating episodes"):
+        fit_events(events[events["procedure"] != "rotating"], FitConfig(tau_procedure="rotating"))
+    no_tau = events[~events["procedure"].isin(["pushing", "rotating"])]
+    with pytest.raises(FitError, match="no completed pushing or rotating episodes"):
+        fit_events(no_tau)
+    with pytest.raises(FitError, match="surface must be one of"):
+        FitConfig(surface="round")
+
+
+def test_auto_tau_procedure_falls_back_to_rotating(events):
+    res = fit_events(events[events["procedure"] != "pushing"], FitConfig(backend="sklearn"))
+    assert res.tau_procedure == "rotating" and res.tau_slip_gp is res.tau_slip_gp_rotating
+
+
+def test_other_grip_forces_are_moved_by_the_friction_laws(events, fitted):
+    """Half the sliding / pushing episodes at twice the grip, with f x 2 and tau x 2^(5/4)
+    (seed 001 Eqs. 2-3): the fit at the median grip (the campaign's) is the same as without."""
+    g0 = default_campaign().grip_force_N
+    moved = events.copy()
+    for proc, col, k in (("sliding", "f_slip_N", 1.0), ("pushing", "tau_slip_Nm", 1.25)):
+        rows = moved.index[moved["procedure"] == proc][::2]
+        moved.loc[rows, "grip_force_N"] = 2.0 * g0
+        moved.loc[rows, col] *= 2.0**k
+    res = fit_events(moved, FitConfig(backend="sklearn"))
+    assert res.training_grip_force_N == g0
+    assert any(f"moved to the median {g0:g} N" in w for w in res.fit_warnings)
+    x = np.linspace(-0.04, 0.11, 5).reshape(-1, 1)
+    for a, b in ((res.f_slip_gp, fitted.f_slip_gp), (res.tau_slip_gp, fitted.tau_slip_gp)):
+        np.testing.assert_allclose(a.predict(x), b.predict(x), rtol=1e-6)
+
+
+def test_fit_cli_writes_a_model_that_query_reads(dataset, tmp_path):
+    model = tmp_path / "model"
+    res = runner.invoke(app, ["fit", "--data", str(dataset), "--out", str(model),
+                              "--backend", "sklearn", "--surface", "fitted"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    m = AffordanceModel.load(model)
+    assert m.surface == "fitted" and 1.0 <= m.fitted_exponent <= 6.0
+    res = runner.invoke(app, ["query", "--model", str(model), "--pose", "0.05",
+                              "--wrench", "0,1,0,0,0,0", "--json"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.output)["safe"] is True
+
+
+def test_fit_cli_bad_inputs_exit_2(tmp_path, dataset):
+    res = runner.invoke(app, ["fit", "--data", str(tmp_path / "nope"), "--out", "m"])
+    assert res.exit_code == 2 and "no such dataset folder" in res.output
+    # a dataset without sliding episodes
+    only = tmp_path / "pushing_only"
+    run_campaign(default_campaign(smoke=True), only, workers=1, progress=False,
+                 episode_fn=synthetic_episode, procedures=("pushing", "test_push"))  # fmt: skip
+    res = runner.invoke(app, ["fit", "--data", str(only), "--out", str(tmp_path / "m")])
+    assert res.exit_code == 2 and "no completed sliding episodes" in res.output
+    assert "Traceback" not in res.output
+    res = runner.invoke(app, ["fit", "--data", str(dataset), "--out", "m", "--backend", "jax"])
+    assert res.exit_code == 2 and "backend must be one of" in res.output
+
+
+def _run(out, *extra):
+    return runner.invoke(app, ["run", "--out", str(out), "--dry-run", "--smoke", "--workers",
+                               "1", "--quiet", "--backend", "sklearn", *extra])  # fmt: skip
+
+
+def _strip(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in TIMING_KEYS}
+
+
+def test_run_dry_smoke_is_complete_and_deterministic(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    res = _run(a, "--seed", "3")
+    assert res.exit_code == 0, res.output
+    assert _run(b, "--seed", "3").exit_code == 0
+    sa = json.loads((a / "summary.json").read_text())
+    sb = json.loads((b / "summary.json").read_text())
+    assert sa["seed"] == 3 and sa["campaign"]["dry_run"] is True
+    assert sa["wall_time_s"] > 0
+    assert _strip(sa) == _strip(sb)
+    for name in ("fig10_f_slip.png", "fig11_tau_slip_pushing.png", "fig12_tau_slip_rotating.png",
+                 "limit_surface.png", "affordance_map.png"):  # fmt: skip
+        assert (a / "figures" / name).stat().st_size > 1000
+    assert len(load(a / "dataset")) == 8
+    AffordanceModel.load(a / "model")
+    # another seed into the same folder: a clear error, not a traceback
+    res = _run(a, "--seed", "4")
+    assert res.exit_code == 2 and "different campaign" in res.output
+
+
+def test_run_bad_config_exits_2(tmp_path):
+    bad = tmp_path / "c.yaml"
+    bad.write_text("seed: 0\nobject: label_box\ndesigns:\n  - procedure: juggling\n")
+    res = _run(tmp_path / "r", "--config", str(bad))
+    assert res.exit_code == 2 and "unknown procedure 'juggling'" in res.output
+    res = _run(tmp_path / "r", "--config", str(tmp_path / "missing.yaml"))
+    assert res.exit_code == 2 and "no such campaign file" in res.output
+
+
+def test_run_without_torque_episodes_writes_a_partial_summary(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        "seed: 1\nobject: label_box\ndesigns:\n"
+        "  - {procedure: sliding, count: 3, pose_x_m: [-0.04, 0.1]}\n"
+        "  - {procedure: test_push, count: 2, layout: random, pose_x_m: [-0.04, 0.1]}\n"
+    )
+    res = _run(tmp_path / "r", "--config", str(cfg))
+    assert res.exit_code == 2, res.output
+    assert "no completed pushing or rotating episodes" in res.output
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert s["episodes"]["completed"] == 5 and s["test_push_coverage"]["f_slip"] is None
+    assert s["extraction_error"]["per_procedure"]["sliding"]["n"] == 3
+    assert not (tmp_path / "r" / "model").exists()
+
+
+@pytest.mark.drake
+@pytest.mark.slow
+def test_run_smoke_on_the_simulated_station(tmp_path):
+    procedures = pytest.importorskip("affordance.procedures")
+    if not hasattr(procedures, "run_episode"):
+        pytest.skip("affordance.procedures.run_episode is not available")
+    res = runner.invoke(app, ["run", "--out", str(tmp_path), "--smoke", "--quiet"])
+    assert res.exit_code == 0, res.output
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["episodes"]["completed"] + s["episodes"]["failed"] == 8
+    for key in ("test_push_coverage", "ground_truth_coverage", "extraction_error",
+                "consistency", "episodes", "wall_time_s"):  # fmt: skip
+        assert key in s

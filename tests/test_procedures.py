@@ -1,0 +1,195 @@
+"""Training procedures as single episodes in the dual-arm station (seed 001 Sec. V-A/B).
+
+Closed forms: sliding on the uniform box peaks at ``2 mu_s f_n`` (seed 001 Eq. 2); the F/T
+extraction must agree with the simulator's ground-truth slip-onset load (contact results);
+on the label box f_slip follows the object's ground truth along ^O x_H.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake")
+
+from affordance.campaign.design import EpisodeSpec
+from affordance.dataset.tables import signal_table
+from affordance.procedures import EpisodeOptions, resolve_object, run_episode, validate_spec
+
+pytestmark = pytest.mark.drake
+
+
+def _spec(procedure="sliding", obj="box", x=0.0, f=10.0, seed=3, **kw) -> EpisodeSpec:
+    return EpisodeSpec(
+        episode_id=f"{procedure}-000",
+        procedure=procedure,
+        object=obj,
+        pose_x_m=x,
+        pose_y_m=kw.get("y", 0.0),
+        pose_angle_rad=kw.get("angle", 0.0),
+        grip_force_N=f,
+        seed=seed,
+    )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"procedure": "slide"}, "procedure must be one of"),
+        ({"obj": "teapot"}, "unknown object 'teapot'"),
+        ({"x": 0.2}, "pose_x_m must be within"),
+        ({"f": -1.0}, "grip_force_N must be in"),
+        ({"f": 45.0}, "grip_force_N must be in"),
+        ({"f": math.nan}, "grip_force_N must be a finite number"),
+        ({"seed": -2}, "seed must be a non-negative integer"),
+    ],
+)
+def test_invalid_spec_raises_naming_the_field(kwargs, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        run_episode(_spec(**kwargs))
+
+
+def test_object_aliases_match_the_campaign_default() -> None:
+    from affordance.campaign.config import CampaignConfig
+
+    assert resolve_object(CampaignConfig().object) == "uniform_box"
+    assert validate_spec(_spec(obj="label_box")) == "label_box"
+
+
+def test_pose_off_the_face_is_rejected_before_simulating() -> None:
+    with pytest.raises(ValueError, match="pose_y_m"):
+        run_episode(_spec(y=0.05))
+
+
+@pytest.fixture(scope="module")
+def slide_box():
+    return run_episode(_spec("sliding", x=0.0, f=10.0, seed=11))
+
+
+def test_sliding_on_the_uniform_box_peaks_at_two_mu_s_f_n(slide_box) -> None:
+    r = slide_box.record
+    assert r.status == "completed", r.failure_reason
+    expected = 2 * 0.8 * 10.0  # 2 mu_s f_n, seed 001 Eq. 2 (uniform_box: mu_s = 0.8)
+    assert r.gt_extra["gt_expected_f_slip_N"] == pytest.approx(expected, rel=1e-9)
+    assert r.f_slip_N == pytest.approx(expected, rel=0.02)  # from the F/T signal alone
+    assert r.gt_f_slip_N == pytest.approx(expected, rel=0.02)  # simulator contact results
+    assert r.f_slip_N == pytest.approx(r.gt_f_slip_N, rel=0.02)
+    assert r.onset_time_s == pytest.approx(r.gt_extra["gt_onset_time_s"], abs=0.03)
+
+
+def test_episode_signals_follow_the_dataset_schema(slide_box) -> None:
+    s = slide_box.signals
+    table = signal_table(s)  # raises on a schema violation
+    assert table.num_rows == len(s)
+    assert np.allclose(np.diff(s["t"]), 1 / 650.0, rtol=0, atol=1e-9)
+    for col in ("q_left_j1", "v_right_j7", "gripper_left_width_m", "gt_f_t_N"):
+        assert col in s.columns
+    # the tared left wrist reads ~0 (noise) in the tare window, hand empty and at rest
+    o = EpisodeOptions()
+    before = s[(s.t >= o.tare_start_s) & (s.t < o.tare_end_s)]
+    assert np.abs(before[["left_fx", "left_fy", "left_fz"]].to_numpy()).max() < 0.2
+    f_t = np.hypot(s.left_fy, s.left_fz)
+    assert f_t.max() == pytest.approx(slide_box.record.f_slip_N, rel=0.03)
+    # the simulation stopped soon after the slip instead of running the whole motion
+    assert s.t.iloc[-1] < slide_box.record.onset_time_s + 0.2
+    out = json.loads(json.dumps(slide_box.to_dict(), allow_nan=True))
+    assert out["status"] == "completed" and out["real_time_factor"] > 0
+
+
+@pytest.mark.parametrize("procedure", ["pushing", "rotating"])
+def test_torsion_procedures_match_ground_truth_and_pad_theory(procedure) -> None:
+    # noiseless sensor: the extraction itself against the simulator's contact results (with
+    # Mini45 noise the torque about x_H scatters by ~5 %, see benchmarks/bench_episode.py)
+    out = run_episode(_spec(procedure, x=0.05, f=10.0, seed=5), options=EpisodeOptions(noise=False))
+    r = out.record
+    assert r.status == "completed", r.failure_reason
+    theory = r.gt_extra["gt_expected_tau_slip_Nm"]  # 2 (8/15) mu_s a f_n, sphere pads
+    assert theory == pytest.approx(0.05097, rel=1e-3)
+    assert r.tau_slip_Nm == pytest.approx(r.gt_tau_slip_Nm, rel=0.03)
+    # the level-2 pad mesh holds ~95 % of the smooth sphere's limit
+    assert r.gt_tau_slip_Nm == pytest.approx(theory, rel=0.07)
+    assert r.tau_slip_Nm == pytest.approx(theory, rel=0.06)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_test_push_records_the_wrench_at_slip_onset(seed) -> None:
+    out = run_episode(_spec("test_push", x=0.0, f=10.0, seed=seed))
+    r = out.record
+    assert r.status == "completed", r.failure_reason
+    # single noisy episodes scatter by up to ~7 % (benchmarks/bench_episode.py --accuracy)
+    assert r.f_t_star_N == pytest.approx(r.gt_extra["gt_f_t_star_N"], rel=0.08)
+    assert r.tau_n_star_Nm == pytest.approx(r.gt_extra["gt_tau_n_star_Nm"], rel=0.08)
+    # a combined load below both pure limits (the limit surface's inside, seed 001 Fig. 4)
+    assert abs(r.gt_extra["gt_f_t_star_N"]) < r.gt_f_slip_N
+    assert abs(r.gt_extra["gt_tau_n_star_Nm"]) < r.gt_tau_slip_Nm
+
+
+def test_test_push_off_centre_fails_cleanly_when_the_weight_twists_the_grasp() -> None:
+    # 0.3 kg at 0.1 m: m g x = 0.29 N m >> the 10 N grasp's 0.05 N m; the hand-over slips
+    out = run_episode(_spec("test_push", x=0.1, f=10.0))
+    assert out.record.status == "failed"
+    assert "own weight" in out.record.failure_reason
+
+
+def test_same_spec_gives_bit_identical_record_and_signals() -> None:
+    options = EpisodeOptions(rotate_max_s=0.9)
+    a = run_episode(_spec("rotating", x=0.02, seed=9), options=options)
+    b = run_episode(_spec("rotating", x=0.02, seed=9), options=options)
+    assert a.record == b.record
+    assert a.signals.equals(b.signals)
+    c = run_episode(_spec("rotating", x=0.02, seed=10), options=options)
+    assert not np.array_equal(a.signals.left_fx.to_numpy(), c.signals.left_fx.to_numpy())
+
+
+@pytest.mark.slow
+def test_sliding_on_the_label_box_follows_its_ground_truth() -> None:
+    from affordance.station import get_object
+
+    spec = get_object("label_box")
+    values = {}
+    for x in (-0.06, 0.03, 0.1):  # core, the glossy label, core again (seed 001 Fig. 10)
+        r = run_episode(_spec("sliding", obj="label", x=x, f=10.0, seed=2)).record
+        assert r.status == "completed", r.failure_reason
+        truth = spec.ground_truth_f_slip_N(x, 10.0)
+        assert r.f_slip_N == pytest.approx(truth, rel=0.03), x
+        values[x] = r.f_slip_N
+    assert values[0.03] < 0.5 * values[-0.06]  # the label is slippery
+
+
+def test_cli_episode_json_and_errors(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from affordance.cli import app
+
+    runner = CliRunner()
+    bad = runner.invoke(app, ["episode", "--procedure", "slide", "--pose", "0.5", "--json"])
+    assert bad.exit_code == 2 and "pose_x_m" in bad.output
+    assert runner.invoke(app, ["episode", "--procedure", "twist"]).exit_code == 2
+    res = runner.invoke(
+        app, ["episode", "--procedure", "slide", "--object", "box", "--pose", "0.0",
+              "--grip-force", "10", "--seed", "4", "--json"],
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.output)
+    assert d["status"] == "completed" and d["expected_f_slip_N"] == pytest.approx(16.0)
+    assert d["f_slip_N"] == pytest.approx(d["ground_truth_f_slip_N"], rel=0.02)
+    assert d["real_time_factor"] > 0
+
+
+@pytest.mark.slow
+def test_cli_episode_writes_an_offline_replay(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from affordance.cli import app
+
+    path = tmp_path / "replay.html"
+    res = CliRunner().invoke(
+        app, ["episode", "--procedure", "rotating", "--pose", "0.02", "--html", str(path)]
+    )
+    assert res.exit_code == 0, res.output
+    text = path.read_text()
+    assert "<html" in text[:2000].lower() and len(text) > 100_000

@@ -1,0 +1,217 @@
+"""Closed-loop grip regulation in the station (issue 7), scored on ground truth.
+
+* the two-pad grip model against the objects' ground-truth slip limits (second implementation);
+* the tared hand-frame wrench reads zero with the empty hand;
+* scenario (a): slipping avoidance holds a load growing to 3x where a constant grip sized for
+  the initial load lets the object pivot away;
+* scenario (c): at the ground-truth onset of pivoting the predicted R_y is ~0;
+* scoring and the CLI's input errors.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("pydrake")
+
+from affordance.regulation import ControllerSpec, TwoPadGripModel
+from affordance.regulation.controllers import (
+    ConstantGripController,
+    RampDownController,
+    make_controller,
+)
+from affordance.regulation.score import pivot_onset, score_trace
+from affordance.station import get_object
+
+DT = 1.0 / 650.0
+
+
+@pytest.mark.parametrize(
+    ("name", "x_m"), [("uniform_box", 0.01), ("cereal_box", 0.02), ("label_box", 0.02)]
+)
+@pytest.mark.parametrize("grip_N", [3.0, 12.0, 30.0])
+def test_two_pad_model_matches_the_objects_ground_truth(name, x_m, grip_N) -> None:
+    spec = get_object(name)
+    model = TwoPadGripModel(float(spec.mu_static_at(x_m)))
+    assert model.max_force_N(grip_N) == pytest.approx(
+        spec.ground_truth_f_slip_N(x_m, grip_N), rel=1e-9
+    )
+    assert model.max_torque_Nm(grip_N) == pytest.approx(
+        spec.ground_truth_tau_slip_Nm(x_m, grip_N), rel=1e-6
+    )
+    # Eq. 13 puts a boundary load back at its grip; inside the surface R_y is in (0, 1)
+    assert model.min_grip_force(model.max_force_N(grip_N), 0.0) == pytest.approx(grip_N)
+    assert model.min_grip_force(0.0, model.max_torque_Nm(grip_N)) == pytest.approx(grip_N, rel=1e-6)
+    f_t, tau = 0.3 * model.max_force_N(grip_N), 0.3 * model.max_torque_Nm(grip_N)
+    assert 0.0 < model.r_y(grip_N, f_t, tau) < 1.0
+    assert model.r_y(model.min_grip_force(f_t, tau), f_t, tau) == pytest.approx(0.0, abs=1e-4)
+
+
+def test_constant_and_ramp_controllers_step_and_hold_on_nan() -> None:
+    c = ConstantGripController(4.0)
+    assert c.step_wrench([0.0, 1.0, 2.0, 0.01, 0.0, 0.0], DT) == 4.0 and not c.fault
+    assert c.step_wrench([math.nan] * 6, DT) == 4.0 and c.fault
+    r = RampDownController(10.0, min_force_N=1.0)
+    r.reset(2.0)
+    assert r.step_wrench([0.0] * 6, 0.05) == pytest.approx(1.5)
+    assert r.step_wrench([0.0, math.nan, 0, 0, 0, 0], 0.05) == pytest.approx(1.5) and r.fault
+    assert r.step_wrench([0.0] * 6, 1.0) == 1.0  # floored
+
+
+def test_pid_starts_bumpless_at_the_take_over_grip() -> None:
+    model = TwoPadGripModel(0.8)
+    pid = make_controller(ControllerSpec("pid"), model, 7.0)
+    assert pid.step(7.0, 7.0, DT) == pytest.approx(7.0, rel=1e-6)  # no error: stays
+
+
+def _trace(
+    rot_end: float, slip_end: float, n: int = 100, rot_x_end: float = 0.0, slip_flag: bool = True
+) -> pd.DataFrame:
+    t = np.arange(n) * DT
+    s = np.linspace(0.0, 1.0, n)
+    return pd.DataFrame(
+        {
+            "t": t,
+            "f_t_N": 3.0,
+            "tau_n_Nm": -0.03 * (1 - s),
+            "grip_measured_N": 10.0 - 5.0 * s,
+            "grip_command_N": 10.0 - 5.0 * s,
+            "R_y_pred": 0.5 - s,
+            "fault": 0.0,
+            "gt_f_t_N": 3.0,
+            "gt_tau_n_Nm": -0.03,
+            "gt_min_grip_N": 5.0,
+            "gt_R_y": 0.5 - s,
+            "gt_slip_m": slip_end * s,
+            "gt_rotation_rad": rot_end * s,
+            "gt_rotation_x_rad": rot_x_end * s,
+            "gt_slipping": ((s > 0.5) & slip_flag).astype(float),
+            "omega_hat_rad_s": 0.0,
+        }
+    )
+
+
+def test_scores_from_a_trace() -> None:
+    held = score_trace(_trace(0.01, 1e-4), t_ref_s=0.0)
+    assert held["held"] and not held["dropped"]
+    assert held["peak_grip_force_N"] < 10.0  # the reference sample itself is excluded
+    assert held["mean_grip_force_ratio"] == pytest.approx(
+        held["mean_grip_force_N"] / 5.0, rel=1e-12
+    )
+    assert score_trace(_trace(0.5, 1e-4), t_ref_s=0.0)["dropped"]  # pivoted away
+    assert score_trace(_trace(0.0, 0.03), t_ref_s=0.0)["dropped"]  # slid out
+    onset = pivot_onset(_trace(0.5, 1e-4), t_release_s=0.0)
+    i = int(np.flatnonzero(np.linspace(0.0, 1.0, 100) > 0.5)[0])
+    # the straight-line fit recovers the linear R_y at the onset sample exactly
+    assert onset["R_y_at_pivot_onset"] == pytest.approx(0.5 - i / 99, abs=1e-9)
+    assert math.isnan(pivot_onset(_trace(0.5, 1e-4), t_release_s=1.0)["R_y_at_pivot_onset"])
+    # a slow pivot the friction law never calls slip: onset where it has turned by 0.01 rad
+    slow = pivot_onset(_trace(0.5, 1e-4, rot_x_end=-0.05, slip_flag=False), t_release_s=0.0)
+    j = int(np.flatnonzero(0.05 * np.linspace(0.0, 1.0, 100) > 0.01)[0])
+    assert slow["pivot_onset_time_s"] == pytest.approx(j * DT)
+    with pytest.raises(ValueError, match="no samples"):
+        score_trace(_trace(0.0, 0.0), t_ref_s=5.0)
+
+
+@pytest.mark.drake
+def test_tared_hand_wrench_reads_zero_with_the_empty_hand() -> None:
+    from pydrake.systems.analysis import Simulator
+
+    from affordance.regulation.systems import HandWrenchSystem, hand_tare_S, sensor_to_hand
+    from affordance.station import SCENARIOS_URL, build_station, load_scenario
+
+    scenario = load_scenario(SCENARIOS_URL, scenario_name="empty")
+    for side in scenario.sides.values():
+        side.ft_sensor.noise = False
+    station = build_station(scenario)
+    simulator = Simulator(station.diagram)
+    context = simulator.get_mutable_context()
+    station.hold(context)
+    simulator.AdvanceTo(0.2)
+    pc = station.plant_context(context)
+    R_HS, p_SH = sensor_to_hand(station, pc)
+    raw = station.diagram.GetOutputPort("ft_left.wrench_S").Eval(context)
+    w = HandWrenchSystem(R_HS, p_SH, hand_tare_S(station, pc)).transform(raw)
+    assert np.abs(raw[:3]).max() > 5.0  # the hand's weight is there before the tare
+    assert np.abs(w[:3]).max() < 0.02 and np.abs(w[3:]).max() < 2e-3
+
+
+@pytest.mark.drake
+def test_slip_avoidance_holds_a_growing_load_where_a_constant_grip_lets_go() -> None:
+    """Scenario (a), mass growing to 3x in two steps; F/T noise on."""
+    from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
+
+    config = LoadScenarioConfig(n_steps=2, step_period_s=0.4, hold_s=0.3, seed=3)
+    runs = {name: run_increasing_load(config, name) for name in ("slip_avoidance", "constant")}
+    safe, const = runs["slip_avoidance"].result, runs["constant"].result
+    assert safe.held and not safe.dropped
+    assert safe.max_slip_m < 1e-3 and safe.max_rotation_rad < 0.05
+    assert safe.fault_samples == 0
+    assert 1.0 < safe.mean_grip_force_ratio < 1.4  # alpha_s = 1.1 plus the dynamic term
+    trace = runs["slip_avoidance"].trace
+    assert np.all(np.isfinite(trace["grip_command_N"]))
+    late = trace[trace["t"] > config.duration_s - 0.1]  # 3x: the grip followed the load
+    assert late["grip_measured_N"].mean() > 1.05 * late["gt_min_grip_N"].mean()
+    assert const.dropped and not const.held
+    assert const.max_rotation_rad > 0.3 > 10 * safe.max_rotation_rad
+
+
+@pytest.mark.drake
+@pytest.mark.parametrize("object_name", ["uniform_box", "label_box"])
+def test_predicted_margin_is_near_zero_at_the_onset_of_pivoting(object_name) -> None:
+    """Scenario (c): hold with slipping avoidance, release with controlled sliding; seed 000
+    Table I's R_y at onset, goal |R_y| <= 0.05 (the label box grips its glossy label)."""
+    from affordance.regulation.scenarios import PivotScenarioConfig, run_pivoting
+
+    config = PivotScenarioConfig(object_name=object_name, seed=1)
+    run = run_pivoting(config)
+    r = run.result
+    t_release = config.settle_s + config.hold_s
+    assert r.held  # the hold phase kept it
+    assert t_release < r.pivot_onset_time_s < t_release + config.max_release_s
+    assert abs(r.R_y_at_pivot_onset) <= 0.05
+    assert abs(r.gt_R_y_at_pivot_onset) <= 0.05
+    assert r.final_rotation_rad > 0.1  # it did pivot under gravity
+    before = run.trace[run.trace["t"] < t_release]
+    assert before["R_y_pred"].mean() > 0.1  # safely held: well inside the surface
+
+
+@pytest.mark.drake
+def test_quick_lift_carries_the_object_up_with_a_sufficient_grip() -> None:
+    """Scenario (b) machinery: the arm lifts the resting object by the planned height; a
+    constant grip 10 % above the static need holds it at slow speed (ground truth)."""
+    from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+
+    config = LiftScenarioConfig(speed="slow", lift_height_m=0.04, hold_s=0.2, seed=2)
+    run = run_quick_lift(config, "constant")
+    r, trace = run.result, run.trace
+    assert r.held and not r.dropped and r.max_slip_m < 1e-3
+    before = trace[trace["t"] < config.lift_start_s]
+    after = trace[trace["t"] > config.duration_s - 0.1]
+    weight = get_object(config.object_name).mass_kg * 9.81
+    assert before["gt_f_t_N"].mean() < 0.9 * weight  # the table carried part of it
+    assert after["gt_f_t_N"].mean() == pytest.approx(weight, rel=0.05)  # now the hand does
+
+
+def test_cli_rejects_bad_input_without_a_traceback() -> None:
+    from typer.testing import CliRunner
+
+    from affordance.cli import app
+
+    runner = CliRunner()
+    for args, message in (
+        (["--scenario", "pouring"], "not implemented yet"),
+        (["--scenario", "juggling"], "--scenario must be"),
+        (["--scenario", "load", "--controller", "magic"], "controller must be one of"),
+        (["--scenario", "load", "--variant", "heat"], "variant must be"),
+        (["--scenario", "pivot", "--object", "bowl"], "no default pivoting grasp"),
+        (["--scenario", "lift", "--speed", "warp"], "speed must be one of"),
+    ):
+        result = runner.invoke(app, ["regulate", *args])
+        assert result.exit_code == 2, args
+        assert message in result.output, (args, result.output)
+        assert "Traceback" not in result.output
