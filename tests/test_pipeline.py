@@ -69,9 +69,9 @@ def test_gpytorch_and_sklearn_fits_agree(dataset, fitted):
 
 
 def _pushes(x, f, tau) -> pd.DataFrame:
-    n = len(x)
+    n, g = len(x), default_campaign().grip_force_N
     return pd.DataFrame({"procedure": ["test_push"] * n, "status": ["completed"] * n,
-                         "pose_x_m": x, "grip_force_N": default_campaign().grip_force_N, "f_t_star_N": f,
+                         "pose_x_m": x, "grip_force_N": g, "f_t_star_N": f,
                          "tau_n_star_Nm": tau})  # fmt: skip
 
 
