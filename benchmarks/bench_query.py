@@ -79,13 +79,19 @@ def test_vectorized_query_one_row(benchmark, model):
     benchmark(model.query, 0.013, WRENCH)
 
 
-def test_batch_1e5(benchmark, model):
+@pytest.mark.parametrize("surface", ["linear", "elliptic", "virtual"])
+def test_batch_1e5(benchmark, model, surface):
+    """1e5 queries in one call (goal: >= 1e6 queries/s, i.e. a median <= 100 ms)."""
     benchmark.group = "batch 1e5"
+    m = AffordanceModel(
+        model.f_slip_gp, model.tau_slip_gp, training_grip_force_N=G0, surface=surface
+    )
     rng = np.random.default_rng(1)
     n = 100_000
     poses = rng.uniform(-0.1, 0.1, n)
     W = np.zeros((n, 6))
     W[:, 1:3] = rng.uniform(-3, 3, (n, 2))
     W[:, 3] = rng.uniform(-0.03, 0.03, n)
-    rep = benchmark.pedantic(model.query, args=(poses, W), rounds=5, iterations=1)
+    rep = benchmark.pedantic(m.query, args=(poses, W), rounds=7, iterations=1, warmup_rounds=1)
+    benchmark.extra_info["queries_per_s_at_median"] = n / benchmark.stats.stats.median
     assert len(rep) == n

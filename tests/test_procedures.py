@@ -193,3 +193,21 @@ def test_cli_episode_writes_an_offline_replay(tmp_path) -> None:
     assert res.exit_code == 0, res.output
     text = path.read_text()
     assert "<html" in text[:2000].lower() and len(text) > 100_000
+
+
+def test_test_push_where_the_weight_nearly_slips_the_grasp_records_the_onset() -> None:
+    """Label box, 25 N, ^O x_H = 5.3 cm (the default campaign's test_push-000): the weight
+    alone loads the torsion to ~93 % of its limit, so the grasp slips 44 ms into the push
+    (then the object turns and f_t breaks much later).  The event is the wrench at the
+    torsional slip's onset, from F/T only (the hand-over is part of the load history)."""
+    out = run_episode(
+        _spec("test_push", obj="label_box", x=0.05277, f=25.0, seed=88768735826167287)
+    )
+    r = out.record
+    assert r.status == "completed", r.failure_reason
+    gt = r.gt_extra
+    assert r.onset_time_s == pytest.approx(gt["gt_onset_time_s"], abs=2 / 650)
+    assert r.f_t_star_N == pytest.approx(gt["gt_f_t_star_N"], rel=0.03)
+    assert r.tau_n_star_Nm == pytest.approx(gt["gt_tau_n_star_Nm"], rel=0.03)
+    # the later break of f_t (the object turning in the hand) is far above the onset's
+    assert out.signals["gt_f_t_N"].max() > 3.0 * r.f_t_star_N

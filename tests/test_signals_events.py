@@ -231,3 +231,72 @@ def test_sensor_frame_input_with_X_HS(seed):
     w_S[1000, 2] = 300.0  # saturation is judged on the sensor's own axes
     bad = extract_force_slip(T, w_S, act_start_s=0.5, X_HS=(R_HS, p_HS))
     assert bad.reason.startswith("saturated: |fz|")
+
+
+# what the station's test pushes use (EpisodeOptions.torque_settings)
+_TORQUE_SETTINGS = SlipSettings(
+    min_rise_sigma=5.0, drop_sigma=5.0, cutoff_hz=10.0, fit_window_s=0.1
+)
+
+
+def _early_slip_push(seed, t_slip_s, *, tau_limit=0.06, weight_share=0.93):
+    """A test push after a hand-over, read by a sensor 12 cm from H (frame S): the weight
+    loads the torsion to ``weight_share`` of its limit (ramp 0.3 -> 0.6 s), the push
+    starts at 1.0 s and slips in torsion at ``t_slip_s``; f_t keeps rising after it."""
+    from affordance.grasp import transform_wrench
+
+    t_push = 1.0
+    handover = np.clip((T - 0.3) / 0.3, 0.0, 1.0)
+    push = np.clip(T - t_push, 0.0, None)  # s since the push start
+    f_t = 1.0 * handover + 8.0 * push
+    rate = tau_limit * (1.0 - weight_share) / (t_slip_s - t_push)
+    tau = tau_limit * weight_share * handover + rate * push
+    tau = np.where(t_slip_s >= T, tau, 0.75 * tau_limit)
+    w_H = np.zeros((N, 6))
+    w_H[:, 1], w_H[:, 2], w_H[:, 3] = 0.6 * f_t, -0.8 * f_t, -tau
+    X_HS = np.eye(4)
+    X_HS[2, 3] = -0.12
+    w_S = transform_wrench(w_H, np.linalg.inv(X_HS))
+    names = ("fx", "fy", "fz", "tx", "ty", "tz")
+    w_S = noisy_wrench({c: w_S[:, i] for i, c in enumerate(names)}, N, seed=seed)
+    f_star = 1.0 + 8.0 * (t_slip_s - t_push)
+    return w_S, X_HS, f_star, -tau_limit
+
+
+@pytest.mark.parametrize("t_slip_s", [1.05, 1.2])
+def test_push_event_with_early_slip_uses_the_load_history(seed, t_slip_s):
+    """The slip comes 32-130 samples after the push starts (the weight nearly slips the
+    grasp): with the history from the hand-over the onset is the torque's break, and
+    f_t* and tau_n* are the wrench there, not a later break of f_t."""
+    w_S, X_HS, f_star, tau_star = _early_slip_push(seed, t_slip_s)
+    ev = extract_push_event(
+        T, w_S, X_HS=X_HS, act_start_s=1.0, history_start_s=0.2, settings=_TORQUE_SETTINGS
+    )
+    assert ev.detected, ev.reason
+    assert abs(ev.onset_time_s - t_slip_s) <= 2 / 650
+    assert ev.f_t_N == pytest.approx(f_star, rel=0.02)
+    # 32 ramp samples: the clean torque (noise ~0.0008 N m) scatters the value by ~1.5 %
+    assert ev.tau_n_Nm == pytest.approx(tau_star, rel=0.04)
+
+
+@pytest.mark.parametrize("t_slip_s", [1.003, 1.01, 1.03])
+def test_push_event_slip_at_the_push_start_is_a_failure_with_reason(seed, t_slip_s):
+    """A slip within ~30 ms of the push start may not be resolved by the smoothed signal:
+    the event is then a failure with a reason, never the wrench at a later (plateau)
+    break; where it is resolved it is right."""
+    w_S, X_HS, f_star, tau_star = _early_slip_push(seed, t_slip_s)
+    ev = extract_push_event(
+        T, w_S, X_HS=X_HS, act_start_s=1.0, history_start_s=0.2, settings=_TORQUE_SETTINGS
+    )
+    if ev.detected:
+        assert abs(ev.onset_time_s - t_slip_s) <= 2 / 650
+        assert ev.f_t_N == pytest.approx(f_star, rel=0.02)
+        assert ev.tau_n_Nm == pytest.approx(tau_star, rel=0.04)
+    else:
+        assert "push start" in ev.reason or "no slip" in ev.reason, ev.reason
+
+
+def test_push_event_history_after_the_push_start_is_an_error():
+    w_S, X_HS, *_ = _early_slip_push(0, 1.05)
+    with pytest.raises(ValueError, match="history_start_s"):
+        extract_push_event(T, w_S, X_HS=X_HS, act_start_s=1.0, history_start_s=1.1)

@@ -108,7 +108,7 @@ def regulate_command(
         None, "--html", help="Write a meshcat replay of a single run (offline HTML)."
     ),
 ) -> None:
-    """Run a grip-regulation scenario and score it on ground truth (issue 7)."""
+    """Run a grip-regulation scenario and score it on ground truth."""
     which = _scenario(scenario)
     try:
         from affordance.regulation import ControllerSpec, ScoreTable

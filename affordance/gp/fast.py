@@ -31,6 +31,9 @@ __all__ = ["FastGPPredictor"]
 
 _KINDS = ("latent", "observation")
 
+#: Up to this many training points the batch variance uses the cached ``B = s L^-1``.
+_SMALL_N = 64
+
 
 def _check_kind(kind: str) -> None:
     if kind not in _KINDS:
@@ -80,6 +83,7 @@ class FastGPPredictor:
         self._L = np.asarray(L, dtype=float)
         self._scale = float(scale)
         self._B = scale * solve_triangular(self._L, np.eye(L.shape[0]), lower=True)
+        self._Bt = np.ascontiguousarray(self._B.T)
         self._m0 = float(mean_offset)
         self._v0 = float(output_scale**2 * signal_var)
         self.noise_var = float(noise_var)
@@ -130,6 +134,9 @@ class FastGPPredictor:
 
         ``chunk_size`` rows at a time (default: about 2e6 kernel entries per
         chunk, ~16 MB), so 1e5 x n queries never build an (m, n) matrix at once.
+        Up to 64 training points the variance is ``v0 - |B e|^2`` with the cached
+        ``B`` (one small matrix product, as :meth:`predict_one`); beyond, a
+        triangular solve with ``L``.
         """
         _check_kind(kind)
         Xq = as_finite("X", X)
@@ -142,18 +149,20 @@ class FastGPPredictor:
             chunk_size = max(1, 2_000_000 // max(self.n_train, 1))
         mean = np.empty(m)
         var = np.empty(m) if return_std else None
+        small = self.n_train <= _SMALL_N
         for start in range(0, m, chunk_size):
             sl = slice(start, min(m, start + chunk_size))
-            Uq = Xq[sl] @ self._A + self._b
-            d2 = np.zeros((Uq.shape[0], self.n_train))
-            for j in range(self.n_dims):
-                diff = Uq[:, j, None] - self._U[None, :, j]
-                d2 += diff * diff
-            E = np.exp(-0.5 * d2)
-            mean[sl] = self._m0 + E @ self._w
-            if return_std:  # triangular solve: half the flops of E @ B.T, and exact
-                V = solve_triangular(self._L, E.T, lower=True, check_finite=False)
-                var[sl] = self._v0 - self._scale**2 * np.einsum("ij,ij->j", V, V)
+            E = self._kernel_rows(Xq[sl])
+            mean[sl] = E @ self._w
+            mean[sl] += self._m0
+            if not return_std:
+                continue
+            if small:  # few training points: one (c, n) x (n, n) product with the cached B
+                V = E @ self._Bt
+            else:  # triangular solve: half the flops of E @ B.T for large n
+                V = solve_triangular(self._L, E.T, lower=True, check_finite=False).T
+                V *= self._scale
+            np.subtract(self._v0, np.einsum("ij,ij->i", V, V), out=var[sl])
         if self.mean_function is not None:
             mean += np.asarray(self.mean_function(Xq), dtype=float).reshape(m)
         if not return_std:
@@ -161,6 +170,23 @@ class FastGPPredictor:
         if kind == "observation":
             var += self.noise_var
         return mean, np.sqrt(np.maximum(var, 0.0))
+
+    def _kernel_rows(self, Xq: np.ndarray) -> np.ndarray:
+        """``exp(-|u - u_i|^2 / 2)`` for the rows of ``Xq`` (c, d_in) -> (c, n), in place."""
+        if self._scalar:
+            u = Xq[:, 0] * self._a1
+            u += self._b1
+            D = np.subtract(u[:, None], self._u1[None, :])
+            D *= D
+        else:
+            Uq = Xq @ self._A + self._b
+            D = np.zeros((Uq.shape[0], self.n_train))
+            for j in range(self.n_dims):
+                diff = Uq[:, j, None] - self._U[None, :, j]
+                diff *= diff
+                D += diff
+        D *= -0.5
+        return np.exp(D, out=D)
 
     def lower_bound_one(self, x, k: float = 2.0, kind: str = "observation") -> float:
         """``mean - k * std`` at one point (the stability boundary of seed 001 Fig. 10)."""

@@ -41,7 +41,9 @@ def _grid(result: FitResult, n: int = 200) -> np.ndarray:
     return np.linspace(lo - pad, hi + pad, n)
 
 
-def gp_figure(result: FitResult, events: pd.DataFrame, which: str, *, spec=None, ax=None):
+def gp_figure(
+    result: FitResult, events: pd.DataFrame, which: str, *, spec=None, patch=None, ax=None
+):
     """One of seed 001 Figs. 10-12: ``which`` in ("f_slip", "tau_pushing", "tau_rotating")."""
     plt = _plt()
     if ax is None:
@@ -68,7 +70,7 @@ def gp_figure(result: FitResult, events: pd.DataFrame, which: str, *, spec=None,
         ax.plot(xp * 1e3, raw * scale, "rx", label="test pushes (raw component)")
         ax.plot(xp * 1e3, imp * scale, "r^", mfc="none", label="test pushes (implied limit)")
     if spec is not None:
-        xg, f_gt, t_gt = ground_truth_curves(result, spec, 301)
+        xg, f_gt, t_gt = ground_truth_curves(result, spec, 301, patch=patch)
         ax.plot(xg * 1e3, (f_gt if which == "f_slip" else t_gt) * scale, "g-", lw=1.2,
                 label="ground truth")  # fmt: skip
     title = {"f_slip": "f_slip (Fig. 10)", "tau_pushing": "tau_slip, pushing (Fig. 11)",
@@ -142,8 +144,14 @@ def affordance_map(result: FitResult, *, n_pose: int = 80, n_load: int = 60, axe
     return axes
 
 
-def write_figures(result: FitResult, events: pd.DataFrame, out_dir, *, spec=None) -> list[Path]:
-    """Write the report's figures into ``out_dir``; return their paths."""
+def write_figures(
+    result: FitResult, events: pd.DataFrame, out_dir, *, spec=None, patch=None
+) -> list[Path]:
+    """Write the report's figures into ``out_dir``; return their paths.
+
+    ``patch``: the station's contact patch for the simulated-world ground truth
+    (:func:`affordance.pipeline.report.truth_patch`); ``None`` plots the analytic one.
+    """
     plt = _plt()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -164,7 +172,7 @@ def write_figures(result: FitResult, events: pd.DataFrame, out_dir, *, spec=None
         ("tau_rotating", "fig12_tau_slip_rotating.png"),
     ):
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
-        gp_figure(result, events, which, spec=spec, ax=ax)
+        gp_figure(result, events, which, spec=spec, patch=patch, ax=ax)
         save(fig, name)
     fig, ax = plt.subplots(figsize=(5.2, 5.0))
     limit_surface_figure(result, events, ax=ax)

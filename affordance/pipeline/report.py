@@ -12,12 +12,17 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   GP's mean (``tau* >= T_mean`` for f_slip) implies nothing about this bound and is left out
   (the counts are reported).  ``joint``: the event lies on or outside the lower-bound surface
   of both GPs (the model would not have called it safe).  The surface is the model's.
-* **Ground-truth coverage.**  The object's analytic slip limits
-  (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`) on a dense grid over
-  the training poses, at the training grip force: the fraction inside the model's two-sided
-  ``k``-sigma *observation* band (the band its stability boundary ``mean - k sigma`` is taken
-  from), plus the latent band's and the lower bound's coverage and the mean band width
-  relative to the mean signal and to its range.
+* **Ground-truth coverage.**  The *simulated world's* slip limits on a dense grid over the
+  training poses, at the training grip force: the pads' hydroelastic contact polygons of one
+  static station grasp (:func:`affordance.station.truth.measure_contact_patch`) integrated
+  against the object's ``mu_s(x_O)`` (:func:`affordance.station.truth.simulated_slip_limits`)
+  -- the truth of the tetrahedral pad meshes, whose slip torques are ~6 % below the
+  continuous formula.  Reported: the fraction inside the model's two-sided ``k``-sigma
+  *observation* band (the band its stability boundary ``mean - k sigma`` is taken from),
+  the latent band's and the lower bound's coverage, the mean band width relative to the
+  mean signal and to its range; ``detail.analytic`` the same against the object's analytic
+  limits (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`).  A dry run
+  (synthetic episodes made from the analytic limits) is compared with the analytic limits.
 * **Simulated truth.**  The simulator's slip-onset loads of the training episodes (their
   ``gt_`` values, from the contact results) inside the band, and their difference from the
   object's analytic values: where the two disagree, the analytic coverage above measures the
@@ -53,9 +58,11 @@ __all__ = [
     "extraction_error",
     "ground_truth_coverage",
     "implied_limits",
+    "is_dry_run",
     "object_spec_for",
     "push_coverage",
     "sanitize",
+    "truth_patch",
     "versions",
     "write_summary",
 ]
@@ -169,14 +176,44 @@ def _pose_range(result: FitResult) -> tuple[float, float]:
     return float(X[:, 0].min()), float(X[:, 0].max())
 
 
-def ground_truth_curves(result: FitResult, spec, n_grid: int = 201):
-    """``(x, f_gt, tau_gt)`` on a dense grid over the training poses at the training grip."""
+def ground_truth_curves(result: FitResult, spec, n_grid: int = 201, *, patch=None):
+    """``(x, f_gt, tau_gt)`` on a dense grid over the training poses at the training grip.
+
+    ``patch``: a :class:`affordance.station.truth.ContactPatch` for the simulated world's
+    limits; ``None`` for the object's analytic ones.
+    """
     lo, hi = _pose_range(result)
     x = np.linspace(lo, hi, int(n_grid))
     g = result.training_grip_force_N
+    if patch is not None:
+        from affordance.station.truth import simulated_slip_limits
+
+        f_gt, t_gt = simulated_slip_limits(spec, x, g, patch)
+        return x, np.asarray(f_gt, float), np.asarray(t_gt, float)
     f_gt = np.asarray(spec.ground_truth_f_slip_N(x, g), float)
     t_gt = np.asarray(spec.ground_truth_tau_slip_Nm(x, g), float)
     return x, f_gt, t_gt
+
+
+def is_dry_run(manifest: dict | None) -> bool:
+    """Whether a dataset's episodes are synthetic (its manifest names the dry-run episode)."""
+    config = ((manifest or {}).get("campaign") or {}).get("config") or {}
+    return "synthetic" in str(config.get("episode_fn") or "")
+
+
+def truth_patch(result: FitResult, spec, manifest: dict | None):
+    """The station's contact patch at the training grip force for the simulated-world truth,
+    with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run."""
+    if is_dry_run(manifest):
+        return None
+    from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
+    from affordance.station.truth import measure_contact_patch
+
+    config = ((manifest or {}).get("campaign") or {}).get("config") or {}
+    options = config.get("options") or {}
+    hand = LEFT_HAND_FAST if options.get("fast_pad_mesh") else LEFT_HAND
+    ref = (config.get("campaign") or {}).get("object") or spec.name
+    return measure_contact_patch(ref, result.training_grip_force_N, pad=hand.sphere_pad)
 
 
 def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
@@ -211,22 +248,18 @@ def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
     return out
 
 
-def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201) -> dict:
-    """Coverage of the object's ground truth by the 2-sigma bands (see the module doc)."""
-    x, f_gt, t_gt = ground_truth_curves(result, spec, n_grid)
+def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, dict]:
     k = result.model.k_sigma
     X = x.reshape(-1, 1)
-    out: dict = {"f_slip": None, "tau_slip": None, "n_grid": int(x.size), "k_sigma": k,
-                 "band": "observation", "pose_range_m": [float(x[0]), float(x[-1])]}  # fmt: skip
-    detail = {}
+    cover, detail = {}, {}
     for key, gp, gt in (("f_slip", result.f_slip_gp, f_gt), ("tau_slip", result.tau_slip_gp, t_gt)):
         mo, so = gp.predict(X, return_std=True, kind="observation")
         ml, sl = gp.predict(X, return_std=True, kind="latent")
-        out[key] = float(np.mean(np.abs(gt - mo) <= k * so))
+        cover[key] = float(np.mean(np.abs(gt - mo) <= k * so))
         width = 2.0 * k * float(np.mean(so))
         span = float(np.ptp(gt))
         detail[key] = {
-            "observation_band": out[key],
+            "observation_band": cover[key],
             "latent_band": float(np.mean(np.abs(gt - ml) <= k * sl)),
             "above_lower_bound": float(np.mean(gt >= mo - k * so)),
             "mean_band_width": width,
@@ -235,6 +268,31 @@ def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201) -> dict
             "rmse_of_mean": float(np.sqrt(np.mean((ml - gt) ** 2))),
             "max_abs_error_of_mean": float(np.max(np.abs(ml - gt))),
         }
+    return cover, detail
+
+
+def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=None) -> dict:
+    """Coverage of the ground truth by the 2-sigma bands (see the module doc).
+
+    ``patch`` (:func:`truth_patch`): the truth is the simulated world's, and
+    ``detail["analytic"]`` the same numbers against the analytic limits; ``None``: the
+    analytic limits are the truth.
+    """
+    x, f_gt, t_gt = ground_truth_curves(result, spec, n_grid, patch=patch)
+    cover, detail = _band_coverage(result, x, f_gt, t_gt)
+    out: dict = {**cover, "n_grid": int(x.size), "k_sigma": result.model.k_sigma,
+                 "band": "observation", "pose_range_m": [float(x[0]), float(x[-1])],
+                 "truth": "analytic" if patch is None else "simulated"}  # fmt: skip
+    if patch is not None:
+        _, fa, ta = ground_truth_curves(result, spec, n_grid)
+        cover_a, detail_a = _band_coverage(result, x, fa, ta)
+        detail["analytic"] = {**cover_a, "detail": detail_a,
+                              "simulated_vs_analytic_median": {
+                                  "f_slip": float(np.median(f_gt / fa - 1.0)),
+                                  "tau_slip": float(np.median(t_gt / ta - 1.0))}}  # fmt: skip
+        detail["patch"] = {"pose_x_m": patch.pose_x_m, "n_polygons": int(patch.area_m2.size),
+                           "normal_force_N": patch.normal_force_N.tolist(),
+                           "pad_resolution_hint_m": patch.pad.resolution_hint_m}  # fmt: skip
     out["detail"] = detail
     return out
 
@@ -352,13 +410,26 @@ def build_summary(
     seed: int | None = None,
     wall_time_s: float | None = None,
     extra: dict | None = None,
+    manifest: dict | None = None,
 ) -> dict:
-    """Every number of ``summary.json`` (JSON-ready; ``None`` where not computable)."""
-    gt = (
-        ground_truth_coverage(result, spec)
-        if spec is not None
-        else {"f_slip": None, "tau_slip": None, "reason": "object ground truth not found"}
-    )
+    """Every number of ``summary.json`` (JSON-ready; ``None`` where not computable).
+
+    ``manifest`` (the dataset's): its campaign picks the ground truth -- the simulated
+    world's (:func:`truth_patch`), or the analytic one for a dry run or without a manifest
+    (then ``ground_truth_detail.truth`` says ``"analytic"``).
+    """
+    if spec is None:
+        gt = {"f_slip": None, "tau_slip": None, "reason": "object ground truth not found"}
+    else:
+        note = None if manifest is not None else "no dataset manifest given"
+        try:
+            patch = truth_patch(result, spec, manifest) if manifest is not None else None
+            gt = ground_truth_coverage(result, spec, patch=patch)
+        except (RuntimeError, ValueError) as exc:  # e.g. a tapered object: pose-dependent patch
+            note = f"simulated truth unavailable: {exc}"
+            gt = ground_truth_coverage(result, spec)
+        if note is not None:
+            gt["truth_note"] = note
     push = push_coverage(result, events)
     summary = {
         "seed": seed,

@@ -163,7 +163,13 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     spec = report.object_spec_for(events, ds.manifest)
     paths: tuple[Path, ...] = ()
     if run.figures:
-        paths = tuple(figs.write_figures(fit, events, out / "figures", spec=spec))
+        patch = None  # the simulated world's ground truth (measured once, cached)
+        if spec is not None:
+            try:
+                patch = report.truth_patch(fit, spec, ds.manifest)
+            except (RuntimeError, ValueError):  # build_summary records why
+                patch = None
+        paths = tuple(figs.write_figures(fit, events, out / "figures", spec=spec, patch=patch))
     t3 = time.perf_counter()
     extra = {
         "campaign": {
@@ -176,8 +182,16 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2},
     }
     summary = report.build_summary(
-        fit, events, spec=spec, seed=config.seed, wall_time_s=t3 - t0, extra=extra
+        fit,
+        events,
+        spec=spec,
+        seed=config.seed,
+        wall_time_s=t3 - t0,
+        extra=extra,
+        manifest=ds.manifest,
     )
+    summary["timing"]["summary_s"] = time.perf_counter() - t3  # includes the truth's patch
+    summary["wall_time_s"] = time.perf_counter() - t0
     summary_path = report.write_summary(summary, out / "summary.json")
     _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
     return RunResult(

@@ -11,7 +11,8 @@ on the grasp is the object's weight plus the push: where the weight alone twists
 past its torsional limit (off-centre poses at low grip force) the object slips during the
 hand-over and the episode is marked failed with that reason (decided from the simulated
 world, standing in for the robot seeing the object turn in its hand).  The slip
-extraction searches from the push's start.
+extraction searches for the onset from the push's start, with the load history from
+the hand-over's start (:func:`affordance.signals.extract_push_event`).
 
 The push point is on the top, bottom or far end face (seeded choice), at least 4 cm from
 the hand along ``x_O``, on the face's centre line; the direction is the face's inward
@@ -119,9 +120,12 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
             f"(t = {run_.t_slip:.3f} s; its weight's torque about x_H at ^O x_H = "
             f"{episode.pose_x_m:g} m exceeds a {episode.grip_force_N:g} N grasp)"
         )
+    # the load history starts at the hand-over: the weight's share of the load is part of
+    # the ramp (a slip right after the push starts is still a break after a rise)
     event = extract_push_event(
-        run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push, settings=o.torque_settings
-    )
+        run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push, settings=o.torque_settings,
+        history_start_s=t_release,
+    )  # fmt: skip
     x, f_n = episode.pose_x_m, episode.grip_force_N
     gt = {
         "gt_f_slip_N": spec.ground_truth_f_slip_N(x, f_n),

@@ -26,14 +26,15 @@ import numpy as np
 
 from affordance._validation import as_finite, as_positive
 from affordance.gp import SlipBoundGP
-from affordance.grasp import hand_loads
-from affordance.query.probability import slip_probability
+from affordance.query.batch import margins, min_grip, shape_ops
+from affordance.query.probability import slip_probability_unchecked
 from affordance.query.report import QueryReport
 from affordance.query.shapes import SHAPES, normalized_boundary, unit_shape
 
 __all__ = ["AffordanceModel"]
 
 _TIE = 1e-9
+_MODES = np.array(["translate", "rotate"])
 
 
 class AffordanceModel:
@@ -108,6 +109,7 @@ class AffordanceModel:
         self.n_nodes = int(n_nodes)
         self.shape_ = unit_shape(surface, exponent=self.fitted_exponent, pressure=pressure)
         self._h = normalized_boundary(self.shape_)
+        self._ops = shape_ops(surface, self.fitted_exponent, self.shape_, self._h)
         X = np.vstack([f_slip_gp.X_train_, tau_slip_gp.X_train_])
         span = X.max(axis=0) - X.min(axis=0)
         self.pose_low_ = X.min(axis=0) - self.pose_tolerance * span
@@ -203,32 +205,38 @@ class AffordanceModel:
         X = np.broadcast_to(X, (n, X.shape[1]))
         W = np.broadcast_to(W, (n, 6))
         g = self._grip(grip_force_N, n)
-        loads = hand_loads(W)
-        f = np.asarray(loads.tangential_force_N, dtype=float)
-        tau = np.asarray(loads.torsion_Nm, dtype=float)
+        f = np.hypot(W[:, 1], W[:, 2])  # f_t = |(f_y, f_z)| (hand_loads, normal axis x_H)
+        tau = np.abs(W[:, 3])  # tau_n = |t_x|
         mf, sf, mt, st, extrap = self._limits(X, g)
         k = self.k_sigma
         f_lo = np.maximum(mf - k * sf, 0.0)
         t_lo = np.maximum(mt - k * st, 0.0)
-        shape = self.shape_
+        ops = self._ops
         held = (f_lo > 0) & (t_lo > 0)
-        x = np.divide(f, f_lo, out=np.full(n, np.inf), where=held)
-        y = np.divide(tau, t_lo, out=np.full(n, np.inf), where=held)
-        x_ok, y_ok = np.where(held, x, 0.0), np.where(held, y, 0.0)
-        lam = np.where(held, shape.load_ratio(x_ok, y_ok), np.inf)
-        r_y, r_x = shape.safety_margins(x_ok, y_ok)
-        r_y = np.where(held, r_y, -np.inf)
-        r_x = np.where(held, r_x, -np.inf)
-        safe = held & (lam <= 1.0) & ~extrap
-        p = slip_probability(f, tau, mf, sf, mt, st, self._h, n_nodes=self.n_nodes)
-        n_f, n_t = shape.boundary_normal(x_ok, y_ok)
-        n_f, n_t = np.broadcast_arrays(np.asarray(n_f, dtype=float), np.asarray(n_t, dtype=float))
+        all_held = bool(held.all())
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_ok = f / f_lo if all_held else np.where(held, f / np.where(held, f_lo, 1.0), 0.0)
+            y_ok = tau / t_lo if all_held else np.where(held, tau / np.where(held, t_lo, 1.0), 0.0)
+        lam, n_f, n_t = ops.lam_grad(x_ok, y_ok)
+        mm, ff = ops.m_max(x_ok), ops.f_max(y_ok)
+        r_y, r_x = margins(x_ok, y_ok, lam, mm, ff)
+        max_f, max_t = f_lo * ff, t_lo * mm
         tie = np.abs(n_t - n_f) <= _TIE * (np.abs(n_t) + np.abs(n_f))
-        rotate = np.where(held, np.where(tie, y_ok > x_ok, n_t > n_f), tau > f)
-        mode = np.where(rotate, "rotate", "translate")
-        max_f = np.where(held, f_lo * np.asarray(shape.max_force_at_torque(y_ok)), 0.0)
-        max_t = np.where(held, t_lo * np.asarray(shape.max_torque_at_force(x_ok)), 0.0)
-        g_min = self._min_grip(f, tau, f_lo / g, t_lo / g**self.torsion_exponent, 1.0 - margin)
+        rotate = np.where(tie, y_ok > x_ok, n_t > n_f)
+        if not all_held:
+            lam = np.where(held, lam, np.inf)
+            r_y = np.where(held, r_y, -np.inf)
+            r_x = np.where(held, r_x, -np.inf)
+            rotate = np.where(held, rotate, tau > f)
+            max_f = np.where(held, max_f, 0.0)
+            max_t = np.where(held, max_t, 0.0)
+        safe = held & (lam <= 1.0) & ~extrap
+        p = slip_probability_unchecked(f, tau, mf, sf, mt, st, self._h, n_nodes=self.n_nodes)
+        mode = _MODES.take(rotate.view(np.uint8))  # "rotate" where True, else "translate"
+        kt = self.torsion_exponent
+        with np.errstate(divide="ignore", invalid="ignore"):  # used where held, lam > 0
+            slope = (x_ok * n_f + kt * y_ok * n_t) / lam
+        g_min = min_grip(ops, f, tau, f_lo / g, t_lo / g**kt, kt, 1.0 - margin, (g, lam, slope))
         lam = np.where(held | (f > 0) | (tau > 0), lam, 0.0)
         return QueryReport(
             safe=safe,
@@ -251,38 +259,6 @@ class AffordanceModel:
             tau_slip_lower_Nm=t_lo,
             grip_force_N=g,
         )
-
-    def _min_grip(self, f, tau, a_f, a_t, target: float) -> np.ndarray:
-        """Smallest g with load_ratio(f / (a_f g), tau / (a_t g^k)) = target, Newton on log g.
-
-        ``a_f``, ``a_t`` are the lower bounds per newton of grip (force) and per N^k
-        (torque).  The load ratio lam is a gauge (homogeneous of degree 1), so
-        d log(lam) / d log(g) = -(x lam_x + k y lam_y) / lam lies in [-k, -1]: Newton from
-        log(lam(1) / target) / ((1 + k) / 2) converges in a few steps.
-        """
-        k = self.torsion_exponent
-        n = f.size
-        ok = (a_f > 0) & (a_t > 0)
-        zero = (f == 0) & (tau == 0)
-        live = ok & ~zero
-        af = np.where(live, a_f, 1.0)
-        at = np.where(live, a_t, 1.0)
-        fl = np.where(live, f, 1.0)
-        tl = np.where(live, tau, 1.0)
-        lam0 = np.asarray(self.shape_.load_ratio(fl / af, tl / at), dtype=float)
-        t = np.log(lam0 / target) / (0.5 * (1.0 + k))
-        for _ in range(50):
-            g = np.exp(t)
-            x, y = fl / (af * g), tl / (at * g**k)
-            lam = np.asarray(self.shape_.load_ratio(x, y), dtype=float)
-            gx, gy = (np.asarray(v, dtype=float) for v in self.shape_.boundary_normal(x, y))
-            slope = -(x * gx + k * y * gy) / lam
-            step = (np.log(lam) - np.log(target)) / slope
-            t = t - step
-            if np.all(np.abs(step) < 1e-13):
-                break
-        out = np.where(live, np.exp(t), np.inf)
-        return np.where(zero, 0.0, out[:n])
 
     def query_one(self, grasp_pose: float, wrench_H, grip_force_N: float | None = None) -> dict:
         """One query on floats through the fast path (:mod:`affordance.query.fast`).

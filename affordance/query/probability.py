@@ -17,7 +17,9 @@ Conditioning on T and integrating over it,
 which the change of variables u = Phi((T - m_T) / s_T) turns into a smooth integral over
 u in [u0, 1], evaluated with Gauss-Legendre quadrature.  Loads inside the surface spanned
 by the limits 7 standard deviations below their means get P = 0 (the error is below
-2 Phi(-7) ~ 2.6e-12), those outside the one 7 above get P = 1, without quadrature.  This
+2 Phi(-7) ~ 2.6e-12), those outside the one 7 above get P = 1, without quadrature; inside
+the quadrature, Phi of more than 9 standard deviations is taken as 0 or 1 (|error| below
+Phi(-9) ~ 1e-19).  This
 is an analytic reduction, not Monte Carlo; :func:`slip_probability_mc` is the Monte Carlo
 reference it is tested against.
 """
@@ -31,7 +33,7 @@ from scipy.special import ndtr, ndtri
 
 from affordance._validation import as_finite, as_nonnegative
 
-__all__ = ["slip_probability", "slip_probability_mc"]
+__all__ = ["slip_probability", "slip_probability_mc", "slip_probability_unchecked"]
 
 ShapeFn = Callable[[np.ndarray], np.ndarray]
 
@@ -39,6 +41,9 @@ _NODES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 #: Loads this many predictive stds inside (outside) the surface get P = 0 (1) exactly.
 _PRUNE_SIGMA = 7.0
+
+#: Beyond this many stds Phi is 0 or 1 to within 1e-18 (Phi(-9) = 1.1e-19).
+_Z_TAIL = 9.0
 
 
 def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -107,6 +112,16 @@ def slip_probability(
     f, tau, mf, sf, mt, st = (
         np.atleast_1d(a).astype(float).ravel() for a in (f, tau, mf, sf, mt, st)
     )
+    p = slip_probability_unchecked(f, tau, mf, sf, mt, st, shape, n_nodes=n_nodes)
+    return p.reshape(shape_out)
+
+
+def slip_probability_unchecked(f, tau, mf, sf, mt, st, shape: ShapeFn, *, n_nodes: int = 32):
+    """:func:`slip_probability` on validated 1-D float arrays of one length (no checks).
+
+    For callers that already hold finite arrays (:meth:`AffordanceModel.query`): ``f``,
+    ``tau``, ``sf``, ``st`` >= 0.
+    """
     p = np.empty(f.size)
     # Certain answers first: inside the surface spanned by (m - z s) the load slips only if a
     # limit falls more than z sigma below its mean (probability <= 2 Phi(-z) ~ 2.6e-12 for
@@ -126,7 +141,7 @@ def slip_probability(
         p[rest] = _quadrature(
             f[rest], tau[rest], mf[rest], sf[rest], mt[rest], st[rest], shape, n_nodes
         )
-    return p.reshape(shape_out)
+    return p
 
 
 def _h(shape: ShapeFn, m: np.ndarray) -> np.ndarray:
@@ -135,9 +150,38 @@ def _h(shape: ShapeFn, m: np.ndarray) -> np.ndarray:
 
 def _quadrature(f, tau, mf, sf, mt, st, shape: ShapeFn, n_nodes: int) -> np.ndarray:
     """The integral of the module docstring, Gauss-Legendre in u (1-D arrays)."""
+    if f.size < 8 or not ((st > 0).all() and (sf > 0).all()):
+        return _quadrature_general(f, tau, mf, sf, mt, st, shape, n_nodes)
+    # Many loads, all stds positive (GP queries): the same formulas in place on one
+    # (n, nodes) block, Phi evaluated only where it is not 0 or 1 to double precision.
+    u0 = ndtr((tau - mt) / st)  # probability mass of T <= tau: slip for sure
+    x, w = _gauss_legendre(n_nodes)
+    T = np.multiply((1.0 - u0)[:, None], x[None, :])
+    T += u0[:, None]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ndtri(T, out=T)
+        T *= st[:, None]
+        T += mt[:, None]
+        below = tau[:, None] >= T  # the torque limit is already exceeded: slip
+        M = np.divide(tau[:, None], T)
+        np.clip(M, 0.0, 1.0, out=M)
+        H = np.asarray(shape(M), dtype=float)
+        # threshold f / h (inf where h = 0), standardized: P(F <= threshold)
+        thr = np.divide(f[:, None], H, out=np.full(H.shape, np.inf), where=H > 0)
+        thr -= mf[:, None]
+        thr /= sf[:, None]
+    # Phi(z) only where it is neither 0 nor 1 to double precision (|error| < 1e-18 outside)
+    mid = (thr > -_Z_TAIL) & (thr < _Z_TAIL)
+    pf = (thr >= _Z_TAIL).astype(float)
+    pf[mid] = ndtr(thr[mid])
+    pf[below] = 1.0
+    return np.clip(u0 + (1.0 - u0) * (pf @ w), 0.0, 1.0)
+
+
+def _quadrature_general(f, tau, mf, sf, mt, st, shape: ShapeFn, n_nodes: int) -> np.ndarray:
+    """:func:`_quadrature` allowing zero stds (known limits)."""
     st_safe = np.where(st > 0, st, 1.0)
     sf_safe = np.where(sf > 0, sf, 1.0)
-    # Probability mass of T <= tau: slip for sure.
     u0 = np.where(st > 0, ndtr((tau - mt) / st_safe), (mt <= tau).astype(float))
     x, w = _gauss_legendre(n_nodes)
     u = u0[:, None] + (1.0 - u0[:, None]) * x[None, :]

@@ -1,4 +1,4 @@
-"""Closed-loop grip regulation in the dual-arm station, scored on ground truth (issue 7).
+"""Closed-loop grip regulation in the dual-arm station, scored on ground truth.
 
 * :mod:`~affordance.regulation.grip_model` -- the two sphere pads' virtual limit surface
   (:class:`TwoPadGripModel`): the controllers' bounds and the scoring truth;

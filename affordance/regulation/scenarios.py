@@ -1,4 +1,4 @@
-"""Closed-loop grip-regulation scenarios in the dual-arm station (issue 7), scored on truth.
+"""Closed-loop grip-regulation scenarios in the dual-arm station, scored on ground truth.
 
 (a) :func:`run_increasing_load` -- safe grasp under increasing load (seed 000 Sec. IV-C,
     the cup filled with candies).  The left hand holds the object alone (the right side has

@@ -67,15 +67,22 @@ class _Prep:
     i1: int
     spec: np.ndarray
     cfg: SlipSettings
+    j0: int = -1  # first sample an onset may have (i0 unless a history precedes the action)
+    raw_S: np.ndarray | None = None  # the reading in the sensor frame S
+    M: np.ndarray | None = None  # w_H = w_S @ M (identity without X_HS)
+    spec_S: np.ndarray | None = None  # noise std per channel of raw_S
 
 
-def _prepare(t, wrench, act_start_s, act_end_s, noise, settings, X_HS=None) -> _Prep | str:
+def _prepare(
+    t, wrench, act_start_s, act_end_s, noise, settings, X_HS=None, history_start_s=None
+) -> _Prep | str:
     w = check_wrench(wrench, "wrench_H" if X_HS is None else "wrench_S")
     t, dt = check_time(t, w.shape[0])
     cfg = SlipSettings() if settings is None else settings
     noise = SensorNoise() if noise is None else noise
-    spec = noise.channel_std()
+    spec = spec_S = noise.channel_std()
     w_in = w
+    M = np.eye(6)
     if X_HS is not None:
         from affordance.grasp import transform_wrench
 
@@ -87,15 +94,21 @@ def _prepare(t, wrench, act_start_s, act_end_s, noise, settings, X_HS=None) -> _
     end = t[-1] if act_end_s is None else float(as_finite("act_end_s", act_end_s))
     if end <= start:
         raise ValueError(f"act_end_s must be > act_start_s, got {end!r} <= {start!r}")
-    i0 = int(np.searchsorted(t, start - 1e-9 * dt, side="left"))
+    j0 = int(np.searchsorted(t, start - 1e-9 * dt, side="left"))
+    i0 = j0
+    if history_start_s is not None:
+        h0 = float(as_finite("history_start_s", history_start_s))
+        if h0 > start:
+            raise ValueError(f"history_start_s must be <= act_start_s, got {h0!r} > {start!r}")
+        i0 = int(np.searchsorted(t, h0 - 1e-9 * dt, side="left"))
     i1 = int(np.searchsorted(t, end + 1e-9 * dt, side="right")) - 1
     kf = WrenchKalman(noise, cfg.cutoff_hz)
     smooth = kf.smooth(t, w).value
-    prep = _Prep(t, dt, w, smooth, kf.noise_gain(dt), i0, i1, spec, cfg)
+    prep = _Prep(t, dt, w, smooth, kf.noise_gain(dt), i0, i1, spec, cfg, j0, w_in, M, spec_S)
     n_min = 2 * _n(cfg.fit_window_s, dt) + 2
-    if i1 - i0 + 1 < n_min:
+    if i1 - j0 + 1 < n_min:
         return (
-            f"window too short: {max(i1 - i0 + 1, 0)} samples in "
+            f"window too short: {max(i1 - j0 + 1, 0)} samples in "
             f"[{start:g}, {end:g}] s, need >= {n_min}"
         )
     seg = w_in[i0 : i1 + 1]  # the sensor's own axes
@@ -128,13 +141,21 @@ def _sigma(prep: _Prep, channels: tuple[int, ...]) -> tuple[float, str | None]:
     return max(spec, est), None
 
 
-def _detect(prep: _Prep, raw: np.ndarray, smooth: np.ndarray, sigma: float):
-    """Return ``(x_onset, value, shape)`` (global fractional index) or a reason string."""
+def _detect(
+    prep: _Prep, raw: np.ndarray, smooth: np.ndarray, sigma: float, sigma_smooth=None,
+    sigma_knee=None,
+):  # fmt: skip
+    """Return ``(x_onset, value, shape)`` (global fractional index) or a reason string.
+
+    ``sigma_knee``: the (larger) noise the knee tests assume (default ``sigma``).
+    ``sigma``: noise std of ``raw``; ``sigma_smooth``: of ``smooth`` (default: ``sigma``
+    times the smoother's white-noise gain; pass it when ``raw`` is not white).
+    """
     cfg, dt, i0, i1 = prep.cfg, prep.dt, prep.i0, prep.i1
     n_fit = _n(cfg.fit_window_s, dt, 8)
     n_brk = _n(cfg.break_window_s, dt)
     n_drop = _n(cfg.drop_window_s, dt, 2)
-    sig_s = sigma * math.sqrt(prep.gain)
+    sig_s = sigma * math.sqrt(prep.gain) if sigma_smooth is None else float(sigma_smooth)
     min_rise = cfg.min_rise_sigma * sigma
     seg = smooth[i0 : i1 + 1]
     runmin = np.minimum.accumulate(seg)
@@ -142,6 +163,7 @@ def _detect(prep: _Prep, raw: np.ndarray, smooth: np.ndarray, sigma: float):
     # -- drop: first local max with enough rise before and enough fall after --------------
     p_drop = None
     peaks, _ = find_peaks(seg)
+    peaks = peaks[peaks >= prep.j0 - i0]  # an onset comes in the action, after its history
     for p in peaks[seg[peaks] - runmin[peaks] >= min_rise]:
         level = seg[p]
         thr = max(cfg.drop_fraction * abs(level), cfg.drop_sigma * sig_s)
@@ -155,17 +177,18 @@ def _detect(prep: _Prep, raw: np.ndarray, smooth: np.ndarray, sigma: float):
 
     # -- knee: a significant ramp before, a flat well-fitting line after --------------------
     pre = Prefix(raw)
-    ks = np.arange(i0 + n_fit - 1, i1 - n_fit + 2)
+    ks = np.arange(max(i0 + n_fit - 1, prep.j0), i1 - n_fit + 2)
     left = pre.lines(ks - n_fit + 1, ks)
     right = pre.lines(ks, ks + n_fit - 1)
-    sig_b = sigma / math.sqrt(n_fit * (n_fit**2 - 1) / 12.0)
+    sig_k = sigma if sigma_knee is None else max(float(sigma_knee), sigma)
+    sig_b = sig_k / math.sqrt(n_fit * (n_fit**2 - 1) / 12.0)
     dof = n_fit - 2
-    chi_ok = right.sse <= dof * sigma**2 * (1.0 + 4.0 * math.sqrt(2.0 / dof))
+    chi_ok = right.sse <= dof * sig_k**2 * (1.0 + 4.0 * math.sqrt(2.0 / dof))
     cond = (
         (left.b >= cfg.slope_sigma * sig_b)
         & (np.abs(right.b) <= cfg.knee_slope_ratio * left.b)
         & chi_ok
-        & (smooth[ks] - runmin[ks - i0] >= min_rise)
+        & (smooth[ks] - runmin[ks - i0] >= cfg.min_rise_sigma * sig_k)
     )
     p_knee = int(ks[np.argmax(cond)]) if cond.any() else None
 

@@ -48,6 +48,7 @@ from dataclasses import asdict, dataclass
 
 import pandas as pd
 
+from affordance._validation import as_nonnegative
 from affordance.signals._detect import (
     SlipSettings,
     _at,
@@ -181,29 +182,47 @@ def extract_torque_slip(
 def extract_push_event(
     t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
     noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
+    history_start_s: float | None = None, min_ramp_s: float = 0.01,
 ) -> SlipEvent:  # fmt: skip
     """The wrench ``(f_t*, tau_n*)`` at slip onset of a test push (seed 001 Sec. V-B).
 
     The load ramps until slip; the onset is the earlier of the breaks (drop or knee)
-    of ``f_t`` and ``|t_x|``, not the global maximum.  Both components come from the
-    ramp fits ending at the onset; ``value`` is ``f_t*``.
+    of ``f_t`` and ``|t_x|``, not the global maximum, at or after ``act_start_s`` (the
+    push's start).  ``history_start_s`` (<= ``act_start_s``): where the load history
+    starts -- e.g. the hand-over, after which the object's weight alone loads the grasp;
+    a slip right after the push starts is then still a break after a significant rise.
+    The torque is detected on the sensor's torque plus the lever term of its smoothed
+    forces (:mod:`affordance.signals._push`), and both components come from channel-wise
+    fits ending at the onset with a hinge at the push start; ``value`` is ``f_t*``.  An
+    onset less than ``min_ramp_s`` after the push's start is not resolvable from the
+    ramp: ``detected=False`` with that reason.
     """
-    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
+    from affordance.signals._push import detect_push, earlier_break, push_onset_wrench
+    from affordance.signals.kalman import WrenchKalman
+
+    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS, history_start_s)
+    min_ramp_s = float(as_nonnegative("min_ramp_s", min_ramp_s))
     if isinstance(prep, str):
         return SlipEvent.failure("push", prep)
-    found, reasons = [], []
-    for which in ("f_t", "tau_n"):
-        raw, sm, sigma, bad = _channel(prep, which)
-        out = bad or _detect(prep, raw, sm, sigma)
-        if isinstance(out, str):
-            reasons.append(f"{which}: {out}")
-        else:
-            found.append((out[0], which, out))
+    if X_HS is None:
+        smooth_S = prep.smooth
+    else:
+        kf = WrenchKalman(SensorNoise() if noise is None else noise, prep.cfg.cutoff_hz)
+        smooth_S = kf.smooth(prep.t, prep.raw_S).value
+    found, reasons, channels = detect_push(prep, smooth_S)
     if not found:
         return SlipEvent.failure("push", "; ".join(reasons))
-    x, which, (_, value, shape) = min(found)
-    f_t = value if which == "f_t" else _f_t_at(prep, x)
-    tau = _at(prep, prep.raw[:, 3], x)
-    if which == "tau_n":
-        tau = math.copysign(value, tau)
-    return _event("push", prep, x, f_t, shape, f_t, tau)
+    x, which, (_, _value, shape) = min(found)
+    ramp_s = (x - prep.j0) * prep.dt
+    if ramp_s < min_ramp_s:
+        return SlipEvent.failure(
+            "push",
+            f"slip onset ({which}) {ramp_s * 1e3:.1f} ms after the push start, under "
+            f"min_ramp_s = {min_ramp_s * 1e3:g} ms: the load at the onset is not resolved",
+        )
+    w = push_onset_wrench(prep, x)
+    f_t = math.hypot(w[1], w[2])
+    why = earlier_break(prep, x, channels)
+    if why is not None:
+        return SlipEvent.failure("push", why)
+    return _event("push", prep, x, f_t, shape, f_t, float(w[3]))

@@ -1,0 +1,386 @@
+"""GROUND TRUTH slip limits of the simulated world, from the station's own contact patch.
+
+The object model's analytic limits (:meth:`ObjectSpec.ground_truth_f_slip_N`,
+``tau_slip = 2 (8/15) mu_s a f_n``) integrate the paraboloid pressure of a *continuous*
+hydroelastic sphere.  The station's pads are tetrahedral meshes (:class:`SpherePad`, level 2
+by default): Drake's contact patch is a set of polygons (tet ∩ face triangle) and its
+discrete solvers put one contact point per polygon, at its centroid ``c_i`` with the normal
+force ``p(c_i) A_i``.  The slip limits of the simulated world are therefore the sums
+
+    f_slip(x)   = sum_pads sum_i mu_s(x + r_x,i) p_i A_i,
+    tau_slip(x) = sum_pads sum_i mu_s(x + r_x,i) p_i A_i |r_i|,
+
+with ``r_i`` the polygon centroid's offset from the grasp axis ``x_H`` (through H, the
+grasp centre, as the procedures measure the torque ``t_x`` in H) and ``r_x,i`` its part
+along the object's length ``x_O``.  The polygonal patch has its pressure concentrated
+slightly nearer the centre than the paraboloid (the inscribed polyhedron's facets are
+flatter than the sphere), so ``tau_slip`` is ~6 % below the analytic formula while
+``sum p A = f_n`` holds exactly: see ``tests/test_station_truth.py``.
+
+A grasp face of uniform thickness makes the patch (polygons, areas, pressures, offsets) the
+same wherever along ``x_O`` the grasp is; only ``mu_s`` under it changes.  So one static
+grasp per grip force (:func:`measure_contact_patch`, ~1 s, cached) gives the truth on any
+grid of poses (:func:`simulated_slip_limits`, pure numpy).  Polygons are assigned the
+coefficient at their centroid, except those that straddle a friction edge: these are cut
+there, as Drake clips them at each friction geometry's boundary, one point per piece with the
+polygon's linear pressure at the piece's centroid.
+
+Validation only: a learner may not use it.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import itertools
+import math
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+
+from affordance._validation import as_finite, as_positive
+from affordance.sim.pads import SpherePad
+
+__all__ = ["ContactPatch", "measure_contact_patch", "simulated_slip_limits"]
+
+_SETTLE_S = 0.3  # the grip settles (sum p A = f_n within 0.05 %) by 0.3 s after the tare
+
+
+@dc.dataclass(frozen=True)
+class ContactPatch:
+    """The hydroelastic contact polygons of both left pads in a static grasp.
+
+    Attributes
+    ----------
+    object_name : str
+        The object (shipped name or sidecar path).
+    grip_force_N : float
+        Commanded grip force of the left hand.
+    pad : SpherePad
+        The pads' model (mesh level from ``resolution_hint_m``).
+    pose_x_m : float
+        ``^O x_H`` of the grasp where the patch was measured.
+    time_s : float
+        Simulated time of the measurement.
+    pad_index : ndarray of int, shape (n,)
+        Which pad (0: finger_a, 1: finger_b) each polygon belongs to.
+    r_x_m : ndarray, shape (n,)
+        Polygon centroid's offset from H along ``x_O``.
+    lever_m : ndarray, shape (n,)
+        Polygon centroid's distance from the grasp axis ``x_H``.
+    area_m2, pressure_Pa : ndarray, shape (n,)
+        Polygon area and the pressure at its centroid.
+    solver_normal_force_N : tuple of float
+        Each pad's normal force from the contact results (the solver's), for comparison
+        with ``sum p A``.
+    v_m : ndarray, shape (n,)
+        Polygon centroid's in-plane offset normal to ``x_O`` (``lever = hypot(r_x, v)``).
+    pressure_gradient_Pa_m : ndarray, shape (n, 2)
+        In-plane gradient ``(dp/du, dp/dv)`` of the (linear) pressure over each polygon.
+    vertex_offsets : ndarray of int, shape (n + 1,)
+        Polygon ``i``'s vertices are ``vertices_m[vertex_offsets[i]:vertex_offsets[i + 1]]``.
+    vertices_m : ndarray, shape (m, 2)
+        Polygon vertices ``(u, v)`` in the patch plane (u along ``x_O``, from the axis).
+    """
+
+    object_name: str
+    grip_force_N: float
+    pad: SpherePad
+    pose_x_m: float
+    time_s: float
+    pad_index: np.ndarray
+    r_x_m: np.ndarray
+    lever_m: np.ndarray
+    area_m2: np.ndarray
+    pressure_Pa: np.ndarray
+    solver_normal_force_N: tuple[float, ...]
+    v_m: np.ndarray
+    pressure_gradient_Pa_m: np.ndarray
+    vertex_offsets: np.ndarray
+    vertices_m: np.ndarray
+
+    @property
+    def normal_force_N(self) -> np.ndarray:
+        """``sum p A`` of each pad, shape (2,)."""
+        w = self.pressure_Pa * self.area_m2
+        return np.array([w[self.pad_index == k].sum() for k in (0, 1)])
+
+    @property
+    def contact_radius_m(self) -> float:
+        """Largest polygon-centroid lever (a lower bound of the patch radius)."""
+        return float(self.lever_m.max())
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per polygon: ``pad, r_x_m, lever_m, area_m2, pressure_Pa``."""
+        return pd.DataFrame(
+            {
+                "pad": self.pad_index,
+                "r_x_m": self.r_x_m,
+                "lever_m": self.lever_m,
+                "area_m2": self.area_m2,
+                "pressure_Pa": self.pressure_Pa,
+            }
+        )
+
+
+def _default_pose(spec) -> float:
+    """A pose whose patch lies on one friction segment, where the right gripper fits."""
+    from affordance.campaign.design import EDGE_MARGIN_M
+
+    half = spec.length_m / 2
+    lo, hi = -half + 0.085, half - EDGE_MARGIN_M  # right gripper >= 7 cm away, on the face
+    edges, _ = spec._segments(kinetic=False)
+    best, best_room = 0.5 * (lo + hi), -math.inf
+    for a, b in itertools.pairwise(edges):
+        x = min(max(0.5 * (a + b), lo), hi)
+        room = min(x - a, b - x)
+        if room > best_room:
+            best, best_room = x, room
+    return float(best)
+
+
+def measure_contact_patch(
+    object_name: str,
+    grip_force_N: float,
+    *,
+    pad: SpherePad | None = None,
+    pose_x_m: float | None = None,
+    settle_s: float = _SETTLE_S,
+) -> ContactPatch:
+    """Measure both left pads' contact polygons in a static grasp in the station.
+
+    The episode's own scene (:func:`affordance.procedures._common.make_scenario`: same
+    pads, grasp depth, right-gripper hold, tare and grip-closing timeline, stick/slip law)
+    is simulated to ``settle_s`` without any arm motion; the polygons are read from the
+    contact results (GROUND TRUTH).  Cached per (object, grip force, pad, pose, settle).
+
+    Parameters
+    ----------
+    object_name : str
+        A shipped object (aliases such as ``"box"`` allowed) or a sidecar path.
+    grip_force_N : float
+        The left hand's grip force, N.
+    pad : SpherePad, optional
+        The left hand's pad (default) or its fast variant (level-1 mesh); others raise.
+    pose_x_m : float, optional
+        ``^O x_H`` of the grasp (default: the middle of the widest friction segment).
+    settle_s : float
+        Simulated time to let the grip settle.
+
+    Returns
+    -------
+    ContactPatch
+    """
+    from affordance.procedures._common import resolve_object
+    from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
+
+    name = resolve_object(object_name)
+    f = float(as_positive("grip_force_N", grip_force_N))
+    pad = LEFT_HAND.sphere_pad if pad is None else pad
+    if pad not in (LEFT_HAND.sphere_pad, LEFT_HAND_FAST.sphere_pad):
+        raise ValueError(
+            f"pad must be the left hand's pad ({LEFT_HAND.sphere_pad!r}) or its fast variant "
+            f"({LEFT_HAND_FAST.sphere_pad!r}), got {pad!r}"
+        )
+    x = None if pose_x_m is None else float(as_finite("pose_x_m", pose_x_m))
+    settle = float(as_positive("settle_s", settle_s))
+    return _measure(name, f, pad, x, settle)
+
+
+@lru_cache(maxsize=32)
+def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s) -> ContactPatch:
+    from affordance.procedures._common import EpisodeWorld, grip_sequence, make_scenario
+    from affordance.procedures.options import EpisodeOptions
+    from affordance.sim.contact_truth import geometry_body_map
+    from affordance.station.hardware import LEFT_HAND
+    from affordance.station.objects import object_spec_for
+
+    spec = object_spec_for(name)
+    x0 = _default_pose(spec) if pose_x_m is None else pose_x_m
+    fast = pad != LEFT_HAND.sphere_pad
+    options = EpisodeOptions(noise=False, fast_pad_mesh=fast)
+    scenario, spec = make_scenario(name, x0, 0.0, 0.0, noise=False, seed=0, fast_pad_mesh=fast)
+    world = EpisodeWorld(scenario, spec, None, options=options)
+    callbacks = grip_sequence(world, grip_force_N)
+    h = world.plant.time_step()
+    world.law.reset(world.root)
+    for k in range(1, math.ceil(settle_s / h - 1e-9) + 1):
+        world.simulator.AdvanceTo(k * h)
+        world.law.update(world.root)
+        for cb in callbacks:
+            cb(world.root, k * h)
+    st = world.station
+    pc = st.plant_context(world.root)
+    results = st.plant.get_contact_results_output_port().Eval(pc)
+    pads = [int(b.index()) for b in world.pads]
+    body = geometry_body_map(st.plant, [st.object_body, *world.pads])
+    o = int(st.object_body.index())
+    X_OW = st.object_body.EvalPoseInWorld(pc).inverse()
+    X_OH = st.X_OH(world.root, "left")
+    p_OH, x_H = X_OH.translation(), X_OH.rotation().matrix()[:, 0]
+    e_u = np.array([1.0, 0.0, 0.0]) - x_H[0] * x_H  # x_O in the patch plane
+    e_u /= np.linalg.norm(e_u)
+    e_v = np.cross(x_H, e_u)
+    R_OW = X_OW.rotation().matrix()
+    x_H_W = st.X_WH(world.root, "left").rotation().matrix()[:, 0]
+    rows, solver, verts, grads = [], [0.0, 0.0], [], []
+    for k in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(k)
+        s = info.contact_surface()
+        pair = {body.get(s.id_M()), body.get(s.id_N())}
+        if o not in pair or not pair & set(pads):
+            continue
+        if s.is_triangle():  # pragma: no cover - discrete plants use polygons
+            raise RuntimeError("expected a polygonal contact surface (discrete plant)")
+        i = pads.index(next(iter(pair & set(pads))))
+        mesh, field = s.poly_mesh_W(), s.poly_e_MN()
+        solver[i] += abs(float(info.F_Ac_W().translational() @ x_H_W))
+        for face in range(mesh.num_faces()):
+            c_W = mesh.element_centroid(face)
+            r = X_OW.multiply(c_W) - p_OH
+            u, v = float(r @ e_u), float(r @ e_v)
+            poly = mesh.element(face)
+            uv = [X_OW.multiply(mesh.vertex(poly.vertex(j))) - p_OH
+                  for j in range(poly.num_vertices())]  # fmt: skip
+            verts.append(np.array([[q @ e_u, q @ e_v] for q in uv]))
+            g = R_OW @ field.EvaluateGradient(face)
+            grads.append((g @ e_u, g @ e_v))
+            rows.append((i, u, math.hypot(u, v), mesh.area(face),
+                         field.EvaluateCartesian(face, c_W), v))  # fmt: skip
+    if not rows or {r[0] for r in rows} != {0, 1}:
+        raise RuntimeError(
+            f"the left pads do not both touch {name!r} at x = {x0} m after {settle_s} s"
+        )
+    a = np.array(rows, dtype=float)
+    return ContactPatch(
+        object_name=name,
+        grip_force_N=grip_force_N,
+        pad=pad,
+        pose_x_m=float(x0),
+        time_s=float(world.root.get_time()),
+        pad_index=a[:, 0].astype(int),
+        r_x_m=a[:, 1],
+        lever_m=a[:, 2],
+        area_m2=a[:, 3],
+        pressure_Pa=a[:, 4],
+        solver_normal_force_N=(solver[0], solver[1]),
+        v_m=a[:, 5],
+        pressure_gradient_Pa_m=np.array(grads, dtype=float),
+        vertex_offsets=np.cumsum([0, *(len(q) for q in verts)]),
+        vertices_m=np.vstack(verts),
+    )
+
+
+def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch):
+    """Slip limits of the simulated world at the grasp poses ``x_m`` (GROUND TRUTH).
+
+    ``f_slip(x) = sum_i mu_s(x + r_x,i) p_i A_i`` and
+    ``tau_slip(x) = sum_i mu_s(x + r_x,i) p_i A_i |r_i|`` over both pads' polygons (see the
+    module docstring); ``mu_s`` from ``spec`` (:meth:`ObjectSpec.mu_static_at`), evaluated
+    at the polygon centroid's ``x_O`` (clipped to the object's length).
+
+    Parameters
+    ----------
+    spec : ObjectSpec
+        The object (its friction profile).
+    x_m : float or array_like
+        Grasp positions ``^O x_H``, m.
+    grip_force_N : float
+        Must equal ``patch.grip_force_N`` (the patch depends on it).
+    patch : ContactPatch
+        From :func:`measure_contact_patch` for this object (uniform thickness) and grip.
+
+    Returns
+    -------
+    (f_slip_N, tau_slip_Nm) : float or ndarray each
+    """
+    x = as_finite("x_m", x_m)
+    g = float(as_positive("grip_force_N", grip_force_N))
+    if not math.isclose(g, patch.grip_force_N, rel_tol=1e-9):
+        raise ValueError(
+            f"grip_force_N {g!r} differs from the patch's {patch.grip_force_N!r} N; measure "
+            "the patch at this grip force (measure_contact_patch)"
+        )
+    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
+        raise ValueError(
+            f"object {spec.name!r} has a varying thickness; its patch depends on the pose"
+        )
+    half = spec.length_m / 2
+    if np.any(np.abs(x) > half + 1e-12):
+        raise ValueError(f"x_m must be within +-{half!r} m (the object's length), got {x!r}")
+    xs = np.atleast_1d(x).astype(float)
+    edges, mus = spec._segments(kinetic=False)
+    f, tau = np.empty(xs.size), np.empty(xs.size)
+    w = patch.pressure_Pa * patch.area_m2
+    u = patch.vertices_m[:, 0]
+    u_lo = np.minimum.reduceat(u, patch.vertex_offsets[:-1])
+    u_hi = np.maximum.reduceat(u, patch.vertex_offsets[:-1])
+    for j, xj in enumerate(xs):
+        cut = edges[1:-1] - xj  # inner mu edges in patch coordinates
+        seg = np.searchsorted(cut, np.clip(xj + patch.r_x_m, -half, half) - xj, side="right")
+        crossing = np.searchsorted(cut, u_lo, side="right") != np.searchsorted(cut, u_hi)
+        m = mus[seg]
+        fj = float(m[~crossing] @ w[~crossing])
+        tj = float(m[~crossing] @ (w * patch.lever_m)[~crossing])
+        for i in np.flatnonzero(crossing):
+            df, dt = _clipped(patch, i, cut, mus)
+            fj, tj = fj + df, tj + dt
+        f[j], tau[j] = fj, tj
+    if x.ndim == 0:
+        return float(f[0]), float(tau[0])
+    return f.reshape(x.shape), tau.reshape(x.shape)
+
+
+def _clipped(patch: ContactPatch, i: int, cut: np.ndarray, mus: np.ndarray):
+    """``(sum mu p A, sum mu p A |r|)`` of polygon ``i`` cut into pieces at the mu edges
+    ``u = cut`` (as Drake clips a pad's polygons at each friction geometry's boundary), one
+    quadrature point per piece at its centroid, the pressure from the polygon's plane."""
+    poly = patch.vertices_m[patch.vertex_offsets[i] : patch.vertex_offsets[i + 1]]
+    c0 = np.array([patch.r_x_m[i], patch.v_m[i]])
+    g = patch.pressure_gradient_Pa_m[i]
+    bounds = np.concatenate([[-np.inf], cut, [np.inf]])
+    f = t = 0.0
+    for k, mu in enumerate(mus):
+        lo, hi = bounds[k], bounds[k + 1]
+        if hi <= poly[:, 0].min() or lo >= poly[:, 0].max():
+            continue
+        piece = _clip_halfplane(_clip_halfplane(poly, lo, +1.0), hi, -1.0)
+        area, c = _area_centroid(piece)
+        if area <= 0.0:
+            continue
+        p = patch.pressure_Pa[i] + g @ (c - c0)
+        f += mu * p * area
+        t += mu * p * area * math.hypot(c[0], c[1])
+    return f, t
+
+
+def _clip_halfplane(poly: np.ndarray, u0: float, sign: float) -> np.ndarray:
+    """The part of a convex polygon with ``sign * (u - u0) >= 0`` (Sutherland-Hodgman)."""
+    if not np.isfinite(u0) or poly.shape[0] == 0:
+        return poly
+    d = sign * (poly[:, 0] - u0)
+    out = []
+    for k in range(poly.shape[0]):
+        a, b, da, db = poly[k - 1], poly[k], d[k - 1], d[k]
+        if da >= 0.0:
+            if db < 0.0:
+                out.append(a + (b - a) * (da / (da - db)))
+        elif db >= 0.0:
+            out.append(a + (b - a) * (da / (da - db)))
+        if db >= 0.0:
+            out.append(b)
+    return np.array(out).reshape(-1, 2)
+
+
+def _area_centroid(poly: np.ndarray) -> tuple[float, np.ndarray]:
+    """Area and centroid of a simple polygon (shoelace)."""
+    if poly.shape[0] < 3:
+        return 0.0, np.zeros(2)
+    x, y = poly[:, 0], poly[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cross = x * yn - xn * y
+    a2 = cross.sum()
+    if abs(a2) < 1e-300:
+        return 0.0, np.zeros(2)
+    c = np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (3.0 * a2)
+    return abs(a2) / 2.0, c

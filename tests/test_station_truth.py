@@ -1,0 +1,122 @@
+"""The simulated world's slip limits from the station's contact patch (station.truth)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pydrake")
+
+from affordance.campaign.design import EpisodeSpec
+from affordance.procedures import run_episode
+from affordance.procedures.options import EpisodeOptions
+from affordance.station.hardware import LEFT_HAND
+from affordance.station.objects import get_object
+from affordance.station.truth import measure_contact_patch, simulated_slip_limits
+
+pytestmark = pytest.mark.drake
+
+GRIP_N = 25.0
+
+
+@pytest.fixture(scope="module")
+def box_patch():
+    return measure_contact_patch("uniform_box", GRIP_N)
+
+
+def test_patch_pressure_integrates_to_the_grip_force(box_patch):
+    spec = get_object("uniform_box")
+    f, _ = simulated_slip_limits(spec, 0.0, GRIP_N, box_patch)
+    # sum p A over both pads = 2 f_n, hence f_slip = 2 mu_s f_n
+    assert f == pytest.approx(2 * spec.mu_static * GRIP_N, rel=5e-3)
+    # the geometric pressure matches the solver's normal force of each pad once settled
+    np.testing.assert_allclose(box_patch.normal_force_N, box_patch.solver_normal_force_N, rtol=2e-3)
+    df = box_patch.to_pandas()
+    assert set(df["pad"]) == {0, 1} and (df["pressure_Pa"] > 0).all()
+
+
+def test_patch_torque_is_below_the_continuous_formula_by_the_mesh_deficit(box_patch):
+    """The level-2 tetrahedral pad puts its polygons' pressure nearer the centre than the
+    continuous paraboloid: measured -5.8 % at 25 N (-3.3 % at 10 N)."""
+    spec = get_object("uniform_box")
+    _, tau = simulated_slip_limits(spec, 0.0, GRIP_N, box_patch)
+    analytic = spec.ground_truth_tau_slip_Nm(0.0, GRIP_N)
+    assert -0.08 < tau / analytic - 1.0 < -0.03
+    # the patch is the sphere's: its outermost polygon centroids lie inside the radius a
+    a = LEFT_HAND.sphere_pad.contact_radius_m(GRIP_N)
+    assert 0.85 * a < box_patch.contact_radius_m < a
+
+
+def test_patch_torque_matches_a_simulated_push(box_patch):
+    spec = get_object("uniform_box")
+    episode = EpisodeSpec("push", "pushing", "uniform_box", 0.0, 0.0, 0.0, GRIP_N, 1)
+    record = run_episode(episode, options=EpisodeOptions(noise=False)).record
+    assert record.status == "completed"
+    _, tau = simulated_slip_limits(spec, 0.0, GRIP_N, box_patch)
+    assert record.gt_tau_slip_Nm == pytest.approx(tau, rel=0.02)
+
+
+def test_label_box_limits_follow_the_straddling_friction(box_patch):
+    spec = get_object("label_box")
+    patch = measure_contact_patch("label", GRIP_N)
+    x = np.linspace(-0.045, 0.12, 67)
+    f, tau = simulated_slip_limits(spec, x, GRIP_N, patch)
+    f_an = spec.ground_truth_f_slip_N(x, GRIP_N)
+    # pure regions give 2 mu_s f_n; straddling poses the pressure-weighted mean, like the
+    # analytic integral (measured within 1.2 %: the polygons are not the paraboloid)
+    np.testing.assert_allclose(f, f_an, rtol=0.015)
+    on_label = (x > 0.01) & (x < 0.05)
+    np.testing.assert_allclose(f[on_label], 2 * 0.3 * GRIP_N, rtol=5e-3)
+    assert np.all(np.diff(f[(x > -0.02) & (x < 0.0)]) < 0)  # fading into the label
+    # on one coefficient the torque is the uniform box's patch scaled by mu
+    _, tau_box = simulated_slip_limits(get_object("uniform_box"), 0.0, GRIP_N, box_patch)
+    np.testing.assert_allclose(tau[on_label], tau_box * 0.3 / 0.8, rtol=0.01)
+
+
+def test_clipping_at_friction_edges_conserves_the_linear_pressure(box_patch):
+    """Polygons cut at every strip edge: one point per piece integrates the linear pressure
+    exactly, so equal coefficients on all strips give 2 mu f_n at every pose."""
+    import dataclasses as dc
+
+    spec = get_object("label_box")
+    same = dc.replace(spec, patches=[dc.replace(p, mu_static=0.7) for p in spec.patches])
+    x = np.linspace(-0.045, 0.12, 34)
+    f, tau = simulated_slip_limits(same, x, GRIP_N, box_patch)
+    np.testing.assert_allclose(f, 0.7 * box_patch.normal_force_N.sum(), rtol=1e-6)
+    _, tau_box = simulated_slip_limits(get_object("uniform_box"), 0.0, GRIP_N, box_patch)
+    # the pieces move the quadrature points of the torque: measured < 0.5 %
+    np.testing.assert_allclose(tau, tau_box * 0.7 / 0.8, rtol=6e-3)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"grip_force_N": 10.0}, "differs from the patch"), ({"x_m": 0.2}, "within")],
+)
+def test_bad_input_is_named(box_patch, kwargs, match):
+    spec = get_object("uniform_box")
+    args = {"x_m": 0.0, "grip_force_N": GRIP_N} | kwargs
+    with pytest.raises(ValueError, match=match):
+        simulated_slip_limits(spec, args["x_m"], args["grip_force_N"], box_patch)
+
+
+def test_unknown_pad_is_rejected():
+    from affordance.sim.pads import SpherePad
+
+    with pytest.raises(ValueError, match="pad must be"):
+        measure_contact_patch("box", GRIP_N, pad=SpherePad(modulus_Pa=2e6))
+
+
+@pytest.mark.parametrize(
+    "episode_fn, dry",
+    [
+        ("affordance.campaign.synthetic:synthetic_episode", True),
+        ("affordance.procedures.episode:run_episode", False),
+    ],
+)
+def test_report_uses_the_analytic_truth_only_for_a_dry_run(episode_fn, dry):
+    from affordance.pipeline import report
+
+    manifest = {"campaign": {"config": {"episode_fn": episode_fn, "options": None}}}
+    assert report.is_dry_run(manifest) is dry
+    if dry:  # synthetic episodes are made from the analytic limits: no patch measured
+        assert report.truth_patch(None, get_object("label_box"), manifest) is None
