@@ -21,7 +21,7 @@ import pandas as pd
 
 from affordance.limit_surface import fit_errors
 from affordance.pipeline.fit import FitConfig, FitResult, fit_dataset
-from affordance.pipeline.report import object_spec_for
+from affordance.pipeline.report import object_spec_for, truth_patch
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
 
 __all__ = ["StudyData", "limit_surface_errors", "pouring_affordance", "study_data"]
@@ -36,6 +36,8 @@ class StudyData:
     fit: FitResult
     spec: object
     source: str
+    patch: object = None
+    """The station's contact patch (simulated-world ground truth); ``None``: analytic."""
 
 
 def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None) -> StudyData:
@@ -69,7 +71,14 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
     ds = load(path)
     events = ds.to_pandas()
     result = fit_dataset(path, fit)
-    return StudyData(path, events, result, object_spec_for(events, ds.manifest), source)
+    spec = object_spec_for(events, ds.manifest)
+    patch = None
+    if spec is not None:
+        try:  # the simulated world's limits; the analytic ones for a dry run
+            patch = truth_patch(result, spec, ds.manifest)
+        except (RuntimeError, ValueError):
+            patch = None
+    return StudyData(path, events, result, spec, source, patch)
 
 
 def _limits(data: StudyData, x: np.ndarray, which: str):
@@ -77,6 +86,11 @@ def _limits(data: StudyData, x: np.ndarray, which: str):
         mf, _, mt, _, _ = data.fit.model.slip_limits(x.reshape(-1, 1))
         return mf, mt
     g = data.fit.training_grip_force_N
+    if data.patch is not None:
+        from affordance.station.truth import simulated_slip_limits
+
+        f, t = simulated_slip_limits(data.spec, x, g, data.patch)
+        return np.asarray(f, float), np.asarray(t, float)
     return (
         np.asarray(data.spec.ground_truth_f_slip_N(x, g), float),
         np.asarray(data.spec.ground_truth_tau_slip_Nm(x, g), float),
