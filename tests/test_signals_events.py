@@ -300,3 +300,25 @@ def test_push_event_history_after_the_push_start_is_an_error():
     w_S, X_HS, *_ = _early_slip_push(0, 1.05)
     with pytest.raises(ValueError, match="history_start_s"):
         extract_push_event(T, w_S, X_HS=X_HS, act_start_s=1.0, history_start_s=1.1)
+
+
+def _creep_then_drop(seed, *, t_bend=1.6, t_drop=1.7, peak=0.08, bend=0.076):
+    """|t_x| ramps to ``bend`` at ``t_bend`` (partial slip starts), creeps slowly up to
+    ``peak`` at ``t_drop``, then drops to 0.75 peak (the station's pushing episodes)."""
+    t = T
+    ramp = bend * np.clip((t - 0.5) / (t_bend - 0.5), 0.0, None)
+    creep = bend + (peak - bend) * (t - t_bend) / (t_drop - t_bend)
+    after = 0.75 * peak + 0.25 * peak * np.exp(-np.clip(t - t_drop, 0.0, None) / 0.005)
+    p = np.where(t <= t_bend, ramp, np.where(t <= t_drop, creep, after))
+    return noisy_wrench({"tx": p, "fy": np.full(N, 0.5)}, N, seed=seed)
+
+
+@pytest.mark.parametrize("offset", range(3))
+def test_torque_slip_after_a_partial_slip_creep_is_the_peak_before_the_drop(seed, offset):
+    """Partial slip bends the ramp into a slow creep before the real drop: the slip torque
+    is the value just before the drop, not the value at the bend (5 % lower here)."""
+    w = _creep_then_drop(seed + offset)
+    ev = extract_torque_slip(T, w, act_start_s=0.5)
+    assert ev.detected
+    assert ev.value == pytest.approx(0.08, rel=0.01)
+    assert 1.6 <= ev.onset_time_s <= 1.7 + 3 / 650  # in the creep, not at the bend

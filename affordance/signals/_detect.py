@@ -226,8 +226,37 @@ def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk):
         hit = ((r[0] < -3.0) & (r[1] < -3.0)) | (r[:3].max(axis=0) < -2.0)
         if hit.any():
             k = int(ks[np.argmax(hit)])
+        k_step = _later_step(raw, k, ks[-1], sigma, smooth[c], prep.cfg)
+        if k_step > k:  # the creep from the bend up to the drop: fit it alone
+            lo_lim, k = k, k_step
     x, value, _ = left_value(raw, lo_lim, k, n_fit, sigma, prep.cfg.quad_sigma2)
     return x, value, "drop"
+
+
+def _later_step(raw, k, k_max, sigma, level, cfg, m=8):
+    """The last sample before the largest step down in ``raw`` in ``[k, k_max]``, if that
+    step is a drop (``>= max(drop_fraction * level, 6 x`` its noise std)) at least ``m``
+    samples after ``k`` and the load in between did not fall below its level at ``k``;
+    else ``k``.
+
+    Partial slip bends the ramp into a slow creep up to the peak; the fall below the
+    extrapolated ramp then comes at the bend, before the peak and the drop (a step).
+    """
+    k_max = min(int(k_max), raw.size - m - 1)
+    if k_max - k < m or k - m + 1 < 0:
+        return k
+    c = np.concatenate([[0.0], np.cumsum(raw)])
+    j = np.arange(k, k_max + 1)
+    before = (c[j + 1] - c[j + 1 - m]) / m
+    after = (c[j + 1 + m] - c[j + 1]) / m
+    step = before - after
+    i = int(np.argmax(step))
+    thr = max(cfg.drop_fraction * abs(level), 6.0 * sigma * math.sqrt(2.0 / m))
+    if i < m or step[i] < thr:
+        return k
+    # a creep: the load between k and the step stayed at or above its level at k (a
+    # gradual fall after k, e.g. a slow drop, keeps k)
+    return int(j[i]) if raw[k + 1 : j[i] + 1].mean() >= before[0] else k
 
 
 def _refine_knee(pre, c, prep, n_fit):

@@ -27,7 +27,10 @@ with equal static and kinetic friction shows no drop: the ramp just stops rising
 3. **Refine** on the raw samples.  *Drop*: the onset ``k`` is the last ramp sample,
    the first ``k`` (from the smoothed peak minus ``break_window_s`` on) after which the
    raw samples fall below the extrapolated ramp line (2 in a row by > 3 sigma, or 3 by
-   > 2 sigma); the value is the ramp fit ending at ``k``: a line over the longest
+   > 2 sigma) -- unless the load then crept on (partial slip bends the ramp before the
+   peak) up to a step down (the drop): then ``k`` is the sample before the largest step
+   (``_later_step``) and the fit below covers only the creep; the value is the ramp fit
+   ending at ``k``: a line over the longest
    window (``fit_window_s`` x 1, 2, 4, ..., within the upper half of the rise) on which
    a parabola is not significantly better, else the concave parabola's maximum (its
    vertex: a sub-sample parabolic peak).  *Knee*: a continuous two-slope (hinge)
