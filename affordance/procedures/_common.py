@@ -45,7 +45,7 @@ __all__ = [
     "make_scenario",
     "resolve_object",
     "right_grasp_x",
-    "slip_window",
+    "run_motion",
 ]
 
 #: Names a user may type for the shipped objects (the campaign's default is ``"box"``).
@@ -509,6 +509,18 @@ def grip_sequence(world: EpisodeWorld, grip_force_N: float) -> list:
     return [close_left]
 
 
-def slip_window(run: Run, act_start_s: float) -> dict:
-    """Keyword arguments of the slip extraction: the action's window."""
-    return {"act_start_s": act_start_s, "act_end_s": None}
+def run_motion(scenario, spec, episode, options, plans, duration_s: float, extract, settings,
+               meshcat=None):  # fmt: skip
+    """The common body of sliding, pushing and rotating: build the episode's world with the
+    arm ``plans``, close both grippers, act for ``duration_s`` from ``act_start_s`` (or until
+    just after the slip), and extract the slip from the left wrist with ``extract``.
+
+    Returns ``(world, run, event)``.
+    """
+    world = EpisodeWorld(scenario, spec, plans, options=options, meshcat=meshcat)
+    callbacks = grip_sequence(world, episode.grip_force_N)
+    t0 = options.act_start_s
+    run_ = world.run(t0 + duration_s, callbacks, act_start_s=t0)
+    event = extract(run_.t, run_.left_S, X_HS=world.X_HS, settings=settings,
+                    act_start_s=t0, act_end_s=None)  # fmt: skip
+    return world, run_, event

@@ -14,7 +14,7 @@ the right gripper carrying the weight, the left grasp sees the push's torque fro
 
 from __future__ import annotations
 
-from affordance.procedures._common import EpisodeWorld, Outcome, grip_sequence, slip_window
+from affordance.procedures._common import Outcome, run_motion
 from affordance.procedures.rotating import torsion_truth
 from affordance.signals import extract_torque_slip
 from affordance.station import plan_rotation
@@ -35,14 +35,15 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         )  # fmt: skip
         return {"right": plan}
 
-    world = EpisodeWorld(scenario, spec, plans, options=o, meshcat=meshcat)
-    callbacks = grip_sequence(world, episode.grip_force_N)
-    run_ = world.run(o.act_start_s + o.push_max_s, callbacks, act_start_s=o.act_start_s)
-    event = extract_torque_slip(
-        run_.t,
-        run_.left_S,
-        X_HS=world.X_HS,
-        settings=o.torque_settings,
-        **slip_window(run_, o.act_start_s),
+    world, run_, event = run_motion(
+        scenario,
+        spec,
+        episode,
+        o,
+        plans,
+        o.push_max_s,
+        extract_torque_slip,
+        o.torque_settings,
+        meshcat=meshcat,
     )
     return Outcome(event=event, run=run_, world=world, gt=torsion_truth(spec, episode, run_, o))

@@ -9,7 +9,7 @@ study can show whether that holds here."""
 
 from __future__ import annotations
 
-from affordance.procedures._common import EpisodeWorld, Outcome, grip_sequence, slip_window
+from affordance.procedures._common import Outcome, run_motion
 from affordance.signals import extract_torque_slip
 from affordance.station import plan_rotation
 
@@ -28,15 +28,16 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         )  # fmt: skip
         return {"left": plan}
 
-    world = EpisodeWorld(scenario, spec, plans, options=o, meshcat=meshcat)
-    callbacks = grip_sequence(world, episode.grip_force_N)
-    run_ = world.run(o.act_start_s + o.rotate_max_s, callbacks, act_start_s=o.act_start_s)
-    event = extract_torque_slip(
-        run_.t,
-        run_.left_S,
-        X_HS=world.X_HS,
-        settings=o.torque_settings,
-        **slip_window(run_, o.act_start_s),
+    world, run_, event = run_motion(
+        scenario,
+        spec,
+        episode,
+        o,
+        plans,
+        o.rotate_max_s,
+        extract_torque_slip,
+        o.torque_settings,
+        meshcat=meshcat,
     )
     return Outcome(event=event, run=run_, world=world, gt=torsion_truth(spec, episode, run_, o))
 

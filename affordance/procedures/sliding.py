@@ -5,7 +5,7 @@ only, moved into H), the curve of seed 001 Fig. 3."""
 
 from __future__ import annotations
 
-from affordance.procedures._common import EpisodeWorld, Outcome, grip_sequence, slip_window
+from affordance.procedures._common import Outcome, run_motion
 from affordance.signals import extract_force_slip
 from affordance.station import plan_line
 
@@ -24,15 +24,16 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         )  # fmt: skip
         return {"left": plan}
 
-    world = EpisodeWorld(scenario, spec, plans, options=o, meshcat=meshcat)
-    callbacks = grip_sequence(world, episode.grip_force_N)
-    run_ = world.run(o.act_start_s + o.slide_max_s, callbacks, act_start_s=o.act_start_s)
-    event = extract_force_slip(
-        run_.t,
-        run_.left_S,
-        X_HS=world.X_HS,
-        settings=o.force_settings,
-        **slip_window(run_, o.act_start_s),
+    world, run_, event = run_motion(
+        scenario,
+        spec,
+        episode,
+        o,
+        plans,
+        o.slide_max_s,
+        extract_force_slip,
+        o.force_settings,
+        meshcat=meshcat,
     )
     x = episode.pose_x_m
     gt = {
