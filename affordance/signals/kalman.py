@@ -132,6 +132,25 @@ def cv_model(dt_s: float, cutoff_hz: float) -> tuple[np.ndarray, np.ndarray, np.
     return F, Q, P0
 
 
+def _covariance_step(p, q, dt: float):
+    """One unit-variance step of the constant-velocity filter's covariance (predict, then
+    Joseph update with measurement variance 1); 2x2 symmetric matrices as ``(p00, p01, p11)``.
+
+    Returns the gain ``(k0, k1)``, the predicted and the filtered covariance.
+    """
+    a, b, c = p
+    q00, q01, q11 = q
+    a_ = a + dt * (2.0 * b + dt * c) + q00
+    b_ = b + dt * c + q01
+    c_ = c + q11
+    s = a_ + 1.0
+    k0, k1 = a_ / s, b_ / s
+    m = 1.0 - k0
+    filtered = (m * m * a_ + k0 * k0, m * (b_ - k1 * a_) + k0 * k1,
+                k1 * (k1 * a_ - 2.0 * b_) + c_ + k1 * k1)  # fmt: skip
+    return (k0, k1), (a_, b_, c_), filtered
+
+
 def _covariances(n: int, dt: float, cutoff_hz: float):
     """Unit-variance covariance recursion (predict -> Joseph update), as filterpy.
 
@@ -145,19 +164,12 @@ def _covariances(n: int, dt: float, cutoff_hz: float):
     P = np.empty((n, 3))
     Pp = np.empty((n, 3))
     kl, pl, ppl = [], [], []
+    p, q = (a, b, c), (q00, q01, q11)
     for _ in range(n):
-        a_ = a + dt * (2.0 * b + dt * c) + q00
-        b_ = b + dt * c + q01
-        c_ = c + q11
-        s = a_ + 1.0
-        k0, k1 = a_ / s, b_ / s
-        m = 1.0 - k0
-        a = m * m * a_ + k0 * k0
-        b = m * (b_ - k1 * a_) + k0 * k1
-        c = k1 * (k1 * a_ - 2.0 * b_) + c_ + k1 * k1
-        kl.append((k0, k1))
-        pl.append((a, b, c))
-        ppl.append((a_, b_, c_))
+        k, pp, p = _covariance_step(p, q, dt)
+        kl.append(k)
+        pl.append(p)
+        ppl.append(pp)
     K[:] = kl
     P[:] = pl
     Pp[:] = ppl
@@ -291,17 +303,8 @@ class KalmanStream:
         z = check_wrench(np.reshape(np.asarray(sample, dtype=float), (1, -1)), "sample")[0]
         if self.value is None:
             self.value = z.copy()
-        a, b, c = self._p
-        q00, q01, q11 = self._q
         dt = self.dt
-        a_ = a + dt * (2.0 * b + dt * c) + q00
-        b_ = b + dt * c + q01
-        c_ = c + q11
-        s = a_ + 1.0
-        k0, k1 = a_ / s, b_ / s
-        m = 1.0 - k0
-        self._p = (m * m * a_ + k0 * k0, m * (b_ - k1 * a_) + k0 * k1,
-                   k1 * (k1 * a_ - 2.0 * b_) + c_ + k1 * k1)  # fmt: skip
+        (k0, k1), _, self._p = _covariance_step(self._p, self._q, dt)
         vp = self.value + dt * self.rate
         e = z - vp
         self.value = vp + k0 * e
