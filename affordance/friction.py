@@ -21,6 +21,14 @@ Why the simulator's pads give ``k = 5/4``
     ``a = (4 R^2 F / (pi E))^(1/4) ∝ F^(1/4)``, and the full-slip moment of a
     paraboloid patch is ``M = mu (8/15) a F``.  Hence ``tau_slip ∝ F^(5/4)``
     exactly, not the ``F^(4/3)`` of a Hertzian (elastic half-space) contact.
+
+Finite depth
+    The paraboloid is the ``delta << R`` limit.  Compliant finger pads work at
+    ``delta / R`` of 0.1-0.4 (a 10 mm sphere of ``E = 1 MPa`` at 25 N: 0.32), where
+    the exact sphere (pressure ``E (1 - sqrt(r^2 + h^2) / R)``, ``h = R - delta``)
+    holds 2.6 % (10 N) to 4.4 % (25 N) less torque than ``mu (8/15) a F``:
+    :func:`hydroelastic_sphere_depth` and ``exact=True`` of
+    :func:`hydroelastic_sphere_contact_radius` / :func:`hydroelastic_sphere_slip_torque`.
 """
 
 from __future__ import annotations
@@ -38,6 +46,8 @@ __all__ = [
     "hertz_contact_radius",
     "hertz_slip_moment",
     "hydroelastic_sphere_contact_radius",
+    "hydroelastic_sphere_depth",
+    "hydroelastic_sphere_pressure",
     "hydroelastic_sphere_slip_torque",
     "is_sticking",
     "kinetic_friction_force",
@@ -392,7 +402,7 @@ def paraboloid_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
 
 
 def hydroelastic_sphere_contact_radius(
-    normal_force_N, radius_m, hydroelastic_modulus_Pa
+    normal_force_N, radius_m, hydroelastic_modulus_Pa, *, exact: bool = False
 ) -> np.ndarray:
     """Patch radius of a Drake hydroelastic compliant sphere on a rigid flat.
 
@@ -419,6 +429,9 @@ def hydroelastic_sphere_contact_radius(
         Sphere radius ``R`` > 0, m.
     hydroelastic_modulus_Pa : array_like
         Hydroelastic modulus ``E`` > 0, Pa.
+    exact : bool, default False
+        The exact sphere: ``a = sqrt(2 R delta - delta^2)`` with ``delta`` from
+        :func:`hydroelastic_sphere_depth`, instead of the small-depth closed form.
 
     Examples
     --------
@@ -426,15 +439,81 @@ def hydroelastic_sphere_contact_radius(
     >>> a = hydroelastic_sphere_contact_radius(np.pi * 1e5 * 1e-3**2, 0.01, 1e5)
     >>> round(float(a), 12)  # delta = 1 mm  ->  a = sqrt(2 R delta)
     0.004472135955
+    >>> f = np.pi * 1e5 * 1e-3**2 * (1 - 2 * 1e-3 / (3 * 0.01))  # exact force at delta = 1 mm
+    >>> round(float(hydroelastic_sphere_contact_radius(f, 0.01, 1e5, exact=True)), 12)
+    0.004358898944
     """
     f_n = as_nonnegative("normal_force_N", normal_force_N)
     r = as_positive("radius_m", radius_m)
     e = as_positive("hydroelastic_modulus_Pa", hydroelastic_modulus_Pa)
+    if exact:
+        d = hydroelastic_sphere_depth(f_n, r, e)
+        return np.sqrt(np.maximum(2.0 * r * d - d * d, 0.0))
     return (4.0 * r**2 * f_n / (np.pi * e)) ** 0.25
 
 
+def hydroelastic_sphere_depth(normal_force_N, radius_m, hydroelastic_modulus_Pa) -> np.ndarray:
+    """Penetration ``delta`` of a Drake hydroelastic sphere pressed on a rigid flat by ``F``.
+
+    Integrating the sphere's pressure ``p = E (1 - s / R)`` (``s`` the distance from the
+    centre) over the plane cut at height ``h = R - delta`` gives exactly
+
+    ``F = pi E delta^2 (1 - 2 delta / (3 R))``, ``0 <= delta <= R``,
+
+    increasing in ``delta`` up to ``F_max = pi E R^2 / 3`` (the sphere pressed flat to its
+    centre).  Solved by Newton's method from the small-depth root ``sqrt(F / (pi E))``.
+
+    Raises
+    ------
+    ValueError
+        If ``F > pi E R^2 / 3``: no penetration of the sphere carries that force.
+
+    Examples
+    --------
+    >>> d = hydroelastic_sphere_depth(np.pi * 1e6 * 2e-3**2 * (1 - 2 * 2e-3 / 0.03), 0.01, 1e6)
+    >>> round(float(d) * 1e3, 12)
+    2.0
+    """
+    f_n = as_nonnegative("normal_force_N", normal_force_N)
+    r = as_positive("radius_m", radius_m)
+    e = as_positive("hydroelastic_modulus_Pa", hydroelastic_modulus_Pa)
+    f_n, r, e = np.broadcast_arrays(f_n, r, e)
+    f_max = np.pi * e * r**2 / 3.0
+    if np.any(f_n > f_max):
+        i = np.unravel_index(np.argmax(f_n - f_max), f_n.shape)
+        raise ValueError(
+            f"normal_force_N = {float(f_n[i])!r} exceeds what the sphere (radius_m = "
+            f"{float(r[i])!r}, hydroelastic_modulus_Pa = {float(e[i])!r}) can carry: "
+            f"pi E R^2 / 3 = {float(f_max[i])!r} N"
+        )
+    d = np.minimum(np.sqrt(f_n / (np.pi * e)), r)
+    for _ in range(50):  # F(delta) is increasing and concave near R: converges in < 10 steps
+        g = np.pi * e * d * d * (1.0 - 2.0 * d / (3.0 * r)) - f_n
+        dg = 2.0 * np.pi * e * d * (1.0 - d / r)
+        step = np.divide(g, dg, out=np.zeros_like(g), where=dg > 0)
+        d = np.clip(d - step, 0.0, r)
+        if np.all(np.abs(step) <= 1e-15 * r):
+            break
+    return d
+
+
+def hydroelastic_sphere_pressure(r_m, depth_m, radius_m, hydroelastic_modulus_Pa):
+    """Patch pressure of the exact sphere at distance ``r`` from the patch centre, Pa.
+
+    ``p(r) = E (1 - sqrt(r^2 + (R - delta)^2) / R)`` for ``r <= a``, 0 outside; the
+    paraboloid ``E (delta - r^2 / 2R) / R`` is its small-depth limit.
+
+    >>> round(float(hydroelastic_sphere_pressure(0.0, 1e-3, 0.01, 1e6)), 9)  # E delta / R
+    100000.0
+    """
+    r = np.asarray(r_m, dtype=float)
+    h = as_positive("radius_m", radius_m) - as_nonnegative("depth_m", depth_m)
+    e = as_positive("hydroelastic_modulus_Pa", hydroelastic_modulus_Pa)
+    return np.maximum(e * (1.0 - np.sqrt(r * r + h * h) / radius_m), 0.0)
+
+
 def hydroelastic_sphere_slip_torque(
-    mu, normal_force_N, radius_m, hydroelastic_modulus_Pa
+    mu, normal_force_N, radius_m, hydroelastic_modulus_Pa, *, exact: bool = False
 ) -> np.ndarray:
     """Full-slip torque of a Drake hydroelastic sphere pad on a rigid flat.
 
@@ -448,14 +527,45 @@ def hydroelastic_sphere_slip_torque(
     Hertzian contact; this is why the simulator's sphere pads give
     ``tau ~ f_n^1.25``.
 
+    ``exact=True``: the finite-depth sphere, ``M = 2 pi mu int_0^a p(r) r^2 dr`` with the
+    pressure of :func:`hydroelastic_sphere_pressure`, in closed form
+    (``s = sqrt(r^2 + h^2)``, ``h = R - delta``, ``a^2 + h^2 = R^2``):
+
+    ``M = 2 pi mu E [a^3 / 3 - (a (2 a^2 + h^2) R / 8 - (h^4 / 8) ln((a + R) / h)) / R]``.
+
+    It is ``(8/15) a F (1 - t/21 - 5 t^2/252 + ...)`` in ``t = delta / R`` (exact ``a``, used
+    below ``t = 1e-3``, where the closed form loses digits), and below the small-depth value
+    by ~``0.13 delta / R`` (2.6 % for a 10 mm, 1 MPa pad at 10 N, 4.4 % at 25 N); the local
+    exponent ``d ln M / d ln F`` falls below 5/4 as the
+    depth grows.
+
     Examples
     --------
     >>> tau = hydroelastic_sphere_slip_torque(0.5, [1.0, 16.0], 0.01, 1e5)
     >>> round(float(tau[1] / tau[0]), 12)  # 16^(5/4)
     32.0
+    >>> exact = hydroelastic_sphere_slip_torque(0.8, 25.0, 0.01, 1e6, exact=True)
+    >>> round(float(exact / hydroelastic_sphere_slip_torque(0.8, 25.0, 0.01, 1e6)), 4)
+    0.9565
     """
-    a = hydroelastic_sphere_contact_radius(normal_force_N, radius_m, hydroelastic_modulus_Pa)
-    return paraboloid_slip_moment(mu, normal_force_N, a)
+    if not exact:
+        a = hydroelastic_sphere_contact_radius(normal_force_N, radius_m, hydroelastic_modulus_Pa)
+        return paraboloid_slip_moment(mu, normal_force_N, a)
+    mu = as_nonnegative("mu", mu)
+    d = hydroelastic_sphere_depth(normal_force_N, radius_m, hydroelastic_modulus_Pa)
+    r = np.asarray(radius_m, dtype=float)
+    e = np.asarray(hydroelastic_modulus_Pa, dtype=float)
+    h = r - d
+    a = np.sqrt(np.maximum(2.0 * r * d - d * d, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log = np.where(h > 0, np.log((a + r) / np.where(h > 0, h, 1.0)), 0.0)
+    inner = a**3 / 3.0 - (a * (2.0 * a * a + h * h) * r / 8.0 - h**4 / 8.0 * log) / r
+    closed = 2.0 * np.pi * e * np.maximum(inner, 0.0)
+    # the closed form cancels to ~eps (R/a)^2; below delta = 1e-3 R use its series
+    t = d / r
+    force = np.pi * e * d * d * (1.0 - 2.0 * t / 3.0)
+    series = (8.0 / 15.0) * a * force * (1.0 - t / 21.0 - 5.0 * t * t / 252.0)
+    return mu * np.where(t < 1e-3, series, closed)
 
 
 # --------------------------------------------------------------------------- quadrature

@@ -215,6 +215,51 @@ def test_hydroelastic_exact_sphere_geometry_approaches_closed_form():
     assert tau == pytest.approx(moment, rel=1e-3)
 
 
+@pytest.mark.parametrize("depth_ratio", [1e-5, 5e-4, 2e-3, 0.05, 0.19, 0.32, 0.6, 0.95])
+def test_hydroelastic_exact_sphere_closed_form_matches_adaptive_quadrature(depth_ratio):
+    radius_m, modulus_Pa, mu = 0.01, 1e6, 0.7
+    depth_m = depth_ratio * radius_m
+    a = np.sqrt(radius_m**2 - (radius_m - depth_m) ** 2)
+
+    def p(r):
+        return fr.hydroelastic_sphere_pressure(r, depth_m, radius_m, modulus_Pa)
+
+    f_ref = integrate.quad(lambda r: 2 * np.pi * r * p(r), 0, a, epsabs=0, epsrel=1e-12)[0]
+    m_ref = mu * integrate.quad(lambda r: 2 * np.pi * r * r * p(r), 0, a, epsabs=0, epsrel=1e-12)[0]
+    assert fr.hydroelastic_sphere_depth(f_ref, radius_m, modulus_Pa) == pytest.approx(
+        depth_m, rel=1e-9
+    )
+    assert fr.hydroelastic_sphere_contact_radius(
+        f_ref, radius_m, modulus_Pa, exact=True
+    ) == pytest.approx(a, rel=1e-9)
+    exact = fr.hydroelastic_sphere_slip_torque(mu, f_ref, radius_m, modulus_Pa, exact=True)
+    assert exact == pytest.approx(m_ref, rel=1e-7)
+    # below the small-depth (8/15) mu a F, by ~0.13 delta / R
+    small = fr.hydroelastic_sphere_slip_torque(mu, f_ref, radius_m, modulus_Pa)
+    assert exact <= small
+    if depth_ratio < 0.05:
+        assert 1 - exact / small == pytest.approx(0.131 * depth_ratio, rel=0.05)
+
+
+def test_hydroelastic_exact_sphere_pads_of_the_station():
+    # R = 10 mm, E = 1 MPa, mu 1: the numbers the procedures' pad theory uses
+    f = np.array([10.0, 25.0])
+    exact = fr.hydroelastic_sphere_slip_torque(1.0, f, 0.01, 1e6, exact=True)
+    small = fr.hydroelastic_sphere_slip_torque(1.0, f, 0.01, 1e6)
+    assert exact / small - 1 == pytest.approx([-0.02571, -0.04352], abs=2e-5)
+    local_k = np.log(exact[1] / exact[0]) / np.log(2.5)
+    assert local_k == pytest.approx(1.230, abs=1e-3)  # below 5/4 at finite depth
+
+
+def test_hydroelastic_sphere_depth_rejects_a_force_beyond_the_flattened_sphere():
+    f_max = np.pi * 1e6 * 0.01**2 / 3
+    assert fr.hydroelastic_sphere_depth(f_max, 0.01, 1e6) == pytest.approx(0.01, rel=1e-6)
+    with pytest.raises(ValueError, match=r"normal_force_N = .* exceeds"):
+        fr.hydroelastic_sphere_depth([1.0, 1.01 * f_max], 0.01, 1e6)
+    with pytest.raises(ValueError, match="normal_force_N"):
+        fr.hydroelastic_sphere_slip_torque(0.5, np.nan, 0.01, 1e6, exact=True)
+
+
 # --------------------------------------------------------------------------- fits
 
 

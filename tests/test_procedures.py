@@ -106,12 +106,14 @@ def test_torsion_procedures_match_ground_truth_and_pad_theory(procedure) -> None
     out = run_episode(_spec(procedure, x=0.05, f=10.0, seed=5), options=EpisodeOptions(noise=False))
     r = out.record
     assert r.status == "completed", r.failure_reason
-    theory = r.gt_extra["gt_expected_tau_slip_Nm"]  # 2 (8/15) mu_s a f_n, sphere pads
-    assert theory == pytest.approx(0.05097, rel=1e-3)
-    assert r.tau_slip_Nm == pytest.approx(r.gt_tau_slip_Nm, rel=0.03)
-    # the level-2 pad mesh holds ~95 % of the smooth sphere's limit
-    assert r.gt_tau_slip_Nm == pytest.approx(theory, rel=0.07)
-    assert r.tau_slip_Nm == pytest.approx(theory, rel=0.06)
+    # the pad theory: two finite-depth sphere pads (delta / R = 0.19 at 10 N), 2.6 % below
+    # the small-depth 2 (8/15) mu_s a f_n = 0.05097 N m
+    theory = r.gt_extra["gt_expected_tau_slip_Nm"]
+    assert theory == pytest.approx(0.049663, rel=1e-4)
+    assert r.tau_slip_Nm == pytest.approx(r.gt_tau_slip_Nm, rel=0.02)
+    assert r.tau_slip_Nm == pytest.approx(theory, rel=0.02)
+    # the tetrahedral pad mesh (resolution hint 5 mm) holds ~2 % less than the smooth sphere
+    assert r.gt_tau_slip_Nm == pytest.approx(theory, rel=0.03)
 
 
 @pytest.mark.slow
@@ -136,7 +138,7 @@ def test_test_push_off_centre_fails_cleanly_when_the_weight_twists_the_grasp() -
 
 
 def test_same_spec_gives_bit_identical_record_and_signals() -> None:
-    options = EpisodeOptions(rotate_max_s=0.9)
+    options = EpisodeOptions()
     a = run_episode(_spec("rotating", x=0.02, seed=9), options=options)
     b = run_episode(_spec("rotating", x=0.02, seed=9), options=options)
     assert a.record == b.record

@@ -322,3 +322,39 @@ def test_torque_slip_after_a_partial_slip_creep_is_the_peak_before_the_drop(seed
     assert ev.detected
     assert ev.value == pytest.approx(0.08, rel=0.01)
     assert 1.6 <= ev.onset_time_s <= 1.7 + 3 / 650  # in the creep, not at the bend
+
+
+def _long_creep(seed, noise_factor, *, limit=0.056):
+    """The station's slow twists (torsion_ramp_s = 1 s): |t_x| rises in ~0.1 s to 85 % of
+    the limit (the knee), creeps towards it for ~0.35 s (a first-order lag and a slow
+    steady part, the shape of the station's contact torque), drops to 80 %.  Noise: the
+    H-frame torque noise of the 12 cm lever (0.004 N m per sample)."""
+    t = T
+    rise = np.clip((t - 0.5) / 0.1, 0.0, 1.0)
+    lag = np.exp(-np.clip(t - 0.6, 0.0, None) / 0.05)
+    creep = limit * (1.0 - 0.10 * lag - 0.05 * (0.95 - t) / 0.35)
+    p = np.where(t <= 0.6, 0.85 * limit * rise, creep)
+    p = np.where(t <= 0.95, p, 0.8 * limit)
+    noise = SensorNoise(torque_std_Nm=0.004)
+    return noisy_wrench({"tx": p}, N, noise=noise, noise_factor=noise_factor, seed=seed), noise
+
+
+@pytest.mark.parametrize("offset", range(6))
+def test_torque_slip_after_a_long_first_order_creep_is_its_end(seed, offset):
+    """A knee, then a 0.35 s creep up to the drop: the peak is the creep's end (not the
+    knee, 15 % low, nor a line over the bend, which overshoots), from a saturating fit."""
+    w, noise = _long_creep(seed + offset, 1.0)
+    ev = extract_torque_slip(T, w, act_start_s=0.5, noise=noise)
+    assert ev.detected, ev.reason
+    # white noise 0.004 N m (7 % of the limit per sample) over ~230 creep samples: the end
+    # value scatters by 1.4 % (std over 200 seeds); a knee found late in the creep, where
+    # the rest of the rise is within the noise, is as good; the bend is 15 % low
+    assert ev.value == pytest.approx(0.056, rel=0.045)
+    assert 0.6 <= ev.onset_time_s <= 0.95 + 3 / 650
+
+
+def test_torque_slip_after_a_long_creep_without_noise_is_exact():
+    w, noise = _long_creep(0, 0.0)
+    ev = extract_torque_slip(T, w, act_start_s=0.5, noise=noise)
+    i = int(np.searchsorted(T, 0.95, side="right")) - 1  # the last sample before the drop
+    assert ev.value == pytest.approx(abs(w[i, 3]), rel=2e-3)

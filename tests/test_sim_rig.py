@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from affordance.friction import hydroelastic_sphere_slip_torque
 from affordance.sim.pads import (
     SPHERE_PAD_TORSION_EXPONENT,
     sphere_pad_torsion_prefactor,
@@ -100,10 +101,19 @@ def test_torsional_slip_threshold_power_law():
         wrist.append(np.abs(r.grasp_wrench()[late, 4]).max())
     pad = r.config.pad
     beta_theory = sphere_pad_torsion_prefactor(mu, pad.radius_m, pad.modulus_Pa)
+    # the finite-depth sphere (friction.hydroelastic_sphere_slip_torque(exact=True)) over the
+    # same forces: its fitted exponent is a little below 5/4
+    exact = 2 * hydroelastic_sphere_slip_torque(
+        mu, forces, pad.radius_m, pad.modulus_Pa, exact=True
+    )
+    k_exact = np.polyfit(np.log(forces), np.log(exact), 1)[0]
+    assert 1.22 < k_exact < SPHERE_PAD_TORSION_EXPONENT
     for tau in (np.array(truth), np.array(wrist)):
         k, log_beta = np.polyfit(np.log(forces), np.log(tau), 1)
         assert k == pytest.approx(SPHERE_PAD_TORSION_EXPONENT, abs=0.03)
+        assert k == pytest.approx(k_exact, abs=0.03)
         assert np.exp(log_beta) == pytest.approx(beta_theory, rel=0.03)
+        np.testing.assert_allclose(tau, exact, rtol=0.03)
     # the wrist sees what the pads do (about G vs about the box centre, which the holding
     # arm's compliance puts ~0.1 mm away: 1.5e-4 N m with the box's weight share)
     np.testing.assert_allclose(wrist, truth, rtol=0.01, atol=3e-4)

@@ -7,8 +7,12 @@ import pytest
 
 pytest.importorskip("pydrake")
 
+from scipy import integrate
+
 from affordance.friction import (
     hydroelastic_sphere_contact_radius,
+    hydroelastic_sphere_depth,
+    hydroelastic_sphere_pressure,
     hydroelastic_sphere_slip_torque,
 )
 from affordance.station.hardware import LEFT_HAND
@@ -25,15 +29,24 @@ pytestmark = pytest.mark.drake
 PAD = LEFT_HAND.sphere_pad
 
 
-def _beyond(c, a):
-    """Fraction of a paraboloid patch's normal force beyond the line xi = c (closed form)."""
+def _beyond(c, f_n):
+    """Share of the exact sphere patch's normal force beyond the line xi = c (adaptive
+    quadrature, independent of the library's Gauss rule)."""
+    d = float(hydroelastic_sphere_depth(f_n, PAD.radius_m, PAD.modulus_Pa))
+    a = float(hydroelastic_sphere_contact_radius(f_n, PAD.radius_m, PAD.modulus_Pa, exact=True))
 
-    def G(x):  # antiderivative of (a^2 - x^2)^(3/2)
-        return x * (5 * a**2 - 2 * x**2) * np.sqrt(a**2 - x**2) / 8 + 3 * a**4 / 8 * np.arcsin(
-            x / a
+    def p(eta, xi):
+        return float(
+            hydroelastic_sphere_pressure(np.hypot(xi, eta), d, PAD.radius_m, PAD.modulus_Pa)
         )
 
-    return 8.0 / (3.0 * np.pi * a**4) * (G(a) - G(c))
+    def half_chord(xi):
+        return np.sqrt(max(a * a - xi * xi, 0.0))
+
+    part = integrate.dblquad(
+        p, c, a, lambda xi: -half_chord(xi), half_chord, epsabs=0, epsrel=1e-10
+    )
+    return part[0] / f_n
 
 
 @pytest.mark.parametrize("grip_force_N", [2.0, 10.0, 25.0])
@@ -44,15 +57,19 @@ def test_uniform_box_does_not_depend_on_the_grasp_position(grip_force_N) -> None
     tau = spec.ground_truth_tau_slip_Nm(x, grip_force_N)
     assert f == pytest.approx(np.full(9, 2 * spec.mu_static * grip_force_N), rel=1e-9)
     expected_tau = 2 * hydroelastic_sphere_slip_torque(
+        spec.mu_static, grip_force_N, PAD.radius_m, PAD.modulus_Pa, exact=True
+    )
+    assert tau == pytest.approx(np.full(9, expected_tau), rel=1e-6)
+    small_depth = 2 * hydroelastic_sphere_slip_torque(
         spec.mu_static, grip_force_N, PAD.radius_m, PAD.modulus_Pa
     )
-    assert tau == pytest.approx(np.full(9, expected_tau), rel=1e-4)
+    assert np.all(tau < small_depth)  # the finite-depth sphere holds less than (8/15) mu a f_n
 
 
 def test_label_box_values_at_documented_positions() -> None:
     spec = get_object("label_box")
     f_n = 10.0
-    a = hydroelastic_sphere_contact_radius(f_n, PAD.radius_m, PAD.modulus_Pa)
+    a = hydroelastic_sphere_contact_radius(f_n, PAD.radius_m, PAD.modulus_Pa, exact=True)
     assert a < 0.0075  # the patch fits in every 15 mm strip
     # centres of strips: the patch sees one coefficient
     for x, mu in [(-0.1, 0.8), (-0.0225, 0.65), (-0.0075, 0.5), (0.03, 0.3), (0.0675, 0.45),
@@ -63,7 +80,8 @@ def test_label_box_values_at_documented_positions() -> None:
     assert spec.ground_truth_f_slip_N(0.0, f_n) == pytest.approx(f_n * (0.5 + 0.3), rel=1e-9)
     # near an edge: the closed-form share of the patch beyond it
     for c in (0.001, 0.003, 0.005):
-        expected = 2 * f_n * (0.5 * _beyond(c, a) + 0.3 * (1 - _beyond(c, a)))
+        share = _beyond(c, f_n)
+        expected = 2 * f_n * (0.5 * share + 0.3 * (1 - share))
         assert spec.ground_truth_f_slip_N(c, f_n) == pytest.approx(expected, rel=1e-6)
 
 
@@ -79,7 +97,9 @@ def test_label_box_varies_nonlinearly_and_dips_on_the_label() -> None:
     line = np.polyfit(x, f, 1)
     assert np.abs(f - np.polyval(line, x)).max() > 3.0  # not affine in x
     # torque follows the coefficient: the ratio tau / f_slip is the uniform-face value
-    ratio = (8.0 / 15.0) * hydroelastic_sphere_contact_radius(10.0, PAD.radius_m, PAD.modulus_Pa)
+    ratio = (
+        hydroelastic_sphere_slip_torque(1.0, 10.0, PAD.radius_m, PAD.modulus_Pa, exact=True) / 10.0
+    )
     centres = np.array([-0.0225, 0.03, 0.0825])
     assert spec.ground_truth_tau_slip_Nm(centres, 10.0) == pytest.approx(
         ratio * spec.ground_truth_f_slip_N(centres, 10.0), rel=1e-4
@@ -92,7 +112,12 @@ def test_grip_force_scaling() -> None:
     f = spec.ground_truth_f_slip_N(0.03, np.array([1.0, 4.0]))
     tau = spec.ground_truth_tau_slip_Nm(0.03, np.array([1.0, 16.0]))
     assert f[1] / f[0] == pytest.approx(4.0)
-    assert tau[1] / tau[0] == pytest.approx(16.0**1.25, rel=1e-4)  # seed 001 Eq. 3, k = 5/4
+    exact = hydroelastic_sphere_slip_torque(
+        1.0, [1.0, 16.0], PAD.radius_m, PAD.modulus_Pa, exact=True
+    )
+    assert tau[1] / tau[0] == pytest.approx(exact[1] / exact[0], rel=1e-6)
+    # seed 001 Eq. 3 with k = 5/4 in the small-depth limit; the finite depth lowers it a little
+    assert 1.2 < np.log(tau[1] / tau[0]) / np.log(16.0) < 1.25
 
 
 def test_inputs_are_validated() -> None:

@@ -8,6 +8,7 @@ import pytest
 pytest.importorskip("pydrake")
 
 from affordance.campaign.design import EpisodeSpec
+from affordance.friction import hydroelastic_sphere_slip_torque
 from affordance.procedures import run_episode
 from affordance.procedures.options import EpisodeOptions
 from affordance.station.hardware import LEFT_HAND
@@ -37,11 +38,17 @@ def test_patch_pressure_integrates_to_the_grip_force(box_patch):
 
 def test_patch_torque_is_below_the_continuous_formula_by_the_mesh_deficit(box_patch):
     """The level-2 tetrahedral pad puts its polygons' pressure nearer the centre than the
-    continuous paraboloid: measured -5.8 % at 25 N (-3.3 % at 10 N)."""
+    continuous sphere: measured -1.4 % at 25 N against the finite-depth sphere (the
+    analytic ground truth), -5.7 % against the small-depth (8/15) mu a f_n."""
     spec = get_object("uniform_box")
     _, tau = simulated_slip_limits(spec, 0.0, GRIP_N, box_patch)
     analytic = spec.ground_truth_tau_slip_Nm(0.0, GRIP_N)
-    assert -0.08 < tau / analytic - 1.0 < -0.03
+    assert -0.03 < tau / analytic - 1.0 < 0.0
+    pad = LEFT_HAND.sphere_pad
+    small_depth = 2 * hydroelastic_sphere_slip_torque(
+        spec.mu_static, GRIP_N, pad.radius_m, pad.modulus_Pa
+    )
+    assert -0.08 < tau / small_depth - 1.0 < -0.03
     # the patch is the sphere's: its outermost polygon centroids lie inside the radius a
     a = LEFT_HAND.sphere_pad.contact_radius_m(GRIP_N)
     assert 0.85 * a < box_patch.contact_radius_m < a

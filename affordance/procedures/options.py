@@ -20,7 +20,11 @@ class EpisodeOptions:
     gripper around its end): the right gripper closes at once (it holds the object in
     sliding / rotating and until the release in pushing / test pushes); the left wrist
     sensor is tared over ``[tare_start_s, tare_end_s)`` (left hand empty and at rest, as a
-    real robot does before grasping); the left hand closes at ``tare_end_s`` with the
+    real robot does before grasping; 0.595 s = 387 samples, so the tare's own error, the
+    force noise averaged over the window times the 12 cm lever to H, is 1.8e-4 N m in the
+    torque about ``x_H``: with 20 samples it was 8e-4 N m, 1.5 % of the smallest torsional
+    limit of the default campaign and its largest error term); the left hand closes at
+    ``tare_end_s`` with the
     episode's grip force; the action starts at ``act_start_s``; the episode ends
     ``post_slip_s`` after the simulated world first slips (the stick/slip law of
     :mod:`affordance.sim.stick_slip`), or at the action's end.
@@ -41,6 +45,14 @@ class EpisodeOptions:
     ramp_s : float
         Velocity ramp of every arm motion (smooth start and stop,
         :func:`~affordance.station.control.time_scaling`).
+    torsion_ramp_s : float
+        Velocity ramp-up of the twists of rotating and pushing (their ramp-down is
+        ``ramp_s``).  A twist slips when its rate has risen to ~0.55 rad/s (the patch rim
+        passes the 4 mm/s stick/slip switch); before that the grasp creeps at its limit.  A
+        slow ramp-up keeps the torque at that plateau for ~0.35 s (230 samples at 650 Hz)
+        instead of ~0.1 s, so the peak's line fit averages 2x less noise: the torque about
+        ``x_H`` carries the sensor's force noise times the 12 cm lever (0.004 N m per
+        sample, a fourteenth of the smallest limit of the default campaign).
     rotate_rate_rad_s, rotate_max_s : float
         Rotating (Fig. 9): rate of the left hand about its ``x_H``, the longest motion.
     push_rate_rad_s, push_max_s : float
@@ -82,15 +94,16 @@ class EpisodeOptions:
     fast_pad_mesh: bool = False
     right_grip_force_N: float = 40.0
     tare_start_s: float = 0.005
-    tare_end_s: float = 0.035
-    act_start_s: float = 0.15
+    tare_end_s: float = 0.6
+    act_start_s: float = 0.715
     slide_speed_m_s: float = 0.015
     slide_max_s: float = 3.0
     rotate_rate_rad_s: float = 1.0
-    rotate_max_s: float = 1.0
+    rotate_max_s: float = 1.4
     ramp_s: float = 0.4
+    torsion_ramp_s: float = 1.0
     push_rate_rad_s: float = 1.0
-    push_max_s: float = 1.0
+    push_max_s: float = 1.4
     release_s: float = 0.25
     test_push_rate_N_s: float = 4.0
     test_push_max_s: float = 3.0
@@ -115,6 +128,7 @@ class EpisodeOptions:
             "rotate_rate_rad_s",
             "rotate_max_s",
             "ramp_s",
+            "torsion_ramp_s",
             "push_rate_rad_s",
             "push_max_s",
             "release_s",

@@ -31,7 +31,8 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         x_H = X_WH.rotation().matrix()[:, 0].copy()
         plan = plan_rotation(
             station, "right", probe, x_H, o.push_rate_rad_s, o.push_max_s,
-            point_W=X_WH.translation(), start_time_s=o.act_start_s, ramp_s=o.ramp_s,
+            point_W=X_WH.translation(), start_time_s=o.act_start_s,
+            ramp_s=o.torsion_ramp_s, ramp_down_s=o.ramp_s,
         )  # fmt: skip
         return {"right": plan}
 

@@ -24,7 +24,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         x_H = station.X_WH(probe, "left").rotation().matrix()[:, 0].copy()
         plan = plan_rotation(
             station, "left", probe, x_H, o.rotate_rate_rad_s, o.rotate_max_s,
-            start_time_s=o.act_start_s, ramp_s=o.ramp_s,
+            start_time_s=o.act_start_s, ramp_s=o.torsion_ramp_s, ramp_down_s=o.ramp_s,
         )  # fmt: skip
         return {"left": plan}
 

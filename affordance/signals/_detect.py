@@ -9,7 +9,13 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from affordance._validation import as_finite, as_positive
-from affordance.signals._fits import Prefix, hinge_fit, left_value, robust_noise_std
+from affordance.signals._fits import (
+    Prefix,
+    hinge_fit,
+    left_value,
+    robust_noise_std,
+    saturating_value,
+)
 from affordance.signals.kalman import (
     CHANNELS,
     SensorNoise,
@@ -206,15 +212,38 @@ def _detect(
         )
     if p_drop is not None and (p_knee is None or p_knee > p_drop - n_fit):
         return _refine_drop(pre, raw, smooth, runmin, p_drop, sigma, prep, n_fit, n_brk)
+    if p_drop is not None and _creeps(pre, p_knee, p_drop, sigma):
+        # the peak is the end of the creep: fit it from the knee on, not the bend's curve
+        return _refine_drop(pre, raw, smooth, runmin, p_drop, sigma, prep, n_fit, n_brk, p_knee)
     return _refine_knee(pre, p_knee, prep, n_fit)
 
 
-def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk):
+def _creeps(pre: Prefix, k_knee: int, k_drop: int, sigma: float) -> bool:
+    """Whether the load kept rising from a knee up to a later drop (partial-slip creep).
+
+    A torsional grasp bends into a long, slowly rising creep before it breaks: the peak
+    (seed 001: ``tau_slip`` is the peak torque) is the drop's, not the bend's.  The test:
+    the slope of a line over ``[knee, drop]`` is positive at >= 2 of its standard errors
+    (``sigma / sqrt(n (n^2 - 1) / 12)``).  A flat hold after a knee (equal static and
+    kinetic friction) that falls when the motion stops passes it 2 % of the time, and its
+    end then has the knee's level anyway.
+    """
+    fit = pre.lines(np.array([k_knee]), np.array([k_drop]))
+    n = float(fit.n[0])
+    if n < 8:
+        return False
+    return bool(fit.b[0] >= 2.0 * sigma / math.sqrt(n * (n * n - 1.0) / 12.0))
+
+
+def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk, knee=None):
     i0, i1 = prep.i0, prep.i1
-    # the ramp window starts no earlier than the upper half of the rise
+    # the ramp window starts no earlier than the upper half of the rise (or the knee that
+    # began a creep up to this drop)
     half = runmin[c - i0] + 0.5 * (smooth[c] - runmin[c - i0])
     below = np.flatnonzero(smooth[i0 : c + 1] <= half)
     lo_lim = i0 + (int(below[-1]) if below.size else 0)
+    if knee is not None:
+        lo_lim = max(lo_lim, min(int(knee), c - n_fit))
     # the onset is the last ramp sample: the first k (from c - n_brk on) after which the
     # raw samples fall below the extrapolated ramp line (2 in a row by > 3 sigma or 3 in a
     # row by > 2 sigma: a false alarm per tested k has odds ~1e-5)
@@ -228,9 +257,18 @@ def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk):
             k = int(ks[np.argmax(hit)])
         k_step = _later_step(raw, k, ks[-1], sigma, smooth[c], prep.cfg)
         if k_step > k:  # the creep from the bend up to the drop: fit it alone
-            lo_lim, k = k, k_step
-    x, value, _ = left_value(raw, lo_lim, k, n_fit, sigma, prep.cfg.quad_sigma2)
+            lo_lim, k = (k, k_step) if knee is None else (lo_lim, k_step)
+    if knee is not None:  # a creep from the knee: its first-order approach to the limit
+        # (ending _DROP_GUARD samples early: the wrist sees the break through the hand's
+        # dynamics, so the last samples before the located onset may already fall)
+        _, value, _ = saturating_value(raw, lo_lim, max(k - _DROP_GUARD, lo_lim + 8))
+        x = float(k)
+    else:
+        x, value, _ = left_value(raw, lo_lim, k, n_fit, sigma, prep.cfg.quad_sigma2)
     return x, value, "drop"
+
+
+_DROP_GUARD = 3
 
 
 def _later_step(raw, k, k_max, sigma, level, cfg, m=8):

@@ -9,8 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
-__all__ = ["Lines", "Prefix", "hinge_fit", "left_value", "robust_noise_std"]
+__all__ = ["Lines", "Prefix", "hinge_fit", "left_value", "robust_noise_std", "saturating_value"]
 
 
 @dataclass(frozen=True)
@@ -170,3 +171,50 @@ def left_value(y: np.ndarray, lo_min: int, hi: int, n_min: int, sigma: float, qu
     vals = np.polynomial.polynomial.polyval(np.array(cands), c2)
     j = int(np.argmax(vals))
     return float(cands[j] + hi), float(vals[j]), "parabola"
+
+
+def saturating_value(y: np.ndarray, lo: int, hi: int, n_tau: int = 48):
+    """End value of a saturating creep ``y[lo .. hi] ~ c0 + c1 exp(-(x - lo) / T)``.
+
+    A grasp loaded past its knee creeps towards its limit like a first-order lag; a line
+    over that bend overshoots the end (a concave curve lies below its line fit at both
+    ends), a short window near the end averages little noise.  For each ``T`` of a
+    log-spaced grid (two samples to 20 window lengths: from a step to a line) the model
+    is linear in ``(c0, c1)``; the ``T`` of least squares wins (refined between grid
+    points), or a line if that fits better.  Returns ``(x_end, value, model)`` with
+    ``value`` the fit at ``hi``.
+
+    >>> x = np.arange(300.0)
+    >>> y = 2.0 - 0.5 * np.exp(-x / 40.0)
+    >>> _, v, model = saturating_value(y, 0, 299)
+    >>> bool(abs(v - y[-1]) < 1e-8), model
+    (True, 'saturating')
+    >>> _, v, model = saturating_value(0.01 * x, 0, 299)  # a straight ramp stays a line
+    >>> round(v, 9), model
+    (2.99, 'line')
+    """
+    yy = np.asarray(y[lo : hi + 1], dtype=float)
+    n = yy.size
+    if n < 4:
+        return float(hi), float(yy[-1]), "line"
+    x = np.arange(n, dtype=float)
+    ones = np.ones(n)
+
+    def fit(log_tau: float) -> tuple[float, float]:
+        g = np.exp(-x / np.exp(log_tau))
+        A = np.stack([ones, g], axis=1)
+        c, *_ = np.linalg.lstsq(A, yy, rcond=None)
+        return float(np.sum((A @ c - yy) ** 2)), float(c[0] + c[1] * g[-1])
+
+    grid = np.linspace(np.log(2.0), np.log(20.0 * n), n_tau)
+    sse = np.array([fit(v)[0] for v in grid])
+    j = int(np.argmin(sse))
+    lo_b, hi_b = grid[max(j - 1, 0)], grid[min(j + 1, n_tau - 1)]
+    best = minimize_scalar(lambda v: fit(v)[0], bounds=(lo_b, hi_b), method="bounded",
+                           options={"xatol": 1e-4})  # fmt: skip
+    log_tau = float(best.x) if best.fun <= sse[j] else float(grid[j])
+    sse_exp, value = fit(log_tau)
+    c_line, sse_line = _poly_sse(x, yy, 1)  # T -> infinity: a line
+    if sse_line < sse_exp:
+        return float(hi), float(c_line[0] + c_line[1] * x[-1]), "line"
+    return float(hi), value, "saturating"

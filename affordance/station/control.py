@@ -211,29 +211,31 @@ def solve_ik(
     return result.GetSolution(q)[idx]
 
 
-def time_scaling(t_s, duration_s: float, ramp_s: float):
+def time_scaling(t_s, duration_s: float, ramp_s: float, ramp_down_s: float | None = None):
     """Progress ``s(t)`` in units of the cruise rate, with smooth velocity ramps.
 
     ``ds/dt = (1 - cos(pi t / ramp_s)) / 2`` rises from 0 to 1 over ``ramp_s``, stays 1, and
-    falls back the same way to 0 at ``duration_s``; ``s(duration_s) = duration_s - ramp_s``.
+    falls back the same way over ``ramp_down_s`` (default ``ramp_s``) to 0 at
+    ``duration_s``; ``s(duration_s) = duration_s - (ramp_s + ramp_down_s) / 2``.
 
     >>> time_scaling([0.0, 0.5, 1.0], 1.0, 0.1).round(9).tolist()
     [0.0, 0.45, 0.9]
+    >>> float(time_scaling(1.0, 1.0, 0.6, 0.2).round(9))  # a slow start, a quick stop
+    0.6
     """
     t = np.clip(as_finite("t_s", t_s), 0.0, float(as_positive("duration_s", duration_s)))
     T, r = float(duration_s), float(as_nonnegative("ramp_s", ramp_s))
-    if 2 * r > T:
-        raise ValueError(f"ramp_s must be <= duration_s / 2, got {r!r} > {T / 2!r}")
-    if r == 0:
-        return t
+    rd = r if ramp_down_s is None else float(as_nonnegative("ramp_down_s", ramp_down_s))
+    if r + rd > T:
+        raise ValueError(f"ramp_s + ramp_down_s must be <= duration_s, got {r!r} + {rd!r} > {T!r}")
 
-    def ramp(x):  # integral of (1 - cos(pi x / r)) / 2 from 0 to x, x in [0, r]
-        return x / 2 - r / (2 * np.pi) * np.sin(np.pi * x / r)
+    def ramp(x, w):  # integral of (1 - cos(pi x / w)) / 2 from 0 to x, x in [0, w]
+        return x / 2 - w / (2 * np.pi) * np.sin(np.pi * x / w) if w > 0 else np.zeros_like(x)
 
-    up = ramp(np.minimum(t, r))
-    cruise = np.clip(t - r, 0.0, T - 2 * r)
-    down = np.maximum(t - (T - r), 0.0)
-    return up + cruise + (down - ramp(down))
+    up = ramp(np.minimum(t, r), r)
+    cruise = np.clip(t - r, 0.0, T - r - rd)
+    down = np.maximum(t - (T - rd), 0.0)
+    return up + cruise + (down - ramp(down, rd))
 
 
 @dataclass
@@ -333,12 +335,14 @@ def plan_line(
     *,
     start_time_s: float = 0.0,
     ramp_s: float = 0.1,
+    ramp_down_s: float | None = None,
     waypoint_dt_s: float = 0.02,
 ) -> JointPlan:
     """Move H of ``side`` along ``direction_W`` at ``speed_m_s`` (orientation fixed).
 
     Starts from the arm's configuration in ``root_context`` at ``start_time_s`` and lasts
-    ``duration_s`` with velocity ramps of ``ramp_s`` (:func:`time_scaling`).
+    ``duration_s`` with velocity ramps of ``ramp_s`` up and ``ramp_down_s`` (default
+    ``ramp_s``) down (:func:`time_scaling`).
     """
     d = as_finite("direction_W", direction_W, ndim=1)
     if d.shape != (3,) or np.linalg.norm(d) == 0:
@@ -347,7 +351,7 @@ def plan_line(
     speed = float(as_finite("speed_m_s", speed_m_s))
     X0 = station.X_WH(root_context, side)
     ts = _waypoint_times(duration_s, waypoint_dt_s)
-    s = time_scaling(ts, duration_s, ramp_s)
+    s = time_scaling(ts, duration_s, ramp_s, ramp_down_s)
     poses = [RigidTransform(X0.rotation(), X0.translation() + speed * si * d) for si in s]
     return _plan_side(station, side, root_context, poses, ts + start_time_s)
 
@@ -363,10 +367,12 @@ def plan_rotation(
     point_W=None,
     start_time_s: float = 0.0,
     ramp_s: float = 0.1,
+    ramp_down_s: float | None = None,
     waypoint_dt_s: float = 0.02,
 ) -> JointPlan:
     """Rotate H of ``side`` about the axis ``axis_W`` through ``point_W`` (default: H's origin)
-    at ``rate_rad_s``: ``X_WH(t) = [R(theta(t)), p - R p] X_WH(0)``."""
+    at ``rate_rad_s``: ``X_WH(t) = [R(theta(t)), p - R p] X_WH(0)``, velocity ramps as in
+    :func:`plan_line`."""
     a = as_finite("axis_W", axis_W, ndim=1)
     if a.shape != (3,) or np.linalg.norm(a) == 0:
         raise ValueError(f"axis_W must be a nonzero 3-vector, got {axis_W!r}")
@@ -376,7 +382,7 @@ def plan_rotation(
     p = X0.translation() if point_W is None else as_finite("point_W", point_W)
     ts = _waypoint_times(duration_s, waypoint_dt_s)
     poses = []
-    for si in time_scaling(ts, duration_s, ramp_s):
+    for si in time_scaling(ts, duration_s, ramp_s, ramp_down_s):
         R = RotationMatrix(AngleAxis(rate * si, a))
         poses.append(RigidTransform(R, p - R.multiply(p)) @ X0)
     return _plan_side(station, side, root_context, poses, ts + start_time_s)

@@ -32,7 +32,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.friction import hydroelastic_sphere_contact_radius
+from affordance.friction import hydroelastic_sphere_depth
 
 __all__ = [
     "FrictionPatch",
@@ -221,7 +221,8 @@ class ObjectSpec:
         x = self._x(x_m)
         f = as_nonnegative("grip_force_N", grip_force_N)
         x, f = np.broadcast_arrays(x, f)
-        a = np.asarray(hydroelastic_sphere_contact_radius(f, pad.radius_m, pad.modulus_Pa))
+        d = np.asarray(hydroelastic_sphere_depth(f, pad.radius_m, pad.modulus_Pa))
+        a = np.sqrt(np.maximum(2.0 * pad.radius_m * d - d * d, 0.0))
         edges, mus = self._segments(kinetic=False)
         nodes, weights = np.polynomial.legendre.leggauss(_QUADRATURE_NODES)
         force, torque = np.zeros(x.shape), np.zeros(x.shape)
@@ -229,7 +230,12 @@ class ObjectSpec:
             ai, fi = float(a[idx]), float(f[idx])
             if fi == 0.0:
                 continue
-            p0 = 2.0 * fi / (np.pi * ai * ai)  # paraboloid p = p0 (1 - rho^2 / a^2)
+            # the exact sphere's pressure E (1 - sqrt(rho^2 + h^2) / R), h = R - delta
+            h2 = (pad.radius_m - float(d[idx])) ** 2
+
+            def p(rho2, h2=h2):
+                return pad.modulus_Pa * np.maximum(1.0 - np.sqrt(rho2 + h2) / pad.radius_m, 0.0)
+
             # slabs between the patch edges xi = a sin(phi); split at xi = 0 and eta = 0 where
             # the lever rho = hypot(xi, eta) has its kink; eta = b sin(psi), b^2 = a^2 - xi^2
             cuts = np.arcsin(np.clip((edges - x[idx]) / ai, -1.0, 1.0))
@@ -237,7 +243,7 @@ class ObjectSpec:
                 for lo_, hi_ in ((lo, min(hi, 0.0)), (max(lo, 0.0), hi)):
                     if hi_ <= lo_:
                         continue
-                    f_slab, t_slab = _slab(ai, p0, lo_, hi_, nodes, weights)
+                    f_slab, t_slab = _slab(ai, p, lo_, hi_, nodes, weights)
                     force[idx] += mu * f_slab
                     torque[idx] += mu * t_slab
         return force, torque
@@ -260,14 +266,18 @@ class ObjectSpec:
     def ground_truth_tau_slip_Nm(self, x_m, grip_force_N, *, pad=None, n_pads: int = 2):
         """Torsional slip torque about ``x_H`` of a grasp by ``n_pads`` sphere pads.
 
-        ``tau_slip = sum over pads of int mu_s(x_O) p rho dA`` about each patch centre,
-        ``= n_pads (8/15) mu_s a f_n`` with ``a ~ f_n^(1/4)`` on a uniform face (seed 001
-        Eq. 3 with exponent 5/4, :func:`affordance.friction.hydroelastic_sphere_slip_torque`).
+        ``tau_slip = sum over pads of int mu_s(x_O) p rho dA`` about each patch centre, with
+        the pressure of the finite-depth sphere
+        (:func:`affordance.friction.hydroelastic_sphere_pressure`); on a uniform face it is
+        ``n_pads`` times ``hydroelastic_sphere_slip_torque(..., exact=True)``, 2.6 % (10 N)
+        to 4.4 % (25 N) below the small-depth ``(8/15) mu_s a f_n`` (seed 001 Eq. 3 with
+        exponent 5/4).
 
         >>> from affordance.friction import hydroelastic_sphere_slip_torque
         >>> spec = ObjectSpec(name="b", mass_kg=1, size_m=[0.2, 0.05, 0.1], mu_static=0.8)
         >>> tau = spec.ground_truth_tau_slip_Nm(0.0, 10.0)
-        >>> bool(np.isclose(tau, 2 * hydroelastic_sphere_slip_torque(0.8, 10.0, 0.01, 1e6)))
+        >>> exact = hydroelastic_sphere_slip_torque(0.8, 10.0, 0.01, 1e6, exact=True)
+        >>> bool(np.isclose(tau, 2 * exact, rtol=1e-9))
         True
         """
         _, t = self._patch_integrals(x_m, grip_force_N, _pad(pad))
@@ -278,8 +288,8 @@ class ObjectSpec:
 _QUADRATURE_NODES = 24
 
 
-def _slab(a, p0, phi_lo, phi_hi, nodes, weights) -> tuple[float, float]:
-    """``(int p dA, int p rho dA)`` of a paraboloid patch (radius a, peak p0) over the slab
+def _slab(a, p, phi_lo, phi_hi, nodes, weights) -> tuple[float, float]:
+    """``(int p dA, int p rho dA)`` of a patch of radius a, pressure ``p(rho^2)``, over the slab
     ``a sin(phi_lo) <= xi <= a sin(phi_hi)`` by Gauss-Legendre in (phi, psi), psi split at 0."""
     phi = phi_lo + (phi_hi - phi_lo) * (nodes + 1.0) / 2.0
     w_phi = (phi_hi - phi_lo) / 2.0 * weights
@@ -290,7 +300,7 @@ def _slab(a, p0, phi_lo, phi_hi, nodes, weights) -> tuple[float, float]:
         w_psi = (psi_hi - psi_lo) / 2.0 * weights
         eta = b * np.sin(psi)[None, :]
         jac = b * b * np.cos(psi)[None, :]  # d(xi) d(eta) = a cos(phi) b cos(psi) dphi dpsi
-        w = w_phi[:, None] * w_psi[None, :] * jac * p0 * (b * b - eta * eta) / (a * a)
+        w = w_phi[:, None] * w_psi[None, :] * jac * p(xi * xi + eta * eta)
         f_sum += w.sum()
         t_sum += (w * np.hypot(xi, eta)).sum()
     return f_sum, t_sum

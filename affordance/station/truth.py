@@ -151,7 +151,8 @@ def measure_contact_patch(
 
     The episode's own scene (:func:`affordance.procedures._common.make_scenario`: same
     pads, grasp depth, right-gripper hold, tare and grip-closing timeline, stick/slip law)
-    is simulated to ``settle_s`` without any arm motion; the polygons are read from the
+    is simulated until ``settle_s`` after the left hand closes, without any arm motion; the
+    polygons are read from the
     contact results (GROUND TRUTH).  Cached per (object, grip force, pad, pose, settle).
 
     Parameters
@@ -165,7 +166,8 @@ def measure_contact_patch(
     pose_x_m : float, optional
         ``^O x_H`` of the grasp (default: the middle of the widest friction segment).
     settle_s : float
-        Simulated time to let the grip settle.
+        Simulated time to let the grip settle after the left hand closes (at the end of
+        the tare, ``EpisodeOptions.tare_end_s``).
 
     Returns
     -------
@@ -204,7 +206,8 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
     callbacks = grip_sequence(world, grip_force_N)
     h = world.plant.time_step()
     world.law.reset(world.root)
-    for k in range(1, math.ceil(settle_s / h - 1e-9) + 1):
+    # the left hand closes at the end of the tare (EpisodeOptions.tare_end_s); settle after
+    for k in range(1, math.ceil((options.tare_end_s + settle_s) / h - 1e-9) + 1):
         world.simulator.AdvanceTo(k * h)
         world.law.update(world.root)
         for cb in callbacks:
@@ -249,7 +252,8 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
                          field.EvaluateCartesian(face, c_W), v))  # fmt: skip
     if not rows or {r[0] for r in rows} != {0, 1}:
         raise RuntimeError(
-            f"the left pads do not both touch {name!r} at x = {x0} m after {settle_s} s"
+            f"the left pads do not both touch {name!r} at x = {x0} m {settle_s} s after the "
+            "grip closed"
         )
     a = np.array(rows, dtype=float)
     return ContactPatch(
