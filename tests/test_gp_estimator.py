@@ -175,6 +175,36 @@ def test_restarts_are_seeded():
     np.testing.assert_array_equal(a.length_scale_, b.length_scale_)
 
 
+def _label_staircase(x):
+    """f_slip of a label box at 25 N: friction strips of 15 mm, edges smoothed over ~5 mm."""
+    edges = np.array([-0.03, -0.015, 0.0, 0.06, 0.075, 0.09])
+    mus = np.array([0.8, 0.65, 0.5, 0.3, 0.45, 0.6, 0.8])
+    steps = (0.5 * (1.0 + np.tanh((x[:, None] - edges) / 0.0025))) @ np.diff(mus)
+    return 50.0 * (mus[0] + steps)
+
+
+@pytest.mark.parametrize("data_seed", [0, 1])
+def test_first_restart_at_the_sampling_scale_finds_the_resolving_optimum(data_seed):
+    """A densely sampled (3 mm) friction staircase has two ML-II optima: a smooth curve with
+    1 N of "noise" (l ~ 31 mm) and the resolving one (l ~ 7 mm, sigma_n ~ the 0.5 % noise).
+    From the default start and one log-uniform draw the search lands in the first (LML some
+    13 nats lower; 30 draws were needed to find the second); with the sampling-scale
+    restart one restart is enough."""
+    rng = np.random.default_rng(data_seed)
+    x = np.linspace(-0.045, 0.12, 56)
+    y = _label_staircase(x) * (1.0 + 0.005 * rng.standard_normal(x.size))
+    gp = SlipBoundGP(backend="sklearn", mean="constant", n_restarts=1).fit(x[:, None], y)
+    assert gp.length_scale_[0] < 0.012
+    assert gp.sigma_n_ < 0.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", HyperparameterBoundWarning)
+        smooth = SlipBoundGP(
+            backend="sklearn", mean="constant", n_restarts=3, length_scale_bounds=(0.02, 0.2)
+        ).fit(x[:, None], y)
+    assert smooth.sigma_n_ > 0.5  # the other optimum: the steps explained as noise
+    assert gp.log_marginal_likelihood_ > smooth.log_marginal_likelihood_ + 5.0
+
+
 def test_bound_warning_names_the_parameter():
     x = np.linspace(0.0, 1.0, 10)[:, None]
     y = 2.0 + 0.0 * x[:, 0]

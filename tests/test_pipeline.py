@@ -22,7 +22,7 @@ from affordance.cli import app
 from affordance.dataset import load
 from affordance.pipeline import report
 from affordance.pipeline.fit import FitConfig, FitError, fit_dataset, fit_events
-from affordance.pipeline.run import TIMING_KEYS
+from affordance.pipeline.run import TIMING_KEYS, refit_report
 from affordance.query import AffordanceModel
 from affordance.query.shapes import unit_shape
 
@@ -57,6 +57,13 @@ def test_fit_recovers_the_ground_truth_within_the_band(fitted, events):
         assert d["relative_band_width_to_mean"] < 0.5, d
         gt_col = "gt_f_slip_N" if key == "f_slip" else "gt_tau_slip_Nm"
         assert d["rmse_of_mean"] < 0.1 * float(np.mean(events[gt_col]))
+        # standardized errors: the observation band is the wider one, and its largest |z|
+        # is within k = 2 exactly when the whole grid is inside the band
+        assert 0.0 < d["rms_z_observation"] < d["rms_z_latent"]
+        assert (d["max_abs_z_observation"] <= 2.0) == (d["observation_band"] == 1.0)
+        assert d["sigma_n"] == pytest.approx(
+            (fitted.f_slip_gp if key == "f_slip" else fitted.tau_slip_gp).sigma_n_
+        )
     assert fitted.n_training == {"sliding": 14, "pushing": 10, "rotating": 10}
     assert fitted.training_grip_force_N == default_campaign().grip_force_N
 
@@ -89,6 +96,56 @@ def test_push_coverage_uses_the_lower_bound_surface(fitted, scale, covered):
     F_imp, _ = report.implied_limits(unit_shape("linear"), scale * 0.5 * F_lo, 0.5 * T_lo * scale,
                                      mf, mt)  # fmt: skip
     assert cov["f_slip"] == float(np.mean(F_imp >= F_lo))
+
+
+def test_torque_dominated_pushes_are_not_scored_against_f_slip(fitted):
+    """5 % of the force limit with 90 % of the torque limit (the campaign's test pushes are
+    like this): the implied force limit hangs on 1 - tau*/T_mean = 0.1, so a 5 % error of
+    T_mean moves it by -30 % / +90 %.  Such a push is counted under ``ill_conditioned``, not scored;
+    for tau_slip it is well conditioned and scored."""
+    x = np.array([-0.03, 0.02, 0.08])
+    mf, _, mt, st, _ = fitted.model.slip_limits(x.reshape(-1, 1))
+    f, tau = 0.05 * mf, 0.9 * mt
+    cov = report.push_coverage(fitted, _pushes(x, f, -tau))
+    assert cov["n_informative"] == {"f_slip": 0, "tau_slip": 3}
+    assert cov["f_slip"] is None
+    ill = cov["ill_conditioned"]["f_slip"]
+    assert ill["n"] == 3 and ill["other_ratio_min"] == pytest.approx(0.9)
+    shape = unit_shape("linear")
+    F_imp, T_imp = report.implied_limits(shape, f, tau, mf, mt)
+    F_hi, _ = report.implied_limits(shape, f, tau, mf, 1.05 * mt)
+    F_lo, _ = report.implied_limits(shape, f, tau, mf, 0.95 * mt)
+    np.testing.assert_allclose(F_imp, 0.5 * mf)
+    assert np.all(F_hi / F_imp < 0.75) and np.all(F_lo / F_imp > 1.8)  # ill conditioned
+    assert cov["tau_slip"] == float(np.mean(T_imp >= mt - 2 * st))
+    # the same push with the shares swapped is scored against f_slip only
+    cov = report.push_coverage(fitted, _pushes(x, 0.9 * mf, -0.05 * mt))
+    assert cov["n_informative"] == {"f_slip": 3, "tau_slip": 0} and cov["tau_slip"] is None
+
+
+def test_auto_mean_keeps_the_constant_only_when_the_likelihood_pays_for_it(fitted, events):
+    hp = fitted.hyperparameters()
+    for name, gp in (("f_slip", fitted.f_slip_gp), ("tau_slip_pushing", fitted.tau_slip_gp)):
+        sel = hp[name]["mean_selection"]
+        lml = sel["log_marginal_likelihood"]
+        assert sel["threshold_nats"] == pytest.approx(0.5 * math.log(hp[name]["n_train"]))
+        gain = lml["constant"] - lml["zero"]
+        assert sel["chosen"] == ("constant" if gain > sel["threshold_nats"] else "zero")
+        assert gp.mean == sel["chosen"] == hp[name]["mean"]
+        assert hp[name]["log_marginal_likelihood"] == pytest.approx(lml[sel["chosen"]])
+    # label box: 15 .. 40 N, far from zero; the constant wins by more than its price
+    assert hp["f_slip"]["mean_selection"]["chosen"] == "constant"
+    # the same shape centred on zero: the constant buys nothing, the paper's zero mean stays
+    centred = events.copy()
+    rows = centred["procedure"] == "sliding"
+    centred.loc[rows, "f_slip_N"] -= centred.loc[rows, "f_slip_N"].mean()
+    res = fit_events(centred, FitConfig(backend="sklearn"))
+    assert res.hyperparameters()["f_slip"]["mean_selection"]["chosen"] == "zero"
+    assert res.f_slip_gp.mean == "zero"
+    fixed = fit_events(events, FitConfig(backend="sklearn", mean="zero"))
+    assert fixed.mean_selection == {} and "mean_selection" not in fixed.hyperparameters()["f_slip"]
+    with pytest.raises(FitError, match="mean must be one of"):
+        FitConfig(mean="physics")
 
 
 @pytest.fixture(scope="module")
@@ -229,6 +286,18 @@ def test_run_dry_smoke_is_complete_and_deterministic(tmp_path):
     # another seed into the same folder: a clear error, not a traceback
     res = _run(a, "--seed", "4")
     assert res.exit_code == 2 and "different campaign" in res.output
+
+
+def test_refit_report_rebuilds_the_summary_without_a_campaign(dataset, fitted, tmp_path):
+    before = set(dataset.iterdir())
+    res = refit_report(dataset, tmp_path / "r", FitConfig(backend="sklearn"), figures=False)
+    s = json.loads(res.summary_path.read_text())
+    assert s["model"]["hyperparameters"] == json.loads(json.dumps(fitted.hyperparameters()))
+    assert s["campaign"]["object"] == "label_box" and s["campaign"]["dry_run"] is True
+    assert s["campaign"]["refit_of"] == str(dataset) and s["timing"]["campaign_s"] == 0.0
+    assert s["ground_truth_coverage"]["f_slip"] is not None
+    AffordanceModel.load(res.model_path)
+    assert set(dataset.iterdir()) == before  # the dataset is only read
 
 
 def test_run_bad_config_exits_2(tmp_path):

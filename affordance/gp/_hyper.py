@@ -24,6 +24,7 @@ __all__ = [
     "SearchSpace",
     "bound_notes",
     "optimize_restarts",
+    "sampling_scale_start",
     "scale_or_fallback",
     "search_space",
 ]
@@ -35,6 +36,13 @@ DEFAULT_LENGTH_SCALE = (1e-2, 1e3)
 DEFAULT_SIGMA_N = (1e-4, 1e1)
 #: The deterministic first start: sigma_f = 1, l = 1, sigma_n = 0.1 (normalized).
 FIRST_START = (1.0, 1.0, 0.1)
+#: The sampling-scale start (the first restart, see :func:`sampling_scale_start`): sigma_f = 1,
+#: l_j = SAMPLING_SCALE_FACTOR x the median gap between the distinct values of feature j,
+#: sigma_n = 0.01 (normalized): the basin of an interpolating, nearly noise-free optimum,
+#: which the first start (l ~ the data's spread) and log-uniform draws over a box of five
+#: decades of length scale rarely reach on a dense design.
+SAMPLING_SCALE_FACTOR = 2.0
+SAMPLING_SCALE_START = (1.0, 0.01)
 #: L-BFGS-B settings: tight enough that both backends land within ~1e-6 in theta.
 LBFGSB_OPTIONS = {"maxiter": 2000, "ftol": 1e-12, "gtol": 1e-6}
 #: A log-hyperparameter within this distance of a bound counts as on it.
@@ -66,14 +74,29 @@ class SearchSpace:
     def bounds(self) -> list[tuple[float, float]]:
         return list(zip(self.lower.tolist(), self.upper.tolist(), strict=True))
 
-    def starts(self, n_restarts: int, random_state) -> list[np.ndarray]:
-        """The deterministic first start, then ``n_restarts`` log-uniform draws (seeded)."""
+    def starts(self, n_restarts: int, random_state, scale_start=None) -> list[np.ndarray]:
+        """The deterministic first start, then ``n_restarts`` restarts.
+
+        With ``scale_start`` (a ``theta``, e.g. :func:`sampling_scale_start`) and
+        ``n_restarts >= 1`` the first restart is ``scale_start`` (clipped to the box) and
+        the other ``n_restarts - 1`` are log-uniform draws (seeded); without it all
+        ``n_restarts`` are draws.
+        """
         n_ls = self.lower.size - 2
         s_f, ell, s_n = FIRST_START
         first = np.concatenate([[2 * np.log(s_f)], np.full(n_ls, np.log(ell)), [2 * np.log(s_n)]])
         out = [np.clip(first, self.lower, self.upper)]
+        n_draws = int(n_restarts)
+        if scale_start is not None and n_draws >= 1:
+            scale = np.asarray(scale_start, dtype=float)
+            if scale.shape != self.lower.shape:
+                raise ValueError(
+                    f"scale_start must have shape {self.lower.shape}, got {scale.shape}"
+                )
+            out.append(np.clip(scale, self.lower, self.upper))
+            n_draws -= 1
         rng = np.random.default_rng(random_state)
-        out += [rng.uniform(self.lower, self.upper) for _ in range(n_restarts)]
+        out += [rng.uniform(self.lower, self.upper) for _ in range(n_draws)]
         return out
 
     def on_bound(self, theta) -> list[tuple[int, str]]:
@@ -154,6 +177,29 @@ def optimize_restarts(
         )
     best.all_neg_lml = values
     return best
+
+
+def sampling_scale_start(Zn) -> np.ndarray:
+    """``theta`` of the sampling-scale start for normalized inputs ``Zn`` (n, N).
+
+    ``l_j = SAMPLING_SCALE_FACTOR * median gap`` between the sorted distinct values of
+    feature ``j`` (1 for a feature with fewer than two distinct values), ``sigma_f = 1``,
+    ``sigma_n = 0.01``.  A function that varies on the scale of the design's spacing (a
+    friction step sampled densely) has an ML-II optimum near there that the default first
+    start misses.
+
+    >>> np.round(np.exp(sampling_scale_start(np.array([[0.0], [0.1], [0.2], [0.4]]))[1:-1]), 6)
+    array([0.2])
+    """
+    Z = np.atleast_2d(np.asarray(Zn, dtype=float))
+    ell = np.ones(Z.shape[1])
+    for j in range(Z.shape[1]):
+        gaps = np.diff(np.unique(Z[:, j]))
+        gaps = gaps[gaps > 0]
+        if gaps.size:
+            ell[j] = SAMPLING_SCALE_FACTOR * float(np.median(gaps))
+    s_f, s_n = SAMPLING_SCALE_START
+    return np.concatenate([[2 * np.log(s_f)], np.log(ell), [2 * np.log(s_n)]])
 
 
 def scale_or_fallback(scale, offset):

@@ -70,8 +70,12 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         fixed physics mean ``m(X) -> (n,)`` in target units (the GP models
         the residual ``y - m(X)``; must be importable by name to be saved).
     n_restarts : int
-        Random restarts of L-BFGS-B after the deterministic first start,
-        drawn log-uniformly within the bounds (seeded by ``random_state``).
+        Restarts of L-BFGS-B after the deterministic first start (length scale ~ the
+        inputs' spread). The first restart is deterministic too, at the design's sampling
+        scale (length scale twice the median gap between input values, ``sigma_n`` 1 %
+        of the targets: the basin of a resolving, nearly noise-free optimum on a dense
+        design); the others are drawn log-uniformly within the bounds (seeded by
+        ``random_state``).
     random_state : int or None
     sigma_f_bounds, sigma_n_bounds : "auto" or (low, high)
         In target units. "auto": [1e-2, 1e1] and [1e-4, 1e1] times the target
@@ -259,7 +263,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             self._y_scale,
             self._z_scale,
         )
-        starts = space.starts(self.n_restarts, self.random_state)
+        starts = space.starts(
+            self.n_restarts, self.random_state, scale_start=_hyper.sampling_scale_start(Zn)
+        )
         backend = _backend_module(self.backend)
         # one BLAS thread for small problems: threads only add overhead there (and on a
         # busy machine make each L-BFGS-B step ~10x slower); restored on exit

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from affordance.pipeline.fit import FitResult
-from affordance.pipeline.report import ground_truth_curves, implied_limits
+from affordance.pipeline.report import ground_truth_curves, implied_limits, informative_pushes
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
 
 __all__ = ["affordance_map", "gp_figure", "limit_surface_figure", "write_figures"]
@@ -66,9 +66,15 @@ def gp_figure(
     if xp.size:
         mf, _, mt, _, _ = result.model.slip_limits(xp.reshape(-1, 1))
         F_imp, T_imp = implied_limits(result.model.shape_, f, t, mf, mt)
-        raw, imp = (f, F_imp) if which == "f_slip" else (t, T_imp)
+        ok_f, ok_t = informative_pushes(f, t, mf, mt)
+        raw, imp, ok = (f, F_imp, ok_f) if which == "f_slip" else (t, T_imp, ok_t)
         ax.plot(xp * 1e3, raw * scale, "rx", label="test pushes (raw component)")
-        ax.plot(xp * 1e3, imp * scale, "r^", mfc="none", label="test pushes (implied limit)")
+        if ok.any():
+            ax.plot(xp[ok] * 1e3, imp[ok] * scale, "r^", mfc="none",
+                    label="test pushes (implied limit)")  # fmt: skip
+        if (~ok).any():
+            ax.plot(xp[~ok] * 1e3, imp[~ok] * scale, "^", color="0.6", mfc="none",
+                    label="implied limit, ill-conditioned (not scored)")  # fmt: skip
     if spec is not None:
         xg, f_gt, t_gt = ground_truth_curves(result, spec, 301, patch=patch)
         ax.plot(xg * 1e3, (f_gt if which == "f_slip" else t_gt) * scale, "g-", lw=1.2,

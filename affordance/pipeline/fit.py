@@ -25,10 +25,19 @@ from affordance.gp import SlipBoundGP
 from affordance.query import AffordanceModel, fit_superellipse_exponent
 from affordance.query.shapes import SHAPES
 
-__all__ = ["FitConfig", "FitError", "FitResult", "fit_dataset", "fit_events", "training_sets"]
+__all__ = [
+    "FitConfig",
+    "FitError",
+    "FitResult",
+    "fit_dataset",
+    "fit_events",
+    "select_mean",
+    "training_sets",
+]
 
 BACKENDS = ("gpytorch", "sklearn")
 TAU_PROCEDURES = ("pushing", "rotating")
+MEANS = ("auto", "zero", "constant")
 _VALUE = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
 
 
@@ -40,11 +49,14 @@ class FitError(ValueError):
 class FitConfig:
     """How to fit: surface shape, GP backend and settings, which procedure trains tau_slip.
 
-    ``mean``: the GP prior mean, ``"zero"`` (seed 001's, default) or ``"constant"`` (learned
-    by ML-II).  On an object whose friction changes within a few grasp-pose spacings (the
-    label box) the constant mean lets ML-II explain the data as nearly noise-free and the
-    band gets far too narrow between the poses; the zero mean attributes the unresolved
-    variation to noise and keeps the ground truth inside the band.
+    ``mean``: the GP prior mean, ``"zero"`` (seed 001's), ``"constant"`` (learned by ML-II) or
+    ``"auto"`` (default): per GP, both are fitted and the constant is kept when it raises the
+    log marginal likelihood by more than ``0.5 ln n`` nats (the BIC price of its one extra
+    hyperparameter; the zero mean is the constant one at ``c = 0``, so the raw likelihood
+    alone would always pick it).  A zero mean on slip values that sit far from zero (15 ..
+    40 N on the label box) spends the signal variance on the offset, which forces a long
+    length scale and leaves more of the shape to the noise term.  Both choices and their
+    likelihoods are in :meth:`FitResult.hyperparameters`.
     ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
     sphere pads); it also moves slip values measured at another grip force to the reference
     grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).
@@ -55,7 +67,7 @@ class FitConfig:
     surface: str = "linear"
     backend: str = "gpytorch"
     tau_procedure: str = "auto"
-    mean: str = "zero"
+    mean: str = "auto"
     n_restarts: int = 3
     random_state: int = 0
     k_sigma: float = 2.0
@@ -73,8 +85,8 @@ class FitConfig:
                 f"tau_procedure must be one of {(*TAU_PROCEDURES, 'auto')}, got "
                 f"{self.tau_procedure!r}"
             )
-        if self.mean not in ("zero", "constant"):
-            raise FitError(f"mean must be 'zero' or 'constant', got {self.mean!r}")
+        if self.mean not in MEANS:
+            raise FitError(f"mean must be one of {MEANS}, got {self.mean!r}")
 
     def to_dict(self) -> dict:
         return dc.asdict(self)
@@ -95,6 +107,7 @@ class FitResult:
     config: FitConfig
     fitted_exponent: float | None
     fit_warnings: tuple[str, ...]
+    mean_selection: dict = dc.field(default_factory=dict)
 
     def push_loads(self, events: pd.DataFrame):
         """:func:`push_loads` at this fit's reference grip force."""
@@ -121,6 +134,7 @@ class FitResult:
             if gp is None:
                 continue
             out[name] = {
+                "mean": gp.mean if isinstance(gp.mean, str) else "callable",
                 "sigma_f": float(gp.sigma_f_),
                 "length_scale_m": [float(v) for v in np.atleast_1d(gp.length_scale_)],
                 "sigma_n": float(gp.sigma_n_),
@@ -128,6 +142,8 @@ class FitResult:
                 "log_marginal_likelihood": float(gp.log_marginal_likelihood_),
                 "n_train": int(gp.X_train_.shape[0]),
             }
+            if name in self.mean_selection:
+                out[name]["mean_selection"] = self.mean_selection[name]
         return out
 
     def to_pandas(self) -> pd.DataFrame:
@@ -190,19 +206,46 @@ def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
     return g0
 
 
-def _fit_gp(X: np.ndarray, y: np.ndarray, config: FitConfig, caught: list[str], name: str):
+def _fit_one(X, y, config: FitConfig, mean: str):
     gp = SlipBoundGP(
         backend=config.backend,
-        mean=config.mean,
+        mean=mean,
         n_restarts=config.n_restarts,
         random_state=config.random_state,
     )
     with warnings.catch_warnings(record=True) as ws:
         warnings.simplefilter("always")
         gp.fit(X, y)
+    return gp, ws
+
+
+def select_mean(lml_zero: float, lml_constant: float, n: int) -> str:
+    """``"constant"`` when it beats the zero mean by more than ``0.5 ln n`` nats, else ``"zero"``.
+
+    >>> select_mean(-42.6, -38.7, 14), select_mean(24.8, 25.5, 10)
+    ('constant', 'zero')
+    """
+    return "constant" if lml_constant - lml_zero > 0.5 * np.log(max(int(n), 1)) else "zero"
+
+
+def _fit_gp(X: np.ndarray, y: np.ndarray, config: FitConfig, caught: list[str], name: str):
+    """The GP of one quantity; with ``mean="auto"`` also the record of the mean's choice."""
+    if config.mean != "auto":
+        gp, ws = _fit_one(X, y, config, config.mean)
+        selection = None
+    else:
+        fits = {m: _fit_one(X, y, config, m) for m in ("zero", "constant")}
+        lml = {m: float(g.log_marginal_likelihood_) for m, (g, _) in fits.items()}
+        chosen = select_mean(lml["zero"], lml["constant"], y.size)
+        gp, ws = fits[chosen]
+        selection = {
+            "chosen": chosen,
+            "log_marginal_likelihood": lml,
+            "threshold_nats": 0.5 * float(np.log(max(y.size, 1))),
+        }
     for w in ws:
         caught.append(f"{name}: {w.category.__name__}: {w.message}")
-    return gp
+    return gp, selection
 
 
 def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResult:
@@ -233,13 +276,17 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
             f"no completed {tau_proc} episodes: tau_slip cannot be learned (choose "
             f"the other tau procedure or add {tau_proc!r} episodes)"
         )
-    f_gp = _fit_gp(*sets["sliding"], config, caught, "f_slip")
-    tau = {
-        proc: _fit_gp(*sets[proc], config, caught, f"tau_slip[{proc}]")
-        if sets[proc][1].size
-        else None
-        for proc in TAU_PROCEDURES
-    }
+    selection: dict[str, dict] = {}
+    f_gp, sel = _fit_gp(*sets["sliding"], config, caught, "f_slip")
+    if sel is not None:
+        selection["f_slip"] = sel
+    tau: dict[str, SlipBoundGP | None] = {}
+    for proc in TAU_PROCEDURES:
+        tau[proc] = None
+        if sets[proc][1].size:
+            tau[proc], sel = _fit_gp(*sets[proc], config, caught, f"tau_slip[{proc}]")
+            if sel is not None:
+                selection[f"tau_slip_{proc}"] = sel
     tau_gp = tau[tau_proc]
     exponent = None
     model_kw = {
@@ -265,6 +312,7 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
         config=config,
         fitted_exponent=exponent,
         fit_warnings=tuple(caught),
+        mean_selection=selection,
     )
 
 

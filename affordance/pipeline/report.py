@@ -3,15 +3,21 @@
 The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
 
 * **Test-push coverage.**  A test push slips under a *combined* load ``(f_t*, |tau_n*|)``,
-  so it is compared with the limit surface, not with one GP alone.  For ``f_slip`` an event is
-  *covered* when it lies on or outside the surface spanned by the f_slip GP's **lower bound**
-  and the tau_slip GP's mean (``lambda(f*/F_lo, tau*/T_mean) >= 1``): equivalently, the
-  force limit the event implies along that surface, ``F_imp = f* / F_max(tau*/T_mean)``, is
-  above the lower bound, exactly as a pure-force test point above the bound in Fig. 10.  Same
-  for ``tau_slip`` with the roles swapped.  An event whose other component alone exceeds that
-  GP's mean (``tau* >= T_mean`` for f_slip) implies nothing about this bound and is left out
-  (the counts are reported).  ``joint``: the event lies on or outside the lower-bound surface
-  of both GPs (the model would not have called it safe).  The surface is the model's.
+  so it is compared with the limit surface, not with one GP alone (its ``f_t*`` is far below
+  ``f_slip``: compared with the f_slip boundary directly, every torque-dominated push would
+  "fail").  For ``f_slip`` the push implies the force limit along the surface through it,
+  ``F_imp = f* / F_max(tau*/T_mean)``, which is compared with the f_slip GP's **lower bound**
+  exactly as a pure-force test point in Fig. 10 (equivalently ``lambda(f*/F_lo, tau*/T_mean)
+  >= 1``); same for ``tau_slip`` with the roles swapped.  A push tells something about one
+  bound only where the *other* component is a minor share of its limit: with ``y =
+  tau*/T_mean`` the relative error of ``F_imp`` is ``y / (1 - y)`` times that of ``T_mean``
+  on the linear surface (19x at ``y = 0.95``), so only pushes with ``y <= max_other_ratio``
+  (default 0.5: at most 1x) are *informative* for ``f_slip`` (``f*/F_mean <=
+  max_other_ratio`` for ``tau_slip``); the others are counted and their would-be fraction
+  is reported under ``ill_conditioned``, but they are not the calibration.  With no
+  informative push the fraction is ``None``.  ``joint``: the event lies on or outside the
+  lower-bound surface of both GPs (the model would not have called it safe), every push.
+  The surface is the model's.
 * **Ground-truth coverage.**  The *simulated world's* slip limits on a dense grid over the
   training poses, at the training grip force: the pads' hydroelastic contact polygons of one
   static station grasp (:func:`affordance.station.truth.measure_contact_patch`) integrated
@@ -23,6 +29,19 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   mean signal and to its range; ``detail.analytic`` the same against the object's analytic
   limits (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`).  A dry run
   (synthetic episodes made from the analytic limits) is compared with the analytic limits.
+  Also ``rms_z_*`` / ``max_abs_z_*``: the RMS and largest standardized error
+  ``(truth - mean) / sd`` per band (about 1 and 2-3 for a calibrated band; below 1 too wide,
+  above too narrow), and the GP's ``sigma_n``.
+
+  Which band: the truth is noise-free, so the latent band is the right one *if* the
+  SE latent function can represent it.  ML-II's ``sigma_n`` holds everything the latent
+  function does not resolve; where ``sigma_n`` is far above the extraction noise
+  (``extraction_error.per_procedure.*.rms``: label box, 14 sliding poses 12.7 mm apart
+  against 15 mm friction strips, 1.3 N against 0.12 N) it is mostly unresolved structure *of
+  the truth* (a nugget, in kriging terms), and the truth's band at an unobserved pose is
+  ``latent variance + sigma_n**2 - extraction variance``, i.e. (to < 1 % there) the
+  observation band -- the headline.  The latent band is reported beside it; the two agree
+  once the design resolves the object (then ``sigma_n`` drops to the extraction noise).
 * **Simulated truth.**  The simulator's slip-onset loads of the training episodes (their
   ``gt_`` values, from the contact results) inside the band, and their difference from the
   object's analytic values: where the two disagree, the analytic coverage above measures the
@@ -58,6 +77,7 @@ __all__ = [
     "extraction_error",
     "ground_truth_coverage",
     "implied_limits",
+    "informative_pushes",
     "is_dry_run",
     "object_spec_for",
     "push_coverage",
@@ -116,20 +136,40 @@ def implied_limits(shape, f, tau, F_ref, T_ref):
     return F_imp, T_imp
 
 
-def push_coverage(result: FitResult, events: pd.DataFrame) -> dict:
+def informative_pushes(f, tau, F_ref, T_ref, max_other_ratio: float = 0.5):
+    """Masks ``(for_f, for_tau)`` of pushes whose implied limit is well conditioned.
+
+    For ``f_slip``: ``tau / T_ref <= max_other_ratio``; for ``tau_slip``: ``f / F_ref <=
+    max_other_ratio`` (see the module doc).
+
+    >>> for_f, for_tau = informative_pushes([1.0, 8.0], [0.09, 0.01], 10.0, 0.1)
+    >>> for_f.tolist(), for_tau.tolist()
+    ([False, True], [True, False])
+    """
+    arrays = (np.asarray(v, dtype=float) for v in (f, tau, F_ref, T_ref))
+    f, tau, F_ref, T_ref = np.broadcast_arrays(*arrays)
+    y = np.divide(tau, T_ref, out=np.full(f.shape, np.inf), where=T_ref > 0)
+    x = np.divide(f, F_ref, out=np.full(f.shape, np.inf), where=F_ref > 0)
+    return y <= max_other_ratio, x <= max_other_ratio
+
+
+def push_coverage(result: FitResult, events: pd.DataFrame, *, max_other_ratio: float = 0.5) -> dict:
     """Coverage of the test pushes by the lower-bound limit surface (see the module doc)."""
     x, f, t = result.push_loads(events)
     model = result.model
-    out = {"n_events": int(x.size), "surface": model.surface, "k_sigma": model.k_sigma}
+    out = {"n_events": int(x.size), "surface": model.surface, "k_sigma": model.k_sigma,
+           "max_other_ratio": float(max_other_ratio)}  # fmt: skip
     if x.size == 0:
         return {**out, "f_slip": None, "tau_slip": None, "joint": None,
-                "n_informative": {"f_slip": 0, "tau_slip": 0}}  # fmt: skip
+                "n_informative": {"f_slip": 0, "tau_slip": 0},
+                "ill_conditioned": {}}  # fmt: skip
     mf, sf, mt, st, _ = model.slip_limits(x.reshape(-1, 1))
     k = model.k_sigma
     F_lo, T_lo = np.maximum(mf - k * sf, 0.0), np.maximum(mt - k * st, 0.0)
-    F_imp, _ = implied_limits(model.shape_, f, t, mf, mt)
-    _, T_imp = implied_limits(model.shape_, f, t, mf, mt)
-    inf_f, inf_t = np.isfinite(F_imp), np.isfinite(T_imp)
+    F_imp, T_imp = implied_limits(model.shape_, f, t, mf, mt)
+    ok_f, ok_t = informative_pushes(f, t, mf, mt, max_other_ratio)
+    inf_f, inf_t = np.isfinite(F_imp) & ok_f, np.isfinite(T_imp) & ok_t
+    bad_f, bad_t = np.isfinite(F_imp) & ~ok_f, np.isfinite(T_imp) & ~ok_t
     held = (F_lo > 0) & (T_lo > 0)
     lam = np.where(
         held,
@@ -143,6 +183,19 @@ def push_coverage(result: FitResult, events: pd.DataFrame) -> dict:
         "tau_slip": _frac(T_imp[inf_t] >= T_lo[inf_t]),
         "joint": _frac(lam >= 1.0 - 1e-9),
         "n_informative": {"f_slip": int(inf_f.sum()), "tau_slip": int(inf_t.sum())},
+        "ill_conditioned": {
+            "f_slip": _ill(F_imp, F_lo, t / mt, bad_f),
+            "tau_slip": _ill(T_imp, T_lo, f / mf, bad_t),
+        },
+    }
+
+
+def _ill(implied, lower, other_ratio, mask) -> dict:
+    """Ill-conditioned pushes: count, would-be fraction above the bound, least other share."""
+    return {
+        "n": int(mask.sum()),
+        "fraction_above": _frac(implied[mask] >= lower[mask]),
+        "other_ratio_min": float(np.min(other_ratio[mask])) if mask.any() else None,
     }
 
 
@@ -258,9 +311,15 @@ def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, 
         cover[key] = float(np.mean(np.abs(gt - mo) <= k * so))
         width = 2.0 * k * float(np.mean(so))
         span = float(np.ptp(gt))
+        z_obs, z_lat = (gt - mo) / so, (gt - ml) / np.where(sl > 0, sl, np.inf)
         detail[key] = {
             "observation_band": cover[key],
             "latent_band": float(np.mean(np.abs(gt - ml) <= k * sl)),
+            "rms_z_observation": float(np.sqrt(np.mean(z_obs**2))),
+            "rms_z_latent": float(np.sqrt(np.mean(z_lat**2))),
+            "max_abs_z_observation": float(np.max(np.abs(z_obs))),
+            "max_abs_z_latent": float(np.max(np.abs(z_lat))),
+            "sigma_n": float(gp.sigma_n_),
             "above_lower_bound": float(np.mean(gt >= mo - k * so)),
             "mean_band_width": width,
             "relative_band_width_to_mean": width / float(np.mean(np.abs(gt))),
@@ -316,6 +375,8 @@ def extraction_error(events: pd.DataFrame) -> dict:
             "n": int(rel.size),
             "median": float(np.median(rel)) if rel.size else None,
             "max": float(np.max(rel)) if rel.size else None,
+            # in the value's units, to set against the GP's sigma_n
+            "rms": float(np.sqrt(np.mean((v[keep] - gt[keep]) ** 2))) if rel.size else None,
         }
     rel = np.concatenate(parts)
     return {

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from affordance.pipeline.fit import FitConfig, FitError, FitResult, fit_dataset
 
-__all__ = ["RunConfig", "RunResult", "campaign_config", "run_pipeline"]
+__all__ = ["RunConfig", "RunResult", "campaign_config", "refit_report", "run_pipeline"]
 
 TIMING_KEYS = ("wall_time_s", "timing")
 """Keys of ``summary.json`` that differ between two runs with the same seed."""
@@ -123,8 +123,6 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     ``campaign_fn(config, out_dir, workers=, progress=[, episode_fn=])`` runs the campaign
     (default :func:`affordance.campaign.runner.run_campaign`).
     """
-    from affordance.dataset import load
-    from affordance.pipeline import figures as figs
     from affordance.pipeline import report
 
     run = RunConfig() if run is None else run
@@ -152,6 +150,19 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         partial = _partial_summary(dataset_dir, config, str(exc), time.perf_counter() - t0)
         path = report.write_summary(partial, out / "summary.json")
         raise FitError(f"{exc} (campaign summary without a model: {path})") from None
+    campaign = {"object": config.object, "seed": config.seed, "smoke": bool(run.smoke),
+                "dry_run": bool(run.dry_run)}  # fmt: skip
+    return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1)
+
+
+def _save_and_report(
+    fit: FitResult, run: RunConfig, out: Path, dataset_dir: Path, campaign: dict, t0, t1
+) -> RunResult:
+    """Model files, figures and ``summary.json`` of a fit (the second half of the job)."""
+    from affordance.dataset import load
+    from affordance.pipeline import figures as figs
+    from affordance.pipeline import report
+
     model_path = out / "model"
     fit.model.save(model_path)
     if fit.tau_slip_gp_rotating is not None:
@@ -172,20 +183,14 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         paths = tuple(figs.write_figures(fit, events, out / "figures", spec=spec, patch=patch))
     t3 = time.perf_counter()
     extra = {
-        "campaign": {
-            "object": config.object,
-            "seed": config.seed,
-            "smoke": bool(run.smoke),
-            "dry_run": bool(run.dry_run),
-            "dataset_sha256": ds.manifest["event_table"]["sha256"],
-        },
+        "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
         "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2},
     }
     summary = report.build_summary(
         fit,
         events,
         spec=spec,
-        seed=config.seed,
+        seed=campaign.get("seed"),
         wall_time_s=t3 - t0,
         extra=extra,
         manifest=ds.manifest,
@@ -203,3 +208,36 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         summary=summary,
         fit=fit,
     )
+
+
+def refit_report(
+    dataset_dir,
+    out_dir,
+    fit: FitConfig | None = None,
+    *,
+    figures: bool = True,
+    progress: bool = False,
+) -> RunResult:
+    """Fit, model files, figures and ``summary.json`` from an existing dataset: no campaign.
+
+    For a new fit setting on a finished campaign (``affordance run`` writes its dataset to
+    ``report/dataset``) without simulating again; ``out_dir`` gets the same files as
+    ``affordance run`` except the dataset, which stays in ``dataset_dir`` (``out_dir`` may be
+    its parent).  The campaign block of the summary comes from the dataset's manifest
+    (``smoke`` is ``None``: a manifest does not record it); ``timing.campaign_s`` is 0.
+    """
+    from affordance.dataset import load
+    from affordance.pipeline import report
+
+    run = RunConfig(out_dir=Path(out_dir), progress=progress, figures=figures,
+                    fit=FitConfig() if fit is None else fit)  # fmt: skip
+    dataset_dir = Path(dataset_dir)
+    t0 = time.perf_counter()
+    manifest = load(dataset_dir).manifest
+    config = ((manifest.get("campaign") or {}).get("config") or {}).get("campaign") or {}
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fitted = fit_dataset(dataset_dir, run.fit)
+    campaign = {"object": config.get("object"), "seed": config.get("seed"), "smoke": None,
+                "dry_run": report.is_dry_run(manifest), "refit_of": str(dataset_dir)}  # fmt: skip
+    return _save_and_report(fitted, run, out, dataset_dir, campaign, t0, t0)
