@@ -6,7 +6,9 @@ Run::
 
 Writes ``load.csv`` (scenario (a): every controller x {mass, torque}), ``pivot.csv``
 (scenario (c): every object x seeds 0-2 x {controlled_sliding, ramp}), ``lift.csv``
-(scenario (b): every controller x {slow, fast}), ``summary.md`` and PNG plots of grip force,
+(scenario (b): every controller x {slow, fast}), ``pour.csv`` (scenario (d): every
+controller, controlled sliding also at seed 002's published margin), ``summary.md`` and PNG
+plots of grip force (the pads' ground truth and the servo's estimate),
 ground-truth minimum grip, load, predicted R_y and slip over time.  About 5 to 10 minutes on
 one core.  ``--quick`` runs one controller/object per scenario.
 """
@@ -24,9 +26,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from affordance.dataset._io import atomic_write
-from affordance.regulation import ScoreTable
+from affordance.regulation import ControllerSpec, ScoreTable
 from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
-from affordance.regulation.matrix import LOAD_CONTROLLERS
+from affordance.regulation.matrix import LOAD_CONTROLLERS, POUR_CONTROLLERS
+from affordance.regulation.pour import PourScenarioConfig, run_pouring
 from affordance.regulation.scenarios import (
     PIVOT_GRASPS,
     LoadScenarioConfig,
@@ -40,7 +43,8 @@ def _plot(run, path: Path, title: str, t0: float) -> None:
     tr = run.trace
     t = tr["t"] - t0
     fig, ax = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
-    ax[0].plot(t, tr["grip_measured_N"], label="grip (servo)")
+    ax[0].plot(t, tr["gt_grip_N"], label="grip (pads, truth)")
+    ax[0].plot(t, tr["grip_measured_N"], ":", lw=0.8, label="grip (servo estimate)")
     ax[0].plot(t, tr["gt_min_grip_N"], "--", label="min grip (truth)")
     ax[0].set_ylabel("N")
     ax[0].legend(loc="upper left")
@@ -113,6 +117,20 @@ def main(argv=None) -> None:
                 print(f"(c) {release} {obj} {seed} R_y={run.result.R_y_at_pivot_onset:.3f}")
     _save(pivot, out / "pivot.csv")
 
+    pour = ScoreTable()
+    cfg = PourScenarioConfig()
+    specs = [
+        ControllerSpec(n) for n in (("controlled_sliding",) if args.quick else POUR_CONTROLLERS)
+    ]
+    specs.insert(1, ControllerSpec("controlled_sliding", sliding_margin=1.0))
+    for spec in specs:
+        run = run_pouring(cfg, spec)
+        pour.append(run.result)
+        tag = f"{spec.name}_m{spec.sliding_margin:g}" if spec.sliding_margin else spec.name
+        _plot(run, out / f"pour_{tag}.png", f"(d) pour: {tag}", cfg.lift_start_s)
+        print(f"(d) pour {tag:22s} rot={run.result.final_rotation_x_rad:.3f}", flush=True)
+    _save(pour, out / "pour.csv")
+
     lines = [f"# Grip regulation scores ({time.perf_counter() - start:.0f} s)", ""]
     for name, table, cols in (
         ("(a) increasing load", load, ["variant", "controller", "held", "dropped", "max_slip_m",
@@ -123,6 +141,9 @@ def main(argv=None) -> None:
         ("(c) pivoting", pivot, ["object", "variant", "seed", "grip_at_pivot_onset_N",
                                  "tau_n_at_pivot_onset_Nm", "R_y_at_pivot_onset",
                                  "gt_R_y_at_pivot_onset"]),
+        ("(d) pouring", pour, ["controller", "variant", "dropped", "max_slip_m",
+                               "max_rotation_rad", "final_rotation_x_rad", "on_rim_at_end",
+                               "mean_grip_force_N"]),
     ):  # fmt: skip
         text = table.to_pandas()[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}")
         lines += [f"## {name}", "", "```", text, "```", ""]

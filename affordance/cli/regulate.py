@@ -4,6 +4,9 @@ affordance regulate --scenario increasing_load --controller slip_avoidance [--va
 affordance regulate --scenario pivoting --object cereal_box --seed 1 [--release ramp] --json
 affordance regulate --scenario increasing_load --all        # every controller, both loads
 affordance regulate --scenario pivoting --all                # every object, seeds 0, 1, 2
+affordance regulate --scenario lift --controller slip_avoidance --speed fast --json
+affordance regulate --scenario pour --controller controlled_sliding [--sliding-margin 1]
+affordance regulate --scenario pour --all                    # every controller
 """
 
 from __future__ import annotations
@@ -23,8 +26,10 @@ _SCENARIOS = {
     "pivot": "pivoting",
     "quick_lift": "quick_lift",
     "lift": "quick_lift",
+    "pouring": "pouring",
+    "pour": "pouring",
 }
-_NOT_YET = {"pouring", "pour"}
+_NOT_YET: set[str] = set()
 
 _LOAD_COLUMNS = (
     "variant",
@@ -37,6 +42,17 @@ _LOAD_COLUMNS = (
     "peak_grip_force_N",
     "mean_grip_force_ratio",
     "peak_grip_force_ratio",
+)
+_POUR_COLUMNS = (
+    "controller",
+    "variant",
+    "dropped",
+    "max_slip_m",
+    "max_rotation_rad",
+    "final_rotation_x_rad",
+    "on_rim_at_end",
+    "mean_grip_force_N",
+    "mean_grip_force_ratio",
 )
 _PIVOT_COLUMNS = (
     "object",
@@ -62,12 +78,12 @@ def _scenario(name: str) -> str:
     if key in _NOT_YET:
         _fail(
             f"--scenario {name!r} is not implemented yet; available: increasing_load (load), "
-            "pivoting (pivot), quick_lift (lift)"
+            "pivoting (pivot), quick_lift (lift), pouring (pour)"
         )
     if key not in _SCENARIOS:
         _fail(
-            "--scenario must be increasing_load (load), pivoting (pivot) or quick_lift (lift), "
-            f"got {name!r}"
+            "--scenario must be increasing_load (load), pivoting (pivot), quick_lift (lift) or "
+            f"pouring (pour), got {name!r}"
         )
     return _SCENARIOS[key]
 
@@ -75,7 +91,9 @@ def _scenario(name: str) -> str:
 @app.command("regulate")
 def regulate_command(
     scenario: str = typer.Option(
-        ..., "--scenario", help="increasing_load (load), pivoting (pivot) or quick_lift (lift)."
+        ...,
+        "--scenario",
+        help="increasing_load (load), pivoting (pivot), quick_lift (lift) or pouring (pour).",
     ),
     controller: str = typer.Option(
         "slip_avoidance",
@@ -92,12 +110,19 @@ def regulate_command(
         "controlled_sliding", "--release", help="pivoting: controlled_sliding or ramp."
     ),
     grasp_x: float | None = typer.Option(None, "--grasp-x", help="Grasp position ^O x_H, m."),
+    sliding_margin: float | None = typer.Option(
+        None,
+        "--sliding-margin",
+        help="controlled_sliding: target margin over f_t / mu (1: seed 002 Eq. 15; default: "
+        "the scenario's, 2 in pouring).",
+    ),
     seed: int = typer.Option(0, "--seed", help="Sensor-noise (and pivot grasp jitter) seed."),
     noise: bool = typer.Option(True, "--noise/--no-noise", help="Wrist-sensor noise."),
     run_all: bool = typer.Option(
         False,
         "--all",
-        help="The whole matrix (load: controllers x variants; pivot: objects x 3 seeds).",
+        help="The whole matrix (load, lift: controllers x variants; pivot: objects x 3 "
+        "seeds; pour: controllers).",
     ),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
     trace: Path | None = typer.Option(
@@ -113,7 +138,8 @@ def regulate_command(
     try:
         from affordance.regulation import ControllerSpec, ScoreTable
         from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
-        from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table
+        from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table, pour_matrix
+        from affordance.regulation.pour import PourScenarioConfig, run_pouring
         from affordance.regulation.scenarios import (
             LoadScenarioConfig,
             PivotScenarioConfig,
@@ -121,13 +147,17 @@ def regulate_command(
             run_pivoting,
         )
 
-        spec = ControllerSpec(controller)
+        spec = ControllerSpec(controller, sliding_margin=sliding_margin)
         obj = {} if object_name is None else {"object_name": object_name}
         extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
         if which == "increasing_load":
             config = LoadScenarioConfig(variant=variant, noise=noise, seed=seed, **obj, **extra)
         elif which == "quick_lift":
             config = LiftScenarioConfig(speed=speed, noise=noise, seed=seed, **obj, **extra)
+        elif which == "pouring":
+            if object_name not in (None, "cereal_box"):
+                raise ValueError("pouring is set up for the cereal_box only")
+            config = PourScenarioConfig(noise=noise, seed=seed, **extra)
         else:
             config = PivotScenarioConfig(
                 release=release, noise=noise, seed=seed, grasp_x_m=grasp_x, **obj
@@ -152,6 +182,8 @@ def regulate_command(
             table = load_matrix(replace(config, variant="mass"), progress=echo)
         elif run_all and which == "quick_lift":
             table = lift_matrix(config, progress=echo)
+        elif run_all and which == "pouring":
+            table = pour_matrix(config, progress=echo)
         elif run_all:
             objects = (object_name,) if object_name is not None else None
             kwargs = {} if objects is None else {"objects": objects}
@@ -161,6 +193,7 @@ def regulate_command(
                 "increasing_load": run_increasing_load,
                 "quick_lift": run_quick_lift,
                 "pivoting": run_pivoting,
+                "pouring": run_pouring,
             }[which]
             meshcat = None
             if html is not None:
@@ -186,7 +219,11 @@ def regulate_command(
         rows = table.to_dict()
         typer.echo(json.dumps(rows if run_all else rows[0], indent=2))
         return
-    cols = list(_PIVOT_COLUMNS if which == "pivoting" else _LOAD_COLUMNS)
+    cols = list(
+        _PIVOT_COLUMNS
+        if which == "pivoting"
+        else (_POUR_COLUMNS if which == "pouring" else _LOAD_COLUMNS)
+    )
     frame = table.to_pandas()[cols]
     typer.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
 

@@ -8,6 +8,7 @@ fault flag) and a Drake ``LeafSystem`` wrapper:
 :class:`SlipAvoidanceController`          slipping avoidance (seed 002 Eqs. 12-14)
 :class:`ControlledSlidingController`      first-order descent to f_t / mu (seed 002 Eq. 15)
 :class:`DeadZonePIDController`            PID with a dead zone on grip force (seed 004 3.3)
+:class:`GripperLagCompensator`            inversion of the gripper's force lag (actuator)
 :class:`LuGreObserver`                    rotational LuGre velocity observer (seed 002 Eqs. 6-11)
 :class:`LuGreUKFObserver`                 filterpy UKF variant of the observer
 :class:`GripControllerSystem`             Drake wrapper (imported lazily: needs pydrake)
@@ -16,6 +17,7 @@ fault flag) and a Drake ``LeafSystem`` wrapper:
 
 from __future__ import annotations
 
+from affordance.control.actuator import GripperLagCompensator, GripperLagConfig, pad_force_lag_s
 from affordance.control.adapters import (
     max_friction_torque_from_vls,
     min_grip_force_from_vls,
@@ -42,6 +44,8 @@ __all__ = [
     "FirstOrderLowPass",
     "GripController",
     "GripControllerSystem",
+    "GripperLagCompensator",
+    "GripperLagConfig",
     "GsmPIConfig",
     "GsmPIController",
     "LeadLag",
@@ -55,6 +59,7 @@ __all__ = [
     "lugre_step",
     "max_friction_torque_from_vls",
     "min_grip_force_from_vls",
+    "pad_force_lag_s",
     "r_y_from_limit_surface",
     "sliding_alpha",
     "wrench_loads",

@@ -64,6 +64,23 @@ class SlipAvoidanceConfig:
         Command limits, N.
     min_friction_torque_Nm : float
         Floor on g (N m), guards ``sigma0 / g`` at a vanishing grip.
+    release_time_constant_s : float
+        0 (seed 002): the reference is ``alpha_s f_nLS + f_nd`` of the current sample.  > 0:
+        the reference follows a rise of that sum at once and a fall only through a
+        first-order decay of this time constant (a peak hold).  Why: the measured load drops
+        when the grasp starts to slide (the contact then carries only the KINETIC friction,
+        ``mu_k / mu_s`` of its static capacity), so ``alpha_s f_nLS`` of the measured load is
+        ``alpha_s mu_k / mu_s`` of the grip -- below it whenever ``alpha_s < mu_s / mu_k`` --
+        and the static term alone lets go of a grasp that has begun to slip; a measured load
+        can also dip with the sensor noise.  The hold keeps the grip while the load
+        recovers and releases it smoothly once the load has settled lower.
+    observer_filter_s : float
+        0 (seed 002): the observer reads the measured torque as it is.  > 0: through a
+        first-order low-pass of this time constant (exact ZOH pole).  In stick the observer
+        returns ``omega_hat ~ d tau_n/dt / sigma_0``, the derivative of its input: the wrist
+        sensor's torque noise at the grasp (~4 mN m, white at 650 Hz) becomes a dynamic
+        force of ~0.7 N on average, 4 % of a 16 N grip; 10 ms cut it to 0.27 N (the static
+        term f_nLS does not see the filter).
     """
 
     alpha_s: float = 1.1
@@ -76,6 +93,8 @@ class SlipAvoidanceConfig:
     min_force_N: float = 1.2
     max_force_N: float = 80.0
     min_friction_torque_Nm: float = 1e-6
+    release_time_constant_s: float = 0.0
+    observer_filter_s: float = 0.0
 
     def __post_init__(self) -> None:
         as_positive("alpha_s", self.alpha_s)
@@ -88,6 +107,8 @@ class SlipAvoidanceConfig:
         as_nonnegative("min_force_N", self.min_force_N)
         as_in_range("max_force_N", self.max_force_N, self.min_force_N, math.inf)
         as_positive("min_friction_torque_Nm", self.min_friction_torque_Nm)
+        as_nonnegative("release_time_constant_s", self.release_time_constant_s)
+        as_nonnegative("observer_filter_s", self.observer_filter_s)
 
 
 class SlipAvoidanceController(GripController):
@@ -118,7 +139,14 @@ class SlipAvoidanceController(GripController):
     4.4
     """
 
-    _STATE = ("observer.zeta_hat", "observer.omega_hat", "cd.x1", "cd.y")
+    _STATE = (
+        "observer.zeta_hat",
+        "observer.omega_hat",
+        "cd.x1",
+        "cd.y",
+        "reference_N",
+        "torque_filtered_Nm",
+    )
 
     def __init__(
         self,
@@ -133,6 +161,8 @@ class SlipAvoidanceController(GripController):
         self.observer = LuGreObserver(c.lugre, c.observer_gain_l, c.min_friction_torque_Nm)
         self.cd = LeadLag(c.cd_zero_rad_s, c.cd_pole_rad_s, c.cd_prewarp_rad_s)
         self._dt = math.nan
+        self._decay = 0.0
+        self._obs_a = 0.0
         self.reset()
 
     def reset(self, initial_force_N: float | None = None) -> None:
@@ -144,6 +174,8 @@ class SlipAvoidanceController(GripController):
         self.cd.reset()
         self.static_force_N = 0.0
         self.dynamic_force_N = 0.0
+        self.reference_N = self.command_N
+        self.torque_filtered_Nm = math.nan  # NaN: not primed (the first sample starts it)
 
     @property
     def omega_hat(self) -> float:
@@ -156,6 +188,10 @@ class SlipAvoidanceController(GripController):
         if dt_s != self._dt:
             self._check_dt(dt_s)
             self._dt = dt_s
+            t_r = self.config.release_time_constant_s
+            self._decay = math.exp(-dt_s / t_r) if t_r > 0.0 else 0.0
+            t_o = self.config.observer_filter_s
+            self._obs_a = math.exp(-dt_s / t_o) if t_o > 0.0 else 0.0
         f_n = self.command_N if grip_force_N is None else grip_force_N
         isfinite = math.isfinite
         if not (isfinite(f_t_N) and isfinite(tau_n_Nm) and isfinite(f_n)):
@@ -164,13 +200,23 @@ class SlipAvoidanceController(GripController):
         g = self._g(f_n, f_t_N, tau_n_Nm)
         if not (isfinite(f_ls) and isfinite(g)):
             return self._hold()
-        omega = self.observer.step(tau_n_Nm, g, dt_s)
+        y = tau_n_Nm
+        if self._obs_a > 0.0:
+            yf = self.torque_filtered_Nm
+            y = y if yf != yf else self._obs_a * yf + (1.0 - self._obs_a) * y  # NaN: prime
+            self.torque_filtered_Nm = y
+        omega = self.observer.step(y, g, dt_s)
         v = self.cd.step(omega, dt_s)
         c = self.config
         fs = c.alpha_s * (f_ls if f_ls > 0.0 else 0.0)
         fd = c.alpha_d_N_s_per_rad * abs(v)
-        u = fs + fd
-        u = c.max_force_N if u > c.max_force_N else (c.min_force_N if u < c.min_force_N else u)
+        r = fs + fd
+        if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
+            held = self._decay * self.reference_N + (1.0 - self._decay) * r
+            r = r if r > held else held
+        r = c.max_force_N if r > c.max_force_N else (c.min_force_N if r < c.min_force_N else r)
+        u = r
+        self.reference_N = r
         self.static_force_N = fs
         self.dynamic_force_N = fd
         self.command_N = u

@@ -3,13 +3,13 @@
 * :mod:`~affordance.regulation.grip_model` -- the two sphere pads' virtual limit surface
   (:class:`TwoPadGripModel`): the controllers' bounds and the scoring truth;
 * :mod:`~affordance.regulation.systems` -- Drake glue (tared wrench in H, force-mode command,
-  servo grip force, the PID's target);
+  servo grip force, the PID's target, the gripper driver's lag compensation);
 * :mod:`~affordance.regulation.controllers` -- controllers by name (:func:`make_controller`);
 * :mod:`~affordance.regulation.closed_loop` -- :func:`build_closed_loop` and the
   ground-truth :class:`Recorder`;
 * :mod:`~affordance.regulation.scenarios` -- (a) :func:`run_increasing_load`, (c)
   :func:`run_pivoting` with their configs; :mod:`~affordance.regulation.lift` -- (b)
-  :func:`run_quick_lift`;
+  :func:`run_quick_lift`; :mod:`~affordance.regulation.pour` -- (d) :func:`run_pouring`;
 * :mod:`~affordance.regulation.score` -- :class:`RegulationResult`, :class:`ScoreTable`;
 * :mod:`~affordance.regulation.matrix` -- the score matrices of ``affordance regulate --all``.
 
@@ -28,6 +28,7 @@ __all__ = [
     "LiftScenarioConfig",
     "LoadScenarioConfig",
     "PivotScenarioConfig",
+    "PourScenarioConfig",
     "RegulationResult",
     "RegulationRun",
     "ScoreTable",
@@ -36,8 +37,10 @@ __all__ = [
     "load_matrix",
     "make_controller",
     "pivot_table",
+    "pour_matrix",
     "run_increasing_load",
     "run_pivoting",
+    "run_pouring",
     "run_quick_lift",
 ]
 
@@ -51,6 +54,9 @@ _LAZY = {
     "lift_matrix": "matrix",
     "load_matrix": "matrix",
     "pivot_table": "matrix",
+    "pour_matrix": "matrix",
+    "PourScenarioConfig": "pour",
+    "run_pouring": "pour",
 }
 
 

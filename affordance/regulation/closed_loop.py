@@ -28,6 +28,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
+from affordance.control.actuator import GripperLagCompensator, GripperLagConfig, pad_force_lag_s
 from affordance.control.drake_systems import GripControllerSystem
 from affordance.control.pid import DeadZonePIDController
 from affordance.regulation.controllers import ControllerSpec, make_controller
@@ -35,6 +36,7 @@ from affordance.regulation.grip_model import TwoPadGripModel
 from affordance.regulation.systems import (
     GripCommandSystem,
     GripForceEstimateSystem,
+    GripLagCompensatorSystem,
     GripTargetSystem,
     HandWrenchSystem,
     hand_tare_S,
@@ -133,6 +135,7 @@ def build_closed_loop(
     setup_force_N: float,
     arm_plan=None,
     wrench_filter_s: float = 0.0,
+    lag_compensation_s: float = 0.0,
     meshcat=None,
 ) -> ClosedLoop:
     """Build the station of ``scenario`` with ``phases`` controlling the left hand's grip.
@@ -141,7 +144,11 @@ def build_closed_loop(
     ``arm_plan(station, station_context) -> JointPlan`` (e.g. a
     :func:`~affordance.station.plan_line` from the start pose) when one is given; the right
     side holds still.  ``wrench_filter_s``: time constant of the low-pass on the wrench the
-    controllers see (:class:`HandWrenchSystem`; 0: none).  ``meshcat``: an optional
+    controllers see (:class:`HandWrenchSystem`; 0: none).  ``lag_compensation_s > 0``: the
+    hand command passes through :class:`GripLagCompensatorSystem`, which makes the grip
+    follow the phases' commands with that time constant instead of the finger servo's
+    ``kd / F'`` (12-80 ms; :mod:`affordance.control.actuator`); 0: the commands go to the
+    servo as they are.  ``meshcat``: an optional
     ``pydrake.geometry.Meshcat`` to visualize in (never started here).
     """
     if not phases:
@@ -174,8 +181,19 @@ def build_closed_loop(
         ),
     )
     command = builder.AddNamedSystem("grip_command", _PhaseSwitch(setup_force_N, starts, max_force))
-    builder.Connect(command.get_output_port(), st.GetInputPort(f"{side.hand_name}.command"))
-    builder.Connect(command.get_output_port(), estimate.GetInputPort("command"))
+    to_hand = command.get_output_port()
+    if lag_compensation_s > 0.0:
+        # the gripper's own data: its servo gain and pads (those of the controllers' model)
+        comp = GripperLagCompensator(
+            pad_force_lag_s(cfg.kd_N_s_per_m, model.pad),
+            GripperLagConfig(float(lag_compensation_s), 0.0, max_force),
+        )
+        comp.reset(setup_force_N)
+        lag = builder.AddNamedSystem("grip_lag_compensator", GripLagCompensatorSystem(comp))
+        builder.Connect(command.get_output_port(), lag.get_input_port())
+        to_hand = lag.get_output_port()
+    builder.Connect(to_hand, st.GetInputPort(f"{side.hand_name}.command"))
+    builder.Connect(to_hand, estimate.GetInputPort("command"))
     builder.Connect(st.GetOutputPort(f"{side.hand_name}.state"), estimate.GetInputPort("state"))
     plan = None
     if arm_plan is not None:
@@ -237,8 +255,13 @@ class Recorder:
 
     Columns: ``t``; what the controllers see -- ``f_t_N``, ``tau_n_Nm`` (tared wrench in H),
     ``grip_measured_N``, ``grip_command_N``, ``R_y_pred`` (the controllers' model at the
-    measured grip), ``fault``; and GROUND TRUTH -- ``gt_f_t_N``, ``gt_tau_n_Nm`` (noiseless
-    wrench), ``gt_min_grip_N`` (the truth model's f_nLS of that load), ``gt_R_y``,
+    measured grip), ``fault``; and GROUND TRUTH -- ``gt_f_t_N``, ``gt_tau_n_Nm`` (the grasp
+    load: the object's wrench on the pads from the contact results, in H; the noiseless WRIST
+    wrench, which also carries the hand's inertia, is ``gt_wrist_f_t_N``,
+    ``gt_wrist_tau_n_Nm``), ``gt_grip_N`` (the grip the pads apply: mean normal force of
+    the two pad contacts; ``grip_measured_N`` is the servo's estimate, which misses the pad
+    force while a finger moves), ``gt_min_grip_N`` (the truth model's f_nLS of the grasp
+    load), ``gt_R_y`` (the truth model's margin at the pads' grip and that load),
     ``gt_slip_m`` (how far the object's material point that was at H's origin at t_ref has
     moved in H: translational slip at the grasp centre), ``gt_rotation_rad`` (angle of
     ``R_HO R_HO(t_ref)^T``), ``gt_rotation_x_rad`` (its component about x_H: pivoting),
@@ -273,7 +296,8 @@ class Recorder:
         grip = loop.measured_grip_N()
         cmd = loop.commanded_grip_N()
         f_t, tau = float(np.hypot(w[1], w[2])), float(w[3])
-        gf_t, gtau = float(np.hypot(w_true[1], w_true[2])), float(w_true[3])
+        wf_t, wtau = float(np.hypot(w_true[1], w_true[2])), float(w_true[3])
+        gf_t, gtau, g_grip = self._contact_load(root)
         X = self._X_HO()
         if self.X_HO_ref is None:
             slip = rot = rot_x = 0.0
@@ -306,14 +330,42 @@ class Recorder:
                 gf_t,
                 gtau,
                 self.truth.min_grip_force(gf_t, gtau),
-                self.truth.r_y(max(grip, 1e-3), gf_t, gtau),
+                self.truth.r_y(max(g_grip, 1e-3), gf_t, gtau),
                 slip,
                 rot,
                 rot_x,
                 1.0 if loop.law.state == "slip" else 0.0,
                 omega,
+                wf_t,
+                wtau,
+                g_grip,
             )
         )
+
+    def _contact_load(self, root) -> tuple[float, float, float]:
+        """GROUND-TRUTH grasp load ``(f_t, tau about x_H)``: the wrench the object exerts on
+        the pads (the plant's contact results), moved to H's origin and expressed in H, with
+        the wrist reading's sign, and the grip (mean normal force of the touching pads).
+        Unlike the wrist wrench the load holds no inertia of the hand (0.6 kg below the
+        sensor: 2.5 N more "load" at the fast lift's 4 m/s^2, and its rotational inertia
+        about x_H when the arm shakes)."""
+        station = self.loop.station
+        X_WH = station.X_WH(root, SIDE)
+        p_WH = X_WH.translation()
+        F = np.zeros(3)
+        M = np.zeros(3)
+        normal = []
+        for t in self.loop.law.pad_truth(root):
+            if not t.in_contact:
+                normal.append(0.0)
+                continue
+            F += t.force_W
+            M += t.moment_C_W + np.cross(t.p_WC - p_WH, t.force_W)
+            normal.append(t.normal_force_N)
+        R_HW = X_WH.rotation().matrix().T
+        f_H, m_H = -(R_HW @ F), -(R_HW @ M)
+        grip = float(np.mean(normal)) if normal else 0.0
+        return float(np.hypot(f_H[1], f_H[2])), float(m_H[0]), grip
 
     def _active(self, root):
         t = root.get_time()
@@ -340,6 +392,9 @@ class Recorder:
         "gt_rotation_x_rad",
         "gt_slipping",
         "omega_hat_rad_s",
+        "gt_wrist_f_t_N",
+        "gt_wrist_tau_n_Nm",
+        "gt_grip_N",
     )
 
     def to_pandas(self) -> pd.DataFrame:

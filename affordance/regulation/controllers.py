@@ -126,6 +126,27 @@ class ControllerSpec:
         Release rate of ``ramp``.
     max_force_N : float
         Command limit (the left hand: 40 N).
+    release_time_constant_s : float or None
+        Slipping avoidance's peak hold (:class:`~affordance.control.slip.SlipAvoidanceConfig`;
+        0: seed 002 as published; None: the scenario's choice, 0 where it does not say).
+        The quick lift (scenario b) uses 50 ms and needs it -- without it
+        the fast lift pivots away (measured 0.42-0.47 rad, seeds 0-1) when the wrist torque
+        dips as the arm ends its acceleration and the hand's own rotational inertia shows on
+        the sensor; it costs ~5 % of mean grip on noise.
+    sliding_margin : float or None
+        Controlled sliding's target is ``sliding_margin f_t / mu`` (None: the scenario's
+        choice, 1 where it does not say; 1: seed 002 Eq. 15, the
+        translational limit of the virtual surface at the nominal static coefficient).
+        While the patch turns its friction is KINETIC, and a load at the translational
+        limit leaves the rotation's centre far off the grasp centre (the limit surface):
+        the object then slides down the pads instead of turning between them.  The pouring
+        scenario (d) uses 2 (measured: 1 lets the box slide 2 cm down the pads instead of
+        turning, 2 and 3 turn it by 0.18 rad with 0.4 and 0.3 mm of translation).
+    observer_filter_s : float or None
+        Low-pass of the torque the LuGre observer reads (0: seed 002; None: the scenario's
+        choice, 0 where it does not say).  The quick lift uses 10 ms: it halves the
+        dynamic force the sensor noise alone makes (mean grip 1.25-1.26x -> 1.18-1.21x the
+        minimum in the noisy lifts).
     """
 
     name: str = "slip_avoidance"
@@ -134,6 +155,9 @@ class ControllerSpec:
     constant_force_N: float | None = None
     ramp_rate_N_per_s: float = 5.0
     max_force_N: float = 40.0
+    release_time_constant_s: float | None = None
+    observer_filter_s: float | None = None
+    sliding_margin: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -147,6 +171,11 @@ class ControllerSpec:
             raise ValueError(f"gsm_setpoint must be in (-1, 1), got {self.gsm_setpoint!r}")
         if self.constant_force_N is not None:
             as_nonnegative("constant_force_N", self.constant_force_N)
+        if self.sliding_margin is not None:
+            as_positive("sliding_margin", self.sliding_margin)
+        for name in ("release_time_constant_s", "observer_filter_s"):
+            if getattr(self, name) is not None:
+                as_nonnegative(name, getattr(self, name))
 
     def with_name(self, name: str) -> ControllerSpec:
         return replace(self, name=name)
@@ -172,11 +201,18 @@ def make_controller(
         )
         ctrl = GsmPIController(model.r_y, config)
     elif spec.name == "slip_avoidance":
-        config = SlipAvoidanceConfig(alpha_s=spec.alpha_s, max_force_N=f_max)
+        config = SlipAvoidanceConfig(
+            alpha_s=spec.alpha_s,
+            max_force_N=f_max,
+            release_time_constant_s=spec.release_time_constant_s or 0.0,
+            observer_filter_s=spec.observer_filter_s or 0.0,
+        )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
     elif spec.name == "controlled_sliding":
         ctrl = ControlledSlidingController(
-            ControlledSlidingConfig(mu=model.virtual_mu, max_force_N=f_max)
+            ControlledSlidingConfig(
+                mu=model.virtual_mu / (spec.sliding_margin or 1.0), max_force_N=f_max
+            )
         )
     elif spec.name == "pid":
         ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max))

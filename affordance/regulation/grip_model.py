@@ -2,7 +2,9 @@
 
 Both pads of the left hand are Drake compliant hydroelastic spheres
 (:mod:`affordance.sim.pads`): each presses with the grip force ``f_n`` over a disk of radius
-``a(f_n) = a0 (f_n / f0)^(1/4)`` with the paraboloid pressure ``p ~ 1 - (r/a)^2``.  Seed 002's
+``a(f_n) = a0 (f_n / f0)^(k - 1)`` with the paraboloid pressure ``p ~ 1 - (r/a)^2``; ``a0``
+and ``k`` (1.238, 5/4 in the small-depth limit) make its torsional limit the finite-depth
+sphere's within 0.9 % over 1-30 N.  Seed 002's
 virtual limit surface (Sec. II-A) of the pair, both pads carrying the same wrench about the
 grasp axis ``x_H``, is that of ONE virtual pad with twice the friction coefficient:
 ``f_t,max = 2 mu f_n`` and ``tau_max = 2 (8/15) mu a f_n`` (the paraboloid's
@@ -22,15 +24,33 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
 
 from affordance._validation import as_positive
-from affordance.friction import hydroelastic_sphere_contact_radius
+from affordance.friction import hydroelastic_sphere_slip_torque
 from affordance.limit_surface import VirtualLimitSurface
-from affordance.sim.pads import SPHERE_PAD_TORSION_EXPONENT, SpherePad
+from affordance.sim.pads import SpherePad
 
 __all__ = ["TwoPadGripModel", "paraboloid_pressure"]
 
 _REFERENCE_FORCE_N = 10.0
+_FIT_RANGE_N = (1.0, 30.0)
+
+
+@lru_cache(maxsize=8)
+def _torsion_power_law(radius_m: float, modulus_Pa: float) -> tuple[float, float]:
+    """``(k, a0)``: ``tau = (8/15) mu a0 (f_n / f0)^(k - 1) f_n`` fitted (least squares in
+    log) to the finite-depth sphere (:func:`affordance.friction.hydroelastic_sphere_slip_torque`
+    with ``exact=True``) over ``_FIT_RANGE_N``.  Within 0.9 % over that range for the left
+    hand's pads (the small-depth 5/4 law is 1-4.4 % high
+    at 5-25 N)."""
+    f = np.geomspace(*_FIT_RANGE_N, 16)
+    tau = hydroelastic_sphere_slip_torque(1.0, f, radius_m, modulus_Pa, exact=True)
+    k, log_beta = (float(v) for v in np.polyfit(np.log(f), np.log(tau), 1))
+    f0 = _REFERENCE_FORCE_N
+    return k, math.exp(log_beta) * f0**k / ((8.0 / 15.0) * f0)
 
 
 def paraboloid_pressure(rho):
@@ -67,17 +87,13 @@ class TwoPadGripModel:
         as_positive("mu", self.mu)
         if int(self.n_pads) != self.n_pads or self.n_pads < 1:
             raise ValueError(f"n_pads must be a positive integer, got {self.n_pads!r}")
-        a0 = float(
-            hydroelastic_sphere_contact_radius(
-                _REFERENCE_FORCE_N, self.pad.radius_m, self.pad.modulus_Pa
-            )
-        )
+        k, a0 = _torsion_power_law(self.pad.radius_m, self.pad.modulus_Pa)
         vls = VirtualLimitSurface(
             self.n_pads * self.mu,
             _REFERENCE_FORCE_N,
             a0,
             paraboloid_pressure,
-            radius_exponent=1.0 / 4.0,
+            radius_exponent=k - 1.0,
         )
         object.__setattr__(self, "_vls", vls)
         object.__setattr__(self, "_cache", {})
@@ -89,8 +105,9 @@ class TwoPadGripModel:
 
     @property
     def torsion_exponent(self) -> float:
-        """``tau_max ~ f_n^k`` with ``k = 5/4`` (hydroelastic sphere pads)."""
-        return SPHERE_PAD_TORSION_EXPONENT
+        """``tau_max ~ f_n^k``: ``k`` of the finite-depth sphere over 1-30 N (1.238 for the
+        left hand's pads; 5/4 in the small-depth limit)."""
+        return 1.0 + self._vls.radius_exponent
 
     def surface(self, grip_force_N: float) -> VirtualLimitSurface:
         """The limit surface at ``grip_force_N`` (>= 1 mN), cached for 650 Hz loops on a grid
@@ -109,7 +126,7 @@ class TwoPadGripModel:
         return self.virtual_mu * float(grip_force_N)
 
     def max_torque_Nm(self, grip_force_N: float) -> float:
-        """Torsional slip torque ``n (8/15) mu a(f_n) f_n``."""
+        """Torsional slip torque ``n (8/15) mu a(f_n) f_n`` (``a`` from the fitted law)."""
         vls = self._vls
         return float(
             vls.max_torque_Nm

@@ -8,15 +8,28 @@ controller takes over while it still rests, then the arm lifts it straight up by
 weight, seed 002's "100 % speed override").  The controllers know neither the mass nor when
 the lift starts; the grip must follow the wrist load as it appears.  Scored from the lift's
 start (slip reference) on, like scenario (a).
+
+The table top is made compliant (hydroelastic, :data:`TABLE_MODULUS_PA`) for these runs: a
+rigid box on the rigid table falls back to Drake's point contact, ONE point per box-box pair,
+and the box, also held by the light grip, rocks between table and pads at the 650 Hz Nyquist
+rate (+-0.03 N m on the wrist, 0.5 N of phantom tangential load, measured) -- a load on the
+grasp no real table makes; a compliant top gives a pressure patch and a still object
+(+-1e-4 N m).  :func:`compliant_table` does it in the SceneGraph context (model files
+untouched).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pydrake.common.schema import Transform
-from pydrake.geometry import Meshcat
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    Meshcat,
+    ProximityProperties,
+    RoleAssign,
+)
 from pydrake.math import RigidTransform
 
 from affordance._validation import as_nonnegative, as_positive
@@ -26,10 +39,34 @@ from affordance.regulation.scenarios import WRENCH_FILTER_S, _models, grasp_scen
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.station import get_object, plan_line
 
-__all__ = ["LIFT_SPEEDS", "LiftScenarioConfig", "run_quick_lift"]
+__all__ = [
+    "LAG_COMPENSATION_S",
+    "LIFT_SPEEDS",
+    "SLIP_OBSERVER_FILTER_S",
+    "SLIP_RELEASE_S",
+    "TABLE_MODULUS_PA",
+    "LiftScenarioConfig",
+    "compliant_table",
+    "run_quick_lift",
+]
 
 #: Arm speeds of the two lifts, m/s.
 LIFT_SPEEDS = {"slow": 0.05, "fast": 0.25}
+
+#: Response time the gripper driver's lag compensation gives the grip in the lift runs (s;
+#: :mod:`affordance.control.actuator`): the finger servo alone lags the command by 25-55 ms,
+#: longer than the 15-20 ms in which the lift moves the weight from the table to the hand.
+LAG_COMPENSATION_S = 0.004
+
+#: Slipping avoidance's settings in the lift runs (a spec that leaves them None gets these;
+#: :class:`~affordance.regulation.controllers.ControllerSpec`): a 50 ms peak hold of the grip
+#: reference and a 10 ms low-pass on the observer's torque.
+SLIP_RELEASE_S = 0.05
+SLIP_OBSERVER_FILTER_S = 0.01
+
+#: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
+#: ~10 um into it) but a patch, not one point, carries the resting object.
+TABLE_MODULUS_PA = 1e7
 
 _TABLE_TOP_Z_M = 0.75  # the table of dual_arm.dmd.yaml: top surface at z = 0.75 m
 _CLEARANCE_M = 2e-4  # the object starts this far above the table top (drops onto it)
@@ -56,6 +93,9 @@ class LiftScenarioConfig:
         then the object held up.
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal one at the grasp).
+    lag_compensation_s : float
+        The gripper driver inverts the finger servo's force lag down to this time constant
+        (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
     noise, seed
         Wrist-sensor noise and its seed.
     """
@@ -70,11 +110,13 @@ class LiftScenarioConfig:
     hold_s: float = 0.5
     model_mu: float | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
+    lag_compensation_s: float = LAG_COMPENSATION_S
     noise: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
         as_nonnegative("wrench_filter_s", self.wrench_filter_s)
+        as_nonnegative("lag_compensation_s", self.lag_compensation_s)
         if self.speed not in LIFT_SPEEDS:
             raise ValueError(f"speed must be one of {', '.join(LIFT_SPEEDS)}, got {self.speed!r}")
         for name in ("lift_height_m", "contact_force_N", "settle_s", "lift_delay_s"):
@@ -107,6 +149,10 @@ def run_quick_lift(
     an optional visualizer)."""
     spec = ControllerSpec(controller) if isinstance(controller, str) else controller
     c = config
+    if spec.release_time_constant_s is None:
+        spec = replace(spec, release_time_constant_s=SLIP_RELEASE_S)
+    if spec.observer_filter_s is None:
+        spec = replace(spec, observer_filter_s=SLIP_OBSERVER_FILTER_S)
     obj = get_object(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu)
     if spec.name == "constant" and spec.constant_force_N is None:
@@ -142,8 +188,10 @@ def run_quick_lift(
         setup_force_N=c.contact_force_N,
         arm_plan=lift,
         wrench_filter_s=c.wrench_filter_s,
+        lag_compensation_s=c.lag_compensation_s,
         meshcat=meshcat,
     )
+    compliant_table(loop)
     rec = Recorder(loop, truth)
     start = time.perf_counter()
     loop.advance(c.lift_start_s, callbacks=[rec])
@@ -157,7 +205,7 @@ def run_quick_lift(
     carried = trace[(trace["t"] > c.lift_start_s) & (trace["gt_f_t_N"] > 0.5 * obj.mass_kg * 9.81)]
     if len(carried):
         scores["mean_grip_force_ratio"] = float(
-            carried["grip_measured_N"].mean() / carried["gt_min_grip_N"].mean()
+            carried["gt_grip_N"].mean() / carried["gt_min_grip_N"].mean()
         )
         scores["mean_min_grip_force_N"] = float(carried["gt_min_grip_N"].mean())
     result = RegulationResult(
@@ -171,3 +219,31 @@ def run_quick_lift(
         **scores,
     )
     return RegulationRun(result, trace)
+
+
+def compliant_table(loop, modulus_Pa: float = TABLE_MODULUS_PA) -> int:
+    """Make the station table's collision geometries compliant-hydroelastic in the loop's
+    SceneGraph CONTEXT (friction and dissipation kept; the model files are untouched);
+    returns how many geometries changed (0: the scenario has no table)."""
+    station = loop.station
+    plant, sg = station.plant, station.scene_graph
+    if not plant.HasModelInstanceNamed("table"):
+        return 0
+    table = plant.GetModelInstanceByName("table")
+    inspector = sg.model_inspector()
+    sgc = sg.GetMyMutableContextFromRoot(loop.root_context)
+    n = 0
+    for index in plant.GetBodyIndices(table):
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(index)):
+            old = inspector.GetProximityProperties(g)
+            props = ProximityProperties()
+            for name in ("coulomb_friction", "hunt_crossley_dissipation"):
+                if old.HasProperty("material", name):
+                    props.AddProperty("material", name, old.GetProperty("material", name))
+            hint = 0.02
+            if old.HasProperty("hydroelastic", "resolution_hint"):
+                hint = old.GetProperty("hydroelastic", "resolution_hint")
+            AddCompliantHydroelasticProperties(hint, float(modulus_Pa), props)
+            sg.AssignRole(sgc, plant.get_source_id(), g, props, RoleAssign.kReplace)
+            n += 1
+    return n

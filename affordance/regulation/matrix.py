@@ -1,4 +1,5 @@
-"""Score matrices: every controller on scenario (a), every object and seed on scenario (c)."""
+"""Score matrices: every controller on scenarios (a), (b) and (d), every object and seed on
+scenario (c)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from dataclasses import replace
 
 from affordance.regulation.controllers import ControllerSpec
 from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+from affordance.regulation.pour import PourScenarioConfig, run_pouring
 from affordance.regulation.scenarios import (
     PIVOT_GRASPS,
     LoadScenarioConfig,
@@ -16,10 +18,20 @@ from affordance.regulation.scenarios import (
 )
 from affordance.regulation.score import RegulationResult, ScoreTable
 
-__all__ = ["LOAD_CONTROLLERS", "lift_matrix", "load_matrix", "pivot_table"]
+__all__ = [
+    "LOAD_CONTROLLERS",
+    "POUR_CONTROLLERS",
+    "lift_matrix",
+    "load_matrix",
+    "pivot_table",
+    "pour_matrix",
+]
 
 #: Controllers scored on scenario (a).
 LOAD_CONTROLLERS = ("slip_avoidance", "gsm_pi", "pid", "controlled_sliding", "constant")
+
+#: Controllers scored on scenario (d): the modality for it first.
+POUR_CONTROLLERS = ("controlled_sliding", "slip_avoidance", "gsm_pi", "pid", "constant")
 
 
 def load_matrix(
@@ -78,4 +90,25 @@ def lift_matrix(
             table.append(run.result)
             if progress is not None:
                 progress(run.result)
+    return table
+
+
+def pour_matrix(
+    config: PourScenarioConfig | None = None,
+    *,
+    controllers: Sequence[str] = POUR_CONTROLLERS,
+    progress: Callable[[RegulationResult], None] | None = None,
+) -> ScoreTable:
+    """Scenario (d) for each controller; controlled sliding also as seed 002 publishes it
+    (``sliding_margin`` 1, variant ``"rim, margin 1"``)."""
+    base = PourScenarioConfig() if config is None else config
+    table = ScoreTable()
+    specs = [ControllerSpec(name) for name in controllers]
+    if "controlled_sliding" in controllers:
+        specs.insert(1, ControllerSpec("controlled_sliding", sliding_margin=1.0))
+    for spec in specs:
+        result = run_pouring(base, spec).result
+        table.append(result)
+        if progress is not None:
+            progress(result)
     return table

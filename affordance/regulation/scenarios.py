@@ -57,6 +57,7 @@ from affordance.station import SCENARIOS_URL, get_object, load_scenario
 
 __all__ = [
     "PIVOT_GRASPS",
+    "PIVOT_WRENCH_FILTER_S",
     "LoadScenarioConfig",
     "PivotScenarioConfig",
     "grasp_scenario",
@@ -83,6 +84,13 @@ STICTION_TOLERANCE_M_S = 1e-5
 #: to the grasp centre carries 0.12 m x the force noise; 10 ms (half seed 000's 20 ms input
 #: filter) cuts it about fourfold for 10 ms of lag.
 WRENCH_FILTER_S = 0.0
+
+#: The same low-pass in the pivoting runs (scenario (c)): the R_y predicted at the onset is
+#: read from 40 samples (62 ms) of the prediction; with the raw wrench the label box's small
+#: torsional load (0.1 kg: ~15 mN m against ~4 mN m of noise in 1.3 mN m steps) makes that
+#: reading scatter by ~0.08 (measured 0.12 at seed 0); 10 ms keeps all three objects x seeds
+#: 0-2 within |R_y| <= 0.04 (measured; 5 ms: 0.049, 20 ms: a bias to -0.05).
+PIVOT_WRENCH_FILTER_S = 0.01
 
 
 def grasp_scenario(
@@ -322,6 +330,9 @@ class PivotScenarioConfig:
         Longest release phase; the run stops ``after_onset_s`` after the onset.
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal static one).
+    wrench_filter_s : float
+        Low-pass of the wrench the controllers (and the R_y prediction) see
+        (:data:`PIVOT_WRENCH_FILTER_S`).
     noise, seed
         Sensor noise; the seed also draws the grasp jitter.
     """
@@ -337,7 +348,7 @@ class PivotScenarioConfig:
     after_onset_s: float = 0.2
     setup_factor: float = 1.5
     model_mu: float | None = None
-    wrench_filter_s: float = WRENCH_FILTER_S
+    wrench_filter_s: float = PIVOT_WRENCH_FILTER_S
     noise: bool = True
     seed: int = 0
 

@@ -13,9 +13,12 @@ Definitions (seed 000 Sec. IV-C/D, seed 002 Sec. IV):
   rotation_tolerance_rad``; ``dropped``: the object ended more than ``drop_distance_m`` from
   where it was held or turned by more than ``drop_rotation_rad`` (it left the grasp or
   pivoted away);
-* ``mean_grip_force_ratio``: mean measured grip over the mean ground-truth minimum grip
-  (the truth model's f_nLS of the noiseless load, ``gt_min_grip_N``); ``peak_...`` likewise
-  with maxima;
+* ``mean_grip_force_ratio``: mean grip over the mean ground-truth minimum grip (the truth
+  model's f_nLS of the ground-truth grasp load from the pad contacts, ``gt_min_grip_N``);
+  ``peak_...`` likewise with maxima.  The grip is the pads' ground-truth normal force
+  ``gt_grip_N`` (``grip_measured_N``, the servo's estimate, where a trace lacks it): the
+  estimate misses the pad force while the fingers move, e.g. reads 0 while a falling
+  command lets them back off a still-pressed pad;
 * pivoting: ``pivot_onset_time_s`` is the first stick -> slip switch of the simulated
   friction law after the release began, or the instant the object has turned by 0.01 rad
   about ``x_H`` since the release if that comes first (ground truth), ``R_y_at_pivot_onset`` the
@@ -69,6 +72,8 @@ class RegulationResult:
     grip_at_pivot_onset_N: float = math.nan
     tau_n_at_pivot_onset_Nm: float = math.nan
     f_t_at_pivot_onset_N: float = math.nan
+    final_rotation_x_rad: float = math.nan
+    on_rim_at_end: bool | None = None
     sim_time_s: float = math.nan
     wall_time_s: float = math.nan
 
@@ -133,7 +138,7 @@ def score_trace(
     part = trace[sel]
     slip = part["gt_slip_m"].to_numpy()
     rot = part["gt_rotation_rad"].to_numpy()
-    grip = part["grip_measured_N"].to_numpy()
+    grip = part["gt_grip_N" if "gt_grip_N" in part else "grip_measured_N"].to_numpy()
     need = part["gt_min_grip_N"].to_numpy()
     max_slip, max_rot = float(slip.max()), float(rot.max())
     return {

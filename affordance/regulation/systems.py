@@ -8,6 +8,9 @@
   command and the finger state (what a real gripper reports from its motor current).
 * :class:`GripTargetSystem` -- ``alpha_s f_nLS`` of the measured wrench (seed 002 Eq. 12),
   the grip-force target of the PID baseline.
+* :class:`GripLagCompensatorSystem` -- the hand command through
+  :class:`~affordance.control.actuator.GripperLagCompensator` (the gripper driver's
+  inversion of its own force-loop lag), 650 Hz.
 
 Tare.  The station's sensor reads the hand's own weight; a robot tares with the empty hand in
 the grasp pose.  The objects here start in the hand, so the tare is the hand's gravity wrench
@@ -30,6 +33,7 @@ from affordance.sim.ft_sensor import gravity_wrench_S
 __all__ = [
     "GripCommandSystem",
     "GripForceEstimateSystem",
+    "GripLagCompensatorSystem",
     "GripTargetSystem",
     "HandWrenchSystem",
     "hand_tare_S",
@@ -230,3 +234,44 @@ class GripTargetSystem(LeafSystem):
             return
         f_t, tau = math.hypot(w[1], w[2]), float(w[3])
         output.SetAtIndex(0, max(self._alpha * self._f(f_t, tau), self._min))
+
+
+class GripLagCompensatorSystem(LeafSystem):
+    """Input ``command`` (2, ``[0, f_ref]``) -> output ``command`` (2, ``[0, u]``) with ``u``
+    from :class:`~affordance.control.actuator.GripperLagCompensator` (``compensator``, its
+    current model state the default state).
+
+    The output is computed from the input and the model state (direct feed-through: the
+    controllers' commands are discrete states already, so no delay is added); the periodic
+    update advances the model with the command sent.  A width command (``command[0] != 0``,
+    position mode) passes through unchanged.
+    """
+
+    def __init__(self, compensator, period_s: float = 1.0 / 650.0) -> None:
+        super().__init__()
+        self._comp = compensator
+        self._dt = float(as_positive("period_s", period_s))
+        self._state = self.DeclareDiscreteState([compensator.force_hat_N])
+        self.DeclareVectorInputPort("command", 2)
+        self.DeclareVectorOutputPort("command", 2, self._calc)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._update)
+
+    def _eval(self, context) -> tuple[float, float, float]:
+        width, force = self.get_input_port(0).Eval(context)
+        comp = self._comp
+        comp.force_hat_N = float(context.get_discrete_state(self._state).GetAtIndex(0))
+        u, f_next = comp.command(float(force), self._dt)
+        return float(width), u, f_next
+
+    def _calc(self, context, output: BasicVector) -> None:
+        width, u, _ = self._eval(context)
+        if width != 0.0:
+            output.SetFromVector(self.get_input_port(0).Eval(context))
+            return
+        output.SetFromVector([0.0, u])
+
+    def _update(self, context, discrete_state) -> None:
+        width, _, f_next = self._eval(context)
+        if width != 0.0:
+            f_next = float(self.get_input_port(0).Eval(context)[1])
+        discrete_state.get_mutable_vector(self._state).SetAtIndex(0, f_next)
