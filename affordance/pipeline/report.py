@@ -23,7 +23,8 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   static station grasp (:func:`affordance.station.truth.measure_contact_patch`) integrated
   against the object's ``mu_s(x_O)`` (:func:`affordance.station.truth.simulated_slip_limits`)
   -- the truth of the tetrahedral pad meshes, whose slip torques are 1-2 % below the
-  continuous finite-depth sphere (and ~6 % below its small-depth formula).  Reported: the fraction inside the model's two-sided ``k``-sigma
+  continuous finite-depth sphere (and ~6 % below its small-depth formula).  Reported: the
+  fraction inside the model's two-sided ``k``-sigma
   *observation* band (the band its stability boundary ``mean - k sigma`` is taken from),
   the latent band's and the lower bound's coverage, the mean band width relative to the
   mean signal and to its range; ``detail.analytic`` the same against the object's analytic

@@ -32,7 +32,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.friction import hydroelastic_sphere_depth
+from affordance.friction import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
 
 __all__ = [
     "FrictionPatch",
@@ -230,11 +230,12 @@ class ObjectSpec:
             ai, fi = float(a[idx]), float(f[idx])
             if fi == 0.0:
                 continue
-            # the exact sphere's pressure E (1 - sqrt(rho^2 + h^2) / R), h = R - delta
-            h2 = (pad.radius_m - float(d[idx])) ** 2
 
-            def p(rho2, h2=h2):
-                return pad.modulus_Pa * np.maximum(1.0 - np.sqrt(rho2 + h2) / pad.radius_m, 0.0)
+            # the exact sphere's pressure E (1 - sqrt(rho^2 + h^2) / R), h = R - delta
+            def p(rho2, depth=float(d[idx])):
+                return hydroelastic_sphere_pressure(
+                    np.sqrt(rho2), depth, pad.radius_m, pad.modulus_Pa
+                )
 
             # slabs between the patch edges xi = a sin(phi); split at xi = 0 and eta = 0 where
             # the lever rho = hypot(xi, eta) has its kink; eta = b sin(psi), b^2 = a^2 - xi^2
