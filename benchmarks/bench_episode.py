@@ -2,7 +2,8 @@
 
 Run: ``.venv/bin/python benchmarks/bench_episode.py`` (speed table and profile), add
 ``--accuracy`` for the per-procedure accuracy table (several seeds and poses), ``--fast``
-to include the level-1 pad mesh.
+to include the level-1 pad mesh, ``--floor`` for the engine's ceiling (Drake stepping the
+minimal rig with no Python per step).
 
 Speed: the real-time factor (simulated s / wall s of the stepping loop) of a sliding
 episode in the full dual-arm station (:func:`affordance.procedures.run_episode`) and of
@@ -78,6 +79,32 @@ def rig_slide(sim_s: float) -> dict:
         "cpu_episode_s": time.process_time() - c0,
         "sim_s": r.sim_time_s,
     }
+
+
+def floor_table(repeats: int) -> None:
+    """The engine's ceiling: the minimal two-pad rig stepped by Drake alone (one
+    ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per step), at the
+    level-2 (default) and level-1 pad mesh.  No station episode can beat these RTFs."""
+    from affordance.sim.pads import SpherePad
+    from affordance.sim.rig import RigConfig, run_rig
+
+    k = 2 * 10.0 / (0.02 * 0.3)
+    print(f"\nEngine ceiling: minimal rig, Drake stepping only, 10 N slide; medians of {repeats}")
+    print(f"{'pad mesh':24s} {'RTF wall':>9s} {'RTF cpu':>8s} {'ms/step':>8s}")
+    for name, pad in (("level 2 (default)", SpherePad()), ("level 1 (fast)", SpherePad.fast())):
+        runs = []
+        for _ in range(repeats):
+            config = RigConfig(
+                motion="slide", grip_force_N=10.0, mu_static=0.8, mu_kinetic=0.6, pad=pad,
+                slide_speed_m_s=0.015, bushing_stiffness_N_per_m=k,
+                bushing_damping_N_s_per_m=2.8 * np.sqrt(k * 0.1), duration_s=1.8,
+                log_truth=False, stick_slip=False,
+            )  # fmt: skip
+            r = run_rig(config)
+            runs.append((r.real_time_factor, r.sim_time_s / r.cpu_time_s))
+        rtf = statistics.median(x[0] for x in runs)
+        cpu = statistics.median(x[1] for x in runs)
+        print(f"{name:24s} {rtf:9.3f} {cpu:8.3f} {1e3 / (650 * cpu):8.3f}")
 
 
 def speed_table(repeats: int, fast: bool) -> None:
@@ -202,10 +229,13 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true", help="the accuracy table")
     parser.add_argument("--seeds", type=int, default=3, help="seeds per noisy accuracy case")
     parser.add_argument("--no-speed", action="store_true")
+    parser.add_argument("--floor", action="store_true", help="the engine's RTF ceiling")
     args = parser.parse_args()
     if not args.no_speed:
         speed_table(args.repeats, args.fast)
         profile()
+    if args.floor:
+        floor_table(args.repeats)
     if args.accuracy:
         accuracy(args.seeds)
 

@@ -137,6 +137,35 @@ def test_combined_coefficient_in_scenegraph_follows_the_state():
 
 
 @pytest.mark.drake
+def test_caller_supplied_truth_switches_at_the_same_steps():
+    """``update(ctx, truth)`` with the pad truth the caller computed (as the episode loop
+    does, to record it) gives the same stick/slip transitions, at the same steps, as the law
+    evaluating its own truth with the cheap in-between estimate; a truth of the wrong
+    length is refused."""
+    from pydrake.systems.analysis import Simulator
+
+    from affordance.sim.rig import build_rig
+
+    cfg = _slide_config(6.0, duration_s=0.45)
+    runs = []
+    for supplied in (False, True):
+        rig = build_rig(cfg)
+        law = rig.make_law()
+        sim = Simulator(rig.diagram)
+        root = sim.get_mutable_context()
+        sim.Initialize()
+        law.reset(root)
+        for k in range(1, round(cfg.end_s / cfg.time_step_s) + 1):
+            sim.AdvanceTo(k * cfg.time_step_s)
+            law.update(root, law.pad_truth(root) if supplied else None)
+        runs.append([(t.time_s, t.state) for t in law.transitions])
+    assert runs[0] == runs[1]
+    assert any(state == "slip" for _, state in runs[0])  # the slide did slip
+    with pytest.raises(ValueError, match="one entry per pad"):
+        law.update(root, law.pad_truth(root)[:1])
+
+
+@pytest.mark.drake
 def test_position_dependent_friction_sets_the_plateau():
     """A 'varying object': mu(p_O) evaluated at the contact centroid in O.  The pads slide
     along +x over the object (the object moves -x relative to them), so the kinetic plateau

@@ -241,7 +241,9 @@ class EpisodeWorld:
         self.wall_sim_s = 0.0
 
     # ------------------------------------------------------------------ per step
-    def record_truth(self) -> None:
+    def record_truth(self, *, update_law: bool = False) -> None:
+        """Append the ground truth now; ``update_law``: first advance the stick/slip law
+        with the same pad truth (one contact evaluation per step for both)."""
         st, pc = self.station, self.station.plant_context(self.root)
         plant = st.plant
         truth = compute_pad_contact_truth(
@@ -253,6 +255,8 @@ class EpisodeWorld:
             self._gbody,
             need_normals=False,
         )
+        if update_law:
+            self.law.update(self.root, truth)
         X_WH = st.X_WH(self.root, "left")
         p_WH = X_WH.translation()
         f = np.zeros(3)
@@ -305,8 +309,7 @@ class EpisodeWorld:
                 self.simulator.AdvanceTo(t)
             except RuntimeError as exc:
                 raise EpisodeFailure(f"the simulation failed at t = {t:.4f} s: {exc}") from None
-            self.law.update(self.root)
-            self.record_truth()
+            self.record_truth(update_law=True)
             for cb in callbacks:
                 cb(self.root, t)
             if t_slip is None and t >= act_start_s:

@@ -365,10 +365,19 @@ class StickSlipFriction:
         self._cache = cache
         self._since_full = 0
 
-    def update(self, root_context) -> bool:
-        """Advance the state machine from the current plant state; True if it re-assigned."""
+    def update(self, root_context, truth: Sequence | None = None) -> bool:
+        """Advance the state machine from the current plant state; True if it re-assigned.
+
+        ``truth``: the current :meth:`pad_truth` when the caller computed it anyway (e.g. to
+        record the ground truth every step); the law then uses it and skips its own
+        evaluation.  It must be the truth of this law's pads, in their order, at this state.
+        """
         th = self.thresholds
-        if (
+        if truth is not None:
+            if len(truth) != len(self._pads):
+                raise ValueError(f"truth must have one entry per pad ({len(self._pads)}), "
+                                 f"got {len(truth)}")  # fmt: skip
+        elif (
             self._cache is not None
             and self._since_full < self._refresh
             and self._mu_of_point is None
@@ -382,8 +391,11 @@ class StickSlipFriction:
             if far:  # no switch possible: nothing to do
                 self._since_full += 1
                 return False
-        truth = self.pad_truth(root_context)
-        self._remember(root_context, truth)
+        if truth is None:
+            truth = self.pad_truth(root_context)
+            self._remember(root_context, truth)
+        else:  # the caller's truth; a later update without one re-evaluates in full
+            self._cache = None
         touching = [t for t in truth if t.in_contact]
         fastest = max(touching, key=lambda t: t.max_slip_speed_m_s, default=None)
         v = fastest.max_slip_speed_m_s if fastest is not None else 0.0
