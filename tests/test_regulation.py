@@ -4,7 +4,8 @@
 * the tared hand-frame wrench reads zero with the empty hand;
 * scenario (a): slipping avoidance holds a load growing to 3x where a constant grip sized for
   the initial load lets the object pivot away;
-* scenario (c): at the ground-truth onset of pivoting the predicted R_y is ~0;
+* scenario (c): at the ground-truth onset of pivoting the predicted R_y is ~0 (|R_y| <= 0.05,
+  the issue's goal); the grip filter that keeps grip and load time-aligned is the wrench's;
 * scenario (b): slipping avoidance lifts an object of unknown weight at slow and fast arm
   speed without letting it slip, where it drops the object at fast speed without the gripper
   driver's lag compensation; the compensator and the peak hold against hand-computed values;
@@ -147,6 +148,54 @@ def test_tared_hand_wrench_reads_zero_with_the_empty_hand() -> None:
 
 
 @pytest.mark.drake
+@pytest.mark.parametrize("tau_s", [0.0, 0.04])
+def test_grip_low_pass_is_the_wrench_filter_sample_for_sample(tau_s) -> None:
+    """LowPassSystem against the closed form of a step, and equal to HandWrenchSystem's filter
+    on the same signal (identity frames: time alignment); NaN: held state, NaN output."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import LogVectorOutput, Sine
+
+    from affordance.regulation.systems import HandWrenchSystem, LowPassSystem
+
+    builder = DiagramBuilder()
+    src = builder.AddSystem(Sine(np.full(6, 2.0), np.full(6, 7.0), np.zeros(6)))
+    wrench = builder.AddSystem(
+        HandWrenchSystem(np.eye(3), np.zeros(3), np.zeros(6), filter_time_constant_s=tau_s)
+    )
+    grip = builder.AddSystem(LowPassSystem(6, tau_s))
+    builder.Connect(src.get_output_port(0), wrench.get_input_port())
+    builder.Connect(src.get_output_port(0), grip.get_input_port())
+    logs = [LogVectorOutput(s.get_output_port(), builder, DT) for s in (wrench, grip)]
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.3)
+    ctx = simulator.get_context()
+    a, b = (log.FindLog(ctx).data() for log in logs)
+    if tau_s > 0.0:  # the unfiltered wrench has no state (direct feed-through)
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    # closed form: u_k = 2 sin(7 k dt); the output at sample k is the state after u_{k-1}
+    k = np.arange(b.shape[1])
+    u = 2.0 * np.sin(7.0 * k * DT)
+    pole = math.exp(-DT / tau_s) if tau_s > 0 else 0.0
+    y, want = u[0], [u[0]]
+    for v in u[1:-1]:
+        y = pole * y + (1.0 - pole) * v
+        want.append(y)
+    np.testing.assert_allclose(b[0, 1:], want, atol=1e-9)
+    # a non-finite input: the output turns NaN for that sample, the state is kept
+    lp = LowPassSystem(1, 0.04)
+    c = lp.CreateDefaultContext()
+    for value in (1.0, math.nan):
+        lp.get_input_port().FixValue(c, [value])
+        c.SetDiscreteState(lp.EvalUniquePeriodicDiscreteUpdate(c).get_vector().get_value())
+    assert math.isnan(lp.get_output_port().Eval(c)[0])
+    assert c.get_discrete_state_vector().GetAtIndex(0) == 1.0
+    with pytest.raises(ValueError, match="size"):
+        LowPassSystem(0, 0.01)
+
+
+@pytest.mark.drake
 def test_slip_avoidance_holds_a_growing_load_where_a_constant_grip_lets_go() -> None:
     """Scenario (a), mass growing to 3x in two steps; F/T noise on."""
     from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
@@ -181,10 +230,9 @@ def test_predicted_margin_is_near_zero_at_the_onset_of_pivoting(object_name) -> 
     assert t_release < r.pivot_onset_time_s < t_release + config.max_release_s
     # the model's margin at the true onset (true mu): the finite-depth pad law is right
     assert abs(r.gt_R_y_at_pivot_onset) <= 0.02
-    # from the F/T signal: the noise in |tau_n| (~4 mN m against a ~15-30 mN m pivot load)
-    # biases the load up, so R_y comes out at -0.04 .. -0.09 (the issue's goal 0.05 is NOT
-    # met with the finite-depth pad law; with the small-depth law, 2 % optimistic, it was)
-    assert -0.12 <= r.R_y_at_pivot_onset <= 0.05
+    # from the F/T signal, grip and load through the same 40 ms low-pass (measured at seed 1:
+    # uniform -0.008, label -0.028; the label box's torsion-dominated margin is the noisier)
+    assert abs(r.R_y_at_pivot_onset) <= 0.05
     assert r.final_rotation_rad > 0.1  # it did pivot under gravity
     before = run.trace[run.trace["t"] < t_release]
     assert before["R_y_pred"].mean() > 0.1  # safely held: well inside the surface

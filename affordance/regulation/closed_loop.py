@@ -39,6 +39,7 @@ from affordance.regulation.systems import (
     GripLagCompensatorSystem,
     GripTargetSystem,
     HandWrenchSystem,
+    LowPassSystem,
     hand_tare_S,
     sensor_to_hand,
 )
@@ -97,6 +98,7 @@ class ClosedLoop:
     command: _PhaseSwitch
     law: StickSlipFriction
     setup_force_N: float
+    grip_filter: LowPassSystem | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -106,6 +108,14 @@ class ClosedLoop:
     def measured_grip_N(self) -> float:
         ctx = self.grip_estimate.GetMyContextFromRoot(self.root_context)
         return float(self.grip_estimate.get_output_port().Eval(ctx)[0])
+
+    def seen_grip_N(self) -> float:
+        """The grip estimate as the controllers see it: through the wrench's low-pass when
+        the loop filters the wrench (time-aligned with it), else :meth:`measured_grip_N`."""
+        if self.grip_filter is None:
+            return self.measured_grip_N()
+        ctx = self.grip_filter.GetMyContextFromRoot(self.root_context)
+        return float(self.grip_filter.get_output_port().Eval(ctx)[0])
 
     def commanded_grip_N(self) -> float:
         ctx = self.command.GetMyContextFromRoot(self.root_context)
@@ -144,7 +154,9 @@ def build_closed_loop(
     ``arm_plan(station, station_context) -> JointPlan`` (e.g. a
     :func:`~affordance.station.plan_line` from the start pose) when one is given; the right
     side holds still.  ``wrench_filter_s``: time constant of the low-pass on the wrench the
-    controllers see (:class:`HandWrenchSystem`; 0: none).  ``lag_compensation_s > 0``: the
+    controllers see (:class:`HandWrenchSystem`; 0: none); when > 0 the grip estimate reaches
+    the controllers (and the recorded ``R_y_pred``) through the same low-pass
+    (:class:`LowPassSystem`), so load and grip stay time-aligned.  ``lag_compensation_s > 0``: the
     hand command passes through :class:`GripLagCompensatorSystem`, which makes the grip
     follow the phases' commands with that time constant instead of the finger servo's
     ``kd / F'`` (12-80 ms; :mod:`affordance.control.actuator`); 0: the commands go to the
@@ -164,7 +176,8 @@ def build_closed_loop(
     R_HS, p_SH = sensor_to_hand(station, probe, SIDE)
     tare = hand_tare_S(station, probe, SIDE)
     wrench = builder.AddNamedSystem(
-        "wrench_H", HandWrenchSystem(R_HS, p_SH, tare, filter_time_constant_s=wrench_filter_s)
+        "wrench_H",
+        HandWrenchSystem(R_HS, p_SH, tare, filter_time_constant_s=wrench_filter_s),
     )
     wrench_true = builder.AddNamedSystem("wrench_H_true", HandWrenchSystem(R_HS, p_SH, tare))
     builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S"), wrench.get_input_port())
@@ -195,6 +208,11 @@ def build_closed_loop(
     builder.Connect(to_hand, st.GetInputPort(f"{side.hand_name}.command"))
     builder.Connect(to_hand, estimate.GetInputPort("command"))
     builder.Connect(st.GetOutputPort(f"{side.hand_name}.state"), estimate.GetInputPort("state"))
+    grip_seen, grip_filter = estimate.get_output_port(), None
+    if wrench_filter_s > 0.0:
+        grip_filter = builder.AddNamedSystem("grip_filter", LowPassSystem(1, wrench_filter_s))
+        builder.Connect(estimate.get_output_port(), grip_filter.get_input_port())
+        grip_seen = grip_filter.get_output_port()
     plan = None
     if arm_plan is not None:
         plan = arm_plan(station, station.diagram.CreateDefaultContext())
@@ -213,7 +231,7 @@ def build_closed_loop(
             builder.Connect(target.get_output_port(), system.GetInputPort("grip_force_target_N"))
         else:
             builder.Connect(wrench.get_output_port(), system.GetInputPort("wrench_H"))
-        builder.Connect(estimate.get_output_port(), system.GetInputPort("grip_force_measured_N"))
+        builder.Connect(grip_seen, system.GetInputPort("grip_force_measured_N"))
         builder.Connect(system.GetOutputPort("grip_force_command_N"), command.get_input_port(k))
         systems.append(system)
     diagram = builder.Build()
@@ -246,6 +264,7 @@ def build_closed_loop(
         command=command,
         law=law,
         setup_force_N=float(setup_force_N),
+        grip_filter=grip_filter,
         extra={} if plan is None else {"arm_plan": plan},
     )
 
@@ -254,19 +273,19 @@ class Recorder:
     """Per-step record of the loop (a callback of :meth:`ClosedLoop.advance`).
 
     Columns: ``t``; what the controllers see -- ``f_t_N``, ``tau_n_Nm`` (tared wrench in H),
-    ``grip_measured_N``, ``grip_command_N``, ``R_y_pred`` (the controllers' model at the
-    measured grip), ``fault``; and GROUND TRUTH -- ``gt_f_t_N``, ``gt_tau_n_Nm`` (the grasp
-    load: the object's wrench on the pads from the contact results, in H; the noiseless WRIST
-    wrench, which also carries the hand's inertia, is ``gt_wrist_f_t_N``,
-    ``gt_wrist_tau_n_Nm``), ``gt_grip_N`` (the grip the pads apply: mean normal force of
-    the two pad contacts; ``grip_measured_N`` is the servo's estimate, which misses the pad
-    force while a finger moves), ``gt_min_grip_N`` (the truth model's f_nLS of the grasp
-    load), ``gt_R_y`` (the truth model's margin at the pads' grip and that load),
-    ``gt_slip_m`` (how far the object's material point that was at H's origin at t_ref has
-    moved in H: translational slip at the grasp centre), ``gt_rotation_rad`` (angle of
-    ``R_HO R_HO(t_ref)^T``), ``gt_rotation_x_rad`` (its component about x_H: pivoting),
-    ``gt_slipping`` (the stick/slip law's state); ``omega_hat_rad_s``: the slipping-avoidance
-    observer's estimate (NaN when another controller acts).
+    ``grip_measured_N``, ``grip_command_N``, ``R_y_pred`` (the controllers' model at the grip
+    they see, :meth:`ClosedLoop.seen_grip_N`), ``fault``; and GROUND TRUTH -- ``gt_f_t_N``,
+    ``gt_tau_n_Nm`` (the grasp load: the object's wrench on the pads from the contact results,
+    in H; the noiseless WRIST wrench, which also carries the hand's inertia, is
+    ``gt_wrist_f_t_N``, ``gt_wrist_tau_n_Nm``), ``gt_grip_N`` (the grip the pads apply: mean
+    normal force of the two pad contacts; ``grip_measured_N`` is the servo's estimate, which
+    misses the pad force while a finger moves), ``gt_min_grip_N`` (the truth model's f_nLS of
+    the grasp load), ``gt_R_y`` (the truth model's margin at the pads' grip and that load),
+    ``gt_slip_m`` (how far the object's material point that was at H's origin at t_ref has moved
+    in H: translational slip at the grasp centre), ``gt_rotation_rad`` (angle of ``R_HO
+    R_HO(t_ref)^T``), ``gt_rotation_x_rad`` (its component about x_H: pivoting), ``gt_slipping``
+    (the stick/slip law's state); ``omega_hat_rad_s``: the slipping-avoidance observer's
+    estimate (NaN when another controller acts).
     """
 
     def __init__(self, loop: ClosedLoop, truth: TwoPadGripModel) -> None:
@@ -294,6 +313,7 @@ class Recorder:
             loop.wrench_true.GetMyContextFromRoot(root)
         )
         grip = loop.measured_grip_N()
+        grip_seen = loop.seen_grip_N()
         cmd = loop.commanded_grip_N()
         f_t, tau = float(np.hypot(w[1], w[2])), float(w[3])
         wf_t, wtau = float(np.hypot(w_true[1], w_true[2])), float(w_true[3])
@@ -325,7 +345,7 @@ class Recorder:
                 tau,
                 grip,
                 cmd,
-                loop.model.r_y(max(grip, 1e-3), f_t, tau),
+                loop.model.r_y(max(grip_seen, 1e-3), f_t, tau),
                 fault,
                 gf_t,
                 gtau,

@@ -85,12 +85,28 @@ STICTION_TOLERANCE_M_S = 1e-5
 #: filter) cuts it about fourfold for 10 ms of lag.
 WRENCH_FILTER_S = 0.0
 
-#: The same low-pass in the pivoting runs (scenario (c)): the R_y predicted at the onset is
-#: read from 40 samples (62 ms) of the prediction; with the raw wrench the label box's small
-#: torsional load (0.1 kg: ~15 mN m against ~4 mN m of noise in 1.3 mN m steps) makes that
-#: reading scatter by ~0.08 (measured 0.12 at seed 0); 10 ms keeps all three objects x seeds
-#: 0-2 within |R_y| <= 0.04 (measured; 5 ms: 0.049, 20 ms: a bias to -0.05).
-PIVOT_WRENCH_FILTER_S = 0.01
+#: The same low-pass in the pivoting runs (scenario (c)), 40 ms; the grip estimate the
+#: controllers and the R_y prediction see passes through the same filter
+#: (:class:`~affordance.regulation.systems.LowPassSystem`: time alignment).  The R_y
+#: predicted at the onset is read from 40 samples (62 ms) of the prediction by a straight-line
+#: fit.  Two errors set the bandwidth:
+#:
+#: * noise: the torque at the grasp centre carries ~4.2 mN m rms (0.12 m x the force
+#:   channels' 0.035 N); the fit's intercept then scatters by 1.35 / 1.08 / 0.86 / 0.63 /
+#:   0.44 mN m at 0 / 10 / 20 / 40 / 80 ms (simulated filtered white noise).  The label box,
+#:   almost pure torsion near a ~18 mN m limit, turns 1 mN m into 0.055 of R_y: 10 ms
+#:   scattered its onset reading by ~0.06 (seeds 0-2: -0.03 .. -0.07);
+#: * lag: with grip and load delayed alike the reading is the margin of ``tau`` earlier; the
+#:   pads sit at the limit for ~60-100 ms before the detected onset (the object creeps and
+#:   accelerates), so a short delay reads ~0 and a long one the margin before the limit
+#:   (noiseless sensor, uniform / label / cereal box: 40 ms -0.004 / -0.002 / -0.010, within
+#:   the model's own error at the true load, gt -0.009 / -0.002 / -0.007; 80 ms +0.023 /
+#:   +0.021 / +0.008).
+#:
+#: 40 ms keeps both within ~0.035 (measured with noise, seeds 0-2, three objects: -0.029 ..
+#: +0.010; label box seeds 0-5: -0.033 .. +0.010).  Before the alignment, the unfiltered grip
+#: against the 10 ms-lagged load read 0.02-0.03 too little margin as the grip fell.
+PIVOT_WRENCH_FILTER_S = 0.04
 
 
 def grasp_scenario(

@@ -6,6 +6,9 @@
   ``[0, force_N]``, holding a fixed set-up force until the controller takes over.
 * :class:`GripForceEstimateSystem` -- the grip force the finger servo applies, from its own
   command and the finger state (what a real gripper reports from its motor current).
+* :class:`LowPassSystem` -- the same first-order low-pass as :class:`HandWrenchSystem`'s, for
+  the grip estimate: a model evaluated on a filtered wrench must see the grip through the
+  same filter (time alignment; :class:`LowPassSystem` says why).
 * :class:`GripTargetSystem` -- ``alpha_s f_nLS`` of the measured wrench (seed 002 Eq. 12),
   the grip-force target of the PID baseline.
 * :class:`GripLagCompensatorSystem` -- the hand command through
@@ -36,6 +39,7 @@ __all__ = [
     "GripLagCompensatorSystem",
     "GripTargetSystem",
     "HandWrenchSystem",
+    "LowPassSystem",
     "hand_tare_S",
     "sensor_to_hand",
 ]
@@ -275,3 +279,53 @@ class GripLagCompensatorSystem(LeafSystem):
         if width != 0.0:
             f_next = float(self.get_input_port(0).Eval(context)[1])
         discrete_state.get_mutable_vector(self._state).SetAtIndex(0, f_next)
+
+
+class LowPassSystem(LeafSystem):
+    """First-order low-pass of a vector signal, sampled at ``period_s``: input ``u`` (n),
+    output ``y`` (n), ``y_k = a y_{k-1} + (1 - a) u_k`` with ``a = exp(-dt / tau)``.
+
+    The same filter, timing and priming as :class:`HandWrenchSystem`'s (the output is the
+    filter state, updated at the period's instants; the first sample sets it), so a signal
+    passed through both keeps its time alignment with the filtered wrench.  Why that matters:
+    a margin such as R_y compares the load with the limit surface at the grip, and while the
+    grip falls (a release) a load seen through a filter of time constant ``tau`` is the load
+    of ``tau`` earlier -- at the limit, where the load follows the falling grip, the
+    unfiltered grip against the lagged load reads ``k d(ln f_n)/dt tau`` too little margin
+    (measured 0.02-0.03 of R_y at 10 ms in the pivoting runs, noiseless sensor).  A
+    non-finite input keeps the state and turns the output NaN for that sample (as the wrench
+    filter does).  ``tau = 0``: the output is the input sampled at the period.
+    """
+
+    def __init__(self, size: int, time_constant_s: float, period_s: float = 1.0 / 650.0):
+        super().__init__()
+        if int(size) != size or size < 1:
+            raise ValueError(f"size must be a positive integer, got {size!r}")
+        n = int(size)
+        tau = float(as_nonnegative("time_constant_s", time_constant_s))
+        dt = float(as_positive("period_s", period_s))
+        self._n = n
+        self._a = math.exp(-dt / tau) if tau > 0.0 else 0.0
+        self.DeclareVectorInputPort("u", n)
+        # state: filtered value (n), last input bad (0/1), primed (0/1)
+        self._state = self.DeclareDiscreteState(n + 2)
+        self.DeclarePeriodicDiscreteUpdateEvent(dt, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "y", n, self._calc, prerequisites_of_calc={self.discrete_state_ticket(self._state)}
+        )
+
+    def _update(self, context, discrete_state) -> None:
+        n = self._n
+        x = context.get_discrete_state(self._state).get_value()
+        u = np.asarray(self.get_input_port(0).Eval(context), dtype=float)
+        out = discrete_state.get_mutable_vector(self._state)
+        if not np.all(np.isfinite(u)):
+            out.SetFromVector([*x[:n], 1.0, x[n + 1]])
+            return
+        y = self._a * x[:n] + (1.0 - self._a) * u if x[n + 1] > 0.5 else u
+        out.SetFromVector([*y, 0.0, 1.0])
+
+    def _calc(self, context, output: BasicVector) -> None:
+        n = self._n
+        x = context.get_discrete_state(self._state).get_value()
+        output.SetFromVector(x[:n] if x[n] < 0.5 else np.full(n, math.nan))
