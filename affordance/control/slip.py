@@ -81,6 +81,17 @@ class SlipAvoidanceConfig:
         sensor's torque noise at the grasp (~4 mN m, white at 650 Hz) becomes a dynamic
         force of ~0.7 N on average, 4 % of a 16 N grip; 10 ms cut it to 0.27 N (the static
         term f_nLS does not see the filter).
+    static_filter_s : float
+        0 (seed 002): the static term ``alpha_s f_nLS`` of the current sample.  > 0: through a
+        first-order low-pass of this time constant (exact ZOH pole), before the peak hold.  Why
+        one may want it: a peak hold of a noisy signal holds its upper envelope, so it turns
+        zero-mean sensor noise into extra grip -- the noise of ``f_nLS`` is that of ``tau_n``
+        at the grasp centre (~4 mN m rms) times ``d f_nLS / d tau_n``, large for a light
+        object held mostly in torsion.  Measured in the quick lift (seed 0, 50 ms hold): 4 ms
+        (the gripper's compensated force response) lowers the label box's mean grip over the
+        minimum from 1.31 / 1.35 (slow / fast) to 1.19 / 1.25 and the uniform box's from
+        1.18 / 1.21 to 1.15 / 1.18, but the cereal box then pivots away as the table lets go
+        of it (0.32 rad, seeds 0-2; held at 0): the lifts leave it off (0).
     """
 
     alpha_s: float = 1.1
@@ -95,6 +106,7 @@ class SlipAvoidanceConfig:
     min_friction_torque_Nm: float = 1e-6
     release_time_constant_s: float = 0.0
     observer_filter_s: float = 0.0
+    static_filter_s: float = 0.0
 
     def __post_init__(self) -> None:
         as_positive("alpha_s", self.alpha_s)
@@ -109,6 +121,7 @@ class SlipAvoidanceConfig:
         as_positive("min_friction_torque_Nm", self.min_friction_torque_Nm)
         as_nonnegative("release_time_constant_s", self.release_time_constant_s)
         as_nonnegative("observer_filter_s", self.observer_filter_s)
+        as_nonnegative("static_filter_s", self.static_filter_s)
 
 
 class SlipAvoidanceController(GripController):
@@ -146,6 +159,7 @@ class SlipAvoidanceController(GripController):
         "cd.y",
         "reference_N",
         "torque_filtered_Nm",
+        "static_filtered_N",
     )
 
     def __init__(
@@ -163,6 +177,7 @@ class SlipAvoidanceController(GripController):
         self._dt = math.nan
         self._decay = 0.0
         self._obs_a = 0.0
+        self._static_a = 0.0
         self.reset()
 
     def reset(self, initial_force_N: float | None = None) -> None:
@@ -176,6 +191,7 @@ class SlipAvoidanceController(GripController):
         self.dynamic_force_N = 0.0
         self.reference_N = self.command_N
         self.torque_filtered_Nm = math.nan  # NaN: not primed (the first sample starts it)
+        self.static_filtered_N = math.nan
 
     @property
     def omega_hat(self) -> float:
@@ -192,6 +208,8 @@ class SlipAvoidanceController(GripController):
             self._decay = math.exp(-dt_s / t_r) if t_r > 0.0 else 0.0
             t_o = self.config.observer_filter_s
             self._obs_a = math.exp(-dt_s / t_o) if t_o > 0.0 else 0.0
+            t_s = self.config.static_filter_s
+            self._static_a = math.exp(-dt_s / t_s) if t_s > 0.0 else 0.0
         f_n = self.command_N if grip_force_N is None else grip_force_N
         isfinite = math.isfinite
         if not (isfinite(f_t_N) and isfinite(tau_n_Nm) and isfinite(f_n)):
@@ -209,6 +227,10 @@ class SlipAvoidanceController(GripController):
         v = self.cd.step(omega, dt_s)
         c = self.config
         fs = c.alpha_s * (f_ls if f_ls > 0.0 else 0.0)
+        if self._static_a > 0.0:
+            sf = self.static_filtered_N
+            fs = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
+            self.static_filtered_N = fs
         fd = c.alpha_d_N_s_per_rad * abs(v)
         r = fs + fd
         if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s

@@ -147,6 +147,11 @@ class ControllerSpec:
         choice, 0 where it does not say).  The quick lift uses 10 ms: it halves the
         dynamic force the sensor noise alone makes (mean grip 1.25-1.26x -> 1.18-1.21x the
         minimum in the noisy lifts).
+    static_filter_s : float or None
+        Low-pass of slipping avoidance's static term before its peak hold
+        (:class:`~affordance.control.slip.SlipAvoidanceConfig`; 0: seed 002; None: the
+        scenario's choice, 0 where it does not say; the quick lift leaves it off, see
+        there for what 4 ms measured).
     """
 
     name: str = "slip_avoidance"
@@ -157,6 +162,7 @@ class ControllerSpec:
     max_force_N: float = 40.0
     release_time_constant_s: float | None = None
     observer_filter_s: float | None = None
+    static_filter_s: float | None = None
     sliding_margin: float | None = None
 
     def __post_init__(self) -> None:
@@ -173,7 +179,7 @@ class ControllerSpec:
             as_nonnegative("constant_force_N", self.constant_force_N)
         if self.sliding_margin is not None:
             as_positive("sliding_margin", self.sliding_margin)
-        for name in ("release_time_constant_s", "observer_filter_s"):
+        for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))
 
@@ -206,6 +212,7 @@ def make_controller(
             max_force_N=f_max,
             release_time_constant_s=spec.release_time_constant_s or 0.0,
             observer_filter_s=spec.observer_filter_s or 0.0,
+            static_filter_s=spec.static_filter_s or 0.0,
         )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
     elif spec.name == "controlled_sliding":

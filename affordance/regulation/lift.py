@@ -44,6 +44,7 @@ __all__ = [
     "LIFT_SPEEDS",
     "SLIP_OBSERVER_FILTER_S",
     "SLIP_RELEASE_S",
+    "SLIP_STATIC_FILTER_S",
     "TABLE_MODULUS_PA",
     "LiftScenarioConfig",
     "compliant_table",
@@ -63,6 +64,13 @@ LAG_COMPENSATION_S = 0.004
 #: reference and a 10 ms low-pass on the observer's torque.
 SLIP_RELEASE_S = 0.05
 SLIP_OBSERVER_FILTER_S = 0.01
+
+#: Slipping avoidance's low-pass of its static term before the peak hold in the lift runs (s):
+#: off.  The peak hold holds the sensor noise's upper envelope (+0.20 of the label box's mean
+#: grip over the minimum, +0.07-0.09 of the uniform box's); 4 ms (the gripper's compensated
+#: response, :data:`LAG_COMPENSATION_S`) removes most of that but lets the cereal box pivot
+#: away at lift-off (:class:`~affordance.control.slip.SlipAvoidanceConfig`, measured).
+SLIP_STATIC_FILTER_S = 0.0
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
 #: ~10 um into it) but a patch, not one point, carries the resting object.
@@ -153,6 +161,8 @@ def run_quick_lift(
         spec = replace(spec, release_time_constant_s=SLIP_RELEASE_S)
     if spec.observer_filter_s is None:
         spec = replace(spec, observer_filter_s=SLIP_OBSERVER_FILTER_S)
+    if spec.static_filter_s is None:
+        spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
     obj = get_object(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu)
     if spec.name == "constant" and spec.constant_force_N is None:
