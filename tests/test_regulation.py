@@ -317,16 +317,21 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
     plain.step(20.0, 0.0, DT)
     assert plain.step(10.0, 0.0, DT) == pytest.approx(5.5)
     assert "reference_N" in held.state_names() and "torque_filtered_Nm" in held.state_names()
-    # static_filter_s: the static term through a ZOH low-pass (first sample primes it)
+    # static_filter_s: the hold acts on the static term low-passed (ZOH, primed by the first
+    # sample); a rise of the unfiltered term still passes at once
     lp = SlipAvoidanceController(
         lambda f_t, tau: f_t / 2.0,
         lambda f, f_t, tau: 1.0,
-        SlipAvoidanceConfig(alpha_d_N_s_per_rad=0.0, static_filter_s=0.004),
+        SlipAvoidanceConfig(
+            alpha_d_N_s_per_rad=0.0, release_time_constant_s=0.05, static_filter_s=0.004
+        ),
     )
     lp.reset(1.2)
     assert lp.step(20.0, 0.0, DT) == pytest.approx(11.0)
     b = math.exp(-DT / 0.004)
-    assert lp.step(10.0, 0.0, DT) == pytest.approx(b * 11.0 + (1 - b) * 5.5, rel=1e-12)
+    sf = b * 11.0 + (1 - b) * 5.5  # the filtered static term after the fall to 5.5
+    assert lp.step(10.0, 0.0, DT) == pytest.approx(a * 11.0 + (1 - a) * sf, rel=1e-12)
+    assert lp.step(30.0, 0.0, DT) == pytest.approx(16.5)  # a rise: at once
     state = lp.get_state()
     assert lp.step(math.nan, 0.0, DT) == lp.command_N and lp.fault  # NaN: held, flagged
     assert lp.get_state()[:-1] == state[:-1]  # ... and the filters untouched

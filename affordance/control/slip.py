@@ -82,16 +82,17 @@ class SlipAvoidanceConfig:
         force of ~0.7 N on average, 4 % of a 16 N grip; 10 ms cut it to 0.27 N (the static
         term f_nLS does not see the filter).
     static_filter_s : float
-        0 (seed 002): the static term ``alpha_s f_nLS`` of the current sample.  > 0: through a
-        first-order low-pass of this time constant (exact ZOH pole), before the peak hold.  Why
-        one may want it: a peak hold of a noisy signal holds its upper envelope, so it turns
-        zero-mean sensor noise into extra grip -- the noise of ``f_nLS`` is that of ``tau_n``
-        at the grasp centre (~4 mN m rms) times ``d f_nLS / d tau_n``, large for a light
-        object held mostly in torsion.  Measured in the quick lift (seed 0, 50 ms hold): 4 ms
-        (the gripper's compensated force response) lowers the label box's mean grip over the
-        minimum from 1.31 / 1.35 (slow / fast) to 1.19 / 1.25 and the uniform box's from
-        1.18 / 1.21 to 1.15 / 1.18, but the cereal box then pivots away as the table lets go
-        of it (0.32 rad, seeds 0-2; held at 0): the lifts leave it off (0).
+        Used with the peak hold only.  0: the hold acts on ``alpha_s f_nLS + f_nd`` itself.
+        > 0: the reference is the larger of that sum (a rise still passes at once) and the
+        peak hold of ``LP(alpha_s f_nLS) + f_nd``, the static term through a first-order
+        low-pass of this time constant (exact ZOH pole).  Why: a peak hold of a noisy signal
+        holds its upper envelope, so it turns zero-mean sensor noise into extra grip -- the
+        noise of ``f_nLS`` is that of ``tau_n`` at the grasp centre (~4 mN m rms) times
+        ``d f_nLS / d tau_n``, large for a light object held mostly in torsion (the label box
+        in the quick lift: +0.2 of its mean grip over the minimum, the uniform box +0.07).
+        Low-passing the held path removes that; keeping the unfiltered sum in the maximum
+        keeps the reaction to a rising load undelayed.  The quick lift leaves it off
+        (:data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says what it measured).
     """
 
     alpha_s: float = 1.1
@@ -227,18 +228,24 @@ class SlipAvoidanceController(GripController):
         v = self.cd.step(omega, dt_s)
         c = self.config
         fs = c.alpha_s * (f_ls if f_ls > 0.0 else 0.0)
-        if self._static_a > 0.0:
-            sf = self.static_filtered_N
-            fs = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
-            self.static_filtered_N = fs
         fd = c.alpha_d_N_s_per_rad * abs(v)
         r = fs + fd
+        lo, hi = c.min_force_N, c.max_force_N
         if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
-            held = self._decay * self.reference_N + (1.0 - self._decay) * r
+            rh = r
+            if self._static_a > 0.0:  # the held path sees the static term low-passed
+                sf = self.static_filtered_N
+                sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
+                self.static_filtered_N = sf
+                rh = sf + fd
+            held = self._decay * self.reference_N + (1.0 - self._decay) * rh
+            held = rh if rh > held else held
+            self.reference_N = hi if held > hi else (lo if held < lo else held)
             r = r if r > held else held
-        r = c.max_force_N if r > c.max_force_N else (c.min_force_N if r < c.min_force_N else r)
+        r = hi if r > hi else (lo if r < lo else r)
+        if self._decay <= 0.0:
+            self.reference_N = r
         u = r
-        self.reference_N = r
         self.static_force_N = fs
         self.dynamic_force_N = fd
         self.command_N = u

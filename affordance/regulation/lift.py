@@ -65,11 +65,14 @@ LAG_COMPENSATION_S = 0.004
 SLIP_RELEASE_S = 0.05
 SLIP_OBSERVER_FILTER_S = 0.01
 
-#: Slipping avoidance's low-pass of its static term before the peak hold in the lift runs (s):
-#: off.  The peak hold holds the sensor noise's upper envelope (+0.20 of the label box's mean
-#: grip over the minimum, +0.07-0.09 of the uniform box's); 4 ms (the gripper's compensated
-#: response, :data:`LAG_COMPENSATION_S`) removes most of that but lets the cereal box pivot
-#: away at lift-off (:class:`~affordance.control.slip.SlipAvoidanceConfig`, measured).
+#: Slipping avoidance's low-pass of the static term on its peak hold's path in the lift runs
+#: (s): off.  The hold keeps the sensor noise's upper envelope (+0.20 of the label box's mean
+#: grip over the minimum, +0.07-0.09 of the uniform box's), but that envelope is also what
+#: lets the cereal box through its lift-off, where the torsional load (CoM 3 cm off the
+#: grasp) builds from 0 to 0.11 N m in ~20 ms: with 10 ms on the held path the label box
+#: drops to 1.19 / 1.27 (slow / fast, seed 0) while the cereal box turns 0.20-0.29 rad in the
+#: hand (seeds 0-1; 0.010 without); a 4 ms low-pass of the whole static term lets it pivot
+#: away (0.32 rad, seeds 0-2).  Measured; :class:`~affordance.control.slip.SlipAvoidanceConfig`.
 SLIP_STATIC_FILTER_S = 0.0
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
