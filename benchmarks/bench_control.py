@@ -22,7 +22,8 @@ from affordance.control import (
     LuGreObserver,
     SlipAvoidanceController,
 )
-from affordance.control.ukf import LuGreUKFObserver
+from affordance.control.slip import SlipAvoidanceConfig
+from affordance.control.ukf import LuGreUKFObserver, SlipAvoidanceUKFController
 
 DT = 1.0 / 650.0
 _TORQUES = itertools.cycle([0.010 + 0.002 * math.sin(0.01 * k) for k in range(1000)])
@@ -49,6 +50,23 @@ def test_gsm_pi_step(benchmark) -> None:
 @pytest.mark.benchmark(group="control-step")
 def test_slip_avoidance_step(benchmark) -> None:
     ctrl = SlipAvoidanceController(_f_ls, _g)
+    benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
+
+
+@pytest.mark.benchmark(group="control-step")
+def test_slip_avoidance_lift_settings_step(benchmark) -> None:
+    """With the quick lift's peak hold and observer low-pass (and the held path's filter)."""
+    config = SlipAvoidanceConfig(
+        release_time_constant_s=0.05, observer_filter_s=0.01, static_filter_s=0.01
+    )
+    ctrl = SlipAvoidanceController(_f_ls, _g, config)
+    benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
+
+
+@pytest.mark.benchmark(group="control-step")
+def test_slip_avoidance_ukf_step(benchmark) -> None:
+    """The filterpy UKF observer variant (a comparison; not held to the 100 us goal)."""
+    ctrl = SlipAvoidanceUKFController(_f_ls, _g, SlipAvoidanceConfig(release_time_constant_s=0.05))
     benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
 
 

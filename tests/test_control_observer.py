@@ -149,3 +149,38 @@ def test_ukf_variant_converges_and_is_less_noisy(seed: int) -> None:
     rms_obs = float(np.sqrt(np.mean(e_obs[quiet] ** 2)))
     rms_ukf = float(np.sqrt(np.mean(e_ukf[quiet] ** 2)))
     assert rms_ukf < 0.8 * rms_obs
+
+
+def test_slip_avoidance_ukf_variant_state_faults_and_dynamic_term() -> None:
+    """The UKF controller variant: its flat state (estimate and covariance) reproduces the
+    run when restored; NaN holds; a sliding rotation raises the command above the static
+    term (the dynamic term); it refuses an input low-pass (its noise model replaces it)."""
+    from affordance.control.slip import SlipAvoidanceConfig
+    from affordance.control.ukf import SlipAvoidanceUKFController
+
+    def make():
+        return SlipAvoidanceUKFController(
+            lambda f_t, tau: abs(tau) / 0.002,  # 1 N of grip per 2 mN m
+            lambda f, f_t, tau: G,
+            SlipAvoidanceConfig(release_time_constant_s=0.05),
+        )
+
+    plant, ctrl = LuGrePlant(), make()
+    ctrl.reset(5.0)
+    ys = [plant.step(_load(k * DT), G, DT, substeps=20) for k in range(int(1.0 / DT))]
+    for y in ys[:400]:  # stick, then the slide begins at 0.5 s
+        ctrl.step(0.0, y, DT)
+    snapshot = ctrl.get_state()
+    first = [ctrl.step(0.0, y, DT) for y in ys[400:]]
+    again = make()
+    again.set_state(snapshot)
+    assert [again.step(0.0, y, DT) for y in ys[400:]] == pytest.approx(first, abs=1e-12)
+    assert ctrl.omega_hat > 0.5 * plant.omega > 0  # it sees the slide ...
+    assert ctrl.command_N > ctrl.static_force_N + 0.5  # ... and grips harder for it
+    state = ctrl.get_state()
+    assert ctrl.step(0.0, math.nan, DT) == ctrl.command_N and ctrl.fault
+    assert ctrl.get_state()[:-1] == state[:-1]
+    with pytest.raises(ValueError, match="observer_filter_s"):
+        SlipAvoidanceUKFController(
+            lambda f_t, tau: 1.0, lambda f, f_t, tau: G, SlipAvoidanceConfig(observer_filter_s=0.01)
+        )

@@ -98,8 +98,8 @@ def regulate_command(
     controller: str = typer.Option(
         "slip_avoidance",
         "--controller",
-        help="gsm_pi, slip_avoidance, controlled_sliding, pid or constant (pivoting: the "
-        "controller that holds before the release).",
+        help="gsm_pi, slip_avoidance, slip_avoidance_ukf, controlled_sliding, pid or constant "
+        "(pivoting: the controller that holds before the release).",
     ),
     object_name: str | None = typer.Option(None, "--object", help="Object (default: uniform_box)."),
     variant: str = typer.Option(

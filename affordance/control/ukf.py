@@ -13,7 +13,9 @@ response to velocity changes for much less amplification of sensor noise
 (the high-gain observer passes ``y`` noise to ``omega_hat`` roughly as
 ``noise / sigma1``).  Not for the 650 Hz hot path (~100 µs a step in numpy);
 it is the comparison baseline of ``tests/test_control_observer.py`` and
-``benchmarks/bench_control.py``.
+``benchmarks/bench_control.py``, and :class:`SlipAvoidanceUKFController` runs it in
+the closed loop (``affordance regulate --controller slip_avoidance_ukf``) to compare
+with the published observer.
 """
 
 from __future__ import annotations
@@ -25,8 +27,32 @@ from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from affordance._validation import as_positive
 from affordance.control.lugre import LuGreParams
+from affordance.control.slip import (
+    MaxFrictionTorque,
+    MinGripForce,
+    SlipAvoidanceConfig,
+    SlipAvoidanceController,
+)
 
-__all__ = ["LuGreUKFObserver"]
+__all__ = [
+    "UKF_MEASUREMENT_STD_NM",
+    "UKF_OMEGA_WALK_STD",
+    "LuGreUKFObserver",
+    "SlipAvoidanceUKFController",
+]
+
+#: Torque noise at the grasp centre of the station's left hand (N m rms): the Mini45's force
+#: noise and 1/16 N quantization, ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N``, times the
+#: 0.12 m from the sensor to the grasp centre, with the torque channel's own 0.6 mN m.
+UKF_MEASUREMENT_STD_NM = 4.2e-3
+
+#: Random-walk intensity of omega in the closed loop (rad/s per sqrt(s)).  Chosen on the fast
+#: quick lift (uniform box, seed 0; the same max slip 0.041-0.045 mm for all): mean grip over
+#: the minimum 1.220 / 1.224 / 1.241 / 1.266 / 1.347 at 0.1 / 0.2 / 0.5 / 2 / 7 -- the larger
+#: the walk the more sensor noise reaches omega_hat and the dynamic term.  0.5 keeps a
+#: response to a slip onset (a torque imbalance of ~0.03 N m on J = 1e-3 kg m^2 moves omega by
+#: ~1.5 rad/s in 50 ms) at 0.02 of grip more than the slowest.
+UKF_OMEGA_WALK_STD = 0.5
 
 
 class LuGreUKFObserver:
@@ -81,17 +107,50 @@ class LuGreUKFObserver:
         self._p0 = np.diag([(0.05 / s0) ** 2, 1.0])
         self.reset()
 
-    def reset(self) -> None:
-        self._ukf.x = np.zeros(2)
+    def reset(self, zeta_hat: float = 0.0, omega_hat: float = 0.0) -> None:
+        self._ukf.x = np.array([float(zeta_hat), float(omega_hat)])
         self._ukf.P = self._p0.copy()
 
     @property
     def zeta_hat(self) -> float:
         return float(self._ukf.x[0])
 
+    @zeta_hat.setter
+    def zeta_hat(self, value: float) -> None:
+        self._ukf.x[0] = float(value)
+
     @property
     def omega_hat(self) -> float:
         return float(self._ukf.x[1])
+
+    @omega_hat.setter
+    def omega_hat(self, value: float) -> None:
+        self._ukf.x[1] = float(value)
+
+    # the covariance's three entries, so that a controller's flat state holds the filter
+    @property
+    def p_zz(self) -> float:
+        return float(self._ukf.P[0, 0])
+
+    @p_zz.setter
+    def p_zz(self, value: float) -> None:
+        self._ukf.P[0, 0] = float(value)
+
+    @property
+    def p_zw(self) -> float:
+        return float(self._ukf.P[0, 1])
+
+    @p_zw.setter
+    def p_zw(self, value: float) -> None:
+        self._ukf.P[0, 1] = self._ukf.P[1, 0] = float(value)
+
+    @property
+    def p_ww(self) -> float:
+        return float(self._ukf.P[1, 1])
+
+    @p_ww.setter
+    def p_ww(self, value: float) -> None:
+        self._ukf.P[1, 1] = float(value)
 
     def _hx(self, x: np.ndarray) -> np.ndarray:
         return np.array([self._h @ x])
@@ -107,9 +166,66 @@ class LuGreUKFObserver:
             zeta_next = zeta_eq + (zeta - zeta_eq) * math.exp(-beta * dt)
         return np.array([zeta_next, omega])
 
-    def step(self, y_Nm: float, g_Nm: float) -> float:
-        """Predict over ``dt_s`` and update with ``y``; returns ``omega_hat``."""
+    def step(self, y_Nm: float, g_Nm: float, dt_s: float | None = None) -> float:
+        """Predict over ``dt_s`` and update with ``y``; returns ``omega_hat`` (``dt_s``, if
+        given, must be the filter's period: the noise model is discretized for it)."""
+        if dt_s is not None and abs(dt_s - self.dt_s) > 1e-12 * self.dt_s:
+            raise ValueError(f"dt_s must be the filter's period {self.dt_s!r}, got {dt_s!r}")
         g = g_Nm if g_Nm > self._floor else self._floor
         self._ukf.predict(g_Nm=g)
         self._ukf.update(np.array([y_Nm]))
         return self.omega_hat
+
+
+class SlipAvoidanceUKFController(SlipAvoidanceController):
+    """:class:`~affordance.control.slip.SlipAvoidanceController` with the UKF observer in
+    place of seed 002's high-gain one (same static term, ``C_d``, gains and peak hold).
+
+    The UKF reads the torque as it is (its measurement noise ``measurement_std_Nm`` takes
+    the place of the published observer's input low-pass, so ``config.observer_filter_s``
+    must be 0); ``omega_walk_std`` sets how fast it lets omega change.  Its state (estimate
+    and covariance) is part of the controller's flat state.  ~106 us a step (filterpy,
+    median, ``benchmarks/bench_control.py``; the published observer's controller 1.5 us):
+    over the 100 us goal, a comparison, not the default.
+
+    >>> c = SlipAvoidanceUKFController(lambda ft, tau: ft / 0.5, lambda f, ft, tau: 0.01 * f)
+    >>> round(c.step(2.0, 0.0, 1 / 650), 6)  # a static load: 1.1 * 2 / 0.5
+    4.4
+    """
+
+    _STATE = (
+        *SlipAvoidanceController._STATE,
+        "observer.p_zz",
+        "observer.p_zw",
+        "observer.p_ww",
+    )
+
+    def __init__(
+        self,
+        min_grip_force: MinGripForce,
+        max_friction_torque: MaxFrictionTorque,
+        config: SlipAvoidanceConfig | None = None,
+        *,
+        measurement_std_Nm: float = UKF_MEASUREMENT_STD_NM,
+        omega_walk_std: float = UKF_OMEGA_WALK_STD,
+        dt_s: float = 1.0 / 650.0,
+    ) -> None:
+        config = SlipAvoidanceConfig() if config is None else config
+        if config.observer_filter_s != 0.0:
+            raise ValueError(
+                "the UKF observer reads the raw torque: observer_filter_s must be 0, got "
+                f"{config.observer_filter_s!r}"
+            )
+        self._ukf_args = {
+            "dt_s": dt_s,
+            "params": config.lugre,
+            "measurement_std_Nm": measurement_std_Nm,
+            "omega_walk_std": omega_walk_std,
+            "min_friction_torque_Nm": config.min_friction_torque_Nm,
+        }
+        super().__init__(min_grip_force, max_friction_torque, config)
+
+    def reset(self, initial_force_N: float | None = None) -> None:
+        if not isinstance(getattr(self, "observer", None), LuGreUKFObserver):
+            self.observer = LuGreUKFObserver(**self._ukf_args)
+        super().reset(initial_force_N)

@@ -9,6 +9,7 @@ name                 controller
 ==================== ======================================================================
 ``gsm_pi``           PI on R_y at 40 % (seed 000 Sec. III-H; :class:`GsmPIController`)
 ``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14)
+``slip_avoidance_ukf`` the same with the filterpy UKF observer (:mod:`affordance.control.ukf`)
 ``controlled_sliding`` first-order descent to ``f_t / mu`` (seed 002 Eq. 15)
 ``pid``              dead-zone PID on the target ``alpha_s f_nLS`` (seed 004 Sec. 3.3)
 ``constant``         a constant grip (the baseline "just sufficient for the initial load")
@@ -49,7 +50,15 @@ __all__ = [
     "make_controller",
 ]
 
-CONTROLLERS = ("gsm_pi", "slip_avoidance", "controlled_sliding", "pid", "constant", "ramp")
+CONTROLLERS = (
+    "gsm_pi",
+    "slip_avoidance",
+    "slip_avoidance_ukf",
+    "controlled_sliding",
+    "pid",
+    "constant",
+    "ramp",
+)
 """Names accepted by :func:`make_controller`."""
 
 
@@ -152,6 +161,9 @@ class ControllerSpec:
         (:class:`~affordance.control.slip.SlipAvoidanceConfig`; 0: seed 002; None: the
         scenario's choice, 0 where it does not say; the quick lift leaves it off, see
         there for what 4 ms measured).
+    ukf_omega_walk_std : float or None
+        ``slip_avoidance_ukf``: the UKF's random walk of omega, rad/s per sqrt(s) (None:
+        :data:`~affordance.control.ukf.UKF_OMEGA_WALK_STD`).
     """
 
     name: str = "slip_avoidance"
@@ -164,6 +176,7 @@ class ControllerSpec:
     observer_filter_s: float | None = None
     static_filter_s: float | None = None
     sliding_margin: float | None = None
+    ukf_omega_walk_std: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -179,6 +192,8 @@ class ControllerSpec:
             as_nonnegative("constant_force_N", self.constant_force_N)
         if self.sliding_margin is not None:
             as_positive("sliding_margin", self.sliding_margin)
+        if self.ukf_omega_walk_std is not None:
+            as_positive("ukf_omega_walk_std", self.ukf_omega_walk_std)
         for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))
@@ -215,6 +230,21 @@ def make_controller(
             static_filter_s=spec.static_filter_s or 0.0,
         )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
+    elif spec.name == "slip_avoidance_ukf":
+        from affordance.control.ukf import SlipAvoidanceUKFController
+
+        config = SlipAvoidanceConfig(
+            alpha_s=spec.alpha_s,
+            max_force_N=f_max,
+            release_time_constant_s=spec.release_time_constant_s or 0.0,
+            static_filter_s=spec.static_filter_s or 0.0,
+        )  # no observer_filter_s: the UKF's noise model takes its place
+        kwargs = (
+            {} if spec.ukf_omega_walk_std is None else {"omega_walk_std": spec.ukf_omega_walk_std}
+        )
+        ctrl = SlipAvoidanceUKFController(
+            model.min_grip_force, model.max_friction_torque, config, **kwargs
+        )
     elif spec.name == "controlled_sliding":
         ctrl = ControlledSlidingController(
             ControlledSlidingConfig(

@@ -27,8 +27,16 @@ __all__ = [
     "pour_matrix",
 ]
 
-#: Controllers scored on scenario (a).
-LOAD_CONTROLLERS = ("slip_avoidance", "gsm_pi", "pid", "controlled_sliding", "constant")
+#: Controllers scored on scenarios (a) and (b) (the UKF observer variant next to the published
+#: observer).
+LOAD_CONTROLLERS = (
+    "slip_avoidance",
+    "slip_avoidance_ukf",
+    "gsm_pi",
+    "pid",
+    "controlled_sliding",
+    "constant",
+)
 
 #: Controllers scored on scenario (d): the modality for it first.
 POUR_CONTROLLERS = ("controlled_sliding", "slip_avoidance", "gsm_pi", "pid", "constant")
