@@ -268,6 +268,8 @@ def test_cli_rejects_bad_input_without_a_traceback() -> None:
         (["--scenario", "load", "--variant", "heat"], "variant must be"),
         (["--scenario", "pivot", "--object", "bowl"], "no default pivoting grasp"),
         (["--scenario", "lift", "--speed", "warp"], "speed must be one of"),
+        (["--scenario", "lift", "--model", "/nonexistent/m.json"], "no affordance model file"),
+        (["--scenario", "pivot", "--all", "--model", __file__], "needs --object"),
     ):
         result = runner.invoke(app, ["regulate", *args])
         assert result.exit_code == 2, args

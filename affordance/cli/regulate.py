@@ -7,6 +7,7 @@ affordance regulate --scenario pivoting --all                # every object, see
 affordance regulate --scenario lift --controller slip_avoidance --speed fast --json
 affordance regulate --scenario pour --controller controlled_sliding [--sliding-margin 1]
 affordance regulate --scenario pour --all                    # every controller
+affordance regulate --scenario lift --model model.json      # bounds from a learned model
 """
 
 from __future__ import annotations
@@ -116,6 +117,12 @@ def regulate_command(
         help="controlled_sliding: target margin over f_t / mu (1: seed 002 Eq. 15; default: "
         "the scenario's, 2 in pouring).",
     ),
+    model: Path | None = typer.Option(
+        None,
+        "--model",
+        help="Saved affordance model (affordance fit): the controllers' bounds come from its "
+        "lower bound at the grasp pose instead of the object's true friction.",
+    ),
     seed: int = typer.Option(0, "--seed", help="Sensor-noise (and pivot grasp jitter) seed."),
     noise: bool = typer.Option(True, "--noise/--no-noise", help="Wrist-sensor noise."),
     run_all: bool = typer.Option(
@@ -150,20 +157,31 @@ def regulate_command(
         spec = ControllerSpec(controller, sliding_margin=sliding_margin)
         obj = {} if object_name is None else {"object_name": object_name}
         extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
+        learned = {}
+        if model is not None:
+            if not Path(model).is_file():
+                raise ValueError(f"--model: no affordance model file at {str(model)!r}")
+            learned = {"learned_model": str(model)}
         if which == "increasing_load":
-            config = LoadScenarioConfig(variant=variant, noise=noise, seed=seed, **obj, **extra)
+            config = LoadScenarioConfig(
+                variant=variant, noise=noise, seed=seed, **obj, **extra, **learned
+            )
         elif which == "quick_lift":
-            config = LiftScenarioConfig(speed=speed, noise=noise, seed=seed, **obj, **extra)
+            config = LiftScenarioConfig(
+                speed=speed, noise=noise, seed=seed, **obj, **extra, **learned
+            )
         elif which == "pouring":
             if object_name not in (None, "cereal_box"):
                 raise ValueError("pouring is set up for the cereal_box only")
-            config = PourScenarioConfig(noise=noise, seed=seed, **extra)
+            config = PourScenarioConfig(noise=noise, seed=seed, **extra, **learned)
         else:
             config = PivotScenarioConfig(
-                release=release, noise=noise, seed=seed, grasp_x_m=grasp_x, **obj
+                release=release, noise=noise, seed=seed, grasp_x_m=grasp_x, **obj, **learned
             )
             if object_name is not None and grasp_x is None:
                 config.grasp_x()  # a clear error for an object without a default grasp
+        if model is not None and run_all and which == "pivoting" and object_name is None:
+            raise ValueError("--model with --all on pivoting needs --object (the model's object)")
         if (trace is not None or html is not None) and run_all:
             raise ValueError("--trace and --html need a single run (drop --all)")
     except ValueError as exc:

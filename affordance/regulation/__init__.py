@@ -2,6 +2,9 @@
 
 * :mod:`~affordance.regulation.grip_model` -- the two sphere pads' virtual limit surface
   (:class:`TwoPadGripModel`): the controllers' bounds and the scoring truth;
+* :mod:`~affordance.regulation.learned` -- the controllers' bounds from a learned affordance
+  model's lower bound instead (:class:`~affordance.regulation.learned.LearnedGripModel`,
+  the scenario configs' ``learned_model``, ``affordance regulate --model``);
 * :mod:`~affordance.regulation.systems` -- Drake glue (tared wrench in H, force-mode command,
   servo grip force, the PID's target, the gripper driver's lag compensation);
 * :mod:`~affordance.regulation.controllers` -- controllers by name (:func:`make_controller`);

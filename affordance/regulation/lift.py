@@ -35,7 +35,12 @@ from pydrake.math import RigidTransform
 from affordance._validation import as_nonnegative, as_positive
 from affordance.regulation.closed_loop import SIDE, Phase, Recorder, build_closed_loop
 from affordance.regulation.controllers import ControllerSpec
-from affordance.regulation.scenarios import WRENCH_FILTER_S, _models, grasp_scenario
+from affordance.regulation.scenarios import (
+    WRENCH_FILTER_S,
+    _models,
+    check_model_choice,
+    grasp_scenario,
+)
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.station import get_object, plan_line
 
@@ -104,6 +109,10 @@ class LiftScenarioConfig:
         then the object held up.
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal one at the grasp).
+    learned_model : str or None
+        Path of a saved affordance model (``affordance fit``): the controllers' bounds are
+        its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
+        LearnedGripModel`) instead of the pads' model at ``model_mu``.
     lag_compensation_s : float
         The gripper driver inverts the finger servo's force lag down to this time constant
         (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
@@ -120,6 +129,7 @@ class LiftScenarioConfig:
     lift_delay_s: float = 0.2
     hold_s: float = 0.5
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     lag_compensation_s: float = LAG_COMPENSATION_S
     noise: bool = True
@@ -133,8 +143,7 @@ class LiftScenarioConfig:
         for name in ("lift_height_m", "contact_force_N", "settle_s", "lift_delay_s"):
             as_positive(name, getattr(self, name))
         as_nonnegative("hold_s", self.hold_s)
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     @property
     def lift_start_s(self) -> float:
@@ -167,7 +176,7 @@ def run_quick_lift(
     if spec.static_filter_s is None:
         spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
     obj = get_object(c.object_name)
-    model, truth = _models(obj, c.grasp_x_m, c.model_mu)
+    model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
         # "just sufficient for the weight at rest", with slipping avoidance's 10 % margin
         weight = obj.mass_kg * 9.81

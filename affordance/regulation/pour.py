@@ -41,6 +41,7 @@ from affordance.regulation.scenarios import (
     STICTION_TOLERANCE_M_S,
     WRENCH_FILTER_S,
     _models,
+    check_model_choice,
     scenario_pad,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
@@ -83,7 +84,7 @@ class PourScenarioConfig:
     settle_s, lift_delay_s, hold_s : float
         Set-up, then the controller alone (the box resting on the rim), then the lift, then
         the arm at rest.
-    model_mu, wrench_filter_s, lag_compensation_s, noise, seed
+    model_mu, learned_model, wrench_filter_s, lag_compensation_s, noise, seed
         As in the other scenarios (the lag compensation is off here: nothing is fast).
     drop_distance_m : float
         Translation in the hand that counts as a drop.
@@ -102,6 +103,7 @@ class PourScenarioConfig:
     lift_delay_s: float = 0.5
     hold_s: float = 0.3
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     lag_compensation_s: float = 0.0
     noise: bool = True
@@ -127,8 +129,7 @@ class PourScenarioConfig:
         as_positive("sliding_margin", self.sliding_margin)
         for name in ("clearance_m", "hold_s", "wrench_filter_s", "lag_compensation_s"):
             as_nonnegative(name, getattr(self, name))
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     @property
     def lift_start_s(self) -> float:
@@ -223,7 +224,7 @@ def run_pouring(
         spec = replace(spec, sliding_margin=c.sliding_margin)
     scenario = pour_scenario(c, c.setup_force_N)
     obj = get_object(scenario.object.name)
-    model, truth = _models(obj, c.grasp_x_m, c.model_mu)
+    model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
         spec = replace(spec, constant_force_N=c.setup_force_N)
 

@@ -23,10 +23,10 @@ the controller takes over from that grip and the slip reference pose is taken.
 The controllers see only the tared wrist wrench in H (noise on by default, seeded) and the
 servo's grip force; their grip model is :class:`TwoPadGripModel` with ``model_mu`` (default:
 the object's nominal static coefficient at the grasp, seed 002's "nominal friction
-coefficient"; a learned affordance model would supply it, none is trained here, so the
-controllers' bound is the exact virtual limit surface of the pads and the scores measure the
-control laws, not a learned bound).  Ground truth (object pose, noiseless wrench, the
-friction law's state) is recorded to score only.
+coefficient": the exact virtual limit surface of the pads, so the scores measure the control
+laws, not a learned bound), or, with ``learned_model``, a saved affordance model's lower bound
+at the grasp pose (:mod:`affordance.regulation.learned`).  Ground truth (object pose,
+noiseless wrench, the friction law's state) is recorded to score only.
 """
 
 from __future__ import annotations
@@ -186,6 +186,10 @@ class LoadScenarioConfig:
         same static margin as slipping avoidance's alpha_s).
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal static one at the grasp).
+    learned_model : str or None
+        Path of a saved affordance model (``affordance fit``): the controllers' bounds are
+        its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
+        LearnedGripModel`) instead of the pads' model at ``model_mu``.
     noise : bool
         Wrist-sensor noise (seeded).
     seed : int
@@ -204,6 +208,7 @@ class LoadScenarioConfig:
     setup_factor: float = 1.5
     constant_factor: float = 1.1
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     noise: bool = True
     seed: int = 0
@@ -219,8 +224,7 @@ class LoadScenarioConfig:
             as_positive(name, getattr(self, name))
         as_nonnegative("hold_s", self.hold_s)
         as_positive("constant_factor", self.constant_factor)
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     @property
     def duration_s(self) -> float:
@@ -232,11 +236,29 @@ class LoadScenarioConfig:
         return self.settle_s + ramp + self.hold_s
 
 
-def _models(spec, x: float, model_mu: float | None) -> tuple[TwoPadGripModel, TwoPadGripModel]:
+def _models(spec, x: float, model_mu: float | None, learned_model: str | None = None):
+    """``(controllers' model, truth)``: the truth is :class:`TwoPadGripModel` at the object's
+    static coefficient at ``x``; the controllers get the learned affordance model saved at
+    ``learned_model`` (:class:`~affordance.regulation.learned.LearnedGripModel`), else the
+    pads' model at ``model_mu``, else the truth."""
     pad = scenario_pad()
     truth = TwoPadGripModel(float(spec.mu_static_at(x)), pad)
+    if learned_model is not None:
+        from affordance.regulation.learned import load_learned_grip_model
+
+        return load_learned_grip_model(learned_model, x, pad), truth
     model = truth if model_mu is None else TwoPadGripModel(model_mu, pad)
     return model, truth
+
+
+def check_model_choice(model_mu: float | None, learned_model: str | None) -> None:
+    """A config names at most one of ``model_mu`` and ``learned_model``."""
+    if model_mu is not None:
+        as_positive("model_mu", model_mu)
+        if learned_model is not None:
+            raise ValueError(
+                f"give model_mu or learned_model, not both (got {model_mu!r} and {learned_model!r})"
+            )
 
 
 def run_increasing_load(
@@ -250,7 +272,7 @@ def run_increasing_load(
     spec_c = ControllerSpec(controller) if isinstance(controller, str) else controller
     c = config
     obj = get_object(c.object_name)
-    model, truth = _models(obj, c.grasp_x_m, c.model_mu)
+    model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     # the initial load's ground-truth minimum grip (scenario geometry and true mass)
     probe = grasp_scenario(c.object_name, c.grasp_x_m, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
@@ -346,6 +368,10 @@ class PivotScenarioConfig:
         Longest release phase; the run stops ``after_onset_s`` after the onset.
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal static one).
+    learned_model : str or None
+        Path of a saved affordance model (``affordance fit``): the controllers' bounds are
+        its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
+        LearnedGripModel`) instead of the pads' model at ``model_mu``.
     wrench_filter_s : float
         Low-pass of the wrench the controllers (and the R_y prediction) see
         (:data:`PIVOT_WRENCH_FILTER_S`).
@@ -364,6 +390,7 @@ class PivotScenarioConfig:
     after_onset_s: float = 0.2
     setup_factor: float = 1.5
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = PIVOT_WRENCH_FILTER_S
     noise: bool = True
     seed: int = 0
@@ -378,8 +405,7 @@ class PivotScenarioConfig:
             as_positive(name, getattr(self, name))
         as_nonnegative("after_onset_s", self.after_onset_s)
         as_nonnegative("grasp_jitter_m", self.grasp_jitter_m)
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     def grasp_x(self) -> float:
         x = PIVOT_GRASPS.get(self.object_name) if self.grasp_x_m is None else self.grasp_x_m
@@ -404,7 +430,7 @@ def run_pivoting(
     c = config
     x = c.grasp_x()
     obj = get_object(c.object_name)
-    model, truth = _models(obj, x, c.model_mu)
+    model, truth = _models(obj, x, c.model_mu, c.learned_model)
     probe = grasp_scenario(c.object_name, x, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
     setup = min(c.setup_factor * truth.min_grip_force(f_t0, tau0), spec_h.max_force_N)
