@@ -343,3 +343,22 @@ def test_state_vector_round_trip() -> None:
 
 def test_wrench_loads_uses_the_grasp_axis_convention() -> None:
     assert wrench_loads(np.array([7.0, -3.0, 4.0, -0.05, 1.0, 2.0])) == (5.0, -0.05)
+
+
+def test_gsm_pi_log_grip_by_hand() -> None:
+    """The log-grip form: ln F = ln F_base + Kp e + Ki I, the error clamp, the limits."""
+    cfg = GsmPIConfig(log_grip=True, kp_N=3.0, ki_N_per_s=10.0, base_force_N=5.0, max_force_N=40.0)
+    pi = GsmPIController(lambda f, ft, tau: 0.0, cfg)  # R_y = 0: e = 0.4 - 0.01 (dead-band)
+    assert pi.step(1.0, 0.01, DT) == pytest.approx(5.0 * math.exp(3.0 * 0.39 + 10.0 * 0.39 * DT))
+    clamped = GsmPIController(
+        lambda f, ft, tau: -20.0,
+        GsmPIConfig(**{**cfg.__dict__, "error_clamp": 1.0, "base_force_N": 1.0}),
+    )
+    assert clamped.step(1.0, 0.01, DT) == pytest.approx(math.exp(3.0 + 10.0 * DT))
+    unclamped = GsmPIController(lambda f, ft, tau: -20.0, cfg)
+    assert unclamped.step(1.0, 0.01, DT) == 40.0  # the upper limit, in newtons
+    assert unclamped.integral_s == 0.0  # saturated: no winding
+    c = GsmPIConfig.log_grip_from_seed000()
+    assert c.kp_N * 5.0 == pytest.approx(GsmPIConfig().kp_N)  # the same loop gain at 5 N
+    with pytest.raises(ValueError, match="error_clamp"):
+        GsmPIConfig(error_clamp=0.0)

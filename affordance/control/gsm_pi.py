@@ -43,6 +43,19 @@ Gain rescaling (assumption, documented)
     (Fig. 12).  All gains are configurable;
     :meth:`GsmPIConfig.from_raw_gains` applies another conversion factor.
 
+Log-grip form (``log_grip=True``)
+    The same law on ``ln F``: ``ln F(k) = ln F_base + Kp e(k) + Ki I(k)``, clamped to
+    ``[ln F_min, ln F_max]``, with ``kp_N`` / ``ki_N_per_s`` read as gains per unit R_y on
+    ``ln F`` (dimensionless, and 1/s).  Why: the plant gain the PI sees is
+    ``dR_y / dF = k (1 - R_y) / F`` for a limit torque ``~ F^k`` (``k`` = 1 for a pure force
+    load, 1.24 for torsion on the station's pads), so a fixed gain in newtons gives a loop
+    gain that falls with the grip -- seed 000's gains, sized for its ~5 N cup, are 3-5 times
+    too slow at the station's 15-25 N grasps -- while ``dR_y / d ln F = k (1 - R_y)`` does
+    not depend on the grip.  Converting seed 000's gains at its operating point (5.83 N and
+    2.33 N/s per unit R_y at ~5 N) gives ``Kp = 1.17``, ``Ki = 0.47 /s`` on ``ln F``
+    (:meth:`GsmPIConfig.log_grip_from_seed000`); ``affordance.regulation`` retunes them for
+    the station's fast loads.
+
 ``R_y`` comes from an injected ``r_y(grip_force_N, f_t_N, tau_n_Nm)``
 (the learned affordance bound or ``LimitSurface.safety_margins``), evaluated at
 the measured grip force when one is given, else at the last command.
@@ -88,6 +101,13 @@ class GsmPIConfig:
         Input low-pass time constant, s (seed 000: 0.02; 0 disables it).
     base_force_N, min_force_N, max_force_N : float
         Command offset and saturation limits, N (seed 000: ~3 N and ~10 N).
+    log_grip : bool
+        Run the law on ``ln F`` (module docstring; ``kp_N``, ``ki_N_per_s`` then per unit
+        R_y on ``ln F``).
+    error_clamp : float or None
+        Bound on ``|e|`` before the gains (None: none).  Far outside the surface R_y = 1 -
+        lambda is unbounded below (-10 at ten times the load the grip holds); a clamp keeps
+        one bad sample from commanding the limit.
     """
 
     setpoint: float = 0.40
@@ -100,6 +120,8 @@ class GsmPIConfig:
     base_force_N: float = 3.0
     min_force_N: float = 1.0
     max_force_N: float = 10.0
+    log_grip: bool = False
+    error_clamp: float | None = None
 
     def __post_init__(self) -> None:
         as_in_range("setpoint", self.setpoint, -1.0, 1.0)
@@ -114,6 +136,10 @@ class GsmPIConfig:
         ):
             as_nonnegative(name, getattr(self, name))
         as_in_range("max_force_N", self.max_force_N, self.min_force_N, math.inf)
+        if self.error_clamp is not None and not self.error_clamp > 0.0:
+            raise ValueError(f"error_clamp must be > 0 or None, got {self.error_clamp!r}")
+        if self.log_grip and not self.min_force_N > 0.0:
+            raise ValueError(f"log_grip needs min_force_N > 0, got {self.min_force_N!r}")
         if self.deadband_mode not in ("shifted", "zero"):
             raise ValueError(
                 f"deadband_mode must be 'shifted' or 'zero', got {self.deadband_mode!r}"
@@ -134,6 +160,21 @@ class GsmPIConfig:
         (5.8333, 2.3333, 7.0)
         """
         return cls(kp_N=kp_raw * n_per_raw, ki_N_per_s=ki_raw * n_per_raw, **kwargs)
+
+    @classmethod
+    def log_grip_from_seed000(cls, operating_force_N: float = 5.0, **kwargs) -> GsmPIConfig:
+        """Log-grip config with seed 000's gains converted at ``operating_force_N``
+        (``Kp_log = Kp_N / F``: the same loop gain there).
+
+        >>> c = GsmPIConfig.log_grip_from_seed000()
+        >>> round(c.kp_N, 4), round(c.ki_N_per_s, 4)
+        (1.1667, 0.4667)
+        """
+        f = float(operating_force_N)
+        if not f > 0.0:
+            raise ValueError(f"operating_force_N must be > 0, got {operating_force_N!r}")
+        raw = cls.from_raw_gains()
+        return cls(kp_N=raw.kp_N / f, ki_N_per_s=raw.ki_N_per_s / f, log_grip=True, **kwargs)
 
 
 class GsmPIController(GripController):
@@ -161,6 +202,9 @@ class GsmPIController(GripController):
         self.config = GsmPIConfig() if config is None else config
         self._r_y = r_y
         self._shifted = self.config.deadband_mode == "shifted"
+        c = self.config
+        self._log_min = math.log(c.min_force_N) if c.min_force_N > 0 else -math.inf
+        self._log_max = math.log(c.max_force_N)
         self._dt = math.nan
         self._a = 0.0
         self.reset()
@@ -203,15 +247,24 @@ class GsmPIController(GripController):
             e = e - db if e > db else (e + db if e < -db else 0.0)
         elif -db < e < db:
             e = 0.0
+        ec = c.error_clamp
+        if ec is not None:
+            e = ec if e > ec else (-ec if e < -ec else e)
         i_new = self.integral_s
-        u_held = c.base_force_N + c.kp_N * e + c.ki_N_per_s * i_new
+        if c.log_grip:
+            base, lo, hi = math.log(c.base_force_N), self._log_min, self._log_max
+        else:
+            base, lo, hi = c.base_force_N, c.min_force_N, c.max_force_N
+        u_held = base + c.kp_N * e + c.ki_N_per_s * i_new
         # conditional integration: no further winding once saturated in the error's direction
-        if not ((u_held >= c.max_force_N and e > 0.0) or (u_held <= c.min_force_N and e < 0.0)):
+        if not ((u_held >= hi and e > 0.0) or (u_held <= lo and e < 0.0)):
             lim = c.integrator_clamp_s
             i_new += e * dt_s
             i_new = lim if i_new > lim else (-lim if i_new < -lim else i_new)
-        u = c.base_force_N + c.kp_N * e + c.ki_N_per_s * i_new
-        u = c.max_force_N if u > c.max_force_N else (c.min_force_N if u < c.min_force_N else u)
+        u = base + c.kp_N * e + c.ki_N_per_s * i_new
+        u = hi if u > hi else (lo if u < lo else u)
+        if c.log_grip:
+            u = math.exp(u)
         self.r_y_filtered = rf
         self.primed = True
         self.integral_s = i_new

@@ -225,7 +225,7 @@ def build_closed_loop(
         )
         if isinstance(ctrl, DeadZonePIDController):
             target = builder.AddNamedSystem(
-                f"target_{k}", GripTargetSystem(model.min_grip_force, phase.spec.alpha_s)
+                f"target_{k}", GripTargetSystem(model.min_grip_force, phase.spec.pid_target_factor)
             )
             builder.Connect(wrench.get_output_port(), target.get_input_port())
             builder.Connect(target.get_output_port(), system.GetInputPort("grip_force_target_N"))

@@ -11,7 +11,7 @@ name                 controller
 ``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14)
 ``slip_avoidance_ukf`` the same with the filterpy UKF observer (:mod:`affordance.control.ukf`)
 ``controlled_sliding`` first-order descent to ``f_t / mu`` (seed 002 Eq. 15)
-``pid``              dead-zone PID on the target ``alpha_s f_nLS`` (seed 004 Sec. 3.3)
+``pid``              dead-zone PID on the target ``1.3 f_nLS`` (seed 004 Sec. 3.3)
 ``constant``         a constant grip (the baseline "just sufficient for the initial load")
 ``ramp``             a linear release at a fixed rate (seed 000 Sec. III-G's pivoting)
 ==================== ======================================================================
@@ -44,11 +44,48 @@ from affordance.regulation.grip_model import TwoPadGripModel
 
 __all__ = [
     "CONTROLLERS",
+    "GSM_LOG_GAINS",
+    "PID_TARGET_FACTOR",
     "ConstantGripController",
     "ControllerSpec",
     "RampDownController",
     "make_controller",
 ]
+
+#: The station tuning of ``gsm_pi`` (``ControllerSpec.gsm_tuning = "log"``, the default): the
+#: PI on ``ln F`` (:mod:`affordance.control.gsm_pi`, "Log-grip form"), where the plant gain
+#: is ``dR_y / d ln F = k (1 - R_y) ~ 0.74`` at the 40 % set-point whatever the grip.
+#: Seed 000's gains converted at its ~5 N operating point are Kp 1.17, Ki 0.47 /s on ln F
+#: (``GsmPIConfig.log_grip_from_seed000``): a loop gain of 0.9 and an integral time constant of
+#: ~5 s, made for a cup filled by hand.  The station's loads arrive in 20 ms (the lift), so:
+#: Kp 6 (loop gain 4.4: 82 % of a margin drop corrected at once), Ki 30 /s (integral time
+#: constant (1 + 4.4) / (30 x 0.74) = 0.24 s), the input low-pass 5 ms instead of 20 ms (phase
+#: at the ~100-200 rad/s crossover, with the gripper's 4 ms and one sample of delay), the
+#: error clamped to 2 (R_y is unbounded below far outside the surface).  Measured, seed 0,
+#: uniform box (max slip, max rotation, mean grip / minimum): seed 000's gains drop it in the
+#: lift (0.5 rad) and let it turn 0.15-1.2 rad under the growing load; with Kp 3, Ki 10, 20 ms
+#: the load holds (mass: 0.009 mm, 1.39x) but the fast lift drops; with these gains lift
+#: slow 0.016 mm / 0.007 rad / 1.65x, fast 0.030 mm / 0.010 rad / 1.61x, load mass 0.008 mm
+#: / 1.44x, torque 0.006 mm / 1.47x.  The 40 % margin costs the grip: ~1.5-1.7x the minimum
+#: by design, over the issue's 1.25x (set-point 0.2: fast lift 1.49x, the transient's peak).
+GSM_LOG_GAINS = {
+    "log_grip": True,
+    "kp_N": 6.0,
+    "ki_N_per_s": 30.0,
+    "error_clamp": 2.0,
+    "filter_time_constant_s": 0.005,
+}
+
+#: The PID baseline's target over the grip model's f_nLS (``ControllerSpec.pid_target_factor``).
+#: The target is the minimum grip of the controllers' bound (the pads' model at the nominal mu,
+#: or a learned model's lower bound, ``learned_model``) times this factor, the PID in its
+#: feed-forward form (``pid_feedforward``): at 1.1 (slipping avoidance's alpha_s) the PID's
+#: trim ``Kp (target - measured)`` undershoots the target when it takes over from a higher grip
+#: and the growing load (a) drops the box; at 1.3 it holds (a) (mass 0.011 mm / 1.29x, torque
+#: 0.008 mm / 1.29x) and the slow lift (0.030 mm / 1.26x); the fast lift does not drop but
+#: turns 0.29 rad: without a peak hold the grip follows the load down when the grasp starts
+#: to slip (measured, seed 0).
+PID_TARGET_FACTOR = 1.3
 
 CONTROLLERS = (
     "gsm_pi",
@@ -126,7 +163,7 @@ class ControllerSpec:
     name : str
         One of :data:`CONTROLLERS`.
     alpha_s : float
-        Static safety gain of slipping avoidance and of the PID's target (seed 002: 1.1).
+        Static safety gain of slipping avoidance (seed 002: 1.1).
     gsm_setpoint : float
         R_y set-point of the GSM PI (seed 000: 0.40).
     constant_force_N : float or None
@@ -164,6 +201,20 @@ class ControllerSpec:
     ukf_omega_walk_std : float or None
         ``slip_avoidance_ukf``: the UKF's random walk of omega, rad/s per sqrt(s) (None:
         :data:`~affordance.control.ukf.UKF_OMEGA_WALK_STD`).
+    gsm_tuning : {"log", "seed000"}
+        ``gsm_pi``'s gains: the log-grip PI retuned for the station (:data:`GSM_LOG_GAINS`,
+        default), or seed 000's rescaled to newtons
+        (:class:`~affordance.control.gsm_pi.GsmPIConfig` defaults).
+    gsm_gains : dict or None
+        Overrides of the chosen tuning's :class:`~affordance.control.gsm_pi.GsmPIConfig`
+        fields (``kp_N``, ``ki_N_per_s``, ``filter_time_constant_s``, ``error_clamp``, ...).
+    pid_feedforward : bool
+        ``pid``: True (default), the target plus the PID's trim
+        (:class:`~affordance.control.pid.DeadZonePIDConfig` ``feedforward``), the form for a
+        gripper with its own force loop like the station's; False, seed 004's absolute form
+        (its integrator carries the command: made for a position-controlled hand).
+    pid_target_factor : float
+        ``pid``: the target over the controllers' f_nLS (:data:`PID_TARGET_FACTOR`).
     """
 
     name: str = "slip_avoidance"
@@ -177,6 +228,10 @@ class ControllerSpec:
     static_filter_s: float | None = None
     sliding_margin: float | None = None
     ukf_omega_walk_std: float | None = None
+    gsm_tuning: str = "log"
+    gsm_gains: dict | None = None
+    pid_feedforward: bool = True
+    pid_target_factor: float = PID_TARGET_FACTOR
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -192,6 +247,9 @@ class ControllerSpec:
             as_nonnegative("constant_force_N", self.constant_force_N)
         if self.sliding_margin is not None:
             as_positive("sliding_margin", self.sliding_margin)
+        as_positive("pid_target_factor", self.pid_target_factor)
+        if self.gsm_tuning not in ("seed000", "log"):
+            raise ValueError(f"gsm_tuning must be 'seed000' or 'log', got {self.gsm_tuning!r}")
         if self.ukf_omega_walk_std is not None:
             as_positive("ukf_omega_walk_std", self.ukf_omega_walk_std)
         for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
@@ -208,17 +266,20 @@ def make_controller(
     """The controller ``spec.name`` on ``model``, starting at ``initial_force_N``.
 
     ``pid`` needs the target system too (:class:`~affordance.regulation.systems.GripTargetSystem`
-    with ``spec.alpha_s``); its integrator is pre-loaded so that the command starts at
-    ``initial_force_N`` (bumpless transfer).
+    with ``spec.pid_target_factor``); in seed 004's absolute form its integrator is pre-loaded
+    so that the command starts at ``initial_force_N`` (bumpless transfer).
     """
     f0 = float(as_nonnegative("initial_force_N", initial_force_N))
     f_max = spec.max_force_N
     if spec.name == "gsm_pi":
+        gains = dict(GSM_LOG_GAINS) if spec.gsm_tuning == "log" else {}
+        gains.update(spec.gsm_gains or {})
         config = GsmPIConfig(
             setpoint=spec.gsm_setpoint,
-            base_force_N=min(f0, f_max),
+            base_force_N=min(max(f0, 1.0), f_max),
             min_force_N=1.0,
             max_force_N=f_max,
+            **gains,
         )
         ctrl = GsmPIController(model.r_y, config)
     elif spec.name == "slip_avoidance":
@@ -252,9 +313,11 @@ def make_controller(
             )
         )
     elif spec.name == "pid":
-        ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max))
+        ff = spec.pid_feedforward
+        ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max, feedforward=ff))
         ctrl.reset(f0)
-        ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
+        if not ff:  # seed 004's absolute form: the integrator carries the command
+            ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
         return ctrl
     elif spec.name == "constant":
         force = f0 if spec.constant_force_N is None else spec.constant_force_N
