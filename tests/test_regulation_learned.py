@@ -46,6 +46,8 @@ def test_learned_grip_model_is_the_affordance_query(gps, surface) -> None:
     assert lg.r_y(g, 2.9, 0.087) == pytest.approx(0.0, abs=1e-6)
     assert lg.virtual_mu == pytest.approx(lg.max_force_N(1.0))
     assert math.isnan(lg.r_y(math.nan, 1.0, 0.01))  # the controllers then hold and flag
+    assert math.isnan(lg.max_friction_torque(math.nan, 1.0, 0.01))
+    assert lg.max_friction_torque(0.0, 1.0, 0.01) == 0.0  # no grip, no friction
 
 
 def test_learned_grip_model_errors(gps, tmp_path) -> None:

@@ -119,8 +119,11 @@ class LearnedGripModel:
         )
 
     def max_friction_torque(self, grip_force_N: float, f_t_N: float, tau_n_Nm: float) -> float:
-        """The largest torque the surface allows at the tangential force ``f_t``."""
+        """The largest torque the surface allows at the tangential force ``f_t`` (0 at no grip;
+        a non-finite grip gives NaN, which the controllers treat as a fault)."""
         g = float(grip_force_N)
+        if not g > 0.0:
+            return 0.0 if g == g else math.nan
         x = abs(float(f_t_N)) / (self.force_per_N * g)
         return self.max_torque_Nm(g) * self._m_max(x)
 
