@@ -81,6 +81,18 @@ class SlipAvoidanceConfig:
         sensor's torque noise at the grasp (~4 mN m, white at 650 Hz) becomes a dynamic
         force of ~0.7 N on average, 4 % of a 16 N grip; 10 ms cut it to 0.27 N (the static
         term f_nLS does not see the filter).
+    static_filter_s : float
+        Used with the peak hold only.  0: the hold acts on ``alpha_s f_nLS + f_nd`` itself.
+        > 0: the reference is the larger of that sum (a rise still passes at once) and the
+        peak hold of ``LP(alpha_s f_nLS) + f_nd``, the static term through a first-order
+        low-pass of this time constant (exact ZOH pole).  Why: a peak hold of a noisy signal
+        holds its upper envelope, so it turns zero-mean sensor noise into extra grip -- the
+        noise of ``f_nLS`` is that of ``tau_n`` at the grasp centre (~4 mN m rms) times
+        ``d f_nLS / d tau_n``, large for a light object held mostly in torsion (the label box
+        in the quick lift: +0.2 of its mean grip over the minimum, the uniform box +0.07).
+        Low-passing the held path removes that; keeping the unfiltered sum in the maximum
+        keeps the reaction to a rising load undelayed.  The quick lift leaves it off
+        (:data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says what it measured).
     """
 
     alpha_s: float = 1.1
@@ -95,6 +107,7 @@ class SlipAvoidanceConfig:
     min_friction_torque_Nm: float = 1e-6
     release_time_constant_s: float = 0.0
     observer_filter_s: float = 0.0
+    static_filter_s: float = 0.0
 
     def __post_init__(self) -> None:
         as_positive("alpha_s", self.alpha_s)
@@ -109,6 +122,7 @@ class SlipAvoidanceConfig:
         as_positive("min_friction_torque_Nm", self.min_friction_torque_Nm)
         as_nonnegative("release_time_constant_s", self.release_time_constant_s)
         as_nonnegative("observer_filter_s", self.observer_filter_s)
+        as_nonnegative("static_filter_s", self.static_filter_s)
 
 
 class SlipAvoidanceController(GripController):
@@ -146,6 +160,7 @@ class SlipAvoidanceController(GripController):
         "cd.y",
         "reference_N",
         "torque_filtered_Nm",
+        "static_filtered_N",
     )
 
     def __init__(
@@ -163,6 +178,7 @@ class SlipAvoidanceController(GripController):
         self._dt = math.nan
         self._decay = 0.0
         self._obs_a = 0.0
+        self._static_a = 0.0
         self.reset()
 
     def reset(self, initial_force_N: float | None = None) -> None:
@@ -176,6 +192,7 @@ class SlipAvoidanceController(GripController):
         self.dynamic_force_N = 0.0
         self.reference_N = self.command_N
         self.torque_filtered_Nm = math.nan  # NaN: not primed (the first sample starts it)
+        self.static_filtered_N = math.nan
 
     @property
     def omega_hat(self) -> float:
@@ -192,6 +209,8 @@ class SlipAvoidanceController(GripController):
             self._decay = math.exp(-dt_s / t_r) if t_r > 0.0 else 0.0
             t_o = self.config.observer_filter_s
             self._obs_a = math.exp(-dt_s / t_o) if t_o > 0.0 else 0.0
+            t_s = self.config.static_filter_s
+            self._static_a = math.exp(-dt_s / t_s) if t_s > 0.0 else 0.0
         f_n = self.command_N if grip_force_N is None else grip_force_N
         isfinite = math.isfinite
         if not (isfinite(f_t_N) and isfinite(tau_n_Nm) and isfinite(f_n)):
@@ -211,12 +230,22 @@ class SlipAvoidanceController(GripController):
         fs = c.alpha_s * (f_ls if f_ls > 0.0 else 0.0)
         fd = c.alpha_d_N_s_per_rad * abs(v)
         r = fs + fd
+        lo, hi = c.min_force_N, c.max_force_N
         if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
-            held = self._decay * self.reference_N + (1.0 - self._decay) * r
+            rh = r
+            if self._static_a > 0.0:  # the held path sees the static term low-passed
+                sf = self.static_filtered_N
+                sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
+                self.static_filtered_N = sf
+                rh = sf + fd
+            held = self._decay * self.reference_N + (1.0 - self._decay) * rh
+            held = rh if rh > held else held
+            self.reference_N = hi if held > hi else (lo if held < lo else held)
             r = r if r > held else held
-        r = c.max_force_N if r > c.max_force_N else (c.min_force_N if r < c.min_force_N else r)
+        r = hi if r > hi else (lo if r < lo else r)
+        if self._decay <= 0.0:
+            self.reference_N = r
         u = r
-        self.reference_N = r
         self.static_force_N = fs
         self.dynamic_force_N = fd
         self.command_N = u

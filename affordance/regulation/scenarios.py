@@ -23,10 +23,10 @@ the controller takes over from that grip and the slip reference pose is taken.
 The controllers see only the tared wrist wrench in H (noise on by default, seeded) and the
 servo's grip force; their grip model is :class:`TwoPadGripModel` with ``model_mu`` (default:
 the object's nominal static coefficient at the grasp, seed 002's "nominal friction
-coefficient"; a learned affordance model would supply it, none is trained here, so the
-controllers' bound is the exact virtual limit surface of the pads and the scores measure the
-control laws, not a learned bound).  Ground truth (object pose, noiseless wrench, the
-friction law's state) is recorded to score only.
+coefficient": the exact virtual limit surface of the pads, so the scores measure the control
+laws, not a learned bound), or, with ``learned_model``, a saved affordance model's lower bound
+at the grasp pose (:mod:`affordance.regulation.learned`).  Ground truth (object pose,
+noiseless wrench, the friction law's state) is recorded to score only.
 """
 
 from __future__ import annotations
@@ -85,12 +85,28 @@ STICTION_TOLERANCE_M_S = 1e-5
 #: filter) cuts it about fourfold for 10 ms of lag.
 WRENCH_FILTER_S = 0.0
 
-#: The same low-pass in the pivoting runs (scenario (c)): the R_y predicted at the onset is
-#: read from 40 samples (62 ms) of the prediction; with the raw wrench the label box's small
-#: torsional load (0.1 kg: ~15 mN m against ~4 mN m of noise in 1.3 mN m steps) makes that
-#: reading scatter by ~0.08 (measured 0.12 at seed 0); 10 ms keeps all three objects x seeds
-#: 0-2 within |R_y| <= 0.04 (measured; 5 ms: 0.049, 20 ms: a bias to -0.05).
-PIVOT_WRENCH_FILTER_S = 0.01
+#: The same low-pass in the pivoting runs (scenario (c)), 40 ms; the grip estimate the
+#: controllers and the R_y prediction see passes through the same filter
+#: (:class:`~affordance.regulation.systems.LowPassSystem`: time alignment).  The R_y
+#: predicted at the onset is read from 40 samples (62 ms) of the prediction by a straight-line
+#: fit.  Two errors set the bandwidth:
+#:
+#: * noise: the torque at the grasp centre carries ~4.2 mN m rms (0.12 m x the force
+#:   channels' 0.035 N); the fit's intercept then scatters by 1.35 / 1.08 / 0.86 / 0.63 /
+#:   0.44 mN m at 0 / 10 / 20 / 40 / 80 ms (simulated filtered white noise).  The label box,
+#:   almost pure torsion near a ~18 mN m limit, turns 1 mN m into 0.055 of R_y: 10 ms
+#:   scattered its onset reading by ~0.06 (seeds 0-2: -0.03 .. -0.07);
+#: * lag: with grip and load delayed alike the reading is the margin of ``tau`` earlier; the
+#:   pads sit at the limit for ~60-100 ms before the detected onset (the object creeps and
+#:   accelerates), so a short delay reads ~0 and a long one the margin before the limit
+#:   (noiseless sensor, uniform / label / cereal box: 40 ms -0.004 / -0.002 / -0.010, within
+#:   the model's own error at the true load, gt -0.009 / -0.002 / -0.007; 80 ms +0.023 /
+#:   +0.021 / +0.008).
+#:
+#: 40 ms keeps both within ~0.035 (measured with noise, seeds 0-2, three objects: -0.029 ..
+#: +0.010; label box seeds 0-5: -0.033 .. +0.010).  Before the alignment, the unfiltered grip
+#: against the 10 ms-lagged load read 0.02-0.03 too little margin as the grip fell.
+PIVOT_WRENCH_FILTER_S = 0.04
 
 
 def grasp_scenario(
@@ -170,6 +186,10 @@ class LoadScenarioConfig:
         same static margin as slipping avoidance's alpha_s).
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal static one at the grasp).
+    learned_model : str or None
+        Path of a saved affordance model (``affordance fit``): the controllers' bounds are
+        its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
+        LearnedGripModel`) instead of the pads' model at ``model_mu``.
     noise : bool
         Wrist-sensor noise (seeded).
     seed : int
@@ -188,6 +208,7 @@ class LoadScenarioConfig:
     setup_factor: float = 1.5
     constant_factor: float = 1.1
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     noise: bool = True
     seed: int = 0
@@ -203,8 +224,7 @@ class LoadScenarioConfig:
             as_positive(name, getattr(self, name))
         as_nonnegative("hold_s", self.hold_s)
         as_positive("constant_factor", self.constant_factor)
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     @property
     def duration_s(self) -> float:
@@ -216,11 +236,29 @@ class LoadScenarioConfig:
         return self.settle_s + ramp + self.hold_s
 
 
-def _models(spec, x: float, model_mu: float | None) -> tuple[TwoPadGripModel, TwoPadGripModel]:
+def _models(spec, x: float, model_mu: float | None, learned_model: str | None = None):
+    """``(controllers' model, truth)``: the truth is :class:`TwoPadGripModel` at the object's
+    static coefficient at ``x``; the controllers get the learned affordance model saved at
+    ``learned_model`` (:class:`~affordance.regulation.learned.LearnedGripModel`), else the
+    pads' model at ``model_mu``, else the truth."""
     pad = scenario_pad()
     truth = TwoPadGripModel(float(spec.mu_static_at(x)), pad)
+    if learned_model is not None:
+        from affordance.regulation.learned import load_learned_grip_model
+
+        return load_learned_grip_model(learned_model, x, pad), truth
     model = truth if model_mu is None else TwoPadGripModel(model_mu, pad)
     return model, truth
+
+
+def check_model_choice(model_mu: float | None, learned_model: str | None) -> None:
+    """A config names at most one of ``model_mu`` and ``learned_model``."""
+    if model_mu is not None:
+        as_positive("model_mu", model_mu)
+        if learned_model is not None:
+            raise ValueError(
+                f"give model_mu or learned_model, not both (got {model_mu!r} and {learned_model!r})"
+            )
 
 
 def run_increasing_load(
@@ -234,7 +272,7 @@ def run_increasing_load(
     spec_c = ControllerSpec(controller) if isinstance(controller, str) else controller
     c = config
     obj = get_object(c.object_name)
-    model, truth = _models(obj, c.grasp_x_m, c.model_mu)
+    model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     # the initial load's ground-truth minimum grip (scenario geometry and true mass)
     probe = grasp_scenario(c.object_name, c.grasp_x_m, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
@@ -330,6 +368,10 @@ class PivotScenarioConfig:
         Longest release phase; the run stops ``after_onset_s`` after the onset.
     model_mu : float or None
         Controllers' friction coefficient (None: the object's nominal static one).
+    learned_model : str or None
+        Path of a saved affordance model (``affordance fit``): the controllers' bounds are
+        its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
+        LearnedGripModel`) instead of the pads' model at ``model_mu``.
     wrench_filter_s : float
         Low-pass of the wrench the controllers (and the R_y prediction) see
         (:data:`PIVOT_WRENCH_FILTER_S`).
@@ -348,6 +390,7 @@ class PivotScenarioConfig:
     after_onset_s: float = 0.2
     setup_factor: float = 1.5
     model_mu: float | None = None
+    learned_model: str | None = None
     wrench_filter_s: float = PIVOT_WRENCH_FILTER_S
     noise: bool = True
     seed: int = 0
@@ -362,8 +405,7 @@ class PivotScenarioConfig:
             as_positive(name, getattr(self, name))
         as_nonnegative("after_onset_s", self.after_onset_s)
         as_nonnegative("grasp_jitter_m", self.grasp_jitter_m)
-        if self.model_mu is not None:
-            as_positive("model_mu", self.model_mu)
+        check_model_choice(self.model_mu, self.learned_model)
 
     def grasp_x(self) -> float:
         x = PIVOT_GRASPS.get(self.object_name) if self.grasp_x_m is None else self.grasp_x_m
@@ -388,7 +430,7 @@ def run_pivoting(
     c = config
     x = c.grasp_x()
     obj = get_object(c.object_name)
-    model, truth = _models(obj, x, c.model_mu)
+    model, truth = _models(obj, x, c.model_mu, c.learned_model)
     probe = grasp_scenario(c.object_name, x, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
     setup = min(c.setup_factor * truth.min_grip_force(f_t0, tau0), spec_h.max_force_N)
