@@ -36,7 +36,9 @@ DT = 1.0 / 650.0
 
 
 @pytest.mark.parametrize(
-    ("name", "x_m"), [("uniform_box", 0.01), ("cereal_box", 0.02), ("label_box", 0.02)]
+    # label_box at -0.06 m: one coefficient under the patch (the varnish band is graded)
+    ("name", "x_m"),
+    [("uniform_box", 0.01), ("cereal_box", 0.02), ("label_box", -0.06)],
 )
 @pytest.mark.parametrize("grip_N", [3.0, 12.0, 30.0])
 def test_two_pad_model_matches_the_objects_ground_truth(name, x_m, grip_N) -> None:

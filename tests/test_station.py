@@ -165,12 +165,13 @@ def test_label_box_pads_touch_the_strip_of_the_grasp_position() -> None:
         if s.id_M() in pads or s.id_N() in pads:
             other = s.id_N() if s.id_M() in pads else s.id_M()
             touched.add(inspector.GetName(other).split("::")[-1])
-    assert touched == {"strip_3"}  # the glossy label at ^O x_H = 0.03 m, not the core
+    # ^O x_H = 0.03 m: the 10 N patch (radius 5.6 mm) spans two varnish strips, not the core
+    assert touched == {"strip_6", "strip_7"}
     friction = {
         inspector.GetName(g).split("::")[-1]: mu for g, mu in station.geometry_friction().items()
     }
-    assert friction["strip_3"] == (0.3, 0.24)
-    assert set(friction) == {"core", *(f"strip_{i}" for i in range(7))}
+    assert friction["strip_6"] == (0.338, 0.254) and friction["strip_7"] == (0.303, 0.227)
+    assert set(friction) == {"core", *(f"strip_{i}" for i in range(15))}
 
 
 def test_gripper_driver_diagram_matches_the_law(rng) -> None:
@@ -263,4 +264,9 @@ def test_sliding_on_the_label_reaches_the_ground_truth_slip_force() -> None:
     t, f_y = data.sample_times(), data.data()[1]
     f_y = f_y - f_y[t < 0.19][-1]  # tare before the motion
     assert np.abs(f_y).max() == pytest.approx(spec.ground_truth_f_slip_N(x_OH, 10.0), rel=0.05)
-    assert np.abs(f_y[-1]) == pytest.approx(2 * spec.mu_kinetic_at(x_OH) * 10.0, rel=0.05)
+    # sliding, the pads hold the kinetic friction where they are now: mu_k = 0.75 mu_s on
+    # every strip, so 0.75 x the static patch integral there
+    x_end = station.X_OH(root, "left").translation()[0]
+    assert x_end > x_OH + 1e-3  # it slid along +x_O
+    kinetic = 0.75 * spec.ground_truth_f_slip_N(x_end, 10.0)
+    assert np.abs(f_y[-1]) == pytest.approx(kinetic, rel=0.05)

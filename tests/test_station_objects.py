@@ -69,48 +69,58 @@ def test_uniform_box_does_not_depend_on_the_grasp_position(grip_force_N) -> None
 def test_label_box_values_at_documented_positions() -> None:
     spec = get_object("label_box")
     f_n = 10.0
-    a = hydroelastic_sphere_contact_radius(f_n, PAD.radius_m, PAD.modulus_Pa, exact=True)
-    assert a < 0.0075  # the patch fits in every 15 mm strip
-    # centres of strips: the patch sees one coefficient
-    for x, mu in [(-0.1, 0.8), (-0.0225, 0.65), (-0.0075, 0.5), (0.03, 0.3), (0.0675, 0.45),
-                  (0.0825, 0.6), (0.12, 0.8)]:  # fmt: skip
-        assert spec.ground_truth_f_slip_N(x, f_n) == pytest.approx(2 * mu * f_n, rel=1e-9)
-        assert spec.mu_static_at(x) == mu
-    # on a strip edge half the (symmetric) patch is on each side
-    assert spec.ground_truth_f_slip_N(0.0, f_n) == pytest.approx(f_n * (0.5 + 0.3), rel=1e-9)
-    # near an edge: the closed-form share of the patch beyond it
-    for c in (0.001, 0.003, 0.005):
+    # plain cardboard away from the varnish band: 2 mu_s f_n
+    for x in (-0.1, -0.03, 0.1, 0.12):
+        assert spec.ground_truth_f_slip_N(x, f_n) == pytest.approx(2 * 0.8 * f_n, rel=1e-9)
+        assert spec.mu_static_at(x) == 0.8
+    # each strip carries the mean of the sprayed profile over it (second implementation:
+    # adaptive quadrature of mu(x) = 0.8 - 0.5 exp(-(x - 0.035)^2 / (2 0.02^2)))
+    band = [p for p in spec.patches if p.x_max_m - p.x_min_m < 0.01]
+    assert len(band) == 13 and len(spec.patches) == 15
+    for p in band:
+        mean, _ = integrate.quad(
+            lambda x: 0.8 - 0.5 * np.exp(-0.5 * ((x - 0.035) / 0.02) ** 2), p.x_min_m, p.x_max_m
+        )
+        assert p.mu_static == pytest.approx(mean / (p.x_max_m - p.x_min_m), abs=5e-4)
+        assert p.mu_kinetic == pytest.approx(0.75 * p.mu_static, abs=1e-3)
+    # near a strip edge: the closed-form share of the patch beyond it
+    edge = band[6].x_min_m  # between the strips of mu 0.338 and 0.303
+    lo, hi = band[5].mu_static, band[6].mu_static
+    for c in (0.0005, 0.001, 0.0015):  # the 10 N patch (radius 5.7 mm) stays on the two strips
         share = _beyond(c, f_n)
-        expected = 2 * f_n * (0.5 * share + 0.3 * (1 - share))
-        assert spec.ground_truth_f_slip_N(c, f_n) == pytest.approx(expected, rel=1e-6)
+        expected = 2 * f_n * (lo * share + hi * (1 - share))
+        assert spec.ground_truth_f_slip_N(edge + c, f_n) == pytest.approx(expected, rel=1e-6)
 
 
 def test_label_box_varies_nonlinearly_and_dips_on_the_label() -> None:
     spec = get_object("label_box")
-    x = np.linspace(-0.06, 0.12, 91)
-    f = spec.ground_truth_f_slip_N(x, 10.0)
-    tau = spec.ground_truth_tau_slip_Nm(x, 10.0)
-    assert f.min() == pytest.approx(6.0) and f.max() == pytest.approx(16.0)
-    assert x[np.argmin(f)] == pytest.approx(0.03, abs=0.03)  # the glossy label
-    fade_in = (x > -0.03) & (x < 0.0)
-    assert np.all(np.diff(f[fade_in]) <= 1e-12)  # friction falls into the label
+    x = np.linspace(-0.045, 0.12, 91)
+    f = spec.ground_truth_f_slip_N(x, 25.0)
+    tau = spec.ground_truth_tau_slip_Nm(x, 25.0)
+    assert f.max() == pytest.approx(40.0) and 0.3 * 50 < f.min() < 0.33 * 50
+    assert x[np.argmin(f)] == pytest.approx(0.035, abs=0.003)  # the band's centre
+    assert np.all(np.diff(f[(x > -0.02) & (x < 0.032)]) < 0)  # friction falls into the band
+    assert np.all(np.diff(f[(x > 0.038) & (x < 0.09)]) > 0)  # and rises out of it
     line = np.polyfit(x, f, 1)
-    assert np.abs(f - np.polyval(line, x)).max() > 3.0  # not affine in x
-    # torque follows the coefficient: the ratio tau / f_slip is the uniform-face value
+    assert np.abs(f - np.polyval(line, x)).max() > 10.0  # not affine in x
+    # smooth at the pads' scale: the 25 N patch (radius 7.3 mm) averages neighbouring
+    # strips, so no step between 1.8 mm grid points exceeds 6 % of the signal's range
+    assert np.abs(np.diff(f)).max() < 0.06 * np.ptp(f)
+    # torque follows the coefficient: on the plain faces tau / f_slip is the uniform value
     ratio = (
-        hydroelastic_sphere_slip_torque(1.0, 10.0, PAD.radius_m, PAD.modulus_Pa, exact=True) / 10.0
+        hydroelastic_sphere_slip_torque(1.0, 25.0, PAD.radius_m, PAD.modulus_Pa, exact=True) / 25.0
     )
-    centres = np.array([-0.0225, 0.03, 0.0825])
-    assert spec.ground_truth_tau_slip_Nm(centres, 10.0) == pytest.approx(
-        ratio * spec.ground_truth_f_slip_N(centres, 10.0), rel=1e-4
+    plain = np.array([-0.04, 0.1, 0.12])
+    assert spec.ground_truth_tau_slip_Nm(plain, 25.0) == pytest.approx(
+        ratio * spec.ground_truth_f_slip_N(plain, 25.0), rel=1e-6
     )
-    assert tau.shape == f.shape
+    assert tau.shape == f.shape and x[np.argmin(tau)] == pytest.approx(0.035, abs=0.003)
 
 
 def test_grip_force_scaling() -> None:
     spec = get_object("label_box")
-    f = spec.ground_truth_f_slip_N(0.03, np.array([1.0, 4.0]))
-    tau = spec.ground_truth_tau_slip_Nm(0.03, np.array([1.0, 16.0]))
+    f = spec.ground_truth_f_slip_N(-0.08, np.array([1.0, 4.0]))  # one coefficient
+    tau = spec.ground_truth_tau_slip_Nm(-0.08, np.array([1.0, 16.0]))
     assert f[1] / f[0] == pytest.approx(4.0)
     exact = hydroelastic_sphere_slip_torque(
         1.0, [1.0, 16.0], PAD.radius_m, PAD.modulus_Pa, exact=True

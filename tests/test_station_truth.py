@@ -72,12 +72,15 @@ def test_label_box_limits_follow_the_straddling_friction(box_patch):
     # pure regions give 2 mu_s f_n; straddling poses the pressure-weighted mean, like the
     # analytic integral (measured within 1.2 %: the polygons are not the paraboloid)
     np.testing.assert_allclose(f, f_an, rtol=0.015)
-    on_label = (x > 0.01) & (x < 0.05)
-    np.testing.assert_allclose(f[on_label], 2 * 0.3 * GRIP_N, rtol=5e-3)
-    assert np.all(np.diff(f[(x > -0.02) & (x < 0.0)]) < 0)  # fading into the label
-    # on one coefficient the torque is the uniform box's patch scaled by mu
+    plain = x < -0.025  # the patch (radius 7.3 mm) on the plain face before the band
+    np.testing.assert_allclose(f[plain], 2 * 0.8 * GRIP_N, rtol=5e-3)
+    assert np.all(np.diff(f[(x > -0.02) & (x < 0.03)]) < 0)  # fading into the varnish band
+    # on one coefficient the torque is the uniform box's patch; in the band's centre, where
+    # mu varies slowly and symmetrically under the patch, tau follows the force's mean mu
     _, tau_box = simulated_slip_limits(get_object("uniform_box"), 0.0, GRIP_N, box_patch)
-    np.testing.assert_allclose(tau[on_label], tau_box * 0.3 / 0.8, rtol=0.01)
+    np.testing.assert_allclose(tau[plain], tau_box, rtol=0.01)
+    f_c, tau_c = simulated_slip_limits(spec, 0.035, GRIP_N, patch)
+    assert tau_c / tau_box == pytest.approx(f_c / (2 * 0.8 * GRIP_N), rel=0.03)
 
 
 def test_clipping_at_friction_edges_conserves_the_linear_pressure(box_patch):
@@ -91,8 +94,8 @@ def test_clipping_at_friction_edges_conserves_the_linear_pressure(box_patch):
     f, tau = simulated_slip_limits(same, x, GRIP_N, box_patch)
     np.testing.assert_allclose(f, 0.7 * box_patch.normal_force_N.sum(), rtol=1e-6)
     _, tau_box = simulated_slip_limits(get_object("uniform_box"), 0.0, GRIP_N, box_patch)
-    # the pieces move the quadrature points of the torque: measured < 0.5 %
-    np.testing.assert_allclose(tau, tau_box * 0.7 / 0.8, rtol=6e-3)
+    # the pieces move the quadrature points of the torque: measured < 0.7 % (14 edges)
+    np.testing.assert_allclose(tau, tau_box * 0.7 / 0.8, rtol=8e-3)
 
 
 @pytest.mark.parametrize(

@@ -37,8 +37,8 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   Which band: the truth is noise-free, so the latent band is the right one *if* the
   SE latent function can represent it.  ML-II's ``sigma_n`` holds everything the latent
   function does not resolve; where ``sigma_n`` is far above the extraction noise
-  (``extraction_error.per_procedure.*.rms``: label box, 14 sliding poses 12.7 mm apart
-  against 15 mm friction strips, 1.3 N against 0.12 N) it is mostly unresolved structure *of
+  (``extraction_error.per_procedure.*.rms``: the earlier label box of 15 mm friction steps,
+  14 sliding poses 12.7 mm apart, 1.3 N against 0.12 N) it is mostly unresolved structure *of
   the truth* (a nugget, in kriging terms), and the truth's band at an unobserved pose is
   ``latent variance + sigma_n**2 - extraction variance``, i.e. (to < 1 % there) the
   observation band -- the headline.  The latent band is reported beside it; the two agree

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from scipy.special import erf
+
 from affordance.sim.stick_slip import object_friction_for
 from affordance.station._sdf import (
     box_moments,
@@ -23,7 +26,7 @@ from affordance.station._sdf import (
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import FrictionPatch, ObjectSpec
 
-__all__ = ["OBJECTS", "object_files"]
+__all__ = ["OBJECTS", "graded_label_patches", "object_files"]
 
 OBJECTS: dict[str, ObjectSpec] = {
     "uniform_box": ObjectSpec(
@@ -53,19 +56,15 @@ OBJECTS: dict[str, ObjectSpec] = {
         mu_static=0.8,
         mu_kinetic=0.6,
         collision="core",
-        patches=[
-            FrictionPatch("strip_0", -0.15, -0.03, 0.8, 0.6),
-            FrictionPatch("strip_1", -0.03, -0.015, 0.65, 0.5),
-            FrictionPatch("strip_2", -0.015, 0.0, 0.5, 0.4),
-            FrictionPatch("strip_3", 0.0, 0.06, 0.3, 0.24),
-            FrictionPatch("strip_4", 0.06, 0.075, 0.45, 0.35),
-            FrictionPatch("strip_5", 0.075, 0.09, 0.6, 0.45),
-            FrictionPatch("strip_6", 0.09, 0.15, 0.8, 0.6),
-        ],
-        description="Cardboard box with a glossy label on its grasp faces, 0 <= x_O < 0.06 m, "
-        "fading in over 30 mm and out over 30 mm: f_slip and tau_slip vary nonlinearly with "
-        "the grasp position (seed 001 Figs. 10-11).  Each strip is an open surface mesh "
-        "(both grasp faces); the core box is 5 mm recessed under them.",
+        description="Cardboard box (mu_s 0.8) with a sprayed glossy varnish band across its "
+        "grasp faces: the coat is thickest at x_O = 0.035 m and thins out like a spray "
+        "deposit, mu_s(x) = 0.8 - 0.5 exp(-(x - 0.035)^2 / (2 (0.02 m)^2)), laid down as 13 "
+        "strips of 7.7 mm over -0.015 <= x_O < 0.085 m, each with the profile's mean "
+        "coefficient.  The pads' contact patch (radius 5-7 mm at 10-25 N) averages "
+        "neighbouring strips, so f_slip and tau_slip dip smoothly and nonlinearly with the "
+        "grasp position (seed 001 Figs. 10-11) on a scale (sd 20 mm) that 14 / 10 poses over "
+        "[-0.045, 0.12] m resolve.  Each strip is an open surface mesh (both grasp faces); "
+        "the core box is 5 mm recessed under them.",
     ),
     "table": ObjectSpec(
         name="table",
@@ -89,6 +88,61 @@ OBJECTS: dict[str, ObjectSpec] = {
         "centre of its bottom face.  Panel geometries are wall_0 .. wall_11.",
     ),
 }
+
+#: The label box's varnish band: centre, spread (sd) and depth of the dip in mu_s, where it
+#: is laid down (+-2.5 sd) and in how many strips, mu_k / mu_s of the varnish.
+LABEL_CENTRE_M, LABEL_SD_M, LABEL_DEPTH = 0.035, 0.02, 0.5
+LABEL_HALF_WIDTH_SD, LABEL_STRIPS, LABEL_KINETIC_RATIO = 2.5, 13, 0.75
+
+
+def graded_label_patches(
+    spec: ObjectSpec,
+    centre_m: float = LABEL_CENTRE_M,
+    sd_m: float = LABEL_SD_M,
+    depth: float = LABEL_DEPTH,
+    half_width_sd: float = LABEL_HALF_WIDTH_SD,
+    n_strips: int = LABEL_STRIPS,
+    kinetic_ratio: float = LABEL_KINETIC_RATIO,
+) -> list[FrictionPatch]:
+    """Strips ``strip_0 .. strip_{n+1}`` covering both grasp faces end to end.
+
+    ``mu_s(x) = mu - depth exp(-(x - centre)^2 / (2 sd^2))`` (``mu`` = ``spec.mu_static``)
+    over ``centre +- half_width_sd sd`` in ``n_strips`` equal strips, each with the mean
+    of the profile over it (exact, by the error function), rounded to 1e-3; plain faces
+    (``spec``'s coefficients) before and after.  ``mu_k = kinetic_ratio mu_s`` on the strips.
+
+    >>> spec = ObjectSpec(name="b", mass_kg=1.0, size_m=[0.3, 0.05, 0.08], mu_static=0.8,
+    ...                   mu_kinetic=0.6)
+    >>> p = graded_label_patches(spec)
+    >>> len(p), p[0].x_max_m, p[-1].x_min_m, min(q.mu_static for q in p)
+    (15, -0.015, 0.085, 0.303)
+    """
+    half = spec.length_m / 2
+    lo, hi = centre_m - half_width_sd * sd_m, centre_m + half_width_sd * sd_m
+    edges = np.round(np.linspace(lo, hi, n_strips + 1), 6)
+    u = (edges - centre_m) / (math.sqrt(2.0) * sd_m)
+    # mean of exp(-(x - c)^2 / (2 sd^2)) over a strip: sqrt(pi / 2) sd (erf(u1) - erf(u0)) / w
+    dip = depth * math.sqrt(math.pi / 2) * sd_m * np.diff(erf(u)) / np.diff(edges)
+    out = [FrictionPatch("strip_0", -half, float(edges[0]), spec.mu_static, spec.mu_kinetic)]
+    for i, mean_dip in enumerate(dip):
+        mu = round(float(spec.mu_static - mean_dip), 3)
+        out.append(
+            FrictionPatch(
+                f"strip_{i + 1}",
+                float(edges[i]),
+                float(edges[i + 1]),
+                mu,
+                round(kinetic_ratio * mu, 3),
+            )
+        )
+    last = FrictionPatch(f"strip_{n_strips + 1}", float(edges[-1]), half, spec.mu_static,
+                         spec.mu_kinetic)  # fmt: skip
+    out.append(last)
+    return out
+
+
+# the label box's faces: plain, the graded varnish band, plain
+OBJECTS["label_box"].patches = graded_label_patches(OBJECTS["label_box"])
 
 _RECESS_M = 0.005  # label_box: core box below the strip meshes on the grasp faces
 
@@ -136,7 +190,8 @@ def label_box_sdf(spec: ObjectSpec) -> str:
     for p in spec.patches:
         props = rigid(_object_mu(p.mu_static), _object_mu(p.mu_kinetic))
         parts.append(collision(p.geometry, "mesh", (f"{spec.name}_{p.geometry}.obj",), props))
-        gloss = 1.0 - (p.mu_static - 0.3) / 0.5  # 0 (plain) .. 1 (label), for the colour
+        # 0 (plain) .. 1 (full varnish), for the colour
+        gloss = (spec.mu_static - p.mu_static) / LABEL_DEPTH
         color = (0.75 + 0.2 * gloss, 0.6 + 0.35 * gloss, 0.4 + 0.55 * gloss, 1.0)
         width = p.x_max_m - p.x_min_m
         parts.append(

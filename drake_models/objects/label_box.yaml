@@ -11,43 +11,88 @@ collision: core
 patches:
 - geometry: strip_0
   x_min_m: -0.15
-  x_max_m: -0.03
+  x_max_m: -0.015
   mu_static: 0.8
   mu_kinetic: 0.6
 - geometry: strip_1
-  x_min_m: -0.03
-  x_max_m: -0.015
-  mu_static: 0.65
-  mu_kinetic: 0.5
-- geometry: strip_2
   x_min_m: -0.015
-  x_max_m: 0.0
-  mu_static: 0.5
-  mu_kinetic: 0.4
+  x_max_m: -0.007308
+  mu_static: 0.764
+  mu_kinetic: 0.573
+- geometry: strip_2
+  x_min_m: -0.007308
+  x_max_m: 0.000385
+  mu_static: 0.72
+  mu_kinetic: 0.54
 - geometry: strip_3
-  x_min_m: 0.0
-  x_max_m: 0.06
-  mu_static: 0.3
-  mu_kinetic: 0.24
+  x_min_m: 0.000385
+  x_max_m: 0.008077
+  mu_static: 0.646
+  mu_kinetic: 0.485
 - geometry: strip_4
-  x_min_m: 0.06
-  x_max_m: 0.075
-  mu_static: 0.45
-  mu_kinetic: 0.35
+  x_min_m: 0.008077
+  x_max_m: 0.015769
+  mu_static: 0.543
+  mu_kinetic: 0.407
 - geometry: strip_5
-  x_min_m: 0.075
-  x_max_m: 0.09
-  mu_static: 0.6
-  mu_kinetic: 0.45
+  x_min_m: 0.015769
+  x_max_m: 0.023462
+  mu_static: 0.429
+  mu_kinetic: 0.322
 - geometry: strip_6
-  x_min_m: 0.09
+  x_min_m: 0.023462
+  x_max_m: 0.031154
+  mu_static: 0.338
+  mu_kinetic: 0.254
+- geometry: strip_7
+  x_min_m: 0.031154
+  x_max_m: 0.038846
+  mu_static: 0.303
+  mu_kinetic: 0.227
+- geometry: strip_8
+  x_min_m: 0.038846
+  x_max_m: 0.046538
+  mu_static: 0.338
+  mu_kinetic: 0.254
+- geometry: strip_9
+  x_min_m: 0.046538
+  x_max_m: 0.054231
+  mu_static: 0.429
+  mu_kinetic: 0.322
+- geometry: strip_10
+  x_min_m: 0.054231
+  x_max_m: 0.061923
+  mu_static: 0.543
+  mu_kinetic: 0.407
+- geometry: strip_11
+  x_min_m: 0.061923
+  x_max_m: 0.069615
+  mu_static: 0.646
+  mu_kinetic: 0.485
+- geometry: strip_12
+  x_min_m: 0.069615
+  x_max_m: 0.077308
+  mu_static: 0.72
+  mu_kinetic: 0.54
+- geometry: strip_13
+  x_min_m: 0.077308
+  x_max_m: 0.085
+  mu_static: 0.764
+  mu_kinetic: 0.573
+- geometry: strip_14
+  x_min_m: 0.085
   x_max_m: 0.15
   mu_static: 0.8
   mu_kinetic: 0.6
 thickness_x_m: []
 thickness_m: []
 reference_pad_mu: 1.0
-description: 'Cardboard box with a glossy label on its grasp faces, 0 <= x_O < 0.06
-  m, fading in over 30 mm and out over 30 mm: f_slip and tau_slip vary nonlinearly
-  with the grasp position (seed 001 Figs. 10-11).  Each strip is an open surface mesh
-  (both grasp faces); the core box is 5 mm recessed under them.'
+description: 'Cardboard box (mu_s 0.8) with a sprayed glossy varnish band across its
+  grasp faces: the coat is thickest at x_O = 0.035 m and thins out like a spray deposit,
+  mu_s(x) = 0.8 - 0.5 exp(-(x - 0.035)^2 / (2 (0.02 m)^2)), laid down as 13 strips
+  of 7.7 mm over -0.015 <= x_O < 0.085 m, each with the profile''s mean coefficient.  The
+  pads'' contact patch (radius 5-7 mm at 10-25 N) averages neighbouring strips, so
+  f_slip and tau_slip dip smoothly and nonlinearly with the grasp position (seed 001
+  Figs. 10-11) on a scale (sd 20 mm) that 14 / 10 poses over [-0.045, 0.12] m resolve.  Each
+  strip is an open surface mesh (both grasp faces); the core box is 5 mm recessed
+  under them.'
