@@ -9,9 +9,10 @@
 # This file is procedures/campaign.yaml and, identical, affordance/campaign/default.yaml
 # (package data, affordance.campaign.default_campaign()).
 seed: 0
-# The box with a glossy label on its grasp faces (0 <= x_O < 0.06 m, faded in and out over
-# 30 mm): f_slip and tau_slip vary along x_O.  uniform_box is the control case; a path to
-# your own model's .sdf or sidecar .yaml works too (docs/OBJECTS.md).
+# The box with a sprayed glossy varnish band across its grasp faces (mu_s 0.8 -> 0.31 at
+# x_O = 0.035 m, a Gaussian profile of sd 20 mm): f_slip and tau_slip dip smoothly along
+# x_O on a scale these poses resolve.  uniform_box is the control case; a path to your own
+# model's .sdf or sidecar .yaml works too (docs/OBJECTS.md).
 object: label_box
 grip_force_N: 25.0
 workers: 0                 # 0: one process per core
@@ -29,6 +30,8 @@ designs:
     count: 10
     layout: grid
     pose_x_m: [-0.045, 0.12]
+  # Test pushes: about half (seeded) torque pushes, half force pushes through the grasp
+  # (affordance/procedures/test_push.py), so both bounds are tested.
   - procedure: test_push
     count: 10
     layout: random           # seeded Latin hypercube

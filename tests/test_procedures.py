@@ -119,7 +119,8 @@ def test_torsion_procedures_match_ground_truth_and_pad_theory(procedure) -> None
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_test_push_records_the_wrench_at_slip_onset(seed) -> None:
-    out = run_episode(_spec("test_push", x=0.0, f=10.0, seed=seed))
+    options = EpisodeOptions(test_push_force_share=0.0)  # torque pushes: a combined load
+    out = run_episode(_spec("test_push", x=0.0, f=10.0, seed=seed), options=options)
     r = out.record
     assert r.status == "completed", r.failure_reason
     # single noisy episodes scatter by up to ~7 % (benchmarks/bench_episode.py --accuracy)
@@ -198,18 +199,63 @@ def test_cli_episode_writes_an_offline_replay(tmp_path) -> None:
 
 
 def test_test_push_where_the_weight_nearly_slips_the_grasp_records_the_onset() -> None:
-    """Label box, 25 N, ^O x_H = 5.3 cm (the default campaign's test_push-000): the weight
-    alone loads the torsion to ~93 % of its limit, so the grasp slips 44 ms into the push
-    (then the object turns and f_t breaks much later).  The event is the wrench at the
-    torsional slip's onset, from F/T only (the hand-over is part of the load history)."""
+    """Label box, 17.5 N, ^O x_H = 5.3 cm, a torque push: the weight alone loads the torsion
+    to ~90 % of its limit, so the grasp slips soon after the push starts (then the object
+    turns and f_t breaks much later).  The event is the wrench at the torsional slip's
+    onset, from F/T only (the hand-over is part of the load history)."""
     out = run_episode(
-        _spec("test_push", obj="label_box", x=0.05277, f=25.0, seed=88768735826167287)
+        _spec("test_push", obj="label_box", x=0.05277, f=17.5, seed=88768735826167287),
+        options=EpisodeOptions(test_push_force_share=0.0),
     )
     r = out.record
     assert r.status == "completed", r.failure_reason
     gt = r.gt_extra
+    assert gt["gt_push_force_dominated"] == 0.0
+    assert 0.8 < 0.981 * 0.05277 / r.gt_tau_slip_Nm < 1.0  # the weight's share of the limit
     assert r.onset_time_s == pytest.approx(gt["gt_onset_time_s"], abs=2 / 650)
     assert r.f_t_star_N == pytest.approx(gt["gt_f_t_star_N"], rel=0.03)
     assert r.tau_n_star_Nm == pytest.approx(gt["gt_tau_n_star_Nm"], rel=0.03)
     # the later break of f_t (the object turning in the hand) is far above the onset's
     assert out.signals["gt_f_t_N"].max() > 3.0 * r.f_t_star_N
+
+
+def test_force_push_loads_the_grasp_to_its_translational_limit() -> None:
+    """A force push (line of action through the grasp, balancing the weight's torque at the
+    plain face's slip force) on the plain face: f_t* reaches f_slip, the torque stays a
+    minor share of its limit, and the F/T event matches the simulator's onset."""
+    out = run_episode(
+        _spec("test_push", obj="label_box", x=0.1, f=25.0, seed=0),
+        options=EpisodeOptions(test_push_force_share=1.0),
+    )
+    r = out.record
+    assert r.status == "completed", r.failure_reason
+    gt = r.gt_extra
+    assert gt["gt_push_force_dominated"] == 1.0
+    assert r.f_t_star_N == pytest.approx(gt["gt_f_t_star_N"], rel=0.01)
+    assert r.f_t_star_N == pytest.approx(r.gt_f_slip_N, rel=0.02)
+    assert abs(gt["gt_tau_n_star_Nm"]) < 0.2 * r.gt_tau_slip_Nm
+    assert abs(r.tau_n_star_Nm) < 0.2 * r.gt_tau_slip_Nm
+
+
+@pytest.mark.parametrize("x", [-0.045, 0.0, 0.035, 0.12])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_force_push_line_of_action_balances_the_weight(x, seed) -> None:
+    from affordance.procedures.test_push import _moment_y, force_push_point
+    from affordance.station import get_object
+
+    spec = get_object("label_box")
+    L, h = spec.length_m, spec.size_m[2]
+    g = np.array([x, 0.0, 0.02])
+    weight = _moment_y(-g, np.array([0.0, 0.0, -spec.mass_kg * 9.81]))  # centre of mass at O
+    p, d = force_push_point(spec, g, weight, 40.0, np.random.default_rng(seed))
+    # the push's torque about the grasp axis cancels the weight's at 40 N (closed form)
+    F = 40.0 * d
+    torque = (p[2] - g[2]) * F[0] - (p[0] - g[0]) * F[2]
+    assert torque + weight == pytest.approx(0.0, abs=1e-12)
+    assert np.linalg.norm(d) == pytest.approx(1.0) and abs(d[0]) >= math.cos(math.radians(30))
+    on_end = abs(abs(p[0]) - L / 2) < 1e-9
+    on_face = abs(abs(p[2]) - h / 2) < 1e-9
+    assert on_end or (on_face and abs(p[0] - x) >= 0.04)  # on the surface, clear of the hand
+    inward = -np.sign(p[0]) * d[0] if on_end else -np.sign(p[2]) * d[2]
+    assert inward > 0  # it pushes into the object
+    assert np.sign(d[0]) == (1.0 if x >= 0 else -1.0)  # from the far end towards the hand

@@ -64,6 +64,10 @@ class EpisodeOptions:
     test_push_rate_N_s, test_push_max_s : float
         Test pushes: rate of the external force ramp for a 10 N grasp (scaled with the
         episode's grip force, which the robot knows) and its longest duration.
+    test_push_force_share, test_push_force_rate_N_s : float
+        Test pushes: the probability (seeded per episode) that a push is a *force* push
+        through the grasp (:mod:`affordance.procedures.test_push`), and its ramp rate for a
+        10 N grasp: 16 N/s reaches a plain face's slip force (2 x 0.8 x f_n) in 1 s.
     post_slip_s : float
         How long to keep simulating after the slip (the extraction needs the drop).
     thresholds : SlipThresholds
@@ -107,6 +111,8 @@ class EpisodeOptions:
     release_s: float = 0.25
     test_push_rate_N_s: float = 4.0
     test_push_max_s: float = 3.0
+    test_push_force_share: float = 0.5
+    test_push_force_rate_N_s: float = 16.0
     post_slip_s: float = 0.1
     thresholds: SlipThresholds = field(default_factory=lambda: SlipThresholds(4e-3, 5e-4))
     divergence_m: float = 0.1
@@ -134,12 +140,17 @@ class EpisodeOptions:
             "release_s",
             "test_push_rate_N_s",
             "test_push_max_s",
+            "test_push_force_rate_N_s",
             "post_slip_s",
             "divergence_m",
             "arm_gain_scale",
         ):
             as_positive(name, getattr(self, name))
         as_nonnegative("tare_start_s", self.tare_start_s)
+        if not 0.0 <= self.test_push_force_share <= 1.0:
+            raise ValueError(
+                f"test_push_force_share must be in [0, 1], got {self.test_push_force_share!r}"
+            )
         if not self.tare_start_s < self.tare_end_s < self.act_start_s:
             raise ValueError(
                 "need tare_start_s < tare_end_s < act_start_s, got "

@@ -6,7 +6,8 @@ slip onset (F/T only, :func:`affordance.signals.extract_push_event`).
 Sequence: both hands grasp; the right gripper lets go by ramping its grip force to zero
 over ``release_s`` (the object's weight passes smoothly to the left hand) and opens; then
 the push ramps at ``test_push_rate_N_s`` per 10 N of grip (an
-``ExternallyAppliedSpatialForce`` on the object, direction fixed in the world).  The load
+``ExternallyAppliedSpatialForce`` on the object; a torque push's direction is fixed in the
+world, a force push's in the object, see below).  The load
 on the grasp is the object's weight plus the push: where the weight alone twists the grasp
 past its torsional limit (off-centre poses at low grip force) the object slips during the
 hand-over and the episode is marked failed with that reason (decided from the simulated
@@ -14,10 +15,27 @@ world, standing in for the robot seeing the object turn in its hand).  The slip
 extraction searches for the onset from the push's start, with the load history from
 the hand-over's start (:func:`affordance.signals.extract_push_event`).
 
-The push point is on the top, bottom or far end face (seeded choice), at least 4 cm from
-the hand along ``x_O``, on the face's centre line; the direction is the face's inward
-normal turned by up to 45 degrees in the ``x_O``-``z_O`` plane (both ``f_t`` and a torque
-about ``x_H``).
+Two kinds of push (a seeded choice, ``test_push_force_share`` of them force pushes), so
+that the test events probe both bounds (seed 001 Fig. 10 *and* Fig. 11):
+
+* **Torque pushes** load the grasp mainly in torsion about ``x_H``.  The push point is on
+  the top, bottom or far end face (seeded choice), at least 4 cm from the hand along
+  ``x_O``, on the face's centre line; the direction is the face's inward normal turned by up
+  to 45 degrees in the ``x_O``-``z_O`` plane (both ``f_t`` and a torque about ``x_H``).
+* **Force pushes** load it mainly in translation: the line of action runs along ``x_O``
+  towards the hand (turned by up to 30 degrees in the ``x_O``-``z_O`` plane), through the
+  grasp point H offset by the lever that balances the weight's torque about ``x_H`` at the
+  object's nominal slip force ``2 mu_s f_n`` (``mu_s`` of its plain faces, the object's
+  mass and centre of mass: what a person pushing "straight through the grip" allows for).
+  The direction follows the object (a hand pushing along the box follows it as the arm
+  yields under the load; fixed in the world, a 1-2 degree turn of the hand moves the line
+  of action by the few mm of that lever).
+  At the onset ``F*`` the torque is then ``|1 - F* / (2 mu_s f_n)|`` times the weight's,
+  a minor share of the torsional limit, and ``f_t`` reaches ``f_slip``.  The push point
+  is where that line enters the object (end face, or top / bottom face at least 4 cm from
+  the hand); the ramp is ``test_push_force_rate_N_s`` per 10 N of grip (the force limit is
+  ~10x the torque pushes' load at slip).  Its onset is searched on ``f_t`` only, with the
+  sliding procedure's settings (``force_settings``): the torque falls by design.
 """
 
 from __future__ import annotations
@@ -37,15 +55,17 @@ from affordance.procedures._common import (
 )
 from affordance.signals import extract_push_event
 
-__all__ = ["push_point", "run"]
+__all__ = ["force_push_point", "push_point", "run"]
 
 _HAND_CLEARANCE_M = 0.04
 _OPEN_SETTLE_S = 0.15  # the right gripper opens and the weight settles in the left hand
 _FACE_INSET_M = 0.01
+_FORCE_PUSH_ANGLE = math.radians(30.0)
+_MAX_DRAWS = 32
 
 
 def push_point(spec, pose_x_m: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Seeded push point ``p_O`` and unit direction ``d_O`` on the object (frame O)."""
+    """Seeded push point ``p_O`` and unit direction ``d_O`` of a torque push (frame O)."""
     L, h = spec.length_m, float(spec.size_m[2])
     far = -1.0 if pose_x_m >= 0 else 1.0  # the end farther from the hand
     face = int(rng.integers(3))
@@ -63,9 +83,54 @@ def push_point(spec, pose_x_m: float, rng: np.random.Generator) -> tuple[np.ndar
         x = far * L / 2
         z = float(rng.uniform(-h / 2 + _FACE_INSET_M, h / 2 - _FACE_INSET_M))
         normal = np.array([-far, 0.0, 0.0])
+    return np.array([x, 0.0, z]), _turn(normal, angle)
+
+
+def _turn(d: np.ndarray, angle: float) -> np.ndarray:
+    """``d`` (in the x-z plane) turned by ``angle`` about y, normalized."""
     c, s = math.cos(angle), math.sin(angle)
-    d = np.array([c * normal[0] + s * normal[2], 0.0, -s * normal[0] + c * normal[2]])
-    return np.array([x, 0.0, z]), d / np.linalg.norm(d)
+    out = np.array([c * d[0] + s * d[2], 0.0, -s * d[0] + c * d[2]])
+    return out / np.linalg.norm(out)
+
+
+def _moment_y(r: np.ndarray, F: np.ndarray) -> float:
+    """The y component of ``r x F`` (the torque about the grasp axis, ``x_H = +-y_O``)."""
+    return float(r[2] * F[0] - r[0] * F[2])
+
+
+def force_push_point(spec, p_OH: np.ndarray, weight_torque_Nm: float, reference_force_N: float,
+                     rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Seeded point ``p_O`` and direction ``d_O`` of a force push (see the module doc).
+
+    ``p_OH``: the grasp point H in O; ``weight_torque_Nm``: the weight's torque about the y
+    axis through it; ``reference_force_N``: the push force at which the push's torque about
+    that axis cancels it.  The line of action ``q + s d`` has the moment
+    ``(q - p_OH) x d = -weight_torque_Nm / reference_force_N`` (its y component); the point
+    is where it enters the object's box, on a face at least 4 cm from the hand along
+    ``x_O`` (else another angle is drawn; the last resort is the line along ``x_O``).
+    """
+    L, h = spec.length_m, float(spec.size_m[2])
+    g = np.array([float(p_OH[0]), 0.0, float(p_OH[2])])
+    far = -1.0 if g[0] >= 0 else 1.0
+    lever = -float(weight_torque_Nm) / float(reference_force_N)
+    half = np.array([L / 2, np.inf, h / 2])
+    for attempt in range(_MAX_DRAWS + 1):
+        angle = float(rng.uniform(-_FORCE_PUSH_ANGLE, _FORCE_PUSH_ANGLE))
+        if attempt == _MAX_DRAWS:
+            angle = 0.0
+        d = _turn(np.array([-far, 0.0, 0.0]), angle)
+        q = g - lever * np.array([d[2], 0.0, -d[0]])  # (q - g) x d = lever (y component)
+        # the ray q + s d enters the box [-L/2, L/2] x [-h/2, h/2] at s = max of the slabs' entries
+        s_in = max((-np.sign(d[i]) * half[i] - q[i]) / d[i] for i in (0, 2) if d[i] != 0.0)
+        p = q + s_in * d
+        on_end = abs(abs(p[0]) - L / 2) < 1e-9
+        ok = (abs(p[2]) <= h / 2 - _FACE_INSET_M) if on_end else (
+            abs(p[0] - g[0]) >= _HAND_CLEARANCE_M and abs(p[0]) <= L / 2 - _FACE_INSET_M
+        )  # fmt: skip
+        if ok:
+            break
+    assert abs(_moment_y(p - g, d) - lever) < 1e-9
+    return p, d
 
 
 def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
@@ -75,11 +140,25 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     st = world.station
     callbacks = grip_sequence(world, episode.grip_force_N)
     rng = np.random.default_rng(episode.seed)
-    p_O, d_O = push_point(spec, episode.pose_x_m, rng)
+    plant, body = st.plant, st.object_body
+    p_O, d_O = push_point(spec, episode.pose_x_m, rng)  # drawn first: torque pushes as before
+    force_push = bool(rng.uniform() < o.test_push_force_share)
+    rate = o.test_push_rate_N_s * episode.grip_force_N / 10.0
+    if force_push:
+        pc0 = plant.GetMyContextFromRoot(world.root)
+        p_OH = st.X_OH(world.root, "left").translation()
+        W_O = (
+            body.get_mass(pc0)
+            * body.EvalPoseInWorld(pc0).rotation().inverse().multiply(
+                plant.gravity_field().gravity_vector()
+            )
+        )  # fmt: skip
+        weight_torque = _moment_y(body.CalcCenterOfMassInBodyFrame(pc0) - p_OH, W_O)
+        reference = 2.0 * spec.mu_static * episode.grip_force_N
+        p_O, d_O = force_push_point(spec, p_OH, weight_torque, reference, rng)
+        rate = o.test_push_force_rate_N_s * episode.grip_force_N / 10.0
     t_release = o.act_start_s
     t_push = t_release + o.release_s + _OPEN_SETTLE_S
-    rate = o.test_push_rate_N_s * episode.grip_force_N / 10.0
-    plant, body = st.plant, st.object_body
     port = plant.get_applied_spatial_force_input_port()
     width = float(spec.thickness_at(right_grasp_x(spec, episode.pose_x_m))) + 0.02
     state = {"d_W": None, "opened": False}
@@ -97,7 +176,9 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         pc = plant.GetMyMutableContextFromRoot(root)
         F = np.zeros(3)
         if t >= t_push:
-            if state["d_W"] is None:
+            # a force push follows the object (its line of action stays where it was put);
+            # a torque push's direction is fixed in the world from the push's start
+            if force_push or state["d_W"] is None:
                 state["d_W"] = body.EvalPoseInWorld(pc).rotation().multiply(d_O)
             F = rate * (t - t_push) * state["d_W"]
         f = ExternallyAppliedSpatialForce()
@@ -123,8 +204,10 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     # the load history starts at the hand-over: the weight's share of the load is part of
     # the ramp (a slip right after the push starts is still a break after a rise)
     event = extract_push_event(
-        run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push, settings=o.torque_settings,
+        run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push,
+        settings=o.force_settings if force_push else o.torque_settings,
         history_start_s=t_release,
+        onset_channels=("f_t",) if force_push else ("f_t", "tau_n"),
     )  # fmt: skip
     x, f_n = episode.pose_x_m, episode.grip_force_N
     gt = {
@@ -138,6 +221,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
             "gt_push_z_m": float(p_O[2]),
             "gt_push_dir_x": float(d_O[0]),
             "gt_push_dir_z": float(d_O[2]),
+            "gt_push_force_dominated": float(force_push),
         },
     }
     return Outcome(event=event, run=run_, world=world, gt=gt)

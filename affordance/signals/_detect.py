@@ -274,8 +274,8 @@ _DROP_GUARD = 3
 def _later_step(raw, k, k_max, sigma, level, cfg, m=8):
     """The last sample before the largest step down in ``raw`` in ``[k, k_max]``, if that
     step is a drop (``>= max(drop_fraction * level, 6 x`` its noise std)) at least ``m``
-    samples after ``k`` and the load in between did not fall below its level at ``k``;
-    else ``k``.
+    samples after ``k`` and the load in between did not fall below its level at ``k`` (on
+    average, nor by such a drop in any ``m``-sample mean); else ``k``.
 
     Partial slip bends the ramp into a slow creep up to the peak; the fall below the
     extrapolated ramp then comes at the bend, before the peak and the drop (a step).
@@ -293,8 +293,13 @@ def _later_step(raw, k, k_max, sigma, level, cfg, m=8):
     if i < m or step[i] < thr:
         return k
     # a creep: the load between k and the step stayed at or above its level at k (a
-    # gradual fall after k, e.g. a slow drop, keeps k)
-    return int(j[i]) if raw[k + 1 : j[i] + 1].mean() >= before[0] else k
+    # gradual fall after k, e.g. a slow drop, keeps k), and never fell by a drop in between
+    # (a slip at k whose object then catches on a grippier part of the face and loads up
+    # again to a second, larger break keeps k)
+    between = raw[k + 1 : j[i] + 1]
+    lowest = float(np.min(after[: i + 1 - m]))  # m-sample means inside (k, j[i]]
+    creep = between.mean() >= before[0] and lowest >= before[0] - thr
+    return int(j[i]) if creep else k
 
 
 def _refine_knee(pre, c, prep, n_fit):

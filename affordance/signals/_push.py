@@ -22,9 +22,11 @@ lower the weight's share of ``f_t``, which is no slip).  The onset of a drop is 
 the start of the fall (:func:`drop_start`: the stick/slip switch, not the bend of the
 ramp before it), and an onset after an unresolved earlier fall of the torque is a failure
 (:func:`earlier_break`), never a later break's wrench.  Measured on the default campaign
-(label box, 25 N, 10 test pushes): onset = the simulator's switch sample in 10/10,
-``f_t*`` median 0.9 % / max 2.9 %, ``tau_n*`` median 1.3 % / max 5.0 % (the rest is the
-F/T's tare offset, ~0.002 N m, not the extraction).
+(graded label box, 25 N, 4 torque and 6 force pushes): onsets within 2 samples of the
+simulator's switch in 10/10, ``f_t*`` median 0.1 % / max 1.5 %; ``tau_n*`` of the torque
+pushes within 1.4 %; of the force pushes (``|tau_n*|`` 9-37 % of its limit) within 5 mN m
+(relative 3-50 %: the 12 cm lever from S to H times the force channels' error at 15-40 N,
+and the F/T's tare offset, ~0.002 N m).
 """
 
 from __future__ import annotations
@@ -110,11 +112,11 @@ def push_onset_wrench(prep, x: float) -> np.ndarray:
     return w_S @ prep.M
 
 
-def detect_push(prep, smooth_S):
-    """Onset candidates ``[(x, which, (x, value, shape))]``, failure reasons and the
-    channels ``{which: (raw, sigma)}``."""
+def detect_push(prep, smooth_S, onset_channels=("f_t", "tau_n")):
+    """Onset candidates ``[(x, which, (x, value, shape))]`` of the ``onset_channels``,
+    failure reasons and the channels ``{which: (raw, sigma)}``."""
     found, reasons, channels = [], [], {}
-    for which in ("f_t", "tau_n"):
+    for which in onset_channels:
         if which == "f_t":
             # f_t from the push's start: the push can *lower* the weight's share of f_t (a
             # fall that is no slip), and a translational slip needs a push ramp

@@ -186,6 +186,7 @@ def extract_push_event(
     t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
     noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
     history_start_s: float | None = None, min_ramp_s: float = 0.01,
+    onset_channels: tuple[str, ...] = ("f_t", "tau_n"),
 ) -> SlipEvent:  # fmt: skip
     """The wrench ``(f_t*, tau_n*)`` at slip onset of a test push (seed 001 Sec. V-B).
 
@@ -199,9 +200,20 @@ def extract_push_event(
     fits ending at the onset with a hinge at the push start; ``value`` is ``f_t*``.  An
     onset less than ``min_ramp_s`` after the push's start is not resolvable from the
     ramp: ``detected=False`` with that reason.
+
+    ``onset_channels``: where the onset is searched, ``("f_t", "tau_n")`` (default) or one
+    of them.  A push whose line of action is put to *lower* the weight's torque (a force
+    push, :mod:`affordance.procedures.test_push`) makes ``|t_x|`` fall by design, which is
+    no slip: search it on ``("f_t",)`` (``tau_n*`` is still reported at the onset).
     """
     from affordance.signals._push import detect_push, earlier_break, push_onset_wrench
     from affordance.signals.kalman import WrenchKalman
+
+    onset_channels = tuple(onset_channels)
+    if not onset_channels or any(c not in ("f_t", "tau_n") for c in onset_channels):
+        raise ValueError(
+            f"onset_channels must be a non-empty subset of ('f_t', 'tau_n'), got {onset_channels!r}"
+        )
 
     prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS, history_start_s)
     min_ramp_s = float(as_nonnegative("min_ramp_s", min_ramp_s))
@@ -212,7 +224,7 @@ def extract_push_event(
     else:
         kf = WrenchKalman(SensorNoise() if noise is None else noise, prep.cfg.cutoff_hz)
         smooth_S = kf.smooth(prep.t, prep.raw_S).value
-    found, reasons, channels = detect_push(prep, smooth_S)
+    found, reasons, channels = detect_push(prep, smooth_S, onset_channels)
     if not found:
         return SlipEvent.failure("push", "; ".join(reasons))
     x, which, (_, _value, shape) = min(found)
