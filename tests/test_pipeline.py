@@ -68,6 +68,25 @@ def test_fit_recovers_the_ground_truth_within_the_band(fitted, events):
     assert fitted.training_grip_force_N == default_campaign().grip_force_N
 
 
+def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset, fitted):
+    """Without the floor the dry run's 10 nearly noise-free pushing torques leave ML-II a
+    flat ridge towards sigma_n -> 0 (< 0.01 nats), on which scikit-learn's search stops at
+    sigma_n ~ 5e-6 N m: its latent band then misses the truth near every training pose."""
+    events = load(dataset).to_pandas()
+    sliding, pushing = (events[events.procedure == p] for p in ("sliding", "pushing"))
+    pairs = ((fitted.f_slip_gp, sliding["f_slip_N"]), (fitted.tau_slip_gp, pushing["tau_slip_Nm"]))
+    for gp, y in pairs:
+        assert gp.sigma_n_ >= 1e-3 * float(np.mean(np.abs(y))) * (1 - 1e-9)
+    bare = fit_dataset(dataset, FitConfig(backend="sklearn", min_noise_fraction=0.0))
+    assert bare.tau_slip_gp.sigma_n_ < 0.1 * fitted.tau_slip_gp.sigma_n_  # on the ridge
+    lml = bare.tau_slip_gp.log_marginal_likelihood_
+    assert lml == pytest.approx(fitted.tau_slip_gp.log_marginal_likelihood_, abs=0.05)
+    spec = report.object_spec_for(events)
+    assert report.ground_truth_coverage(bare, spec)["tau_slip"] < 0.9
+    with pytest.raises(FitError, match="min_noise_fraction"):
+        FitConfig(min_noise_fraction=-0.1)
+
+
 def test_gpytorch_and_sklearn_fits_agree(dataset, fitted):
     other = fit_dataset(dataset, FitConfig(backend="gpytorch"))
     x = np.linspace(-0.04, 0.11, 7).reshape(-1, 1)
@@ -88,8 +107,11 @@ def test_push_coverage_uses_the_lower_bound_surface(fitted, scale, covered):
     x = np.array([0.0, 0.05])
     mf, sf, mt, st, _ = fitted.model.slip_limits(x.reshape(-1, 1))
     F_lo, T_lo = mf - 2 * sf, mt - 2 * st
-    # half force, half torque: on the linear lower-bound surface when scale = 1
-    cov = report.push_coverage(fitted, _pushes(x, scale * 0.5 * F_lo, -scale * 0.5 * T_lo))
+    # half force, half torque: on the linear lower-bound surface when scale = 1; the band is
+    # ~1 % of the mean here, so scale 1.02 puts a push at 51 % of the other limit: informative
+    # up to 60 %
+    pushes = _pushes(x, scale * 0.5 * F_lo, -scale * 0.5 * T_lo)
+    cov = report.push_coverage(fitted, pushes, max_other_ratio=0.6)
     assert cov["joint"] == float(covered)
     assert cov["n_informative"] == {"f_slip": 2, "tau_slip": 2}
     # per quantity: the other GP at its mean makes the push's implied limit larger
@@ -167,14 +189,18 @@ def many_pushes(tmp_path_factory):
 def test_consistency_flags_a_biased_procedure(many_pushes):
     """Rotating slip torques 30 % high (as seed 001 Fig. 12): only that GP is flagged."""
     fitted, events = many_pushes
-    base = report.consistency(fitted, events)
+    # the dry run's test pushes slip on the elliptic surface (affordance.campaign.synthetic):
+    # project on it.  On the default virtual surface the GPs' 0.5 % band flags the few %
+    # by which it differs (z = +12), a true statement about the projection, not the GPs
+    base = report.consistency(fitted, events, projection="elliptic")
     assert base["rotating"]["n"] >= 5, base
     assert base["pushing"]["flagged"] is False and base["rotating"]["flagged"] is False
+    assert report.consistency(fitted, events)["pushing"]["mean_shift_z"] > 5.0
     biased = events.copy()
     rot = biased["procedure"] == "rotating"
     biased.loc[rot, "tau_slip_Nm"] *= 1.3
     res = fit_events(biased, FitConfig(backend="sklearn"))
-    c = report.consistency(res, biased)
+    c = report.consistency(res, biased, projection="elliptic")
     assert c["pushing"]["flagged"] is False
     assert c["rotating"]["flagged"] is True
     assert c["rotating"]["mean_shift_z"] < 0  # test pushes sit below the rotating GP

@@ -15,6 +15,7 @@ only combined-load events of a campaign (say so when you then evaluate on them).
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 import warnings
 from pathlib import Path
 
@@ -62,6 +63,14 @@ class FitConfig:
     grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).
     ``tau_procedure``: which procedure trains the model's tau_slip GP; ``"auto"`` (default):
     pushing (seed 001's choice) when the dataset has completed pushing episodes, else rotating.
+    ``min_noise_fraction``: the lower bound of each GP's ``sigma_n``, as a fraction of its
+    mean training target (0.1 %: the F/T extraction's resolution; the dry run's noise-only
+    extraction scatters by 0.04-0.05 % median, the station's by 0.1-0.3 %).  On ~10 points
+    of a smooth truth the design resolves, ML-II cannot tell a noise level below the data's
+    own scatter from none: the likelihood is flat there (0.007 nats between ``sigma_n`` =
+    5e-6 and 6e-4 N m on the dry run's pushing data), an optimizer may stop anywhere on
+    that ridge, and the latent band near the data collapses with ``sigma_n``.  0 gives the
+    estimator's own box.
     """
 
     surface: str = "linear"
@@ -74,8 +83,11 @@ class FitConfig:
     torsion_exponent: float = 1.25
     max_std_ratio: float = 0.5
     pressure: str = "hertz"
+    min_noise_fraction: float = 1e-3
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.min_noise_fraction) and 0.0 <= self.min_noise_fraction < 1.0):
+            raise FitError(f"min_noise_fraction must be in [0, 1), got {self.min_noise_fraction!r}")
         if self.surface not in SHAPES:
             raise FitError(f"surface must be one of {SHAPES}, got {self.surface!r}")
         if self.backend not in BACKENDS:
@@ -207,11 +219,16 @@ def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
 
 
 def _fit_one(X, y, config: FitConfig, mean: str):
+    bounds = "auto"
+    floor = config.min_noise_fraction * float(np.mean(np.abs(y)))
+    if floor > 0.0:  # above the estimator's own floor (1e-4 of the targets' scale)
+        bounds = (floor, 10.0 * float(np.sqrt(np.mean(y * y))))
     gp = SlipBoundGP(
         backend=config.backend,
         mean=mean,
         n_restarts=config.n_restarts,
         random_state=config.random_state,
+        sigma_n_bounds=bounds,
     )
     with warnings.catch_warnings(record=True) as ws:
         warnings.simplefilter("always")
