@@ -36,6 +36,29 @@ from affordance.station import get_object
 DT = 1.0 / 650.0
 
 
+@pytest.mark.parametrize("x_m", [-0.06, 0.0, 0.0235, 0.03, 0.035])
+def test_truth_coefficient_is_the_patch_mean_of_a_graded_face(x_m) -> None:
+    """The scoring truth reads mu_s under the pads (the patch integral), not the strip value
+    at the patch centre: exact on the plain face, between the neighbouring strips' values on
+    the band, and its two-pad model reproduces the object's ground-truth slip force."""
+    from affordance.regulation.scenarios import TRUTH_REFERENCE_GRIP_N, truth_mu
+
+    spec = get_object("label_box")
+    mu = truth_mu(spec, x_m)
+    if x_m < -0.02:
+        assert mu == pytest.approx(spec.mu_static_at(x_m), rel=1e-9)
+    else:
+        near = [float(spec.mu_static_at(x_m + d)) for d in (-0.008, 0.0, 0.008)]
+        assert min(near) - 1e-9 <= mu <= max(near) + 1e-9
+    f_n = TRUTH_REFERENCE_GRIP_N
+    assert TwoPadGripModel(mu).max_force_N(f_n) == pytest.approx(
+        spec.ground_truth_f_slip_N(x_m, f_n), rel=1e-9
+    )
+    assert truth_mu(get_object("uniform_box"), x_m) == pytest.approx(
+        get_object("uniform_box").mu_static, rel=1e-9
+    )
+
+
 @pytest.mark.parametrize(
     # label_box at -0.06 m: one coefficient under the patch (the varnish band is graded)
     ("name", "x_m"),

@@ -69,8 +69,8 @@ G = 9.81
 _ROT_X = Recorder.COLUMNS.index("gt_rotation_x_rad")
 
 #: Default off-centre grasp position ^O x_H (m) of the pivoting runs per object: where the
-#: initial safe grip stays well inside the hand's 40 N (uniform 15.6 N, cereal 16.3 N, the
-#: label box's glossy label mu 0.3: 25 N).
+#: initial safe grip stays well inside the hand's 40 N (uniform 15.6 N, cereal 16.3 N; the
+#: label box at 0.02 m grips the flank of its varnish band, mu_s 0.43 under the pads).
 PIVOT_GRASPS = {"uniform_box": 0.03, "cereal_box": 0.02, "label_box": 0.02}
 
 
@@ -236,13 +236,32 @@ class LoadScenarioConfig:
         return self.settle_s + ramp + self.hold_s
 
 
+#: Grip force at which the truth model's coefficient is read from the object's patch
+#: integral (:func:`truth_mu`).  On a graded face the pad patch averages the strips under it
+#: and its radius grows with the grip; over 1.5-25 N the patch mean of the label box moves
+#: by <= 3 % (at 1.5-5 N, the grips of its lift and pivot runs, by <= 0.6 %).
+TRUTH_REFERENCE_GRIP_N = 5.0
+
+
+def truth_mu(spec, x: float, pad=None) -> float:
+    """The object's static coefficient AS THE PADS FEEL IT at ``^O x_H = x``: its
+    ground-truth slip force over ``2 f_n`` (``mu_s`` averaged over the patch with the
+    contact pressure, :meth:`~affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`,
+    at :data:`TRUTH_REFERENCE_GRIP_N`); the point value ``mu_static_at(x)`` on a uniform
+    face."""
+    f_n = TRUTH_REFERENCE_GRIP_N
+    pad = scenario_pad() if pad is None else pad
+    return float(spec.ground_truth_f_slip_N(x, f_n, pad=pad)) / (2.0 * f_n)
+
+
 def _models(spec, x: float, model_mu: float | None, learned_model: str | None = None):
     """``(controllers' model, truth)``: the truth is :class:`TwoPadGripModel` at the object's
-    static coefficient at ``x``; the controllers get the learned affordance model saved at
-    ``learned_model`` (:class:`~affordance.regulation.learned.LearnedGripModel`), else the
-    pads' model at ``model_mu``, else the truth."""
+    static coefficient under the pads at ``x`` (:func:`truth_mu`); the controllers get the
+    learned affordance model saved at ``learned_model``
+    (:class:`~affordance.regulation.learned.LearnedGripModel`), else the pads' model at
+    ``model_mu``, else the truth."""
     pad = scenario_pad()
-    truth = TwoPadGripModel(float(spec.mu_static_at(x)), pad)
+    truth = TwoPadGripModel(truth_mu(spec, x, pad), pad)
     if learned_model is not None:
         from affordance.regulation.learned import load_learned_grip_model
 
