@@ -23,7 +23,11 @@ from affordance.control import (
     SlipAvoidanceController,
 )
 from affordance.control.slip import SlipAvoidanceConfig
-from affordance.control.ukf import LuGreUKFObserver, SlipAvoidanceUKFController
+from affordance.control.ukf import (
+    LuGreUKFObserver,
+    ScalarLuGreUKFObserver,
+    SlipAvoidanceUKFController,
+)
 
 DT = 1.0 / 650.0
 _TORQUES = itertools.cycle([0.010 + 0.002 * math.sin(0.01 * k) for k in range(1000)])
@@ -64,9 +68,11 @@ def test_slip_avoidance_lift_settings_step(benchmark) -> None:
 
 
 @pytest.mark.benchmark(group="control-step")
-def test_slip_avoidance_ukf_step(benchmark) -> None:
-    """The filterpy UKF observer variant (a comparison; not held to the 100 us goal)."""
-    ctrl = SlipAvoidanceUKFController(_f_ls, _g, SlipAvoidanceConfig(release_time_constant_s=0.05))
+@pytest.mark.parametrize("implementation", ["scalar", "filterpy"])
+def test_slip_avoidance_ukf_step(benchmark, implementation: str) -> None:
+    """The UKF observer variant: its closed-loop (scalar) form and the filterpy reference."""
+    config = SlipAvoidanceConfig(release_time_constant_s=0.05)
+    ctrl = SlipAvoidanceUKFController(_f_ls, _g, config, implementation=implementation)
     benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
 
 
@@ -89,8 +95,11 @@ def test_lugre_observer_step(benchmark) -> None:
 
 
 @pytest.mark.benchmark(group="observer-step")
-def test_lugre_ukf_observer_step(benchmark) -> None:
-    ukf = LuGreUKFObserver()
+@pytest.mark.parametrize(
+    "cls", [ScalarLuGreUKFObserver, LuGreUKFObserver], ids=["scalar", "filterpy"]
+)
+def test_lugre_ukf_observer_step(benchmark, cls) -> None:
+    ukf = cls()
     benchmark(lambda: ukf.step(next(_TORQUES), 0.012))
 
 
@@ -112,9 +121,13 @@ def _drake_simulator(controller):
 
 
 @pytest.mark.benchmark(group="drake-period")
-@pytest.mark.parametrize("name", ["gsm_pi", "slip_avoidance"])
+@pytest.mark.parametrize("name", ["gsm_pi", "slip_avoidance", "slip_avoidance_ukf"])
 def test_drake_wrapper_one_period(benchmark, name: str) -> None:
-    ctrl = GsmPIController(_r_y) if name == "gsm_pi" else SlipAvoidanceController(_f_ls, _g)
+    ctrl = {
+        "gsm_pi": lambda: GsmPIController(_r_y),
+        "slip_avoidance": lambda: SlipAvoidanceController(_f_ls, _g),
+        "slip_avoidance_ukf": lambda: SlipAvoidanceUKFController(_f_ls, _g),
+    }[name]()
     sim = _drake_simulator(ctrl)
     k = itertools.count(1)
     benchmark(lambda: sim.AdvanceTo((next(k) + 0.5) * DT))  # exactly one update per call

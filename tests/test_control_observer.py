@@ -10,7 +10,12 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from affordance.control.lugre import LuGreObserver, LuGreParams, LuGrePlant, expm2, lugre_step
-from affordance.control.ukf import LuGreUKFObserver
+from affordance.control.ukf import (
+    UKF_MEASUREMENT_STD_NM,
+    UKF_OMEGA_WALK_STD,
+    LuGreUKFObserver,
+    ScalarLuGreUKFObserver,
+)
 
 DT = 1.0 / 650.0
 S0, S1, J = 40.0, 0.06, 1e-3  # seed 002 Sec. IV
@@ -149,6 +154,69 @@ def test_ukf_variant_converges_and_is_less_noisy(seed: int) -> None:
     rms_obs = float(np.sqrt(np.mean(e_obs[quiet] ** 2)))
     rms_ukf = float(np.sqrt(np.mean(e_ukf[quiet] ** 2)))
     assert rms_ukf < 0.8 * rms_obs
+
+
+def _reversing_run(rng: np.random.Generator, seconds: float = 3.0):
+    """(y, g) of a LuGre plant: stick, a slide, then slides both ways, with wrist noise
+    and a varying g (the grip changes)."""
+    plant = LuGrePlant(LuGreParams(S0, S1, J))
+    for k in range(int(seconds / DT)):
+        t = k * DT
+        g = G * (1.0 + 0.3 * math.sin(t))
+        u = 0.5 * G if t < 0.5 else (1.5 * G if t < 1.2 else -1.8 * G * math.sin(3.0 * t))
+        y = plant.step(u, g, DT, substeps=20) + UKF_MEASUREMENT_STD_NM * rng.standard_normal()
+        yield float(y), g
+
+
+@pytest.mark.parametrize("omega_walk_std", [0.1, UKF_OMEGA_WALK_STD, 7.0])
+def test_scalar_ukf_is_filterpys_ukf_step_for_step(omega_walk_std: float, seed: int) -> None:
+    """The plain-float UKF against filterpy's, both started each step from filterpy's state,
+    along a noisy run with sticks and slides both ways: the same estimate and covariance to
+    float rounding (1e-12 of each entry's scale; 1e-11 for the smallest, p_zz)."""
+    args = {"measurement_std_Nm": UKF_MEASUREMENT_STD_NM, "omega_walk_std": omega_walk_std}
+    ref, fast = LuGreUKFObserver(**args), ScalarLuGreUKFObserver(**args)
+    worst = np.zeros(5)
+    for y, g in _reversing_run(np.random.default_rng(seed)):
+        fast.zeta_hat, fast.omega_hat = ref.zeta_hat, ref.omega_hat
+        fast.p_zz, fast.p_zw, fast.p_ww = ref.p_zz, ref.p_zw, ref.p_ww
+        assert fast.step(y, g, DT) == pytest.approx(ref.step(y, g, DT), abs=1e-12 * g / S1)
+        scale = [g / S0, g / S1, ref.p_zz, math.sqrt(ref.p_zz * ref.p_ww), ref.p_ww]
+        diff = [
+            fast.zeta_hat - ref.zeta_hat,
+            fast.omega_hat - ref.omega_hat,
+            fast.p_zz - ref.p_zz,
+            fast.p_zw - ref.p_zw,
+            fast.p_ww - ref.p_ww,
+        ]
+        worst = np.maximum(worst, np.abs(diff) / scale)
+    assert all(worst < [1e-12, 1e-12, 1e-11, 1e-12, 1e-12]), worst
+
+
+def test_slip_avoidance_ukf_controller_matches_the_filterpy_reference(seed: int) -> None:
+    """The closed-loop UKF controller (scalar observer) and the same controller on filterpy,
+    run freely on the same noisy reversing slides: the same commands to float rounding as
+    the filter amplifies it (measured <= 1e-10 of the peak command)."""
+    from affordance.control.slip import SlipAvoidanceConfig
+    from affordance.control.ukf import SlipAvoidanceUKFController
+
+    def make(implementation: str) -> SlipAvoidanceUKFController:
+        ctrl = SlipAvoidanceUKFController(
+            lambda f_t, tau: abs(tau) / 0.002,
+            lambda f, f_t, tau: G,
+            SlipAvoidanceConfig(release_time_constant_s=0.05),
+            implementation=implementation,
+        )
+        ctrl.reset(5.0)
+        return ctrl
+
+    fast, ref = make("scalar"), make("filterpy")
+    run = list(_reversing_run(np.random.default_rng(seed)))
+    u_ref = np.array([ref.step(0.0, y, DT) for y, _ in run])
+    u_fast = np.array([fast.step(0.0, y, DT) for y, _ in run])
+    assert u_ref.max() > 5.0 * u_ref.min()  # the slides drive the dynamic term
+    np.testing.assert_allclose(u_fast, u_ref, rtol=0, atol=1e-9 * u_ref.max())
+    with pytest.raises(ValueError, match="implementation"):
+        make("numpy")
 
 
 def test_slip_avoidance_ukf_variant_state_faults_and_dynamic_term() -> None:

@@ -11,6 +11,7 @@ fault flag) and a Drake ``LeafSystem`` wrapper:
 :class:`GripperLagCompensator`            inversion of the gripper's force lag (actuator)
 :class:`LuGreObserver`                    rotational LuGre velocity observer (seed 002 Eqs. 6-11)
 :class:`LuGreUKFObserver`                 filterpy UKF variant of the observer
+:class:`ScalarLuGreUKFObserver`           the same UKF in plain floats (~20x faster)
 :class:`GripControllerSystem`             Drake wrapper (imported lazily: needs pydrake)
 ========================================  ===========================================
 """
@@ -53,6 +54,7 @@ __all__ = [
     "LuGreParams",
     "LuGrePlant",
     "LuGreUKFObserver",
+    "ScalarLuGreUKFObserver",
     "SlipAvoidanceConfig",
     "SlipAvoidanceController",
     "lead_lag_tustin",
@@ -71,8 +73,8 @@ def __getattr__(name: str):
         from affordance.control.drake_systems import GripControllerSystem
 
         return GripControllerSystem
-    if name == "LuGreUKFObserver":
-        from affordance.control.ukf import LuGreUKFObserver
+    if name in ("LuGreUKFObserver", "ScalarLuGreUKFObserver"):
+        from affordance.control import ukf
 
-        return LuGreUKFObserver
+        return getattr(ukf, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -9,7 +9,7 @@ name                 controller
 ==================== ======================================================================
 ``gsm_pi``           PI on R_y at 40 % (seed 000 Sec. III-H; :class:`GsmPIController`)
 ``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14)
-``slip_avoidance_ukf`` the same with the filterpy UKF observer (:mod:`affordance.control.ukf`)
+``slip_avoidance_ukf`` the same with the UKF observer (scalar, :mod:`affordance.control.ukf`)
 ``controlled_sliding`` first-order descent to ``f_t / mu`` (seed 002 Eq. 15)
 ``pid``              dead-zone PID on the target ``1.3 f_nLS`` (seed 004 Sec. 3.3)
 ``constant``         a constant grip (the baseline "just sufficient for the initial load")
