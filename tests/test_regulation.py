@@ -270,11 +270,22 @@ def test_cli_rejects_bad_input_without_a_traceback() -> None:
         (["--scenario", "lift", "--speed", "warp"], "speed must be one of"),
         (["--scenario", "lift", "--model", "/nonexistent/m.json"], "no affordance model file"),
         (["--scenario", "pivot", "--all", "--model", __file__], "needs --object"),
+        (["--scenario", "load", "--set-point", "0.2"], "is gsm_pi's"),
+        (["--scenario", "load", "--controller", "gsm_pi", "--set-point", "1.5"], "in (-1, 1)"),
+        (["--scenario", "lift", "--controller", "gsm_pi", "--set-point", "0.2", "--all"], "single"),
     ):
         result = runner.invoke(app, ["regulate", *args])
         assert result.exit_code == 2, args
         assert message in result.output, (args, result.output)
         assert "Traceback" not in result.output
+
+
+def test_controller_spec_names_a_bad_gsm_grip() -> None:
+    from affordance.regulation.controllers import ControllerSpec
+
+    assert ControllerSpec("gsm_pi", gsm_grip="command").gsm_grip == "command"
+    with pytest.raises(ValueError, match="gsm_grip must be 'measured' or 'command', got 'servo'"):
+        ControllerSpec("gsm_pi", gsm_grip="servo")
 
 
 def test_lag_compensator_by_hand_and_its_response_time() -> None:

@@ -117,6 +117,12 @@ def regulate_command(
         help="controlled_sliding: target margin over f_t / mu (1: seed 002 Eq. 15; default: "
         "the scenario's, 2 in pouring).",
     ),
+    set_point: float | None = typer.Option(
+        None,
+        "--set-point",
+        help="gsm_pi: the R_y set-point (default 0.40, seed 000's; the grip over the minimum "
+        "is about (1 - R_y)^(-1/1.24) for a torsion load: 1.50x at 0.40, 1.20x at 0.20).",
+    ),
     model: Path | None = typer.Option(
         None,
         "--model",
@@ -154,7 +160,14 @@ def regulate_command(
             run_pivoting,
         )
 
-        spec = ControllerSpec(controller, sliding_margin=sliding_margin)
+        gsm = {}
+        if set_point is not None:
+            if controller != "gsm_pi":
+                raise ValueError(f"--set-point is gsm_pi's, not {controller!r}'s")
+            if run_all:
+                raise ValueError("--set-point needs a single run (drop --all)")
+            gsm = {"gsm_setpoint": set_point}
+        spec = ControllerSpec(controller, sliding_margin=sliding_margin, **gsm)
         obj = {} if object_name is None else {"object_name": object_name}
         extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
         learned = {}

@@ -231,7 +231,9 @@ def build_closed_loop(
             builder.Connect(target.get_output_port(), system.GetInputPort("grip_force_target_N"))
         else:
             builder.Connect(wrench.get_output_port(), system.GetInputPort("wrench_H"))
-        builder.Connect(grip_seen, system.GetInputPort("grip_force_measured_N"))
+        if not (phase.spec.name == "gsm_pi" and phase.spec.gsm_grip == "command"):
+            builder.Connect(grip_seen, system.GetInputPort("grip_force_measured_N"))
+        # else unconnected: the controller evaluates its model at its own last command
         builder.Connect(system.GetOutputPort("grip_force_command_N"), command.get_input_port(k))
         systems.append(system)
     diagram = builder.Build()

@@ -66,8 +66,18 @@ __all__ = [
 #: lift (0.5 rad) and let it turn 0.15-1.2 rad under the growing load; with Kp 3, Ki 10, 20 ms
 #: the load holds (mass: 0.009 mm, 1.39x) but the fast lift drops; with these gains lift
 #: slow 0.016 mm / 0.007 rad / 1.65x, fast 0.030 mm / 0.010 rad / 1.61x, load mass 0.008 mm
-#: / 1.44x, torque 0.006 mm / 1.47x.  The 40 % margin costs the grip: ~1.5-1.7x the minimum
-#: by design, over the issue's 1.25x (set-point 0.2: fast lift 1.49x, the transient's peak).
+#: / 1.44x, torque 0.006 mm / 1.47x.  The margin costs the grip by design: at R_y = r the grip
+#: over the minimum is ``(1 - r)^(-1/k)`` for a torsion load (``k`` = 1.238, the pads' torque
+#: exponent; ``1 / (1 - r)`` for a pure force), 1.50x at seed 000's 0.4, 1.20x at 0.2, 1.14x at
+#: 0.15 (the loads here are torsion-dominated: the pads' model gives 1.48-1.50x, 1.18-1.20x,
+#: 1.13-1.14x).  Measured (seed 0, uniform box; mean grip over the minimum, max rotation):
+#: load mass / torque 1.44 / 1.47x at 0.4, 1.16 / 1.17x at 0.2, 1.11 / 1.12x at 0.15 (all
+#: held, slip <= 0.021 mm, rotation <= 0.019 rad); quick lift slow / fast (R_y at the command,
+#: :data:`affordance.regulation.lift.LIFT_GSM_GRIP`) 1.43 / 1.37x at 0.4 (0.010 / 0.024 rad),
+#: 1.30 / 1.30x at 0.3 (0.019 / 0.043 rad), 1.27 / 1.31x at 0.2 (0.043 / 0.092 rad), 0.25
+#: turns the box 0.23 rad in the fast lift.  So a lower set-point meets 1.25x under the growing
+#: load but not in the lift, where the margin is what carries the lift-off; the default stays
+#: seed 000's 0.4 (``ControllerSpec.gsm_setpoint``, ``affordance regulate --set-point``).
 GSM_LOG_GAINS = {
     "log_grip": True,
     "kp_N": 6.0,
@@ -215,6 +225,12 @@ class ControllerSpec:
         (its integrator carries the command: made for a position-controlled hand).
     pid_target_factor : float
         ``pid``: the target over the controllers' f_nLS (:data:`PID_TARGET_FACTOR`).
+    gsm_grip : {"measured", "command"} or None
+        The grip ``gsm_pi`` evaluates R_y at: the loop's grip estimate (``"measured"``, the
+        finger servo's effort, seed 000's measured current) or its own last command
+        (``"command"``); None: the scenario's choice, ``"measured"`` where it does not say.
+        The quick lift uses ``"command"`` (:data:`affordance.regulation.lift.LIFT_GSM_GRIP`
+        says what it measured).
     """
 
     name: str = "slip_avoidance"
@@ -232,6 +248,7 @@ class ControllerSpec:
     gsm_gains: dict | None = None
     pid_feedforward: bool = True
     pid_target_factor: float = PID_TARGET_FACTOR
+    gsm_grip: str | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -252,6 +269,8 @@ class ControllerSpec:
             raise ValueError(f"gsm_tuning must be 'seed000' or 'log', got {self.gsm_tuning!r}")
         if self.ukf_omega_walk_std is not None:
             as_positive("ukf_omega_walk_std", self.ukf_omega_walk_std)
+        if self.gsm_grip not in (None, "measured", "command"):
+            raise ValueError(f"gsm_grip must be 'measured' or 'command', got {self.gsm_grip!r}")
         for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))

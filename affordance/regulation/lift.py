@@ -46,6 +46,7 @@ from affordance.station import get_object, plan_line
 
 __all__ = [
     "LAG_COMPENSATION_S",
+    "LIFT_GSM_GRIP",
     "LIFT_SPEEDS",
     "SLIP_OBSERVER_FILTER_S",
     "SLIP_RELEASE_S",
@@ -79,6 +80,19 @@ SLIP_OBSERVER_FILTER_S = 0.01
 #: hand (seeds 0-1; 0.010 without); a 4 ms low-pass of the whole static term lets it pivot
 #: away (0.32 rad, seeds 0-2).  Measured; :class:`~affordance.control.slip.SlipAvoidanceConfig`.
 SLIP_STATIC_FILTER_S = 0.0
+
+#: The grip ``gsm_pi`` evaluates R_y at in the lift runs (``ControllerSpec.gsm_grip``): its own
+#: command.  The servo's grip estimate (``kd (v_d - v)``) is the pads' force only while the
+#: fingers stand still; with the lag compensation's larger command steps they move, the
+#: estimate reads 0 or the 40 N limit, R_y at it jumps (to -1e5 at 0 N), and the PI (Kp 6 on
+#: ln F) answers the estimate, not the load: a limit cycle, the pads' force swinging 12-35 N
+#: (std 9 N) around a 16 N minimum while the box hangs in the hand (seed 0, uniform box, slow
+#: lift, set-point 0.4: mean grip 1.65x the minimum, 1.50x expected from the set-point).  At
+#: its own command (the compensator makes the pads follow it within ~4 ms): 1.43x slow / 1.37x
+#: fast, max rotation 0.010 / 0.024 rad (0.007 / 0.010 with the estimate).  The swing is
+#: smaller but NOT gone: pads' force std 8.6 N at 0.6-0.8 s (9.5 N with the estimate) and
+#: 4.0 N at 1.2-1.5 s (8.8 N), slow lift; its cause is not resolved.
+LIFT_GSM_GRIP = "command"
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
 #: ~10 um into it) but a patch, not one point, carries the resting object.
@@ -175,6 +189,8 @@ def run_quick_lift(
         spec = replace(spec, observer_filter_s=SLIP_OBSERVER_FILTER_S)
     if spec.static_filter_s is None:
         spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
+    if spec.gsm_grip is None:
+        spec = replace(spec, gsm_grip=LIFT_GSM_GRIP)
     obj = get_object(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
