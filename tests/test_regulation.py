@@ -348,6 +348,28 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
     state = lp.get_state()
     assert lp.step(math.nan, 0.0, DT) == lp.command_N and lp.fault  # NaN: held, flagged
     assert lp.get_state()[:-1] == state[:-1]  # ... and the filters untouched
+    # hold_noise_sigmas: the hold decays towards the static term less n alpha_s (f_nLS(f_t +
+    # std) - f_nLS(f_t)) = 2 * 1.1 * 1 / 2 = 1.1 N, never below the term; a rise in full
+    nz = SlipAvoidanceController(
+        lambda f_t, tau: f_t / 2.0,
+        lambda f, f_t, tau: 1.0,
+        SlipAvoidanceConfig(
+            alpha_d_N_s_per_rad=0.0,
+            release_time_constant_s=0.05,
+            hold_noise_sigmas=2.0,
+            noise_std_f_t_N=1.0,
+            noise_std_tau_n_Nm=1e-3,  # f_nLS does not depend on tau here: no allowance
+        ),
+    )
+    nz.reset(1.2)
+    assert nz.step(20.0, 0.0, DT) == pytest.approx(11.0)
+    assert nz.step(10.0, 0.0, DT) == pytest.approx(a * 11.0 + (1 - a) * 4.4, rel=1e-12)
+    assert nz.step(30.0, 0.0, DT) == pytest.approx(16.5)
+    n_fall = 0
+    while nz.step(10.0, 0.0, DT) > 5.5:  # falls faster than to 5.5, and stops there
+        n_fall += 1
+    k = math.log((16.5 - 4.4) / (5.5 - 4.4)) / (DT / 0.05)  # samples to reach 5.5 from 16.5
+    assert n_fall == math.floor(k) and nz.reference_N == 5.5
 
 
 @pytest.mark.drake

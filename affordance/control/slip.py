@@ -93,6 +93,18 @@ class SlipAvoidanceConfig:
         Low-passing the held path removes that; keeping the unfiltered sum in the maximum
         keeps the reaction to a rising load undelayed.  The quick lift leaves it off
         (:data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says what it measured).
+    hold_noise_sigmas : float
+        Used with the peak hold only.  0: off.  > 0: the hold decays towards the static term
+        less this many standard deviations of its sensor noise (``alpha_s`` times the
+        change of ``f_nLS`` over one noise std of ``f_t`` and of ``tau_n``,
+        ``noise_std_f_t_N``, ``noise_std_tau_n_Nm``: the wrist sensor's, a datasheet number
+        or measured at the tare) instead of towards the term itself, and stops at the term;
+        a rise still passes at once and in full.  Why: the hold keeps the noise's upper
+        envelope; the lower decay target lets a noise peak go sooner.  (Subtracting
+        the allowance from the rises too lets the cereal box turn at lift-off.)  The quick
+        lift leaves it off (:data:`affordance.regulation.lift.SLIP_HOLD_NOISE_SIGMAS`).
+    noise_std_f_t_N, noise_std_tau_n_Nm : float
+        Noise std of the two inputs (N, N m); see ``hold_noise_sigmas``.
     """
 
     alpha_s: float = 1.1
@@ -108,6 +120,9 @@ class SlipAvoidanceConfig:
     release_time_constant_s: float = 0.0
     observer_filter_s: float = 0.0
     static_filter_s: float = 0.0
+    hold_noise_sigmas: float = 0.0
+    noise_std_f_t_N: float = 0.0
+    noise_std_tau_n_Nm: float = 0.0
 
     def __post_init__(self) -> None:
         as_positive("alpha_s", self.alpha_s)
@@ -123,6 +138,9 @@ class SlipAvoidanceConfig:
         as_nonnegative("release_time_constant_s", self.release_time_constant_s)
         as_nonnegative("observer_filter_s", self.observer_filter_s)
         as_nonnegative("static_filter_s", self.static_filter_s)
+        as_nonnegative("hold_noise_sigmas", self.hold_noise_sigmas)
+        as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
+        as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
 
 
 class SlipAvoidanceController(GripController):
@@ -238,7 +256,17 @@ class SlipAvoidanceController(GripController):
                 sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
                 self.static_filtered_N = sf
                 rh = sf + fd
-            held = self._decay * self.reference_N + (1.0 - self._decay) * rh
+            n_sig = c.hold_noise_sigmas
+            low = rh
+            if n_sig > 0.0:  # decay towards the load less the noise allowance
+                s_f, s_t = c.noise_std_f_t_N, c.noise_std_tau_n_Nm
+                t_abs = abs(tau_n_Nm)
+                d_f = self._f_ls(f_t_N + s_f, t_abs) - f_ls if s_f > 0.0 else 0.0
+                d_t = self._f_ls(f_t_N, t_abs + s_t) - f_ls if s_t > 0.0 else 0.0
+                allowance = n_sig * c.alpha_s * math.hypot(d_f, d_t)
+                if isfinite(allowance):
+                    low = rh - allowance if rh - allowance > fd else fd
+            held = self._decay * self.reference_N + (1.0 - self._decay) * low
             held = rh if rh > held else held
             self.reference_N = hi if held > hi else (lo if held < lo else held)
             r = r if r > held else held

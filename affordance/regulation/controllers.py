@@ -46,6 +46,8 @@ __all__ = [
     "CONTROLLERS",
     "GSM_LOG_GAINS",
     "PID_TARGET_FACTOR",
+    "WRIST_NOISE_STD_F_T_N",
+    "WRIST_NOISE_STD_TAU_NM",
     "ConstantGripController",
     "ControllerSpec",
     "RampDownController",
@@ -85,6 +87,26 @@ GSM_LOG_GAINS = {
     "error_clamp": 2.0,
     "filter_time_constant_s": 0.005,
 }
+
+#: The wrist sensor's noise std as the controllers see it at the grasp centre (no wrench
+#: filter): force ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N`` (the Mini45's noise and 1/16 N
+#: quantization), torsion 4.2 mN m (:data:`affordance.control.ukf.UKF_MEASUREMENT_STD_NM`:
+#: that force over the 0.12 m from the sensor, with the torque channel's own).  Datasheet
+#: numbers, for slipping avoidance's noise allowance (``ControllerSpec.hold_noise_sigmas``).
+WRIST_NOISE_STD_F_T_N = 0.035
+WRIST_NOISE_STD_TAU_NM = 4.2e-3
+
+
+def _hold_noise(spec) -> dict:
+    n = spec.hold_noise_sigmas or 0.0
+    if n <= 0.0:
+        return {}
+    return {
+        "hold_noise_sigmas": n,
+        "noise_std_f_t_N": WRIST_NOISE_STD_F_T_N,
+        "noise_std_tau_n_Nm": WRIST_NOISE_STD_TAU_NM,
+    }
+
 
 #: The PID baseline's target over the grip model's f_nLS (``ControllerSpec.pid_target_factor``).
 #: The target is the minimum grip of the controllers' bound (the pads' model at the nominal mu,
@@ -225,6 +247,11 @@ class ControllerSpec:
         (its integrator carries the command: made for a position-controlled hand).
     pid_target_factor : float
         ``pid``: the target over the controllers' f_nLS (:data:`PID_TARGET_FACTOR`).
+    hold_noise_sigmas : float or None
+        Slipping avoidance's noise allowance on its peak hold's path, in noise std
+        (:class:`~affordance.control.slip.SlipAvoidanceConfig`; the std are
+        :data:`WRIST_NOISE_STD_F_T_N`, :data:`WRIST_NOISE_STD_TAU_NM`; 0: off; None: the
+        scenario's choice, 0 where it does not say).
     gsm_grip : {"measured", "command"} or None
         The grip ``gsm_pi`` evaluates R_y at: the loop's grip estimate (``"measured"``, the
         finger servo's effort, seed 000's measured current) or its own last command
@@ -249,6 +276,7 @@ class ControllerSpec:
     pid_feedforward: bool = True
     pid_target_factor: float = PID_TARGET_FACTOR
     gsm_grip: str | None = None
+    hold_noise_sigmas: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -271,7 +299,12 @@ class ControllerSpec:
             as_positive("ukf_omega_walk_std", self.ukf_omega_walk_std)
         if self.gsm_grip not in (None, "measured", "command"):
             raise ValueError(f"gsm_grip must be 'measured' or 'command', got {self.gsm_grip!r}")
-        for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
+        for name in (
+            "release_time_constant_s",
+            "observer_filter_s",
+            "static_filter_s",
+            "hold_noise_sigmas",
+        ):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))
 
@@ -308,6 +341,7 @@ def make_controller(
             release_time_constant_s=spec.release_time_constant_s or 0.0,
             observer_filter_s=spec.observer_filter_s or 0.0,
             static_filter_s=spec.static_filter_s or 0.0,
+            **_hold_noise(spec),
         )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
     elif spec.name == "slip_avoidance_ukf":
@@ -318,6 +352,7 @@ def make_controller(
             max_force_N=f_max,
             release_time_constant_s=spec.release_time_constant_s or 0.0,
             static_filter_s=spec.static_filter_s or 0.0,
+            **_hold_noise(spec),
         )  # no observer_filter_s: the UKF's noise model takes its place
         kwargs = (
             {} if spec.ukf_omega_walk_std is None else {"omega_walk_std": spec.ukf_omega_walk_std}

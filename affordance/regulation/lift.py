@@ -48,6 +48,7 @@ __all__ = [
     "LAG_COMPENSATION_S",
     "LIFT_GSM_GRIP",
     "LIFT_SPEEDS",
+    "SLIP_HOLD_NOISE_SIGMAS",
     "SLIP_OBSERVER_FILTER_S",
     "SLIP_RELEASE_S",
     "SLIP_STATIC_FILTER_S",
@@ -80,6 +81,19 @@ SLIP_OBSERVER_FILTER_S = 0.01
 #: hand (seeds 0-1; 0.010 without); a 4 ms low-pass of the whole static term lets it pivot
 #: away (0.32 rad, seeds 0-2).  Measured; :class:`~affordance.control.slip.SlipAvoidanceConfig`.
 SLIP_STATIC_FILTER_S = 0.0
+
+#: Slipping avoidance's noise allowance on its hold in the lift runs (noise std; 0: off;
+#: :class:`~affordance.control.slip.SlipAvoidanceConfig` ``hold_noise_sigmas``).  Measured
+#: (mean grip over the minimum, max rotation, seed 0 unless said; nothing dropped): with the
+#: allowance subtracted from rises too, n = 0.5 / 1 / 2 let the cereal box turn 0.16 / 0.17 /
+#: 0.21 rad in the fast lift (label box 1.32 / 1.30 / 1.29 fast).  As implemented (the decay
+#: target lowered, rises in full), n = 2: label box 1.31 -> 1.28 slow, 1.35 -> 1.35 fast;
+#: uniform 1.18 -> 1.17, 1.21 -> 1.19; cereal 1.17 -> 1.16 and 1.22 -> 1.20 at 0.005 rad on
+#: seed 0, but 0.17 rad on seeds 1 and 2 (fast); n = 5 / 10: label 1.24 / 1.23 slow, 1.32 / 1.30
+#: fast, cereal 0.23 / 0.27 rad (fast).  The fast label box's excess is not only noise (the
+#: hand's inertia on the wrist, see SLIP_STATIC_FILTER_S's history), and the cereal box's lift-
+#: off needs the margin the envelope gives.  No setting meets 1.25x on all three; off.
+SLIP_HOLD_NOISE_SIGMAS = 0.0
 
 #: The grip ``gsm_pi`` evaluates R_y at in the lift runs (``ControllerSpec.gsm_grip``): its own
 #: command.  The servo's grip estimate (``kd (v_d - v)``) is the pads' force only while the
@@ -189,6 +203,8 @@ def run_quick_lift(
         spec = replace(spec, observer_filter_s=SLIP_OBSERVER_FILTER_S)
     if spec.static_filter_s is None:
         spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
+    if spec.hold_noise_sigmas is None:
+        spec = replace(spec, hold_noise_sigmas=SLIP_HOLD_NOISE_SIGMAS)
     if spec.gsm_grip is None:
         spec = replace(spec, gsm_grip=LIFT_GSM_GRIP)
     obj = get_object(c.object_name)
