@@ -295,11 +295,22 @@ def test_cli_rejects_bad_input_without_a_traceback() -> None:
         (["--scenario", "lift", "--speed", "warp"], "speed must be one of"),
         (["--scenario", "lift", "--model", "/nonexistent/m.json"], "no affordance model file"),
         (["--scenario", "pivot", "--all", "--model", __file__], "needs --object"),
+        (["--scenario", "load", "--set-point", "0.2"], "is gsm_pi's"),
+        (["--scenario", "load", "--controller", "gsm_pi", "--set-point", "1.5"], "in (-1, 1)"),
+        (["--scenario", "lift", "--controller", "gsm_pi", "--set-point", "0.2", "--all"], "single"),
     ):
         result = runner.invoke(app, ["regulate", *args])
         assert result.exit_code == 2, args
         assert message in result.output, (args, result.output)
         assert "Traceback" not in result.output
+
+
+def test_controller_spec_names_a_bad_gsm_grip() -> None:
+    from affordance.regulation.controllers import ControllerSpec
+
+    assert ControllerSpec("gsm_pi", gsm_grip="command").gsm_grip == "command"
+    with pytest.raises(ValueError, match="gsm_grip must be 'measured' or 'command', got 'servo'"):
+        ControllerSpec("gsm_pi", gsm_grip="servo")
 
 
 def test_lag_compensator_by_hand_and_its_response_time() -> None:
@@ -362,6 +373,28 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
     state = lp.get_state()
     assert lp.step(math.nan, 0.0, DT) == lp.command_N and lp.fault  # NaN: held, flagged
     assert lp.get_state()[:-1] == state[:-1]  # ... and the filters untouched
+    # hold_noise_sigmas: the hold decays towards the static term less n alpha_s (f_nLS(f_t +
+    # std) - f_nLS(f_t)) = 2 * 1.1 * 1 / 2 = 1.1 N, never below the term; a rise in full
+    nz = SlipAvoidanceController(
+        lambda f_t, tau: f_t / 2.0,
+        lambda f, f_t, tau: 1.0,
+        SlipAvoidanceConfig(
+            alpha_d_N_s_per_rad=0.0,
+            release_time_constant_s=0.05,
+            hold_noise_sigmas=2.0,
+            noise_std_f_t_N=1.0,
+            noise_std_tau_n_Nm=1e-3,  # f_nLS does not depend on tau here: no allowance
+        ),
+    )
+    nz.reset(1.2)
+    assert nz.step(20.0, 0.0, DT) == pytest.approx(11.0)
+    assert nz.step(10.0, 0.0, DT) == pytest.approx(a * 11.0 + (1 - a) * 4.4, rel=1e-12)
+    assert nz.step(30.0, 0.0, DT) == pytest.approx(16.5)
+    n_fall = 0
+    while nz.step(10.0, 0.0, DT) > 5.5:  # falls faster than to 5.5, and stops there
+        n_fall += 1
+    k = math.log((16.5 - 4.4) / (5.5 - 4.4)) / (DT / 0.05)  # samples to reach 5.5 from 16.5
+    assert n_fall == math.floor(k) and nz.reference_N == 5.5
 
 
 @pytest.mark.drake
