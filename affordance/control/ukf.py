@@ -72,6 +72,18 @@ UKF_MEASUREMENT_STD_NM = 4.2e-3
 UKF_OMEGA_WALK_STD = 0.5
 
 
+def _settings(dt_s, params, measurement_std_Nm, omega_walk_std, zeta_process_std, floor_Nm):
+    """The observers' validated settings: ``(dt_s, params, r, q_omega, q_zeta, floor)``."""
+    return (
+        float(as_positive("dt_s", dt_s)),
+        LuGreParams() if params is None else params,
+        float(as_positive("measurement_std_Nm", measurement_std_Nm)),
+        float(as_positive("omega_walk_std", omega_walk_std)),
+        float(as_positive("zeta_process_std", zeta_process_std)),
+        float(as_positive("min_friction_torque_Nm", floor_Nm)),
+    )
+
+
 class LuGreUKFObserver:
     """UKF estimate of ``omega`` from the friction torque ``y``.
 
@@ -106,12 +118,10 @@ class LuGreUKFObserver:
         zeta_process_std: float = 1e-5,
         min_friction_torque_Nm: float = 1e-6,
     ) -> None:
-        self.dt_s = float(as_positive("dt_s", dt_s))
-        self.params = LuGreParams() if params is None else params
-        r = float(as_positive("measurement_std_Nm", measurement_std_Nm))
-        qw = float(as_positive("omega_walk_std", omega_walk_std))
-        qz = float(as_positive("zeta_process_std", zeta_process_std))
-        self._floor = float(as_positive("min_friction_torque_Nm", min_friction_torque_Nm))
+        self.dt_s, self.params, r, qw, qz, self._floor = _settings(
+            dt_s, params, measurement_std_Nm, omega_walk_std, zeta_process_std,
+            min_friction_torque_Nm,
+        )  # fmt: skip
         s0 = self.params.sigma0_Nm_per_rad
         s1 = self.params.sigma1_Nms_per_rad
         self._h = np.array([s0, s1])
@@ -223,12 +233,10 @@ class ScalarLuGreUKFObserver:
         zeta_process_std: float = 1e-5,
         min_friction_torque_Nm: float = 1e-6,
     ) -> None:
-        self.dt_s = float(as_positive("dt_s", dt_s))
-        self.params = LuGreParams() if params is None else params
-        r = float(as_positive("measurement_std_Nm", measurement_std_Nm))
-        qw = float(as_positive("omega_walk_std", omega_walk_std))
-        qz = float(as_positive("zeta_process_std", zeta_process_std))
-        self._floor = float(as_positive("min_friction_torque_Nm", min_friction_torque_Nm))
+        self.dt_s, self.params, r, qw, qz, self._floor = _settings(
+            dt_s, params, measurement_std_Nm, omega_walk_std, zeta_process_std,
+            min_friction_torque_Nm,
+        )  # fmt: skip
         self._s0 = float(self.params.sigma0_Nm_per_rad)
         self._s1 = float(self.params.sigma1_Nms_per_rad)
         n = 2
