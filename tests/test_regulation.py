@@ -280,6 +280,28 @@ def test_quick_lift_carries_the_object_up_with_a_sufficient_grip() -> None:
     assert after["gt_f_t_N"].mean() == pytest.approx(weight, rel=0.05)  # now the hand does
 
 
+@pytest.mark.drake
+def test_hand_inertia_compensation_leaves_the_grasp_load() -> None:
+    """Newton-Euler below the sensor: in the fast lift (noiseless sensor) the wrist reading
+    carries the 0.6 kg hand's inertia, > 1 N over the pads' load; adding the hand's dL/dt
+    (from joint states only) leaves the load the pads carry to within 0.03 N and 2 mN m."""
+    from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+
+    errors = {}
+    for on in (False, True):
+        config = LiftScenarioConfig(
+            object_name="label_box", speed="fast", noise=False, inertia_compensation=on
+        )
+        trace = run_quick_lift(config, "slip_avoidance").trace
+        moving = trace[trace["t"] > config.lift_start_s]
+        errors[on] = (
+            float((moving["f_t_N"] - moving["gt_f_t_N"]).abs().max()),
+            float((moving["tau_n_Nm"] - moving["gt_tau_n_Nm"]).abs().max()),
+        )
+    assert errors[False][0] > 1.0
+    assert errors[True][0] < 0.03 and errors[True][1] < 2e-3
+
+
 def test_cli_rejects_bad_input_without_a_traceback() -> None:
     from typer.testing import CliRunner
 

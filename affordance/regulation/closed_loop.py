@@ -27,12 +27,14 @@ import pandas as pd
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder
 
 from affordance.control.actuator import GripperLagCompensator, GripperLagConfig, pad_force_lag_s
 from affordance.control.drake_systems import GripControllerSystem
 from affordance.control.pid import DeadZonePIDController
 from affordance.regulation.controllers import ControllerSpec, make_controller
 from affordance.regulation.grip_model import TwoPadGripModel
+from affordance.regulation.inertia import HandInertiaSystem
 from affordance.regulation.systems import (
     GripCommandSystem,
     GripForceEstimateSystem,
@@ -146,6 +148,7 @@ def build_closed_loop(
     arm_plan=None,
     wrench_filter_s: float = 0.0,
     lag_compensation_s: float = 0.0,
+    inertia_compensation: bool = False,
     meshcat=None,
 ) -> ClosedLoop:
     """Build the station of ``scenario`` with ``phases`` controlling the left hand's grip.
@@ -160,7 +163,9 @@ def build_closed_loop(
     hand command passes through :class:`GripLagCompensatorSystem`, which makes the grip
     follow the phases' commands with that time constant instead of the finger servo's
     ``kd / F'`` (12-80 ms; :mod:`affordance.control.actuator`); 0: the commands go to the
-    servo as they are.  ``meshcat``: an optional
+    servo as they are.  ``inertia_compensation``: the controllers' wrench has the hand's own
+    inertia removed (:class:`~affordance.regulation.inertia.HandInertiaSystem`, from the arm's
+    and hand's joint states).  ``meshcat``: an optional
     ``pydrake.geometry.Meshcat`` to visualize in (never started here).
     """
     if not phases:
@@ -180,7 +185,20 @@ def build_closed_loop(
         HandWrenchSystem(R_HS, p_SH, tare, filter_time_constant_s=wrench_filter_s),
     )
     wrench_true = builder.AddNamedSystem("wrench_H_true", HandWrenchSystem(R_HS, p_SH, tare))
-    builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S"), wrench.get_input_port())
+    if inertia_compensation:
+        inertia = builder.AddNamedSystem("hand_inertia", HandInertiaSystem(station, SIDE))
+        builder.Connect(
+            st.GetOutputPort(f"{side.arm_name}.state"), inertia.GetInputPort("arm_state")
+        )
+        builder.Connect(
+            st.GetOutputPort(f"{side.hand_name}.state"), inertia.GetInputPort("hand_state")
+        )
+        add = builder.AddNamedSystem("wrench_S_compensated", Adder(2, 6))
+        builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S"), add.get_input_port(0))
+        builder.Connect(inertia.get_output_port(), add.get_input_port(1))
+        builder.Connect(add.get_output_port(), wrench.get_input_port())
+    else:
+        builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S"), wrench.get_input_port())
     builder.Connect(st.GetOutputPort(f"ft_{SIDE}.wrench_S_true"), wrench_true.get_input_port())
     cfg = scenario.sides[SIDE].gripper_driver
     max_force = side.gripper.max_force_N

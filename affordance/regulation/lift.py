@@ -144,6 +144,13 @@ class LiftScenarioConfig:
     lag_compensation_s : float
         The gripper driver inverts the finger servo's force lag down to this time constant
         (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
+    inertia_compensation : bool
+        Remove the hand's own inertia from the wrench the controllers see
+        (:class:`~affordance.regulation.inertia.HandInertiaSystem`); the arm accelerates the
+        0.6 kg hand at up to 4 m/s^2 in the fast lift.  It leaves the pads' load to 0.02 N
+        (1.6 N off without it), but the fast lift's grip ratio with slipping avoidance does
+        not change (seed 0: label box 1.35 -> 1.35, uniform 1.21 -> 1.21, cereal 1.22 ->
+        1.22); that excess is sensor noise in the peak hold (noiseless: 1.23).  Off by default.
     noise, seed
         Wrist-sensor noise and its seed.
     """
@@ -160,6 +167,7 @@ class LiftScenarioConfig:
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     lag_compensation_s: float = LAG_COMPENSATION_S
+    inertia_compensation: bool = False
     noise: bool = True
     seed: int = 0
 
@@ -243,6 +251,7 @@ def run_quick_lift(
         arm_plan=lift,
         wrench_filter_s=c.wrench_filter_s,
         lag_compensation_s=c.lag_compensation_s,
+        inertia_compensation=c.inertia_compensation,
         meshcat=meshcat,
     )
     compliant_table(loop)
