@@ -195,6 +195,61 @@ class LiftScenarioConfig:
         return self.lift_start_s + self.lift_duration_s + self.hold_s
 
 
+def build_lift_loop(
+    scenario,
+    spec: ControllerSpec,
+    model,
+    config,
+    speed_m_s: float,
+    setup_force_N: float,
+    *,
+    inertia_compensation: bool = False,
+    meshcat: Meshcat | None = None,
+):
+    """The closed loop of a lifting scenario: ``spec`` grips from ``config.settle_s``, the
+    left arm lifts H straight up at ``speed_m_s`` for ``config.lift_duration_s`` from
+    ``config.lift_start_s``, on the compliant table (:func:`compliant_table`).  ``config``
+    also gives ``wrench_filter_s`` and ``lag_compensation_s`` (the quick lift's and the
+    pour's configs both do)."""
+
+    def lift(station, context):
+        return plan_line(
+            station,
+            SIDE,
+            context,
+            [0.0, 0.0, 1.0],
+            speed_m_s,
+            config.lift_duration_s,
+            start_time_s=config.lift_start_s,
+        )
+
+    loop = build_closed_loop(
+        scenario,
+        [Phase(spec, config.settle_s)],
+        model,
+        setup_force_N=setup_force_N,
+        arm_plan=lift,
+        wrench_filter_s=config.wrench_filter_s,
+        lag_compensation_s=config.lag_compensation_s,
+        inertia_compensation=inertia_compensation,
+        meshcat=meshcat,
+    )
+    compliant_table(loop)
+    return loop
+
+
+def record_lift(loop, truth, config, callbacks=()):
+    """Run ``loop`` to ``config.duration_s`` with a :class:`Recorder` (slip reference at
+    ``config.lift_start_s``) and ``callbacks``; returns ``(trace, wall time s)``."""
+    rec = Recorder(loop, truth)
+    steps = [rec, *callbacks]
+    start = time.perf_counter()
+    loop.advance(config.lift_start_s, callbacks=steps)
+    rec.set_reference()
+    loop.advance(config.duration_s, callbacks=steps)
+    return rec.to_pandas(), time.perf_counter() - start
+
+
 def run_quick_lift(
     config: LiftScenarioConfig,
     controller: ControllerSpec | str = "slip_avoidance",
@@ -230,38 +285,17 @@ def run_quick_lift(
     p = X_WO.translation().copy()
     p[2] = _TABLE_TOP_Z_M + obj.size_m[2] / 2.0 + _CLEARANCE_M
     scenario.object.X_WO = Transform(RigidTransform(X_WO.rotation(), p))
-    speed = LIFT_SPEEDS[c.speed]
-
-    def lift(station, context):
-        return plan_line(
-            station,
-            SIDE,
-            context,
-            [0.0, 0.0, 1.0],
-            speed,
-            c.lift_duration_s,
-            start_time_s=c.lift_start_s,
-        )
-
-    loop = build_closed_loop(
+    loop = build_lift_loop(
         scenario,
-        [Phase(spec, c.settle_s)],
+        spec,
         model,
-        setup_force_N=c.contact_force_N,
-        arm_plan=lift,
-        wrench_filter_s=c.wrench_filter_s,
-        lag_compensation_s=c.lag_compensation_s,
+        c,
+        LIFT_SPEEDS[c.speed],
+        c.contact_force_N,
         inertia_compensation=c.inertia_compensation,
         meshcat=meshcat,
     )
-    compliant_table(loop)
-    rec = Recorder(loop, truth)
-    start = time.perf_counter()
-    loop.advance(c.lift_start_s, callbacks=[rec])
-    rec.set_reference()
-    loop.advance(c.duration_s, callbacks=[rec])
-    wall = time.perf_counter() - start
-    trace = rec.to_pandas()
+    trace, wall = record_lift(loop, truth, c)
     # the load is on the hand once the table no longer carries it: score from the lift on,
     # the grip ratio only where the hand carries at least half the weight
     scores = score_trace(trace, t_ref_s=c.lift_start_s)

@@ -25,7 +25,6 @@ still touched the bowl at the end (``on_rim_at_end``).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -34,9 +33,9 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform
 
 from affordance._validation import as_nonnegative, as_positive
-from affordance.regulation.closed_loop import SIDE, Phase, Recorder, build_closed_loop
+from affordance.regulation.closed_loop import SIDE
 from affordance.regulation.controllers import ControllerSpec
-from affordance.regulation.lift import compliant_table
+from affordance.regulation.lift import build_lift_loop, record_lift
 from affordance.regulation.scenarios import (
     STICTION_TOLERANCE_M_S,
     WRENCH_FILTER_S,
@@ -46,7 +45,7 @@ from affordance.regulation.scenarios import (
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.sim.pads import sphere_pad_penetration
-from affordance.station import SCENARIOS_URL, get_object, load_scenario, plan_line
+from affordance.station import SCENARIOS_URL, get_object, load_scenario
 
 __all__ = [
     "POUR_SLIDING_MARGIN",
@@ -228,36 +227,11 @@ def run_pouring(
     if spec.name == "constant" and spec.constant_force_N is None:
         spec = replace(spec, constant_force_N=c.setup_force_N)
 
-    def lift(station, context):
-        return plan_line(
-            station,
-            SIDE,
-            context,
-            [0.0, 0.0, 1.0],
-            c.lift_speed_m_s,
-            c.lift_duration_s,
-            start_time_s=c.lift_start_s,
-        )
-
-    loop = build_closed_loop(
-        scenario,
-        [Phase(spec, c.settle_s)],
-        model,
-        setup_force_N=c.setup_force_N,
-        arm_plan=lift,
-        wrench_filter_s=c.wrench_filter_s,
-        lag_compensation_s=c.lag_compensation_s,
-        meshcat=meshcat,
+    loop = build_lift_loop(
+        scenario, spec, model, c, c.lift_speed_m_s, c.setup_force_N, meshcat=meshcat
     )
-    compliant_table(loop)
-    rec = Recorder(loop, truth)
     bowl_contact = _BowlContact(loop)
-    start = time.perf_counter()
-    loop.advance(c.lift_start_s, callbacks=[rec, bowl_contact])
-    rec.set_reference()
-    loop.advance(c.duration_s, callbacks=[rec, bowl_contact])
-    wall = time.perf_counter() - start
-    trace = rec.to_pandas()
+    trace, wall = record_lift(loop, truth, c, [bowl_contact])
     trace["gt_bowl_force_N"] = bowl_contact.values
     scores = score_trace(
         trace, t_ref_s=c.lift_start_s, drop_distance_m=c.drop_distance_m, drop_rotation_rad=np.inf
