@@ -28,7 +28,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from affordance.grasp import transform_wrench
 from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
-from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S
+from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S, hand_momentum_W
 from affordance.sim.stick_slip import StickSlipFriction
 from affordance.station import SCENARIOS_URL, build_station, load_scenario
 from affordance.station.control import connect_plan
@@ -427,15 +427,7 @@ class EpisodeWorld:
             plant.SetPositionsAndVelocities(ctx, x)
             X = S.CalcPoseInWorld(ctx)
             R_WS[i], p_WS[i] = X.rotation().matrix(), X.translation()
-            lin, ang = np.zeros(3), np.zeros(3)
-            for b, M_BBo_B in zip(bodies, inertia, strict=True):
-                X_WB = b.EvalPoseInWorld(ctx)
-                V = b.EvalSpatialVelocityInWorld(ctx)
-                M_BBo_W = M_BBo_B.ReExpress(X_WB.rotation())
-                L = M_BBo_W * V  # SpatialMomentum about Bo, in W
-                lin += L.translational()
-                ang += L.rotational() + np.cross(X_WB.translation(), L.translational())
-            h[i, :3], h[i, 3:] = lin, ang
+            h[i] = hand_momentum_W(bodies, inertia, ctx)
         dh = np.gradient(h, t, axis=0) if n > 2 else np.zeros_like(h)
         # d/dt momentum about O = net wrench on the hand about O; about S: m_S = m_O - p_S x f
         m_S = dh[:, 3:] - np.cross(p_WS, dh[:, :3])

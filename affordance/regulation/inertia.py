@@ -23,14 +23,10 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from affordance._validation import as_positive
+from affordance.sim.contact_truth import _cross
+from affordance.sim.ft_sensor import hand_momentum_W
 
 __all__ = ["HandInertiaSystem"]
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
 
 
 class HandInertiaSystem(LeafSystem):
@@ -86,13 +82,7 @@ class HandInertiaSystem(LeafSystem):
         plant, ctx = self._plant, self._context
         plant.SetPositionsAndVelocities(ctx, self._arm, arm_state)
         plant.SetPositionsAndVelocities(ctx, self._hand, hand_state)
-        lin, ang = np.zeros(3), np.zeros(3)
-        for body, M_BBo_B in zip(self._bodies, self._inertia, strict=True):
-            X_WB = body.EvalPoseInWorld(ctx)
-            L = M_BBo_B.ReExpress(X_WB.rotation()) * body.EvalSpatialVelocityInWorld(ctx)
-            lin += L.translational()
-            ang += L.rotational() + _cross(X_WB.translation(), L.translational())
-        return np.concatenate([lin, ang]), self._S.CalcPoseInWorld(ctx)
+        return hand_momentum_W(self._bodies, self._inertia, ctx), self._S.CalcPoseInWorld(ctx)
 
     def _update(self, context, discrete_state) -> None:
         x = context.get_discrete_state(self._state).get_value()

@@ -31,6 +31,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
+from affordance.sim.contact_truth import _cross
 
 __all__ = [
     "WRENCH_NAMES",
@@ -41,6 +42,7 @@ __all__ = [
     "WristFTSensor",
     "add_wrist_ft_sensor",
     "gravity_wrench_S",
+    "hand_momentum_W",
     "shift_wrench",
 ]
 
@@ -419,3 +421,19 @@ class TareSystem(LeafSystem):
         w = self.get_input_port(0).Eval(context)
         closed = context.get_time() >= self._tare.end_s and x[6] > 0
         output.SetFromVector(w - x[:6] / x[6] if closed else w)
+
+
+def hand_momentum_W(bodies, inertias, context) -> np.ndarray:
+    """Spatial momentum ``[linear, angular]`` of ``bodies`` about the world origin, in W:
+    what hangs below a wrist sensor moves with ``dL/dt`` of it (the reading's inertial part).
+
+    ``inertias``: each body's spatial inertia about its origin, in its own frame;
+    ``context``: a plant context holding the joint states.
+    """
+    lin, ang = np.zeros(3), np.zeros(3)
+    for body, M_BBo_B in zip(bodies, inertias, strict=True):
+        X_WB = body.EvalPoseInWorld(context)
+        L = M_BBo_B.ReExpress(X_WB.rotation()) * body.EvalSpatialVelocityInWorld(context)
+        lin += L.translational()
+        ang += L.rotational() + _cross(X_WB.translation(), L.translational())
+    return np.concatenate([lin, ang])
