@@ -57,6 +57,59 @@ def test_force_slip_with_ten_times_the_noise(seed, offset):
     assert abs(ev.onset_time_s - T_PEAK) <= 10 / 650
 
 
+def _bend_into_peak(seed, *, limit=16.0, slope=9.0, tau_s=0.009, t_drop=2.0):
+    """The station's sliding peak: a 9 N/s ramp that bends (pre-slip creep) into a
+    first-order approach to the friction limit, time constant 9 ms (slope-continuous),
+    for 20 ms, then the stick/slip drop to 75 %."""
+    d = slope * tau_s
+    t_bend = t_drop - 0.02
+    t0 = t_bend - (limit - d) / slope
+    ramp = slope * np.clip(T - t0, 0.0, None)
+    approach = limit - d * np.exp(-(T - t_bend) / tau_s)
+    p = np.where(t_bend >= T, ramp, np.where(t_drop >= T, approach, 0.75 * limit))
+    i = int(np.searchsorted(T, t_drop, side="right")) - 1
+    return noisy_wrench({"fy": p, "tx": 0.002 * p}, N, seed=seed), float(p[i])
+
+
+BEND = SlipSettings(bend_gamma=1.0)  # the station's force extraction (EpisodeOptions)
+
+
+@pytest.mark.parametrize("offset", range(8))
+def test_bend_aware_force_slip_is_the_plateau_before_the_drop(seed, offset):
+    w, peak = _bend_into_peak(seed + offset)
+    ev = extract_force_slip(T, w, act_start_s=0.5, settings=BEND)
+    assert ev.detected and ev.shape == "drop"
+    assert ev.value == pytest.approx(peak, rel=4e-3)
+    assert abs(ev.onset_time_s - 2.0) <= 5.5 / 650  # at the plateau's end, or in the bend
+
+
+def test_bend_aware_force_slip_removes_the_long_lines_overshoot():
+    """A line over the whole ramp, evaluated at the break, overshoots a peak that the ramp
+    bends into (+0.4 % mean over 24 seeds, like the campaign's old sliding bias); the
+    adaptive short window (intersection of confidence intervals) halves it (+0.17 %)."""
+    err = {"long": [], "bend": []}
+    for seed in range(24):
+        w, peak = _bend_into_peak(seed)
+        for key, cfg in (("long", SlipSettings()), ("bend", BEND)):
+            err[key].append(extract_force_slip(T, w, act_start_s=0.5, settings=cfg).value / peak)
+    long_bias, bend_bias = np.mean(err["long"]) - 1.0, np.mean(err["bend"]) - 1.0
+    assert long_bias > 3e-3
+    assert abs(bend_bias) < 2.5e-3
+    assert np.std(err["bend"]) < 2e-3
+
+
+@pytest.mark.parametrize("offset", range(3))
+@pytest.mark.parametrize("drop_tau_s", [0.002, 0.01, 0.03])
+def test_bend_aware_force_slip_on_a_straight_ramp_is_the_long_fit(seed, offset, drop_tau_s):
+    """No bend: the bend-aware end agrees with the long line within its noise."""
+    w = _sliding(seed + offset, drop_tau_s=drop_tau_s)
+    a = extract_force_slip(T, w, act_start_s=0.5)
+    b = extract_force_slip(T, w, act_start_s=0.5, settings=BEND)
+    assert b.value == pytest.approx(F_SLIP, rel=0.005)
+    assert abs(b.value - a.value) <= 0.004 * F_SLIP
+    assert abs(b.onset_time_s - T_PEAK) <= 2 / 650 + 1e-12
+
+
 def test_peak_is_not_the_raw_maximum(seed):
     """The raw maximum is biased up by the noise; the ramp fit is not."""
     w = _sliding(seed, noise_factor=10.0)

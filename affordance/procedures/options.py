@@ -91,7 +91,13 @@ class EpisodeOptions:
         sensor's force noise times the 12 cm from S to H (0.004-0.005 N m, about a tenth of
         a 10 N grasp's limit), so the torque extraction accepts a smaller rise and drop
         (5 sigma), smooths more (10 Hz) and fits over 0.1 s: the torque peaks within
-        ~0.1 s of the twist's start.
+        ~0.1 s of the twist's start.  The force's peak is bend-aware (``bend_gamma = 1``):
+        the pre-slip creep bends the sliding ramp into a plateau over its last 10-30 ms,
+        and the long line over the ramp overshot it (+0.3 % median, +1.1 % max on two
+        label-box campaigns' sliding events; bend-aware: +0.09 % / 0.29 %).  At the
+        force's 0.2-0.4 % noise per sample a short window is precise enough; at the
+        torque's ~7 % it is not (1-in-20 outliers on the long-creep test), so the torque
+        keeps the long fit.
     """
 
     noise: bool = True
@@ -117,10 +123,13 @@ class EpisodeOptions:
     thresholds: SlipThresholds = field(default_factory=lambda: SlipThresholds(4e-3, 5e-4))
     divergence_m: float = 0.1
     arm_gain_scale: float = 1.0
-    force_settings: SlipSettings = field(default_factory=SlipSettings)
+    force_settings: SlipSettings = field(default_factory=lambda: SlipSettings(bend_gamma=1.0))
     torque_settings: SlipSettings = field(
         default_factory=lambda: SlipSettings(
-            min_rise_sigma=5.0, drop_sigma=5.0, cutoff_hz=10.0, fit_window_s=0.1
+            min_rise_sigma=5.0,
+            drop_sigma=5.0,
+            cutoff_hz=10.0,
+            fit_window_s=0.1,
         )
     )
 

@@ -11,6 +11,7 @@ from scipy.signal import find_peaks
 from affordance._validation import as_finite, as_positive
 from affordance.signals._fits import (
     Prefix,
+    end_value,
     hinge_fit,
     left_value,
     robust_noise_std,
@@ -37,9 +38,15 @@ class SlipSettings:
     ``drop_sigma``: the fall must exceed ``max(drop_fraction * peak, drop_sigma *
     sigma_smoothed)``; ``min_rise_sigma``: a peak/knee must have risen this many noise
     stds; ``knee_slope_ratio``, ``slope_sigma``: knee tests; ``quad_sigma2``: residual
-    gain (in sigma^2) for a parabola over a line; ``max_noise_factor``: estimated noise
-    above this many times the spec is a "noisy" failure; ``force_range_N``,
-    ``torque_range_Nm``, ``saturation_fraction``: saturation (Mini45 SI-290-10 range).
+    gain (in sigma^2) for a parabola over a line; ``bend_gamma``: ``None`` (default), a
+    drop's value is the ramp's long line or parabola at the onset; a number ``g``: a
+    bend-aware end (``_bend_aware_end``), where an adaptive short window (confidence
+    intervals of ``g`` standard errors) overrides the long fit when they disagree by more
+    than ``g`` of its standard errors, and the onset moves to the plateau's end -- for a
+    high-SNR channel whose ramp bends sharply into its peak (the station's sliding);
+    ``max_noise_factor``: estimated noise above this many times the spec is a "noisy"
+    failure; ``force_range_N``, ``torque_range_Nm``, ``saturation_fraction``: saturation
+    (Mini45 SI-290-10 range).
     """
 
     cutoff_hz: float = 20.0
@@ -52,6 +59,7 @@ class SlipSettings:
     knee_slope_ratio: float = 0.2
     slope_sigma: float = 8.0
     quad_sigma2: float = 25.0
+    bend_gamma: float | None = None
     max_noise_factor: float = 20.0
     force_range_N: float = 290.0
     torque_range_Nm: float = 10.0
@@ -59,7 +67,8 @@ class SlipSettings:
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            as_positive(name, value)
+            if value is not None or name != "bend_gamma":
+                as_positive(name, value)
 
 
 @dataclass(frozen=True)
@@ -263,12 +272,71 @@ def _refine_drop(pre, raw, smooth, runmin, c, sigma, prep, n_fit, n_brk, knee=No
         # dynamics, so the last samples before the located onset may already fall)
         _, value, _ = saturating_value(raw, lo_lim, max(k - _DROP_GUARD, lo_lim + 8))
         x = float(k)
+    elif prep.cfg.bend_gamma is not None:
+        x, value = _bend_aware_end(raw, lo_lim, k, sigma, prep, n_fit, n_brk)
     else:
         x, value, _ = left_value(raw, lo_lim, k, n_fit, sigma, prep.cfg.quad_sigma2)
     return x, value, "drop"
 
 
+def _plateau_end(raw, k, hi, level, sigma) -> int:
+    """The last sample before the first two in a row more than ``3 sigma`` below
+    ``level`` in ``(k, hi]``; ``k`` if there are none.
+
+    The line test that located ``k`` fires at the first samples below the extrapolated
+    ramp.  Where the ramp bends into a plateau (pre-slip creep saturating the load at the
+    friction limit), that is some samples before the break, often at a high noise
+    sample; the load stays at the plateau ``level`` until it actually falls.
+    """
+    r = raw[k + 1 : hi + 1]
+    below = r < level - 3.0 * sigma
+    hit = np.flatnonzero(below[:-1] & below[1:])
+    return k + int(hit[0]) if hit.size else k
+
+
 _DROP_GUARD = 3
+
+
+def _end_level(raw, lo, k, sigma, cfg, n_fit) -> tuple[float, float]:
+    """The ramp's value at ``k``: the long line (or parabola) of
+    :func:`~affordance.signals._fits.left_value` -- precise on a straight or gently
+    curved ramp -- unless it lies outside ``bend_gamma`` standard errors of the adaptive
+    short window's (:func:`~affordance.signals._fits.end_value`, intervals of
+    ``bend_gamma`` standard errors): the ramp then bends into the peak too sharply for it
+    (pre-slip creep saturating the load at the friction limit over the last ~10-30 ms),
+    and the short window's value is the end's.  Returns ``(value, standard error of the
+    short window)``."""
+    g = cfg.bend_gamma
+    _, v_long, _ = left_value(raw, lo, k, n_fit, sigma, cfg.quad_sigma2)
+    _, v_short, se = end_value(raw, lo, k, sigma, g)
+    return (v_long if abs(v_long - v_short) <= g * se else v_short), se
+
+
+def _bend_aware_end(raw, lo, k, sigma, prep, n_fit, n_brk) -> tuple[float, float]:
+    """Onset and value of a drop whose ramp may bend into a plateau (``bend_gamma`` set).
+
+    The line test that located ``k`` fires at the first samples below the extrapolated
+    ramp: where the ramp bends into a plateau, that is some samples before the break,
+    often at a high noise sample.  So: step back off samples already on the fall (the
+    wrist can lead the simulator's break by a sample), then forward to the plateau's end
+    (:func:`_plateau_end`) if the load held its level up to there (the value is the
+    larger of the two ends': the plateau's level, where noise pulled one end down).
+    """
+    cfg = prep.cfg
+    value, se = _end_level(raw, lo, k, sigma, cfg, n_fit)
+    for _ in range(_DROP_GUARD):
+        before, se_b = _end_level(raw, lo, k - 1, sigma, cfg, n_fit)
+        if raw[k] >= before - 3.0 * sigma:
+            break
+        k, value, se = k - 1, before, se_b
+    k_end = _plateau_end(raw, k, min(k + n_brk, prep.i1), value, sigma)
+    if k_end > k:
+        v_end, _ = _end_level(raw, lo, k_end, sigma, cfg, n_fit)
+        n = k_end - k
+        held = raw[k + 1 : k_end + 1].mean() >= value - 3.0 * math.hypot(se, sigma / math.sqrt(n))
+        if held:  # the onset is the plateau's end; its level the better-supported one
+            k, value = k_end, max(value, v_end)
+    return float(k), value
 
 
 def _later_step(raw, k, k_max, sigma, level, cfg, m=8):

@@ -11,7 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-__all__ = ["Lines", "Prefix", "hinge_fit", "left_value", "robust_noise_std", "saturating_value"]
+__all__ = [
+    "Lines",
+    "Prefix",
+    "end_value",
+    "hinge_fit",
+    "left_value",
+    "robust_noise_std",
+    "saturating_value",
+]
 
 
 @dataclass(frozen=True)
@@ -171,6 +179,45 @@ def left_value(y: np.ndarray, lo_min: int, hi: int, n_min: int, sigma: float, qu
     vals = np.polynomial.polynomial.polyval(np.array(cands), c2)
     j = int(np.argmax(vals))
     return float(cands[j] + hi), float(vals[j]), "parabola"
+
+
+def end_value(
+    y: np.ndarray, lo_min: int, hi: int, sigma: float, gamma: float = 2.0, n0: int = 8
+) -> tuple[int, float]:
+    """Value at the end ``hi`` of a ramp that may bend: local line fits with an adaptive
+    window (the intersection-of-confidence-intervals rule).
+
+    Lines over windows ending at ``hi`` of ``n0, 2 n0, 4 n0, ...`` samples (not before
+    ``lo_min``) give end values ``v_n`` with standard errors
+    ``s_n = sigma sqrt((4 n - 2) / (n (n + 1)))``.  The window grows while the intervals
+    ``[v_n - gamma s_n, v_n + gamma s_n]`` of all windows so far still intersect
+    (Katkovnik's ICI rule, a Lepski-type bias/variance balance): on a straight ramp the
+    longest window wins (least noise); where the ramp bends into the peak, as a grasp's
+    pre-slip creep saturates the load at its friction limit, a longer window's line
+    overshoots the end and is rejected.  Returns ``(n, value, standard_error)``.
+
+    >>> x = np.arange(400.0)
+    >>> n, v, _ = end_value(0.01 * x, 0, 399, 0.01)  # a straight ramp: the longest window
+    >>> n, round(v, 9)
+    (256, 3.99)
+    >>> y = np.minimum(0.01 * x, 3.0)  # bent 100 samples before the end: no overshoot
+    >>> n, v, _ = end_value(y, 0, 399, 0.01)
+    >>> n <= 64, round(v, 6)
+    (True, 3.0)
+    """
+    y = np.asarray(y, dtype=float)
+    lower, upper, best = -np.inf, np.inf, None
+    n = int(n0)
+    while n <= hi - lo_min + 1:
+        x = np.arange(1 - n, 1, dtype=float)
+        c = np.polynomial.polynomial.polyfit(x, y[hi - n + 1 : hi + 1], 1)
+        se = sigma * np.sqrt((4.0 * n - 2.0) / (n * (n + 1.0)))
+        lower, upper = max(lower, c[0] - gamma * se), min(upper, c[0] + gamma * se)
+        if lower > upper:
+            break
+        best = (n, float(c[0]), float(se))
+        n *= 2
+    return best if best is not None else (1, float(y[hi]), float(sigma))
 
 
 def saturating_value(y: np.ndarray, lo: int, hi: int, n_tau: int = 48):
