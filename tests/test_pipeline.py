@@ -236,6 +236,29 @@ def test_fit_errors_name_what_is_missing(events):
         FitConfig(surface="round")
 
 
+def test_training_pose_is_the_grasp_pose_at_slip_onset(events):
+    """``pose="onset"`` trains on ``pose_onset_x_m`` (the dry run records it equal to
+    ``pose_x_m``: no creep); rows without it fall back to ``pose_x_m`` with a warning."""
+    from affordance.pipeline.fit import training_sets
+
+    crept = events.copy()
+    two_handed = crept["procedure"].isin(["sliding", "pushing", "rotating"])
+    assert np.allclose(crept.loc[two_handed, "pose_onset_x_m"], crept.loc[two_handed, "pose_x_m"])
+    crept.loc[two_handed, "pose_onset_x_m"] += 4e-4
+    onset = training_sets(crept)["sliding"][0][:, 0]
+    nominal = training_sets(crept, pose="nominal")["sliding"][0][:, 0]
+    np.testing.assert_allclose(onset - nominal, 4e-4, atol=1e-12)
+    res = fit_events(crept, FitConfig(backend="sklearn"))
+    np.testing.assert_allclose(res.f_slip_gp.X_train_[:, 0], onset)
+    assert not any("pose_onset_x_m" in w for w in res.fit_warnings)
+    old = events.drop(columns="pose_onset_x_m")
+    res = fit_events(old, FitConfig(backend="sklearn"))
+    assert any("14 completed sliding episode(s) without pose_onset_x_m" in w
+               for w in res.fit_warnings)  # fmt: skip
+    with pytest.raises(FitError, match="pose must be one of"):
+        FitConfig(pose="commanded")
+
+
 def test_auto_tau_procedure_falls_back_to_rotating(events):
     res = fit_events(events[events["procedure"] != "pushing"], FitConfig(backend="sklearn"))
     assert res.tau_procedure == "rotating" and res.tau_slip_gp is res.tau_slip_gp_rotating

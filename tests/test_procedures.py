@@ -163,6 +163,20 @@ def test_sliding_on_the_label_box_follows_its_ground_truth() -> None:
     assert values[0.03] < 0.5 * values[-0.06]  # the label is slippery
 
 
+def test_sliding_on_the_band_flank_records_the_grasp_pose_at_slip_onset() -> None:
+    """On the varnish band's flank (~1 N/mm at 25 N) the grasp creeps ~0.4 mm along x_O
+    before it slips.  The kinematic onset pose (both arms' encoders) follows the object's
+    true pose within 0.1 mm, where the commanded pose is > 0.3 mm off, and the F/T peak
+    matches the simulator's onset load within 0.3 % (the creep bends the ramp into the
+    peak; a line over the whole ramp overshot it by 0.6 %)."""
+    r = run_episode(_spec("sliding", obj="label", x=0.0185, f=25.0, seed=3)).record
+    assert r.status == "completed", r.failure_reason
+    truth = r.gt_extra["gt_onset_pose_x_m"]
+    assert abs(truth - r.pose_x_m) > 3e-4
+    assert r.pose_extra["pose_onset_x_m"] == pytest.approx(truth, abs=1e-4)
+    assert r.f_slip_N == pytest.approx(r.gt_f_slip_N, rel=3e-3)
+
+
 def test_cli_episode_json_and_errors(tmp_path) -> None:
     from typer.testing import CliRunner
 

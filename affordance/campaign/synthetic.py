@@ -137,6 +137,8 @@ def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=
                "rotating": extract_torque_slip, "test_push": extract_push_event}  # fmt: skip
     event = extract[spec.procedure](t, left, act_start_s=t0, noise=noise)
     pose_extra = {"pose_y_m": float(spec.pose_y_m), "pose_angle_rad": float(spec.pose_angle_rad)}
+    if spec.procedure != "test_push" and event.detected:  # no creep: the onset pose is x
+        pose_extra["pose_onset_x_m"] = x
     record = EpisodeRecord.from_slip_event(
         event,
         episode_id=spec.episode_id,

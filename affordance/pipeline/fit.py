@@ -33,12 +33,14 @@ __all__ = [
     "fit_dataset",
     "fit_events",
     "select_mean",
+    "training_poses",
     "training_sets",
 ]
 
 BACKENDS = ("gpytorch", "sklearn")
 TAU_PROCEDURES = ("pushing", "rotating")
 MEANS = ("auto", "zero", "constant")
+POSES = ("onset", "nominal")
 _VALUE = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
 
 
@@ -71,6 +73,13 @@ class FitConfig:
     5e-6 and 6e-4 N m on the dry run's pushing data), an optimizer may stop anywhere on
     that ridge, and the latent band near the data collapses with ``sigma_n``.  0 gives the
     estimator's own box.
+    ``pose``: the GP input of a training event.  ``"onset"`` (default): the grasp pose at
+    slip onset, ``pose_onset_x_m``, which the two-handed procedures measure from the joint
+    encoders (:mod:`affordance.procedures.episode`); the slip happened with the pads
+    there, after ~0.3-0.7 mm of pre-slip creep.  Rows without it (older datasets) fall
+    back to ``pose_x_m``, with a fit warning.  ``"nominal"``: the commanded ``pose_x_m``
+    (seed 001's ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
+    of ``f_slip``, twice the f GP's band.
     """
 
     surface: str = "linear"
@@ -84,8 +93,11 @@ class FitConfig:
     max_std_ratio: float = 0.5
     pressure: str = "hertz"
     min_noise_fraction: float = 1e-3
+    pose: str = "onset"
 
     def __post_init__(self) -> None:
+        if self.pose not in POSES:
+            raise FitError(f"pose must be one of {POSES}, got {self.pose!r}")
         if not (math.isfinite(self.min_noise_fraction) and 0.0 <= self.min_noise_fraction < 1.0):
             raise FitError(f"min_noise_fraction must be in [0, 1), got {self.min_noise_fraction!r}")
         if self.surface not in SHAPES:
@@ -172,12 +184,39 @@ def _grip_scale(rows: pd.DataFrame, reference_grip_N, exponent: float) -> np.nda
         return (float(reference_grip_N) / g) ** exponent
 
 
-def training_sets(
-    events: pd.DataFrame, *, reference_grip_N: float | None = None, torsion_exponent: float = 1.25
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """``procedure -> (X (n, 1) pose_x_m, y (n,))`` of completed training episodes.
+def training_poses(rows: pd.DataFrame, pose: str = "onset") -> tuple[np.ndarray, int]:
+    """The GP input ``x`` of each row and how many rows fell back to ``pose_x_m``.
 
-    With ``reference_grip_N`` the slip values are moved to that grip force (f_slip by
+    ``pose="onset"``: ``pose_onset_x_m`` where it is recorded and finite, else the
+    commanded ``pose_x_m``; ``"nominal"``: ``pose_x_m`` (see :class:`FitConfig`).
+    """
+    if pose not in POSES:
+        raise FitError(f"pose must be one of {POSES}, got {pose!r}")
+    x = rows["pose_x_m"].to_numpy(dtype=float)
+    if pose == "nominal":
+        return x, 0
+    onset = (
+        rows["pose_onset_x_m"].to_numpy(dtype=float)
+        if "pose_onset_x_m" in rows
+        else np.full(x.shape, np.nan)
+    )
+    have = np.isfinite(onset)
+    return np.where(have, onset, x), int(np.sum(~have & np.isfinite(x)))
+
+
+def training_sets(
+    events: pd.DataFrame,
+    *,
+    reference_grip_N: float | None = None,
+    torsion_exponent: float = 1.25,
+    pose: str = "onset",
+    fallbacks: dict | None = None,
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``procedure -> (X (n, 1) grasp pose, y (n,))`` of completed training episodes.
+
+    ``pose``: which grasp pose is the input (:func:`training_poses`); ``fallbacks``, if
+    given, receives ``procedure -> number of rows without an onset pose``.  With
+    ``reference_grip_N`` the slip values are moved to that grip force (f_slip by
     ``g0 / g``, tau_slip by ``(g0 / g)^k``).  Rows whose value is not finite are dropped.
     """
     _check_columns(events)
@@ -187,9 +226,11 @@ def training_sets(
         rows = events[ok & (events["procedure"] == proc)]
         k = 1.0 if proc == "sliding" else torsion_exponent
         y = rows[col].to_numpy(dtype=float) * _grip_scale(rows, reference_grip_N, k)
-        x = rows["pose_x_m"].to_numpy(dtype=float)
+        x, n_fallback = training_poses(rows, pose)
         keep = np.isfinite(y) & np.isfinite(x)
         out[proc] = (x[keep].reshape(-1, 1), y[keep])
+        if fallbacks is not None:
+            fallbacks[proc] = n_fallback
     return out
 
 
@@ -277,7 +318,15 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
     _check_columns(events)
     caught: list[str] = []
     g0 = _grip_force(events, caught)
-    sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent)
+    fallbacks: dict[str, int] = {}
+    sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent,
+                         pose=config.pose, fallbacks=fallbacks)  # fmt: skip
+    for proc, n_fallback in fallbacks.items():
+        if n_fallback:
+            caught.append(
+                f"{n_fallback} completed {proc} episode(s) without pose_onset_x_m (a dataset "
+                "recorded before the onset pose): trained at the commanded pose_x_m"
+            )
     if sets["sliding"][1].size == 0:
         raise FitError(
             "no completed sliding episodes: f_slip cannot be learned (the dataset needs "

@@ -69,7 +69,7 @@ import numpy as np
 import pandas as pd
 
 from affordance.gp import consistency_test
-from affordance.pipeline.fit import FitResult
+from affordance.pipeline.fit import FitResult, training_poses
 from affordance.query.shapes import unit_shape
 
 __all__ = [
@@ -283,7 +283,7 @@ def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
     ):
         rows = events[ok & (events["procedure"] == proc)]
         gt = rows[f"gt_{col}"].to_numpy(float)
-        x = rows["pose_x_m"].to_numpy(float)
+        x, _ = training_poses(rows, result.config.pose)
         keep = np.isfinite(gt) & np.isfinite(x)
         entry: dict = {"n": int(keep.sum()), "in_band": None, "vs_analytic_median": None,
                        "vs_analytic_max": None}  # fmt: skip

@@ -171,6 +171,7 @@ class Truth:
         "gt_normal_force_b_N",
         "gt_max_slip_speed_m_s",
         "gt_slipping",
+        "gt_pose_x_m",  # ^O x_H of the left hand in the object frame
     )
 
 
@@ -238,6 +239,8 @@ class EpisodeWorld:
             st.side("right").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("right"))
         )
         self.p_WO0 = st.object_body.EvalPoseInWorld(pc).translation().copy()
+        # the right grasp as designed (X_OR), for the kinematic grasp pose
+        self.R_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue().rotation()
         self.wall_sim_s = 0.0
 
     # ------------------------------------------------------------------ per step
@@ -280,6 +283,7 @@ class EpisodeWorld:
                 truth[1].normal_force_N,
                 slip,
                 1.0 if self.law.state == "slip" else 0.0,
+                st.X_OH(self.root, "left").translation()[0],
             )
         )
 
@@ -287,6 +291,27 @@ class EpisodeWorld:
         pc = self.station.plant_context(self.root)
         p = self.station.object_body.EvalPoseInWorld(pc).translation()
         return float(np.linalg.norm(p - self.p_WO0))
+
+    def hand_shift_x_O_m(self, run: Run, t0_s: float, t1_s: float) -> float:
+        """How far the left hand H moved along ``x_O`` between ``t0_s`` and ``t1_s``,
+        relative to the right hand that holds the object: what the robot measures of its
+        grasp's creep (joint encoders, kinematics and the designed right grasp ``X_OR``).
+
+        The grasp pose at slip onset is ``pose_x_m`` plus this shift from the action's
+        start: a load builds through ~0.3-0.7 mm of pre-slip creep along the object, and
+        on a graded face (the label box's varnish band, ~1 N/mm at 25 N) that is 1.5 % of
+        ``f_slip``.  The object is assumed fixed in the firm right grasp; its own creep
+        (~20 % of the left one's under the same load, the opposite way) is the error.
+        """
+        plant, st = self.plant, self.station
+        ctx = plant.CreateDefaultContext()
+        p = []
+        for t_s in (t0_s, t1_s):
+            for side in ("left", "right"):
+                q = [np.interp(t_s, run.t, run.signals[f"q_{side}_j{j}"]) for j in range(1, 8)]
+                plant.SetPositions(ctx, st.side(side).arm, q)
+            p.append(st.frame_H("left").CalcPose(ctx, st.frame_H("right")).translation())
+        return float((self.R_OR.matrix() @ (p[1] - p[0]))[0])
 
     def run(self, t_end: float, callbacks=(), *, act_start_s: float,
             window_start_s: float | None = None) -> Run:  # fmt: skip

@@ -23,6 +23,14 @@ stick/slip switch); ``gt_extra["gt_expected_f_slip_N"]`` / ``["gt_expected_tau_s
 the object model's analytic value (:class:`~affordance.station.objects.ObjectSpec`).  For
 a test push, ``gt_f_slip_N`` / ``gt_tau_slip_Nm`` are the analytic pure limits at the pose
 and ``gt_f_t_star_N`` / ``gt_tau_n_star_Nm`` the simulator's wrench at slip onset.
+``gt_extra["gt_onset_pose_x_m"]`` is the true ``^O x_H`` at the simulator's slip onset.
+
+Grasp pose at slip onset (a measurement, a learning input): in the two-handed procedures
+(sliding, pushing, rotating) ``pose_extra["pose_onset_x_m"]`` is ``pose_x_m`` plus the
+left hand's shift along ``x_O`` relative to the right hand that holds the object, from the
+action's start to the F/T onset, from the joint encoders
+(:meth:`~affordance.procedures._common.EpisodeWorld.hand_shift_x_O_m`): the pre-slip creep
+of the grasp.
 """
 
 from __future__ import annotations
@@ -42,6 +50,8 @@ from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import object_spec_for
 
 __all__ = ["EpisodeOutcome", "run_episode", "validate_spec"]
+
+_TWO_HANDED = ("sliding", "pushing", "rotating")  # the right hand holds the object
 
 
 @dataclass(frozen=True)
@@ -164,9 +174,14 @@ def run_episode(
         k: (float(v) if v is not None else math.nan) for k, v in gt.pop("gt_extra", {}).items()
     }
     extra["gt_onset_time_s"] = run.t_slip if run.t_slip is not None else math.nan
+    extra["gt_onset_pose_x_m"] = run.gt_at_onset("gt_pose_x_m")
     extra["gt_normal_force_N"] = 0.5 * (
         run.gt_at_onset("gt_normal_force_a_N") + run.gt_at_onset("gt_normal_force_b_N")
     )
+    onset = getattr(out.event, "onset_time_s", math.nan)
+    if spec.procedure in _TWO_HANDED and math.isfinite(onset):
+        shift = out.world.hand_shift_x_O_m(run, o.act_start_s, onset)
+        base["pose_extra"]["pose_onset_x_m"] = spec.pose_x_m + shift
     record = EpisodeRecord.from_slip_event(out.event, **base, **gt, gt_extra=extra)
     if record.status == "completed" and run.t_slip is None:
         record = _replace_failed(record, "no slip in the simulated world during the action")
