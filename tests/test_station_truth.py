@@ -98,6 +98,37 @@ def test_clipping_at_friction_edges_conserves_the_linear_pressure(box_patch):
     np.testing.assert_allclose(tau, tau_box * 0.7 / 0.8, rtol=8e-3)
 
 
+def test_pure_twist_turns_about_the_weighted_geometric_median(box_patch):
+    """A pure twist (no net force) turns about the point where the friction forces
+    cancel: on one coefficient the patch's centre (the sum about H); on the band's
+    flanks, where mu_s varies across the patch, off-centre and below the sum about H."""
+    from affordance.station.truth import _quadrature, _twist_limit
+
+    spec = get_object("label_box")
+    patch = measure_contact_patch("label", GRIP_N)
+    x = np.linspace(-0.045, 0.12, 34)
+    _, free = simulated_slip_limits(spec, x, GRIP_N, patch)
+    _, about_H = simulated_slip_limits(spec, x, GRIP_N, patch, twist="H")
+    assert np.all(free <= about_H * (1 + 1e-9))
+    plain = x < -0.025
+    np.testing.assert_allclose(free[plain], about_H[plain], rtol=1e-6)
+    flank = (x > 0.0) & (x < 0.07)
+    deficit = 1 - free[flank] / about_H[flank]
+    assert 1e-3 < deficit.max() < 0.015  # a second-order effect of the gradient
+    # at the optimum the friction forces of a twist about c cancel (Weiszfeld's condition)
+    edges, mus = spec._segments(kinetic=False)
+    xj = 0.015
+    half = spec.length_m / 2
+    r, w = _quadrature(patch, edges[1:-1] - xj, mus, np.clip(xj + patch.r_x_m, -half, half) - xj)
+    tau = _twist_limit(r, w)
+    grid = np.linspace(-2e-3, 2e-3, 41)
+    brute = min(float(w @ np.hypot(*(r - [a, b]).T)) for a in grid for b in grid)
+    assert tau <= brute + 1e-12
+    assert tau == pytest.approx(brute, rel=1e-4)
+    with pytest.raises(ValueError, match="twist must be"):
+        simulated_slip_limits(spec, 0.0, GRIP_N, patch, twist="fixed")
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [({"grip_force_N": 10.0}, "differs from the patch"), ({"x_m": 0.2}, "within")],

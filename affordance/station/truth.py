@@ -7,15 +7,20 @@ by default): Drake's contact patch is a set of polygons (tet ∩ face triangle) 
 discrete solvers put one contact point per polygon, at its centroid ``c_i`` with the normal
 force ``p(c_i) A_i``.  The slip limits of the simulated world are therefore the sums
 
-    f_slip(x)   = sum_pads sum_i mu_s(x + r_x,i) p_i A_i,
-    tau_slip(x) = sum_pads sum_i mu_s(x + r_x,i) p_i A_i |r_i|,
+    f_slip(x)   = sum_pads sum_i w_i,             w_i = mu_s(x + r_x,i) p_i A_i,
+    tau_slip(x) = min_c sum_pads sum_i w_i |r_i - c|,
 
 with ``r_i`` the polygon centroid's offset from the grasp axis ``x_H`` (through H, the
 grasp centre, as the procedures measure the torque ``t_x`` in H) and ``r_x,i`` its part
-along the object's length ``x_O``.  The polygonal patch has its pressure concentrated
-slightly nearer the centre than the paraboloid (the inscribed polyhedron's facets are
-flatter than the sphere), so ``tau_slip`` is ~6 % below the analytic formula while
-``sum p A = f_n`` holds exactly: see ``tests/test_station_truth.py``.
+along the object's length ``x_O``.  ``tau_slip`` is the limit of a pure twist: the object
+turns about the point ``c`` where the friction forces cancel (the ``w``-weighted
+geometric median of the contact points), which is H on a face of one coefficient and
+moves off-centre, lowering the limit by up to ~0.5 %, where ``mu_s`` varies across the
+patch (the simulator's own torsional slips there are 0.4-0.9 % below the sum about H).
+The polygonal patch has its pressure concentrated slightly nearer the centre than the
+paraboloid (the inscribed polyhedron's facets are flatter than the sphere), so
+``tau_slip`` is ~6 % below the analytic formula while ``sum p A = f_n`` holds exactly: see
+``tests/test_station_truth.py``.
 
 A grasp face of uniform thickness makes the patch (polygons, areas, pressures, offsets) the
 same wherever along ``x_O`` the grasp is; only ``mu_s`` under it changes.  So one static
@@ -275,13 +280,17 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
     )
 
 
-def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch):
+def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *,
+                          twist: str = "free"):  # fmt: skip
     """Slip limits of the simulated world at the grasp poses ``x_m`` (GROUND TRUTH).
 
-    ``f_slip(x) = sum_i mu_s(x + r_x,i) p_i A_i`` and
-    ``tau_slip(x) = sum_i mu_s(x + r_x,i) p_i A_i |r_i|`` over both pads' polygons (see the
-    module docstring); ``mu_s`` from ``spec`` (:meth:`ObjectSpec.mu_static_at`), evaluated
-    at the polygon centroid's ``x_O`` (clipped to the object's length).
+    ``f_slip(x) = sum_i w_i`` with ``w_i = mu_s(x + r_x,i) p_i A_i`` over both pads'
+    polygons (see the module docstring) and ``tau_slip(x) = min_c sum_i w_i |r_i - c|``,
+    the limit of a pure twist (no net force; :func:`_twist_limit`), which is
+    ``sum_i w_i |r_i|`` about H on a face of one coefficient; ``twist="H"``: that sum about
+    H on any face (a twist about H held by a stiff arm, an upper bound).  ``mu_s`` from
+    ``spec`` (:meth:`ObjectSpec.mu_static_at`), evaluated at the polygon centroid's
+    ``x_O`` (clipped to the object's length).
 
     Parameters
     ----------
@@ -298,6 +307,8 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch):
     -------
     (f_slip_N, tau_slip_Nm) : float or ndarray each
     """
+    if twist not in ("free", "H"):
+        raise ValueError(f"twist must be 'free' or 'H', got {twist!r}")
     x = as_finite("x_m", x_m)
     g = float(as_positive("grip_force_N", grip_force_N))
     if not math.isclose(g, patch.grip_force_N, rel_tol=1e-9):
@@ -315,35 +326,72 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch):
     xs = np.atleast_1d(x).astype(float)
     edges, mus = spec._segments(kinetic=False)
     f, tau = np.empty(xs.size), np.empty(xs.size)
-    w = patch.pressure_Pa * patch.area_m2
-    u = patch.vertices_m[:, 0]
-    u_lo = np.minimum.reduceat(u, patch.vertex_offsets[:-1])
-    u_hi = np.maximum.reduceat(u, patch.vertex_offsets[:-1])
     for j, xj in enumerate(xs):
-        cut = edges[1:-1] - xj  # inner mu edges in patch coordinates
-        seg = np.searchsorted(cut, np.clip(xj + patch.r_x_m, -half, half) - xj, side="right")
-        crossing = np.searchsorted(cut, u_lo, side="right") != np.searchsorted(cut, u_hi)
-        m = mus[seg]
-        fj = float(m[~crossing] @ w[~crossing])
-        tj = float(m[~crossing] @ (w * patch.lever_m)[~crossing])
-        for i in np.flatnonzero(crossing):
-            df, dt = _clipped(patch, i, cut, mus)
-            fj, tj = fj + df, tj + dt
-        f[j], tau[j] = fj, tj
+        r, w = _quadrature(
+            patch, edges[1:-1] - xj, mus, np.clip(xj + patch.r_x_m, -half, half) - xj
+        )
+        f[j] = float(w.sum())
+        tau[j] = _twist_limit(r, w) if twist == "free" else float(w @ np.hypot(r[:, 0], r[:, 1]))
     if x.ndim == 0:
         return float(f[0]), float(tau[0])
     return f.reshape(x.shape), tau.reshape(x.shape)
 
 
+def _quadrature(patch: ContactPatch, cut: np.ndarray, mus: np.ndarray, u_mu: np.ndarray):
+    """Contact points ``r`` (n, 2) in the grasp plane (``u`` along ``x_O``, ``v``) and their
+    friction limits ``w = mu_s p A`` (n,): one per polygon at its centroid, or, for a
+    polygon that straddles a friction edge ``u = cut``, one per piece (as Drake clips a
+    pad's polygons at each friction geometry's boundary) at the piece's centroid with the
+    pressure of the polygon's plane.  ``u_mu``: where each centroid reads ``mu_s``."""
+    u = patch.vertices_m[:, 0]
+    u_lo = np.minimum.reduceat(u, patch.vertex_offsets[:-1])
+    u_hi = np.maximum.reduceat(u, patch.vertex_offsets[:-1])
+    crossing = np.searchsorted(cut, u_lo, side="right") != np.searchsorted(cut, u_hi)
+    whole = ~crossing
+    m = mus[np.searchsorted(cut, u_mu, side="right")]
+    r = [np.stack([patch.r_x_m[whole], patch.v_m[whole]], axis=1)]
+    w = [m[whole] * (patch.pressure_Pa * patch.area_m2)[whole]]
+    for i in np.flatnonzero(crossing):
+        ri, wi = _clipped(patch, i, cut, mus)
+        r.append(ri)
+        w.append(wi)
+    return np.concatenate(r), np.concatenate(w)
+
+
+def _twist_limit(r: np.ndarray, w: np.ndarray, tol_m: float = 1e-12) -> float:
+    """Torque limit of a pure twist (no net force): ``min_c sum_i w_i |r_i - c|``.
+
+    A patch of friction limits ``w_i`` at ``r_i`` twisted without a net force turns about
+    the point ``c`` where the friction forces ``w_i (r_i - c) / |r_i - c|`` sum to zero:
+    the ``w``-weighted geometric median (Weiszfeld's iteration), which minimizes the
+    torque.  A symmetric patch on one coefficient turns about its centre, ``sum w |r|``;
+    where ``mu_s`` varies across the patch (the varnish band's flanks) the centre moves
+    towards the grippier side and the limit is lower (~1 % there).
+
+    >>> r = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    >>> _twist_limit(r, np.ones(4))  # symmetric: about the centre
+    4.0
+    >>> round(_twist_limit(r, np.array([1.0, 3.0, 1.0, 1.0])), 6)  # pinned at the heavy point
+    4.828427
+    """
+    c = (w @ r) / w.sum()
+    for _ in range(200):
+        d = np.maximum(np.hypot(*(r - c).T), 1e-15)
+        c_new = ((w / d) @ r) / np.sum(w / d)
+        done = np.hypot(*(c_new - c)) < tol_m
+        c = c_new
+        if done:
+            break
+    return float(w @ np.hypot(*(r - c).T))
+
+
 def _clipped(patch: ContactPatch, i: int, cut: np.ndarray, mus: np.ndarray):
-    """``(sum mu p A, sum mu p A |r|)`` of polygon ``i`` cut into pieces at the mu edges
-    ``u = cut`` (as Drake clips a pad's polygons at each friction geometry's boundary), one
-    quadrature point per piece at its centroid, the pressure from the polygon's plane."""
+    """Points (k, 2) and limits (k,) of polygon ``i`` cut at the mu edges ``u = cut``."""
     poly = patch.vertices_m[patch.vertex_offsets[i] : patch.vertex_offsets[i + 1]]
     c0 = np.array([patch.r_x_m[i], patch.v_m[i]])
     g = patch.pressure_gradient_Pa_m[i]
     bounds = np.concatenate([[-np.inf], cut, [np.inf]])
-    f = t = 0.0
+    pts, lim = [], []
     for k, mu in enumerate(mus):
         lo, hi = bounds[k], bounds[k + 1]
         if hi <= poly[:, 0].min() or lo >= poly[:, 0].max():
@@ -352,10 +400,9 @@ def _clipped(patch: ContactPatch, i: int, cut: np.ndarray, mus: np.ndarray):
         area, c = _area_centroid(piece)
         if area <= 0.0:
             continue
-        p = patch.pressure_Pa[i] + g @ (c - c0)
-        f += mu * p * area
-        t += mu * p * area * math.hypot(c[0], c[1])
-    return f, t
+        pts.append(c)
+        lim.append(mu * (patch.pressure_Pa[i] + g @ (c - c0)) * area)
+    return np.array(pts).reshape(-1, 2), np.array(lim)
 
 
 def _clip_halfplane(poly: np.ndarray, u0: float, sign: float) -> np.ndarray:
