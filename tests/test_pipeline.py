@@ -306,6 +306,8 @@ def test_fit_cli_bad_inputs_exit_2(tmp_path, dataset):
     assert "Traceback" not in res.output
     res = runner.invoke(app, ["fit", "--data", str(dataset), "--out", "m", "--backend", "jax"])
     assert res.exit_code == 2 and "backend must be one of" in res.output
+    res = runner.invoke(app, ["fit", "--data", str(dataset), "--out", "m", "--pose", "true"])
+    assert res.exit_code == 2 and "pose must be one of" in res.output
 
 
 def _run(out, *extra):

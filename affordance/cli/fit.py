@@ -28,6 +28,11 @@ def fit_command(
         help="Procedure that trains tau_slip: pushing, rotating or auto (pushing if present).",
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of the GP hyperparameter restarts."),
+    pose: str = typer.Option(
+        "onset",
+        "--pose",
+        help="GP input: onset (the grasp pose at slip onset, where recorded) or nominal.",
+    ),
 ) -> None:
     """Fit f_slip (sliding) and tau_slip (pushing) GPs and save the affordance model."""
     from affordance.dataset import DatasetError
@@ -35,7 +40,11 @@ def fit_command(
 
     try:
         config = FitConfig(
-            surface=surface, backend=backend, tau_procedure=tau_procedure, random_state=seed
+            surface=surface,
+            backend=backend,
+            tau_procedure=tau_procedure,
+            random_state=seed,
+            pose=pose,
         )
         if not data.is_dir():
             raise FitError(f"--data {data}: no such dataset folder")
