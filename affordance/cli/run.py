@@ -74,9 +74,12 @@ def run_command(
                       s["extraction_error"], s["episodes"])  # fmt: skip
     typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
     typer.echo(f"episodes: {ep['completed']} completed, {ep['failed']} failed")
+    typer.echo(f"test-push coverage: f_slip {_fmt(tp['f_slip'])}, tau_slip {_fmt(tp['tau_slip'])}")
+    detail = s.get("ground_truth_detail", {}).get("detail", {})
+    latent = {k: detail.get(k, {}).get("latent_band") for k in ("f_slip", "tau_slip")}
     typer.echo(
-        f"test-push coverage: f_slip {_fmt(tp['f_slip'])}, tau_slip {_fmt(tp['tau_slip'])}; "
-        f"ground truth in band: f_slip {_fmt(gt['f_slip'])}, tau_slip {_fmt(gt['tau_slip'])}"
+        f"ground truth in the observation / latent band: f_slip {_fmt(gt['f_slip'])} / "
+        f"{_fmt(latent['f_slip'])}, tau_slip {_fmt(gt['tau_slip'])} / {_fmt(latent['tau_slip'])}"
     )
     typer.echo(f"extraction error: median {_fmt(ex['median'])}, max {_fmt(ex['max'])}")
     for proc in ("pushing", "rotating"):

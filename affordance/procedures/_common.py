@@ -240,7 +240,7 @@ class EpisodeWorld:
         )
         self.p_WO0 = st.object_body.EvalPoseInWorld(pc).translation().copy()
         # the right grasp as designed (X_OR), for the kinematic grasp pose
-        self.R_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue().rotation()
+        self.X_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue()
         self.wall_sim_s = 0.0
 
     # ------------------------------------------------------------------ per step
@@ -292,26 +292,24 @@ class EpisodeWorld:
         p = self.station.object_body.EvalPoseInWorld(pc).translation()
         return float(np.linalg.norm(p - self.p_WO0))
 
-    def hand_shift_x_O_m(self, run: Run, t0_s: float, t1_s: float) -> float:
-        """How far the left hand H moved along ``x_O`` between ``t0_s`` and ``t1_s``,
-        relative to the right hand that holds the object: what the robot measures of its
-        grasp's creep (joint encoders, kinematics and the designed right grasp ``X_OR``).
+    def kinematic_pose_x_m(self, run: Run, t_s: float) -> float:
+        """``^O x_H`` of the left hand at ``t_s`` as the robot measures it: both arms'
+        joint encoders (``q_<side>_j<i>`` of ``run``), the kinematics, and the designed
+        pose ``X_OR`` of the right hand that holds the object, ``[X_OR X_RH(q)]_x``.
 
-        The grasp pose at slip onset is ``pose_x_m`` plus this shift from the action's
-        start: a load builds through ~0.3-0.7 mm of pre-slip creep along the object, and
-        on a graded face (the label box's varnish band, ~1 N/mm at 25 N) that is 1.5 % of
-        ``f_slip``.  The object is assumed fixed in the firm right grasp; its own creep
-        (~20 % of the left one's under the same load, the opposite way) is the error.
+        The grasp pose at slip onset: a load builds through ~0.3-0.7 mm of pre-slip creep
+        along the object (and the arms settle ~0.1 mm after the grasp closes); on a graded
+        face (the label box's varnish band, ~1 N/mm at 25 N) that is 1.5 % of ``f_slip``.
+        The object is assumed fixed in the firm right grasp as designed; that grasp's own
+        creep (~0.01-0.1 mm) is the error.
         """
         plant, st = self.plant, self.station
         ctx = plant.CreateDefaultContext()
-        p = []
-        for t_s in (t0_s, t1_s):
-            for side in ("left", "right"):
-                q = [np.interp(t_s, run.t, run.signals[f"q_{side}_j{j}"]) for j in range(1, 8)]
-                plant.SetPositions(ctx, st.side(side).arm, q)
-            p.append(st.frame_H("left").CalcPose(ctx, st.frame_H("right")).translation())
-        return float((self.R_OR.matrix() @ (p[1] - p[0]))[0])
+        for side in ("left", "right"):
+            q = [np.interp(t_s, run.t, run.signals[f"q_{side}_j{j}"]) for j in range(1, 8)]
+            plant.SetPositions(ctx, st.side(side).arm, q)
+        X_RH = st.frame_H("left").CalcPose(ctx, st.frame_H("right"))
+        return float(self.X_OR.multiply(X_RH.translation())[0])
 
     def run(self, t_end: float, callbacks=(), *, act_start_s: float,
             window_start_s: float | None = None) -> Run:  # fmt: skip

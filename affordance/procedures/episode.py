@@ -26,11 +26,10 @@ and ``gt_f_t_star_N`` / ``gt_tau_n_star_Nm`` the simulator's wrench at slip onse
 ``gt_extra["gt_onset_pose_x_m"]`` is the true ``^O x_H`` at the simulator's slip onset.
 
 Grasp pose at slip onset (a measurement, a learning input): in the two-handed procedures
-(sliding, pushing, rotating) ``pose_extra["pose_onset_x_m"]`` is ``pose_x_m`` plus the
-left hand's shift along ``x_O`` relative to the right hand that holds the object, from the
-action's start to the F/T onset, from the joint encoders
-(:meth:`~affordance.procedures._common.EpisodeWorld.hand_shift_x_O_m`): the pre-slip creep
-of the grasp.
+(sliding, pushing, rotating) ``pose_extra["pose_onset_x_m"]`` is ``^O x_H`` at the F/T
+onset from both arms' joint encoders and the designed right grasp that holds the object
+(:meth:`~affordance.procedures._common.EpisodeWorld.kinematic_pose_x_m`): the commanded
+pose plus the arms' settling and the grasp's pre-slip creep.
 """
 
 from __future__ import annotations
@@ -180,8 +179,7 @@ def run_episode(
     )
     onset = getattr(out.event, "onset_time_s", math.nan)
     if spec.procedure in _TWO_HANDED and math.isfinite(onset):
-        shift = out.world.hand_shift_x_O_m(run, o.act_start_s, onset)
-        base["pose_extra"]["pose_onset_x_m"] = spec.pose_x_m + shift
+        base["pose_extra"]["pose_onset_x_m"] = out.world.kinematic_pose_x_m(run, onset)
     record = EpisodeRecord.from_slip_event(out.event, **base, **gt, gt_extra=extra)
     if record.status == "completed" and run.t_slip is None:
         record = _replace_failed(record, "no slip in the simulated world during the action")
