@@ -76,6 +76,15 @@ def test_extract_warm(benchmark, fn):
 
 
 @pytest.mark.benchmark(group="extraction (smoothing included) 10 s")
+def test_extract_force_bend_aware_warm(benchmark):
+    """The station's force extraction (``bend_gamma = 1``, EpisodeOptions.force_settings)."""
+    from affordance.signals import SlipSettings
+
+    ev = benchmark(extract_force_slip, T, W, act_start_s=0.5, settings=SlipSettings(bend_gamma=1.0))
+    assert ev.detected and abs(ev.value - 8.0) < 0.04
+
+
+@pytest.mark.benchmark(group="extraction (smoothing included) 10 s")
 def test_extract_force_cold(benchmark):
     def run():
         return extract_force_slip(T, W, act_start_s=0.5)
