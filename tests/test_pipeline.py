@@ -68,16 +68,21 @@ def test_fit_recovers_the_ground_truth_within_the_band(fitted, events):
     assert fitted.training_grip_force_N == default_campaign().grip_force_N
 
 
-def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset, fitted):
+def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset):
     """Without the floor the dry run's 10 nearly noise-free pushing torques leave ML-II a
     flat ridge towards sigma_n -> 0 (< 0.01 nats), on which scikit-learn's search stops at
-    sigma_n ~ 5e-6 N m: its latent band then misses the truth near every training pose."""
+    sigma_n ~ 5e-6 N m: its latent band then misses the truth near every training pose.
+    (The ridge is the constant mean's; the zero mean puts the offset into sigma_f and
+    stays off it.)"""
+    fitted = fit_dataset(dataset, FitConfig(backend="sklearn", mean="constant"))
     events = load(dataset).to_pandas()
     sliding, pushing = (events[events.procedure == p] for p in ("sliding", "pushing"))
     pairs = ((fitted.f_slip_gp, sliding["f_slip_N"]), (fitted.tau_slip_gp, pushing["tau_slip_Nm"]))
     for gp, y in pairs:
         assert gp.sigma_n_ >= 1e-3 * float(np.mean(np.abs(y))) * (1 - 1e-9)
-    bare = fit_dataset(dataset, FitConfig(backend="sklearn", min_noise_fraction=0.0))
+    bare = fit_dataset(
+        dataset, FitConfig(backend="sklearn", mean="constant", min_noise_fraction=0.0)
+    )
     assert bare.tau_slip_gp.sigma_n_ < 0.1 * fitted.tau_slip_gp.sigma_n_  # on the ridge
     lml = bare.tau_slip_gp.log_marginal_likelihood_
     assert lml == pytest.approx(fitted.tau_slip_gp.log_marginal_likelihood_, abs=0.05)
@@ -145,7 +150,8 @@ def test_torque_dominated_pushes_are_not_scored_against_f_slip(fitted):
     assert cov["n_informative"] == {"f_slip": 3, "tau_slip": 0} and cov["tau_slip"] is None
 
 
-def test_auto_mean_keeps_the_constant_only_when_the_likelihood_pays_for_it(fitted, events):
+def test_auto_mean_keeps_the_constant_only_when_the_likelihood_pays_for_it(events):
+    fitted = fit_events(events, FitConfig(backend="sklearn", mean="auto"))
     hp = fitted.hyperparameters()
     for name, gp in (("f_slip", fitted.f_slip_gp), ("tau_slip_pushing", fitted.tau_slip_gp)):
         sel = hp[name]["mean_selection"]
@@ -161,10 +167,11 @@ def test_auto_mean_keeps_the_constant_only_when_the_likelihood_pays_for_it(fitte
     centred = events.copy()
     rows = centred["procedure"] == "sliding"
     centred.loc[rows, "f_slip_N"] -= centred.loc[rows, "f_slip_N"].mean()
-    res = fit_events(centred, FitConfig(backend="sklearn"))
+    res = fit_events(centred, FitConfig(backend="sklearn", mean="auto"))
     assert res.hyperparameters()["f_slip"]["mean_selection"]["chosen"] == "zero"
     assert res.f_slip_gp.mean == "zero"
-    fixed = fit_events(events, FitConfig(backend="sklearn", mean="zero"))
+    fixed = fit_events(events, FitConfig(backend="sklearn"))  # the default: seed 001's zero
+    assert fixed.config.mean == "zero" and fixed.f_slip_gp.mean == "zero"
     assert fixed.mean_selection == {} and "mean_selection" not in fixed.hyperparameters()["f_slip"]
     with pytest.raises(FitError, match="mean must be one of"):
         FitConfig(mean="physics")

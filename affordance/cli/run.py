@@ -76,10 +76,10 @@ def run_command(
     typer.echo(f"episodes: {ep['completed']} completed, {ep['failed']} failed")
     typer.echo(f"test-push coverage: f_slip {_fmt(tp['f_slip'])}, tau_slip {_fmt(tp['tau_slip'])}")
     detail = s.get("ground_truth_detail", {}).get("detail", {})
-    latent = {k: detail.get(k, {}).get("latent_band") for k in ("f_slip", "tau_slip")}
+    obs = {k: detail.get(k, {}).get("observation_band") for k in ("f_slip", "tau_slip")}
     typer.echo(
-        f"ground truth in the observation / latent band: f_slip {_fmt(gt['f_slip'])} / "
-        f"{_fmt(latent['f_slip'])}, tau_slip {_fmt(gt['tau_slip'])} / {_fmt(latent['tau_slip'])}"
+        f"ground truth in the latent / observation band: f_slip {_fmt(gt['f_slip'])} / "
+        f"{_fmt(obs['f_slip'])}, tau_slip {_fmt(gt['tau_slip'])} / {_fmt(obs['tau_slip'])}"
     )
     typer.echo(f"extraction error: median {_fmt(ex['median'])}, max {_fmt(ex['max'])}")
     for proc in ("pushing", "rotating"):

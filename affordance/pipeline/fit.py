@@ -52,14 +52,20 @@ class FitError(ValueError):
 class FitConfig:
     """How to fit: surface shape, GP backend and settings, which procedure trains tau_slip.
 
-    ``mean``: the GP prior mean, ``"zero"`` (seed 001's), ``"constant"`` (learned by ML-II) or
-    ``"auto"`` (default): per GP, both are fitted and the constant is kept when it raises the
-    log marginal likelihood by more than ``0.5 ln n`` nats (the BIC price of its one extra
-    hyperparameter; the zero mean is the constant one at ``c = 0``, so the raw likelihood
-    alone would always pick it).  A zero mean on slip values that sit far from zero (15 ..
-    40 N on the label box) spends the signal variance on the offset, which forces a long
-    length scale and leaves more of the shape to the noise term.  Both choices and their
-    likelihoods are in :meth:`FitResult.hyperparameters`.
+    ``mean``: the GP prior mean, ``"zero"`` (default; seed 001's and issue 5's),
+    ``"constant"`` (learned by ML-II) or ``"auto"``: per GP, both are fitted and the
+    constant is kept when it raises the log marginal likelihood by more than ``0.5 ln n``
+    nats (the BIC price of its one extra hyperparameter; the zero mean is the constant one
+    at ``c = 0``, so the raw likelihood alone would always pick it); both choices and their
+    likelihoods are then in :meth:`FitResult.hyperparameters`.  Why zero by default,
+    although BIC prefers the constant by ~7 nats on the label box's f_slip: against the
+    simulator's ground truth (the default campaign, seeds 0 and 1) the constant mean's
+    latent band is overconfident where the varnish band's dip meets the plain face (90 /
+    92.5 % coverage, |z| up to 3.7: the SE length scale that fits the dip is too smooth for
+    its shoulders), the zero mean's is calibrated (97.5 % on both, RMS z 0.92-0.95; tau_slip
+    97.5 / 97.0 % either way).  A zero mean on slip values far from zero (15 .. 40 N) puts
+    the offset into ``sigma_f`` (26.7 N for f_slip): the prior allows more deviation from
+    the data's smooth interpolant, a band 4.4 % of the signal wide instead of 1.9 %.
     ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
     sphere pads); it also moves slip values measured at another grip force to the reference
     grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).
@@ -85,7 +91,7 @@ class FitConfig:
     surface: str = "linear"
     backend: str = "gpytorch"
     tau_procedure: str = "auto"
-    mean: str = "auto"
+    mean: str = "zero"
     n_restarts: int = 3
     random_state: int = 0
     k_sigma: float = 2.0

@@ -24,25 +24,26 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   against the object's ``mu_s(x_O)`` (:func:`affordance.station.truth.simulated_slip_limits`)
   -- the truth of the tetrahedral pad meshes, whose slip torques are 1-2 % below the
   continuous finite-depth sphere (and ~6 % below its small-depth formula).  Reported: the
-  fraction inside the model's two-sided ``k``-sigma
-  *observation* band (the band its stability boundary ``mean - k sigma`` is taken from),
-  the latent band's and the lower bound's coverage, the mean band width relative to the
-  mean signal and to its range; ``detail.analytic`` the same against the object's analytic
-  limits (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`).  A dry run
+  fraction inside the model's two-sided ``k``-sigma *latent* band (the headline), the
+  observation band's and the lower bound's coverage (the stability boundary ``mean - k
+  sigma`` is the observation band's), the mean band width relative to the mean signal and
+  to its range (latent; ``*_observation``: the observation band's); ``detail.analytic`` the
+  same against the object's analytic limits
+  (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`).  A dry run
   (synthetic episodes made from the analytic limits) is compared with the analytic limits.
   Also ``rms_z_*`` / ``max_abs_z_*``: the RMS and largest standardized error
   ``(truth - mean) / sd`` per band (about 1 and 2-3 for a calibrated band; below 1 too wide,
   above too narrow), and the GP's ``sigma_n``.
 
-  Which band: the truth is noise-free, so the latent band is the right one *if* the
-  SE latent function can represent it.  ML-II's ``sigma_n`` holds everything the latent
-  function does not resolve; where ``sigma_n`` is far above the extraction noise
-  (``extraction_error.per_procedure.*.rms``: the earlier label box of 15 mm friction steps,
-  14 sliding poses 12.7 mm apart, 1.3 N against 0.12 N) it is mostly unresolved structure *of
-  the truth* (a nugget, in kriging terms), and the truth's band at an unobserved pose is
-  ``latent variance + sigma_n**2 - extraction variance``, i.e. (to < 1 % there) the
-  observation band -- the headline.  The latent band is reported beside it; the two agree
-  once the design resolves the object (then ``sigma_n`` drops to the extraction noise).
+  Which band: the truth is a noise-free function of the pose, so its band is the latent
+  one (scikit-learn issue #22945: the observation band adds ``sigma_n**2`` for a *new
+  measurement* and over-covers a noise-free truth by construction).  An earlier version
+  headlined the observation band, arguing that where ML-II's ``sigma_n`` is far above the
+  extraction noise it is unresolved structure of the truth (a nugget) that an unobserved
+  pose shares.  The default campaign refutes that for the zero-mean fit: its ``sigma_n``
+  (0.28 N on f_slip) is 5x the data's error against the truth (~0.06 N), yet the latent
+  band is calibrated (RMS z 0.92-0.95) and the observation band 1.8x too wide (RMS z
+  0.56-0.58): the excess is the interpolant's misfit at the data, not error at other poses.
 * **Simulated truth.**  The simulator's slip-onset loads of the training episodes (their
   ``gt_`` values, from the contact results) inside the band, and their difference from the
   object's analytic values: where the two disagree, the analytic coverage above measures the
@@ -309,13 +310,13 @@ def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, 
     for key, gp, gt in (("f_slip", result.f_slip_gp, f_gt), ("tau_slip", result.tau_slip_gp, t_gt)):
         mo, so = gp.predict(X, return_std=True, kind="observation")
         ml, sl = gp.predict(X, return_std=True, kind="latent")
-        cover[key] = float(np.mean(np.abs(gt - mo) <= k * so))
-        width = 2.0 * k * float(np.mean(so))
-        span = float(np.ptp(gt))
+        cover[key] = float(np.mean(np.abs(gt - ml) <= k * sl))
+        width, width_obs = 2.0 * k * float(np.mean(sl)), 2.0 * k * float(np.mean(so))
+        span, level = float(np.ptp(gt)), float(np.mean(np.abs(gt)))
         z_obs, z_lat = (gt - mo) / so, (gt - ml) / np.where(sl > 0, sl, np.inf)
         detail[key] = {
-            "observation_band": cover[key],
-            "latent_band": float(np.mean(np.abs(gt - ml) <= k * sl)),
+            "latent_band": cover[key],
+            "observation_band": float(np.mean(np.abs(gt - mo) <= k * so)),
             "rms_z_observation": float(np.sqrt(np.mean(z_obs**2))),
             "rms_z_latent": float(np.sqrt(np.mean(z_lat**2))),
             "max_abs_z_observation": float(np.max(np.abs(z_obs))),
@@ -323,8 +324,10 @@ def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, 
             "sigma_n": float(gp.sigma_n_),
             "above_lower_bound": float(np.mean(gt >= mo - k * so)),
             "mean_band_width": width,
-            "relative_band_width_to_mean": width / float(np.mean(np.abs(gt))),
+            "relative_band_width_to_mean": width / level,
             "relative_band_width_to_range": width / span if span > 0 else None,
+            "mean_band_width_observation": width_obs,
+            "relative_band_width_to_mean_observation": width_obs / level,
             "rmse_of_mean": float(np.sqrt(np.mean((ml - gt) ** 2))),
             "max_abs_error_of_mean": float(np.max(np.abs(ml - gt))),
         }
@@ -341,7 +344,7 @@ def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=N
     x, f_gt, t_gt = ground_truth_curves(result, spec, n_grid, patch=patch)
     cover, detail = _band_coverage(result, x, f_gt, t_gt)
     out: dict = {**cover, "n_grid": int(x.size), "k_sigma": result.model.k_sigma,
-                 "band": "observation", "pose_range_m": [float(x[0]), float(x[-1])],
+                 "band": "latent", "pose_range_m": [float(x[0]), float(x[-1])],
                  "truth": "analytic" if patch is None else "simulated"}  # fmt: skip
     if patch is not None:
         _, fa, ta = ground_truth_curves(result, spec, n_grid)
