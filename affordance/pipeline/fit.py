@@ -65,7 +65,7 @@ class FitConfig:
     its shoulders), the zero mean's is calibrated (97.5 % on both, RMS z 0.92-0.95; tau_slip
     97.5 / 97.0 % either way).  A zero mean on slip values far from zero (15 .. 40 N) puts
     the offset into ``sigma_f`` (26.7 N for f_slip): the prior allows more deviation from
-    the data's smooth interpolant, a band 4.4 % of the signal wide instead of 1.9 %.
+    the data's smooth interpolant: a latent band 2.8 % of the signal wide (f_slip, seed 0).
     ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
     sphere pads); it also moves slip values measured at another grip force to the reference
     grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).

@@ -67,8 +67,9 @@ class SlipSettings:
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            if value is not None or name != "bend_gamma":
-                as_positive(name, value)
+            if name == "bend_gamma" and value is None:  # None: off
+                continue
+            as_positive(name, value)
 
 
 @dataclass(frozen=True)

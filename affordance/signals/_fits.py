@@ -183,7 +183,7 @@ def left_value(y: np.ndarray, lo_min: int, hi: int, n_min: int, sigma: float, qu
 
 def end_value(
     y: np.ndarray, lo_min: int, hi: int, sigma: float, gamma: float = 2.0, n0: int = 8
-) -> tuple[int, float]:
+) -> tuple[int, float, float]:
     """Value at the end ``hi`` of a ramp that may bend: local line fits with an adaptive
     window (the intersection-of-confidence-intervals rule).
 

@@ -326,10 +326,10 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *
     xs = np.atleast_1d(x).astype(float)
     edges, mus = spec._segments(kinetic=False)
     f, tau = np.empty(xs.size), np.empty(xs.size)
+    u_range = _u_range(patch)  # pose-independent: once
     for j, xj in enumerate(xs):
-        r, w = _quadrature(
-            patch, edges[1:-1] - xj, mus, np.clip(xj + patch.r_x_m, -half, half) - xj
-        )
+        u_mu = np.clip(xj + patch.r_x_m, -half, half) - xj
+        r, w = _quadrature(patch, edges[1:-1] - xj, mus, u_mu, u_range)
         f[j] = float(w.sum())
         tau[j] = _twist_limit(r, w) if twist == "free" else float(w @ np.hypot(r[:, 0], r[:, 1]))
     if x.ndim == 0:
@@ -337,15 +337,15 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *
     return f.reshape(x.shape), tau.reshape(x.shape)
 
 
-def _quadrature(patch: ContactPatch, cut: np.ndarray, mus: np.ndarray, u_mu: np.ndarray):
+def _quadrature(patch: ContactPatch, cut: np.ndarray, mus: np.ndarray, u_mu: np.ndarray,
+                u_range: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
     """Contact points ``r`` (n, 2) in the grasp plane (``u`` along ``x_O``, ``v``) and their
     friction limits ``w = mu_s p A`` (n,): one per polygon at its centroid, or, for a
     polygon that straddles a friction edge ``u = cut``, one per piece (as Drake clips a
     pad's polygons at each friction geometry's boundary) at the piece's centroid with the
-    pressure of the polygon's plane.  ``u_mu``: where each centroid reads ``mu_s``."""
-    u = patch.vertices_m[:, 0]
-    u_lo = np.minimum.reduceat(u, patch.vertex_offsets[:-1])
-    u_hi = np.maximum.reduceat(u, patch.vertex_offsets[:-1])
+    pressure of the polygon's plane.  ``u_mu``: where each centroid reads ``mu_s``;
+    ``u_range``: each polygon's lowest and highest ``u`` (:func:`_u_range`)."""
+    u_lo, u_hi = _u_range(patch) if u_range is None else u_range
     crossing = np.searchsorted(cut, u_lo, side="right") != np.searchsorted(cut, u_hi)
     whole = ~crossing
     m = mus[np.searchsorted(cut, u_mu, side="right")]
@@ -356,6 +356,12 @@ def _quadrature(patch: ContactPatch, cut: np.ndarray, mus: np.ndarray, u_mu: np.
         r.append(ri)
         w.append(wi)
     return np.concatenate(r), np.concatenate(w)
+
+
+def _u_range(patch: ContactPatch) -> tuple[np.ndarray, np.ndarray]:
+    """Each polygon's lowest and highest ``u`` (along ``x_O``)."""
+    u, starts = patch.vertices_m[:, 0], patch.vertex_offsets[:-1]
+    return np.minimum.reduceat(u, starts), np.maximum.reduceat(u, starts)
 
 
 def _twist_limit(r: np.ndarray, w: np.ndarray, tol_m: float = 1e-12) -> float:
