@@ -223,4 +223,8 @@ def normalized_wrench(shape: PressureShape, c_tilde) -> tuple[np.ndarray, np.nda
     for start in range(0, flat.size, _CHUNK):
         sl = slice(start, start + _CHUNK)
         ft[sl], tn[sl] = _wrench_chunk(shape, flat[sl])
+    # both are integrals of non-negative integrands: clip the quadrature's rounding (numpy
+    # 2.4 returns f_t(0) = -7e-17, which the load validators rightly reject as negative)
+    np.maximum(ft, 0.0, out=ft)
+    np.maximum(tn, 0.0, out=tn)
     return ft.reshape(c.shape), tn.reshape(c.shape)
