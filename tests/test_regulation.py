@@ -444,6 +444,32 @@ def test_quick_lift_slip_avoidance_holds_at_both_speeds() -> None:
 
 @pytest.mark.drake
 @pytest.mark.slow
+def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch) -> None:
+    """The cereal box's fast lift, seed 1: at lift-off the box tilts in the compliant pads and
+    slides on ONE pad (at ~60 % of the grasp's capacity) while it sticks on the other.  With
+    per-pad stick/slip states (the pad that sticks keeps mu_s) slipping avoidance holds it
+    within the goals; the former global law (every pad kinetic once one slips) turns the
+    local slip into the whole box spinning at the kinetic level, which alpha_s = 1.1 of the
+    measured (kinetic) load cannot stop (measured: 0.17 rad, 1.36x)."""
+    import functools
+
+    from affordance.regulation import closed_loop
+    from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+    from affordance.sim.stick_slip import StickSlipFriction
+
+    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", hold_s=0.2, seed=1)
+    r = run_quick_lift(config, "slip_avoidance").result
+    assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05
+    assert r.mean_grip_force_ratio <= 1.25
+    monkeypatch.setattr(
+        closed_loop, "StickSlipFriction", functools.partial(StickSlipFriction, partial_slip=False)
+    )
+    old = run_quick_lift(config, "slip_avoidance").result
+    assert old.max_rotation_rad > 0.1 and old.mean_grip_force_ratio > 1.25
+
+
+@pytest.mark.drake
+@pytest.mark.slow
 def test_pouring_turns_the_box_in_the_hand_without_translation() -> None:
     """Scenario (d), seed 001 Fig. 6: resting on the bowl's rim, the box turns in the hand as
     the arm rises (controlled sliding, margin 2), sliding < 1 mm; at seed 002's published

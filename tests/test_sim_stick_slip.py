@@ -225,3 +225,66 @@ def test_per_geometry_friction_and_input_checks():
         StickSlipFriction(*args, geometry_friction={pad_geometry: (0.9, 0.5)})
     with pytest.raises(ValueError, match="dt is required"):
         simulate_with_stick_slip(sim, None, 1.0)
+
+
+def _pad(normal_force_N, slip_speed_m_s):
+    """A touching pad's truth: normal along +x, slip along z."""
+    from affordance.sim.contact_truth import PadContactTruth
+
+    n = np.array([1.0, 0.0, 0.0])
+    return PadContactTruth(
+        force_W=normal_force_N * n,
+        moment_C_W=np.zeros(3),
+        p_WC=np.zeros(3),
+        p_OC=np.zeros(3),
+        normal_W=n,
+        slip_velocity_W=np.array([0.0, 0.0, slip_speed_m_s]),
+        spin_rad_s=0.0,
+        patch_radius_m=0.005,
+        num_elements=10,
+    )
+
+
+@pytest.mark.drake
+@pytest.mark.parametrize("partial_slip", [True, False])
+def test_partial_slip_mixes_the_pads_coefficients(partial_slip):
+    """One pad slipping (4 N) while the other sticks (6 N): with per-pad states the object's
+    coefficient is the normal-force-weighted mean mu_s + 0.4 (mu_d - mu_s) and the grasp is
+    "partial"; the former global law makes it mu_d ("slip").  Each pad has its own hysteresis
+    (on 2 mm/s, off 0.5 mm/s), and the state read back from SceneGraph follows."""
+    from pydrake.systems.analysis import Simulator
+
+    from affordance.sim.rig import build_rig
+    from affordance.sim.stick_slip import StickSlipFriction
+
+    rig = build_rig(_slide_config(5.0, duration_s=0.5))
+    law = StickSlipFriction(
+        rig.plant, rig.scene_graph, rig.object_body, rig.pad_bodies, MU_S, MU_D,
+        partial_slip=partial_slip,
+    )  # fmt: skip
+    sim = Simulator(rig.diagram)
+    sim.Initialize()
+    ctx = sim.get_context()
+    law.reset(ctx)
+    on = law.thresholds.slip_speed_on_m_s
+
+    def mu_now():
+        return law.combined_coefficient(ctx)
+
+    law.update(ctx, [_pad(4.0, 0.9 * on), _pad(6.0, 0.0)])
+    assert law.state == "stick" and mu_now() == pytest.approx(MU_S)
+    law.update(ctx, [_pad(4.0, 1.5 * on), _pad(6.0, 0.0)])  # pad 1 starts to slip
+    if partial_slip:
+        assert law.state == "partial"
+        assert mu_now() == pytest.approx(MU_S + 0.4 * (MU_D - MU_S), abs=1e-3)
+    else:
+        assert law.state == "slip" and mu_now() == pytest.approx(MU_D)
+    # pad 1 below "on" but above "off": still slipping (hysteresis); pad 2 now slips too
+    law.update(ctx, [_pad(4.0, 0.5 * on), _pad(6.0, 1.5 * on)])
+    assert law.state == "slip" and mu_now() == pytest.approx(MU_D)
+    # both below "off": stick again
+    off = law.thresholds.slip_speed_off_m_s
+    law.update(ctx, [_pad(4.0, 0.5 * off), _pad(6.0, 0.5 * off)])
+    assert law.state == "stick" and mu_now() == pytest.approx(MU_S)
+    states = [x.state for x in law.transitions]
+    assert states == (["partial", "slip", "stick"] if partial_slip else ["slip", "stick"])

@@ -9,6 +9,17 @@ Coulomb coefficient in the SceneGraph *context* (``SceneGraph.AssignRole(context
 RoleAssign.kReplace)``) from ``mu_s`` to ``mu_d`` when the grasp starts to slip and back
 when it sticks again.
 
+Each pad has its own stick/slip state (:class:`SlipThresholds` on that pad's slip).  The
+object's geometries carry ONE coefficient for all pads, so while some pads slip and others
+stick (partial slip: at lift-off a box tilting in the compliant pads slides on one pad while
+it sticks on the other) the coefficient is the normal-force-weighted mean
+``mu = sum_i mu_i n_i / sum_i n_i`` of the pads' own coefficients (``mu_s`` sticking,
+``mu_d`` slipping): the grasp's total Coulomb capacity ``sum_i mu_i n_i`` is then exact, only
+its split between the pads is not.  (Switching every pad to ``mu_d`` when one slips -- the
+law's former behaviour, ``partial_slip=False`` -- takes 25 % of its static capacity from a
+pad that still sticks, and turns a local slip at lift-off into a whole grasp spinning at the
+kinetic level.)
+
 Only the object's geometries are re-assigned: re-assigning a compliant pad re-meshes it
 (2.4 ms per switch with the default level-2 pad mesh, 6-18 ms for finer ones) while the rigid
 object costs about 0.2 ms.  Drake combines the two
@@ -92,8 +103,9 @@ class SlipThresholds:
     The slip speed of a pad is the fastest slip in its contact patch,
     ``|v_t(C)| + |spin| a`` (tangential slip at the centroid C plus the relative spin about the
     normal times the patch radius a; ``PadContactTruth.max_slip_speed_m_s``), so translational
-    and torsional slip are judged alike.  Stick -> slip when any pad exceeds
-    ``slip_speed_on_m_s``; slip -> stick when every pad is below ``slip_speed_off_m_s``.
+    and torsional slip are judged alike.  A pad goes stick -> slip when its slip speed exceeds
+    ``slip_speed_on_m_s`` and slip -> stick when it falls below ``slip_speed_off_m_s``
+    (:class:`StickSlipFriction` says how the pads' states set the coefficient).
 
     Drake's discrete friction is regularized: under a growing twist the patch slips from the
     rim inwards and the friction torque reaches its Coulomb limit only once the slip speed in
@@ -121,9 +133,11 @@ class SlipThresholds:
 
 @dataclass(frozen=True)
 class Transition:
-    """A stick/slip switch: time, new state (``"slip"``/``"stick"``), ground-truth slip.
+    """A switch of the grasp's state, time and new state -- ``"slip"`` (every touching pad
+    slips), ``"partial"`` (some do) or ``"stick"`` (none does) -- and the ground-truth slip of
+    the pad whose switch caused it.
 
-    ``max_slip_speed_m_s`` is the criterion (:class:`SlipThresholds`) of the fastest pad,
+    ``max_slip_speed_m_s`` is that pad's criterion (:class:`SlipThresholds`),
     ``slip_speed_m_s`` and ``spin_rad_s`` its centroid slip speed and relative spin.
     """
 
@@ -166,6 +180,10 @@ class StickSlipFriction:
     exact_normals
         Use the area-weighted face normals of hydroelastic patches (costly in Python) instead
         of the pad-origin-to-centroid direction (exact for sphere pads centred on the body).
+    partial_slip
+        True (default): every pad has its own state and a partial slip mixes the
+        coefficients (see the module docstring).  False: the former global law, every pad
+        ``mu_d`` from the moment any pad slips until every pad sticks again.
     refresh_steps
         The contact results are parsed at least every ``refresh_steps`` updates.  In between,
         the slip speed is estimated from the bodies' current velocities at the last parsed
@@ -192,6 +210,7 @@ class StickSlipFriction:
         geometry_friction: Mapping | None = None,
         mu_tolerance: float = 1e-3,
         exact_normals: bool = False,
+        partial_slip: bool = True,
         refresh_steps: int = 8,
     ) -> None:
         if not plant.is_finalized() or not plant.time_step() > 0:
@@ -206,6 +225,7 @@ class StickSlipFriction:
         self._mu_of_point = mu_of_contact_point
         self._mu_tol = float(as_nonnegative("mu_tolerance", mu_tolerance))
         self._exact_normals = bool(exact_normals)
+        self.partial_slip = bool(partial_slip)
         if int(refresh_steps) < 1:
             raise ValueError(f"refresh_steps must be >= 1, got {refresh_steps!r}")
         self._refresh = int(refresh_steps)
@@ -239,6 +259,8 @@ class StickSlipFriction:
                 raise ValueError(f"geometry_friction names {g!r}, not a geometry of the object")
             self._per_geometry[g] = self._check_pair(f"geometry_friction[{g!r}]", pair)
         self.state = "stick"
+        self._slipping: dict[int, bool] = dict.fromkeys(self._pads, False)
+        self._slip_weight = 0.0  # normal-force share of the slipping pads (0 stick, 1 slip)
         self.transitions: list[Transition] = []
         self.num_assignments = 0
         self._assigned: dict = {}
@@ -285,11 +307,16 @@ class StickSlipFriction:
 
     # -- law ----------------------------------------------------------------------------
     def _targets(self, truth) -> dict:
-        """Wanted combined coefficient of every object geometry in the current state."""
-        idx = 0 if self.state == "stick" else 1
+        """Wanted combined coefficient of every object geometry in the current state:
+        ``mu_s + w (mu_d - mu_s)``, ``w`` the slipping pads' share of the normal force."""
+        share = self._slip_weight
+
+        def mix(pair):
+            return pair[0] + share * (pair[1] - pair[0])
+
         default = self._constant
         if self._mu_of_point is None and not self._per_geometry:
-            return dict.fromkeys(self._object_geometries, default[idx])
+            return dict.fromkeys(self._object_geometries, mix(default))
         if self._mu_of_point is not None:
             touching = [t for t in truth if t.in_contact]
             if touching:
@@ -298,7 +325,7 @@ class StickSlipFriction:
             else:
                 p_O = np.zeros(3)
             default = self._check_pair("mu_of_contact_point(p_O)", self._mu_of_point(p_O))
-        return {g: self._per_geometry.get(g, default)[idx] for g in self._object_geometries}
+        return {g: mix(self._per_geometry.get(g, default)) for g in self._object_geometries}
 
     def _assign(self, root_context, targets: dict, *, force: bool = False) -> bool:
         sgc = None
@@ -319,19 +346,22 @@ class StickSlipFriction:
     def reset(self, root_context) -> None:
         """Start in stick: assign the static coefficients and clear the transitions."""
         self.state = "stick"
+        self._slipping = dict.fromkeys(self._pads, False)
+        self._slip_weight = 0.0
         self.transitions = []
         self._assigned = {}
         self._cache = None
         self._assign(root_context, self._targets(self.pad_truth(root_context)), force=True)
 
-    def _estimate(self, root_context) -> float | None:
-        """Fastest slip speed from current body velocities at the cached contacts."""
+    def _estimate(self, root_context) -> list[tuple[int, float]]:
+        """``(pad, slip speed)`` of every cached touching pad from the current body
+        velocities at its cached contact centroid and normal."""
         pc = self._plant.GetMyContextFromRoot(root_context)
         X = self._plant.get_body_poses_output_port().Eval(pc)
         V = self._plant.get_body_spatial_velocities_output_port().Eval(pc)
         X_WO, V_WO = X[self._object], V[self._object]
         p_WO, v_WO, w_WO = X_WO.translation(), V_WO.translational(), V_WO.rotational()
-        fastest = 0.0
+        speeds = []
         for pad, p_PC, n_P, radius in self._cache:
             X_WP, V_WP = X[pad], V[pad]
             p_WC = X_WP.multiply(p_PC)
@@ -344,8 +374,8 @@ class StickSlipFriction:
                 - _cross(V_WP.rotational(), p_WC - X_WP.translation())
             )
             v_t = v - (v @ n) * n
-            fastest = max(fastest, sqrt(v_t @ v_t) + abs(w_rel @ n) * radius)
-        return fastest
+            speeds.append((pad, sqrt(v_t @ v_t) + abs(w_rel @ n) * radius))
+        return speeds
 
     def _remember(self, root_context, truth) -> None:
         pc = self._plant.GetMyContextFromRoot(root_context)
@@ -381,12 +411,13 @@ class StickSlipFriction:
             self._cache is not None
             and self._since_full < self._refresh
             and self._mu_of_point is None
+            and self.state != "partial"  # the mix follows the normal forces: parse
         ):
-            v = self._estimate(root_context)
-            far = (
-                v < 0.5 * th.slip_speed_on_m_s
-                if self.state == "stick"
-                else v > 2.0 * th.slip_speed_off_m_s
+            far = all(
+                v > 2.0 * th.slip_speed_off_m_s
+                if self._slipping[pad]
+                else v < 0.5 * th.slip_speed_on_m_s
+                for pad, v in self._estimate(root_context)
             )
             if far:  # no switch possible: nothing to do
                 self._since_full += 1
@@ -396,20 +427,49 @@ class StickSlipFriction:
             self._remember(root_context, truth)
         else:  # the caller's truth; a later update without one re-evaluates in full
             self._cache = None
-        touching = [t for t in truth if t.in_contact]
-        fastest = max(touching, key=lambda t: t.max_slip_speed_m_s, default=None)
-        v = fastest.max_slip_speed_m_s if fastest is not None else 0.0
-        new = self.state
-        if self.state == "stick" and v > th.slip_speed_on_m_s:
-            new = "slip"
-        elif self.state == "slip" and v < th.slip_speed_off_m_s:
-            new = "stick"
+        self._advance(root_context, truth)
+        return self._assign(root_context, self._targets(truth))
+
+    def _advance(self, root_context, truth) -> None:
+        """Each pad's state machine, then the grasp's state and the slipping share."""
+        th = self.thresholds
+        switched = None
+        for pad, t in zip(self._pads, truth, strict=True):
+            was = self._slipping[pad]
+            v = t.max_slip_speed_m_s if t.in_contact else 0.0
+            now = v >= th.slip_speed_off_m_s if was else v > th.slip_speed_on_m_s
+            if now != was:
+                self._slipping[pad] = now
+                switched = t
+        touching = [(pad, t) for pad, t in zip(self._pads, truth, strict=True) if t.in_contact]
+        slipping = [(pad, t) for pad, t in touching if self._slipping[pad]]
+        if not self.partial_slip:  # former global law: one slipping pad makes all kinetic
+            if self.state == "stick":
+                all_slip = bool(slipping)
+            else:
+                all_slip = any(t.max_slip_speed_m_s >= th.slip_speed_off_m_s for _, t in touching)
+            new = "slip" if all_slip else "stick"
+            self._slip_weight = 1.0 if all_slip else 0.0
+        else:
+            n_all = sum(max(t.normal_force_N, 0.0) for _, t in touching)
+            n_slip = sum(max(t.normal_force_N, 0.0) for _, t in slipping)
+            if not slipping:
+                new, w = "stick", 0.0
+            elif len(slipping) == len(touching):
+                new, w = "slip", 1.0
+            else:
+                new = "partial"
+                w = n_slip / n_all if n_all > 0.0 else len(slipping) / len(touching)
+            self._slip_weight = w
         if new != self.state:
             self.state = new
-            w = fastest.spin_rad_s if fastest is not None else 0.0
-            u = fastest.slip_speed_m_s if fastest is not None else 0.0
-            self.transitions.append(Transition(root_context.get_time(), new, v, u, w))
-        return self._assign(root_context, self._targets(truth))
+            if switched is None:  # e.g. a pad lost contact
+                switched = max((t for _, t in touching), key=lambda t: t.max_slip_speed_m_s,
+                               default=None)  # fmt: skip
+            v = switched.max_slip_speed_m_s if switched is not None else 0.0
+            u = switched.slip_speed_m_s if switched is not None else 0.0
+            w_spin = switched.spin_rad_s if switched is not None else 0.0
+            self.transitions.append(Transition(root_context.get_time(), new, v, u, w_spin))
 
 
 @dataclass(frozen=True)
