@@ -80,6 +80,15 @@ SLIP_OBSERVER_FILTER_S = 0.01
 #: drops to 1.19 / 1.27 (slow / fast, seed 0) while the cereal box turns 0.20-0.29 rad in the
 #: hand (seeds 0-1; 0.010 without); a 4 ms low-pass of the whole static term lets it pivot
 #: away (0.32 rad, seeds 0-2).  Measured; :class:`~affordance.control.slip.SlipAvoidanceConfig`.
+#: Those figures predate the per-pad stick/slip law (:mod:`affordance.sim.stick_slip`); re-
+#: measured with it (seeds 0-2, mean grip over the minimum, max rotation), 10 ms gives the
+#: label box 1.19-1.21x slow (0.010-0.067 rad) and 1.27-1.32x fast (0.004-0.10 rad) while the
+#: cereal box turns 0.13-0.14 rad in the fast lift and 0.27 rad in the slow one (seed 1);
+#: without it: label 1.30-1.31x / 1.35-1.36x, cereal 1.17x / 1.22x, uniform 1.18x / 1.21x, all
+#: within 0.024 rad.  Delaying the static term's rise (a one- or two-sample confirmation
+#: before the hold takes a rise, or a noise allowance on the undelayed path until the load
+#: has been steady for 0.1 s) drops the slow lifts (0.5 rad, every object): the lift-off
+#: needs the whole of the undelayed rise.
 SLIP_STATIC_FILTER_S = 0.0
 
 #: Slipping avoidance's noise allowance on its hold in the lift runs (noise std; 0: off;
@@ -93,6 +102,9 @@ SLIP_STATIC_FILTER_S = 0.0
 #: fast, cereal 0.23 / 0.27 rad (fast).  The fast label box's excess is not only noise (the
 #: hand's inertia on the wrist, see SLIP_STATIC_FILTER_S's history), and the cereal box's lift-
 #: off needs the margin the envelope gives.  No setting meets 1.25x on all three; off.
+#: Re-measured with the per-pad stick/slip law, n = 5 (seeds 0-2): label box 1.24x slow, but
+#: the fast lift turns it 0.09-0.39 rad (seed 1 drops); cereal box fast 0.14-0.15 rad
+#: (seeds 1-2).
 SLIP_HOLD_NOISE_SIGMAS = 0.0
 
 #: The grip ``gsm_pi`` evaluates R_y at in the lift runs (``ControllerSpec.gsm_grip``): its own
@@ -105,7 +117,12 @@ SLIP_HOLD_NOISE_SIGMAS = 0.0
 #: its own command (the compensator makes the pads follow it within ~4 ms): 1.43x slow / 1.37x
 #: fast, max rotation 0.010 / 0.024 rad (0.007 / 0.010 with the estimate).  The swing is
 #: smaller but NOT gone: pads' force std 8.6 N at 0.6-0.8 s (9.5 N with the estimate) and
-#: 4.0 N at 1.2-1.5 s (8.8 N), slow lift; its cause is not resolved.
+#: 4.0 N at 1.2-1.5 s (8.8 N), slow lift; its cause is not resolved.  With the per-pad
+#: stick/slip law (seed 0): set-point 0.4 1.43x slow / 1.35x fast (0.021 / 0.094 rad); at 0.3
+#: the fast lift turns the box 0.14-0.16 rad (seeds 0-1; 1.32-1.33x) with the grip swinging
+#: 9-31 N (10-90 %) at ~6 Hz while the box slides, 0.2 turns it 0.15-0.24 rad (1.33-1.36x).
+#: Lower gains at 0.3 are too slow for a load that arrives in 20 ms: Kp 2.5 on ln F holds the
+#: slow lift (1.30x, 0.013 rad) and drops the fast one, Kp 1.5 drops both.
 LIFT_GSM_GRIP = "command"
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
