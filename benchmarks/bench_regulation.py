@@ -6,11 +6,12 @@ Run::
 
 Writes ``load.csv`` (scenario (a): every controller x {mass, torque}), ``pivot.csv``
 (scenario (c): every object x seeds 0-2 x {controlled_sliding, ramp}), ``lift.csv``
-(scenario (b): every controller x {slow, fast}), ``pour.csv`` (scenario (d): every
-controller, controlled sliding also at seed 002's published margin), ``summary.md`` and PNG
-plots of grip force (the pads' ground truth and the servo's estimate),
-ground-truth minimum grip, load, predicted R_y and slip over time.  About 5 to 10 minutes on
-one core.  ``--quick`` runs one controller/object per scenario.
+(scenario (b): every controller x {slow, fast}), ``lift_objects.csv`` (scenario (b) with
+slipping avoidance: every liftable object x {slow, fast} x seeds 0-2), ``pour.csv``
+(scenario (d): every controller, controlled sliding also at seed 002's published margin),
+``summary.md`` and PNG plots of grip force (the pads' ground truth and the servo's
+estimate), ground-truth minimum grip, load, predicted R_y and slip over time.  About 6 to 12
+minutes on one core.  ``--quick`` runs one controller/object per scenario.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ from affordance.regulation.scenarios import (
     run_increasing_load,
     run_pivoting,
 )
+
+#: The objects of the per-object quick-lift table (every station object the left hand lifts).
+LIFT_OBJECTS = ("uniform_box", "cereal_box", "label_box")
 
 
 def _plot(run, path: Path, title: str, t0: float) -> None:
@@ -103,6 +107,19 @@ def main(argv=None) -> None:
             print(f"(b) {speed:6s} {name:18s} held={run.result.held}", flush=True)
     _save(lift, out / "lift.csv")
 
+    # slipping avoidance on every liftable object, both speeds, three noise seeds
+    objects_lift = ScoreTable()
+    for obj in () if args.quick else LIFT_OBJECTS:
+        for speed in ("slow", "fast"):
+            for seed in (0, 1, 2):
+                r = run_quick_lift(
+                    LiftScenarioConfig(object_name=obj, speed=speed, seed=seed), "slip_avoidance"
+                ).result
+                objects_lift.append(r)
+                print(f"(b) {obj} {speed} seed {seed}: ratio {r.mean_grip_force_ratio:.3f}")
+    if not args.quick:
+        _save(objects_lift, out / "lift_objects.csv")
+
     pivot = ScoreTable()
     objects = ("uniform_box",) if args.quick else tuple(PIVOT_GRASPS)
     for release in ("controlled_sliding", "ramp"):
@@ -138,6 +155,9 @@ def main(argv=None) -> None:
                                        "peak_grip_force_N"]),
         ("(b) quick lift", lift, ["variant", "controller", "held", "dropped", "max_slip_m",
                                   "max_rotation_rad", "mean_grip_force_ratio"]),
+        ("(b) quick lift, slip_avoidance by object and seed", objects_lift,
+         ["object", "variant", "seed", "held", "dropped", "max_slip_m", "max_rotation_rad",
+          "mean_grip_force_ratio"]),
         ("(c) pivoting", pivot, ["object", "variant", "seed", "grip_at_pivot_onset_N",
                                  "tau_n_at_pivot_onset_Nm", "R_y_at_pivot_onset",
                                  "gt_R_y_at_pivot_onset"]),
