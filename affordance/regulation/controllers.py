@@ -208,7 +208,8 @@ class ControllerSpec:
         Slipping avoidance's peak hold (:class:`~affordance.control.slip.SlipAvoidanceConfig`;
         0: seed 002 as published; None: the scenario's choice, 0 where it does not say).
         The quick lift (scenario b) uses 50 ms and needs it -- without it
-        the fast lift pivots away (measured 0.42-0.47 rad, seeds 0-1) when the wrist torque
+        the fast lift pivots away (measured 0.42-0.47 rad, seeds 0-1; with the per-pad
+        stick/slip law it drops, 0.38-0.43 rad) when the wrist torque
         dips as the arm ends its acceleration and the hand's own rotational inertia shows on
         the sensor; it costs ~5 % of mean grip on noise.
     sliding_margin : float or None
