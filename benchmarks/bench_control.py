@@ -59,9 +59,15 @@ def test_slip_avoidance_step(benchmark) -> None:
 
 @pytest.mark.benchmark(group="control-step")
 def test_slip_avoidance_lift_settings_step(benchmark) -> None:
-    """With the quick lift's peak hold and observer low-pass (and the held path's filter)."""
+    """With the quick lift's peak hold, observer low-pass, held path's filter and its gate
+    (two more f_nLS evaluations per step for the static term's noise std)."""
     config = SlipAvoidanceConfig(
-        release_time_constant_s=0.05, observer_filter_s=0.01, static_filter_s=0.01
+        release_time_constant_s=0.05,
+        observer_filter_s=0.01,
+        static_filter_s=0.01,
+        transient_sigmas=3.0,
+        noise_std_f_t_N=0.035,
+        noise_std_tau_n_Nm=4.2e-3,
     )
     ctrl = SlipAvoidanceController(_f_ls, _g, config)
     benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))

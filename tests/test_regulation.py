@@ -450,14 +450,15 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     per-pad stick/slip states (the pad that sticks keeps mu_s) slipping avoidance holds it
     within the goals; the former global law (every pad kinetic once one slips) turns the
     local slip into the whole box spinning at the kinetic level, which alpha_s = 1.1 of the
-    measured (kinetic) load cannot stop (measured: 0.17 rad, 1.36x)."""
+    measured (kinetic) load cannot stop (measured: 0.034 rad, 1.23x with the per-pad law;
+    0.14 rad, 1.33x with the global one)."""
     import functools
 
     from affordance.regulation import closed_loop
     from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
     from affordance.sim.stick_slip import StickSlipFriction
 
-    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", hold_s=0.2, seed=1)
+    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", seed=1)
     r = run_quick_lift(config, "slip_avoidance").result
     assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05
     assert r.mean_grip_force_ratio <= 1.25
@@ -485,3 +486,42 @@ def test_pouring_turns_the_box_in_the_hand_without_translation() -> None:
     published = run_pouring(config, ControllerSpec("controlled_sliding", sliding_margin=1.0))
     assert published.result.max_slip_m > 5e-3  # slid down the pads
     assert abs(published.result.final_rotation_x_rad) < 0.05
+
+
+def test_slip_avoidance_hold_gate_takes_the_unfiltered_term_only_while_the_load_moves() -> None:
+    """``transient_sigmas``: the hold takes the unfiltered static term while it differs from
+    its low-pass by more than 3 noise std (here 3 x 1.1 x 1 N / 2 = 1.65 N) and for
+    ``transient_hold_s`` after; once the load has been still that long, the low-passed one.
+    So a fall right after a move is held like the unfiltered hold, while a one-sample rise
+    within the noise passes at once but is not held."""
+    from affordance.control import SlipAvoidanceConfig, SlipAvoidanceController
+
+    ctrl = SlipAvoidanceController(
+        lambda f_t, tau: f_t / 2.0,
+        lambda f, f_t, tau: 1.0,
+        SlipAvoidanceConfig(
+            alpha_d_N_s_per_rad=0.0,
+            release_time_constant_s=0.05,
+            static_filter_s=0.004,
+            transient_sigmas=3.0,
+            transient_hold_s=0.1,
+            noise_std_f_t_N=1.0,
+        ),
+    )
+    a, b = math.exp(-DT / 0.05), math.exp(-DT / 0.004)
+    ctrl.reset(1.2)
+    for _ in range(100):  # 0.15 s still at f_t = 20 N: static term 11 N
+        assert ctrl.step(20.0, 0.0, DT) == pytest.approx(11.0)
+    assert ctrl.since_transient_s > 0.1
+    # within the noise: a one-sample rise to 11.55 N passes at once ...
+    assert ctrl.step(21.0, 0.0, DT) == pytest.approx(11.55)
+    sf1 = b * 11.0 + (1 - b) * 11.55
+    assert ctrl.reference_N == pytest.approx(sf1, rel=1e-12)  # ... but the hold takes the LP
+    sf2 = b * sf1 + (1 - b) * 11.0
+    back = ctrl.step(20.0, 0.0, DT)
+    assert back == pytest.approx(a * sf1 + (1 - a) * sf2, rel=1e-12)
+    assert back < a * 11.55 + (1 - a) * 11.0 - 0.3  # the unfiltered hold would keep the spike
+    # a move beyond the noise (a fall to 5.5 N): the hold takes the unfiltered term
+    ref = ctrl.reference_N
+    assert ctrl.step(10.0, 0.0, DT) == pytest.approx(a * ref + (1 - a) * 5.5, rel=1e-12)
+    assert ctrl.since_transient_s == 0.0

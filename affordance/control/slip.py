@@ -91,7 +91,8 @@ class SlipAvoidanceConfig:
         ``d f_nLS / d tau_n``, large for a light object held mostly in torsion (the label box
         in the quick lift: +0.2 of its mean grip over the minimum, the uniform box +0.07).
         Low-passing the held path removes that; keeping the unfiltered sum in the maximum
-        keeps the reaction to a rising load undelayed.  The quick lift leaves it off
+        keeps the reaction to a rising load undelayed.  Alone it lags a moving load (see
+        ``transient_sigmas``); the quick lift uses 10 ms with the gate
         (:data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says what it measured).
     hold_noise_sigmas : float
         Used with the peak hold only.  0: off.  > 0: the hold decays towards the static term
@@ -103,6 +104,20 @@ class SlipAvoidanceConfig:
         envelope; the lower decay target lets a noise peak go sooner.  (Subtracting
         the allowance from the rises too lets the cereal box turn at lift-off.)  The quick
         lift leaves it off (:data:`affordance.regulation.lift.SLIP_HOLD_NOISE_SIGMAS`).
+    transient_sigmas : float
+        Used with ``static_filter_s`` > 0 only.  0: off (the hold always takes the low-passed
+        static term).  > 0: the hold takes the UNFILTERED sum ``alpha_s f_nLS + f_nd`` while
+        the load moves -- for ``transient_hold_s`` after the static term last differed from
+        its low-passed value by more than this many noise std (``alpha_s`` times the change
+        of ``f_nLS`` over one noise std of each input, as for ``hold_noise_sigmas``) -- and
+        the low-passed one once it has been still that long.  Why: a hold of the unfiltered
+        term keeps the noise's upper envelope while the load is steady (+0.19 of the label
+        box's mean grip over the minimum), but a hold of the low-passed term lags a moving
+        load, and a grasp that starts to slide (at lift-off) then loses its grip with the
+        load it measures.  The gate gives each case its hold.  (The undelayed sum is in the
+        reference either way: a rise still passes at once.)
+    transient_hold_s : float
+        See ``transient_sigmas`` (s).
     noise_std_f_t_N, noise_std_tau_n_Nm : float
         Noise std of the two inputs (N, N m); see ``hold_noise_sigmas``.
     """
@@ -121,6 +136,8 @@ class SlipAvoidanceConfig:
     observer_filter_s: float = 0.0
     static_filter_s: float = 0.0
     hold_noise_sigmas: float = 0.0
+    transient_sigmas: float = 0.0
+    transient_hold_s: float = 0.1
     noise_std_f_t_N: float = 0.0
     noise_std_tau_n_Nm: float = 0.0
 
@@ -139,6 +156,8 @@ class SlipAvoidanceConfig:
         as_nonnegative("observer_filter_s", self.observer_filter_s)
         as_nonnegative("static_filter_s", self.static_filter_s)
         as_nonnegative("hold_noise_sigmas", self.hold_noise_sigmas)
+        as_nonnegative("transient_sigmas", self.transient_sigmas)
+        as_nonnegative("transient_hold_s", self.transient_hold_s)
         as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
         as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
 
@@ -179,6 +198,7 @@ class SlipAvoidanceController(GripController):
         "reference_N",
         "torque_filtered_Nm",
         "static_filtered_N",
+        "since_transient_s",
     )
 
     def __init__(
@@ -211,6 +231,7 @@ class SlipAvoidanceController(GripController):
         self.reference_N = self.command_N
         self.torque_filtered_Nm = math.nan  # NaN: not primed (the first sample starts it)
         self.static_filtered_N = math.nan
+        self.since_transient_s = 0.0  # time since the load last moved (transient_sigmas)
 
     @property
     def omega_hat(self) -> float:
@@ -256,16 +277,18 @@ class SlipAvoidanceController(GripController):
                 sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
                 self.static_filtered_N = sf
                 rh = sf + fd
+                k_t = c.transient_sigmas
+                if k_t > 0.0:  # ... except while the load moves beyond its noise
+                    sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
+                    moving = abs(fs - sf) > k_t * sigma
+                    self.since_transient_s = 0.0 if moving else self.since_transient_s + dt_s
+                    if self.since_transient_s < c.transient_hold_s:
+                        rh = r
             n_sig = c.hold_noise_sigmas
             low = rh
             if n_sig > 0.0:  # decay towards the load less the noise allowance
-                s_f, s_t = c.noise_std_f_t_N, c.noise_std_tau_n_Nm
-                t_abs = abs(tau_n_Nm)
-                d_f = self._f_ls(f_t_N + s_f, t_abs) - f_ls if s_f > 0.0 else 0.0
-                d_t = self._f_ls(f_t_N, t_abs + s_t) - f_ls if s_t > 0.0 else 0.0
-                allowance = n_sig * c.alpha_s * math.hypot(d_f, d_t)
-                if isfinite(allowance):
-                    low = rh - allowance if rh - allowance > fd else fd
+                allowance = n_sig * self._static_noise(f_t_N, tau_n_Nm, f_ls)
+                low = rh - allowance if rh - allowance > fd else fd
             held = self._decay * self.reference_N + (1.0 - self._decay) * low
             held = rh if rh > held else held
             self.reference_N = hi if held > hi else (lo if held < lo else held)
@@ -279,6 +302,16 @@ class SlipAvoidanceController(GripController):
         self.command_N = u
         self.fault = False
         return u
+
+    def _static_noise(self, f_t_N: float, tau_n_Nm: float, f_ls: float) -> float:
+        """Noise std of the static term ``alpha_s f_nLS`` from the inputs' (0 if not finite)."""
+        c = self.config
+        s_f, s_t = c.noise_std_f_t_N, c.noise_std_tau_n_Nm
+        t_abs = abs(tau_n_Nm)
+        d_f = self._f_ls(f_t_N + s_f, t_abs) - f_ls if s_f > 0.0 else 0.0
+        d_t = self._f_ls(f_t_N, t_abs + s_t) - f_ls if s_t > 0.0 else 0.0
+        sigma = c.alpha_s * math.hypot(d_f, d_t)
+        return sigma if math.isfinite(sigma) else 0.0
 
     def step_wrench(self, wrench_H, dt_s: float, grip_force_N: float | None = None) -> float:
         """:meth:`step` from a hand-frame wrench ``[fx, fy, fz, tx, ty, tz]``."""

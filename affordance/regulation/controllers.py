@@ -92,17 +92,24 @@ GSM_LOG_GAINS = {
 #: filter): force ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N`` (the Mini45's noise and 1/16 N
 #: quantization), torsion 4.2 mN m (:data:`affordance.control.ukf.UKF_MEASUREMENT_STD_NM`:
 #: that force over the 0.12 m from the sensor, with the torque channel's own).  Datasheet
-#: numbers, for slipping avoidance's noise allowance (``ControllerSpec.hold_noise_sigmas``).
+#: numbers, for slipping avoidance's noise-aware hold (``ControllerSpec.hold_noise_sigmas``,
+#: ``transient_sigmas``).
 WRIST_NOISE_STD_F_T_N = 0.035
 WRIST_NOISE_STD_TAU_NM = 4.2e-3
 
 
-def _hold_noise(spec) -> dict:
+def _noise_settings(spec) -> dict:
+    """Slipping avoidance's noise-aware hold settings of ``spec`` (the wrist's noise std with
+    them); nothing when both are off."""
     n = spec.hold_noise_sigmas or 0.0
-    if n <= 0.0:
+    k_t = spec.transient_sigmas or 0.0
+    if n <= 0.0 and k_t <= 0.0:
         return {}
+    hold = {} if spec.transient_hold_s is None else {"transient_hold_s": spec.transient_hold_s}
     return {
         "hold_noise_sigmas": n,
+        "transient_sigmas": k_t,
+        **hold,
         "noise_std_f_t_N": WRIST_NOISE_STD_F_T_N,
         "noise_std_tau_n_Nm": WRIST_NOISE_STD_TAU_NM,
     }
@@ -229,8 +236,9 @@ class ControllerSpec:
     static_filter_s : float or None
         Low-pass of slipping avoidance's static term before its peak hold
         (:class:`~affordance.control.slip.SlipAvoidanceConfig`; 0: seed 002; None: the
-        scenario's choice, 0 where it does not say; the quick lift leaves it off, see
-        there for what 4 ms measured).
+        scenario's choice, 0 where it does not say; the quick lift uses 10 ms with the gate
+        ``transient_sigmas``, :data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says
+        what it measured).
     ukf_omega_walk_std : float or None
         ``slip_avoidance_ukf``: the UKF's random walk of omega, rad/s per sqrt(s) (None:
         :data:`~affordance.control.ukf.UKF_OMEGA_WALK_STD`).
@@ -253,6 +261,11 @@ class ControllerSpec:
         (:class:`~affordance.control.slip.SlipAvoidanceConfig`; the std are
         :data:`WRIST_NOISE_STD_F_T_N`, :data:`WRIST_NOISE_STD_TAU_NM`; 0: off; None: the
         scenario's choice, 0 where it does not say).
+    transient_sigmas, transient_hold_s : float or None
+        Slipping avoidance's gate between a hold of the unfiltered and of the low-passed
+        static term (with ``static_filter_s`` > 0; :class:`~affordance.control.slip.
+        SlipAvoidanceConfig`; the same noise std; None: the scenario's choice, off and
+        0.1 s where it does not say).
     gsm_grip : {"measured", "command"} or None
         The grip ``gsm_pi`` evaluates R_y at: the loop's grip estimate (``"measured"``, the
         finger servo's effort, seed 000's measured current) or its own last command
@@ -278,6 +291,8 @@ class ControllerSpec:
     pid_target_factor: float = PID_TARGET_FACTOR
     gsm_grip: str | None = None
     hold_noise_sigmas: float | None = None
+    transient_sigmas: float | None = None
+    transient_hold_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -305,6 +320,8 @@ class ControllerSpec:
             "observer_filter_s",
             "static_filter_s",
             "hold_noise_sigmas",
+            "transient_sigmas",
+            "transient_hold_s",
         ):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))
@@ -342,7 +359,7 @@ def make_controller(
             release_time_constant_s=spec.release_time_constant_s or 0.0,
             observer_filter_s=spec.observer_filter_s or 0.0,
             static_filter_s=spec.static_filter_s or 0.0,
-            **_hold_noise(spec),
+            **_noise_settings(spec),
         )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
     elif spec.name == "slip_avoidance_ukf":
@@ -353,7 +370,7 @@ def make_controller(
             max_force_N=f_max,
             release_time_constant_s=spec.release_time_constant_s or 0.0,
             static_filter_s=spec.static_filter_s or 0.0,
-            **_hold_noise(spec),
+            **_noise_settings(spec),
         )  # no observer_filter_s: the UKF's noise model takes its place
         kwargs = (
             {} if spec.ukf_omega_walk_std is None else {"omega_walk_std": spec.ukf_omega_walk_std}

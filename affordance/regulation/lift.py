@@ -52,6 +52,8 @@ __all__ = [
     "SLIP_OBSERVER_FILTER_S",
     "SLIP_RELEASE_S",
     "SLIP_STATIC_FILTER_S",
+    "SLIP_TRANSIENT_HOLD_S",
+    "SLIP_TRANSIENT_SIGMAS",
     "TABLE_MODULUS_PA",
     "LiftScenarioConfig",
     "compliant_table",
@@ -73,23 +75,38 @@ SLIP_RELEASE_S = 0.05
 SLIP_OBSERVER_FILTER_S = 0.01
 
 #: Slipping avoidance's low-pass of the static term on its peak hold's path in the lift runs
-#: (s): off.  The hold keeps the sensor noise's upper envelope (+0.20 of the label box's mean
-#: grip over the minimum, +0.07-0.09 of the uniform box's), but that envelope is also what
-#: lets the cereal box through its lift-off, where the torsional load (CoM 3 cm off the
-#: grasp) builds from 0 to 0.11 N m in ~20 ms: with 10 ms on the held path the label box
-#: drops to 1.19 / 1.27 (slow / fast, seed 0) while the cereal box turns 0.20-0.29 rad in the
-#: hand (seeds 0-1; 0.010 without); a 4 ms low-pass of the whole static term lets it pivot
-#: away (0.32 rad, seeds 0-2).  Measured; :class:`~affordance.control.slip.SlipAvoidanceConfig`.
-#: Those figures predate the per-pad stick/slip law (:mod:`affordance.sim.stick_slip`); re-
-#: measured with it (seeds 0-2, mean grip over the minimum, max rotation), 10 ms gives the
-#: label box 1.19-1.21x slow (0.010-0.067 rad) and 1.27-1.32x fast (0.004-0.10 rad) while the
-#: cereal box turns 0.13-0.14 rad in the fast lift and 0.27 rad in the slow one (seed 1);
-#: without it: label 1.30-1.31x / 1.35-1.36x, cereal 1.17x / 1.22x, uniform 1.18x / 1.21x, all
-#: within 0.024 rad.  Delaying the static term's rise (a one- or two-sample confirmation
-#: before the hold takes a rise, or a noise allowance on the undelayed path until the load
-#: has been steady for 0.1 s) drops the slow lifts (0.5 rad, every object): the lift-off
-#: needs the whole of the undelayed rise.
-SLIP_STATIC_FILTER_S = 0.0
+#: (s), with the gate :data:`SLIP_TRANSIENT_SIGMAS` that gives the hold the unfiltered term
+#: while the load moves (:class:`~affordance.control.slip.SlipAvoidanceConfig`).  Why: a hold
+#: of the unfiltered term keeps the sensor noise's upper envelope, +0.19 of the label box's
+#: mean grip over the minimum in the final hold (its 29 mN m torsional load is only 7 noise
+#: std of the wrist's torsion at the grasp); a hold of the low-passed term lags the lift-off,
+#: where a grasp that starts to slide loses its grip with the load it measures.  Measured
+#: (seeds 0-2, mean grip over the minimum, max rotation; per-pad stick/slip law):
+#:
+#: ============================ =================== =================== ===================
+#: hold                         uniform slow / fast cereal slow / fast  label slow / fast
+#: ============================ =================== =================== ===================
+#: unfiltered (the former       1.18 / 1.21x,       1.17 / 1.22x,       1.30-1.31 /
+#: default)                     0.011 rad           0.024 rad           1.35-1.36x, 0.006
+#: 10 ms low-passed             1.15 / 1.18x        fast 0.13-0.14 rad, 1.19-1.21 /
+#:                                                  slow 0.27 (seed 1)  1.27-1.32x, 0.10 rad
+#: 10 ms, gated (3 std, 0.1 s)  1.15 / 1.19x,       1.16 / 1.22-1.23x,  **1.21-1.22** /
+#:                              0.012 rad           0.034 rad           1.31-1.35x, 0.020 rad
+#: ============================ =================== =================== ===================
+#:
+#: The gate at 4.5 std lets the cereal box turn 0.09 rad (fast, seeds 1-2); at 3 std with a
+#: 0.2 s hold the label box's slow lift is 1.21-1.24x.  Delaying the static term's rise
+#: itself (a one- or two-sample confirmation, or a noise allowance on the undelayed path until
+#: the load has been steady for 0.1 s) drops slow lifts (0.5 rad): the lift-off needs the
+#: whole of the undelayed rise.  The label box's fast lift stays above 1.25x: the hold keeps
+#: the grip while the load falls at the end of the acceleration and in the deceleration.
+SLIP_STATIC_FILTER_S = 0.01
+
+#: Slipping avoidance's gate in the lift runs (noise std; ``transient_sigmas``): the hold takes
+#: the unfiltered static term for :data:`SLIP_TRANSIENT_HOLD_S` after the term last differed
+#: from its :data:`SLIP_STATIC_FILTER_S` low-pass by more than this.
+SLIP_TRANSIENT_SIGMAS = 3.0
+SLIP_TRANSIENT_HOLD_S = 0.1
 
 #: Slipping avoidance's noise allowance on its hold in the lift runs (noise std; 0: off;
 #: :class:`~affordance.control.slip.SlipAvoidanceConfig` ``hold_noise_sigmas``).  Measured
@@ -285,6 +302,10 @@ def run_quick_lift(
         spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
     if spec.hold_noise_sigmas is None:
         spec = replace(spec, hold_noise_sigmas=SLIP_HOLD_NOISE_SIGMAS)
+    if spec.transient_sigmas is None:
+        spec = replace(spec, transient_sigmas=SLIP_TRANSIENT_SIGMAS)
+    if spec.transient_hold_s is None:
+        spec = replace(spec, transient_hold_s=SLIP_TRANSIENT_HOLD_S)
     if spec.gsm_grip is None:
         spec = replace(spec, gsm_grip=LIFT_GSM_GRIP)
     obj = get_object(c.object_name)
