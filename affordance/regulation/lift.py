@@ -95,11 +95,13 @@ SLIP_OBSERVER_FILTER_S = 0.01
 #: ============================ =================== =================== ===================
 #:
 #: The gate at 4.5 std lets the cereal box turn 0.09 rad (fast, seeds 1-2); at 3 std with a
-#: 0.2 s hold the label box's slow lift is 1.21-1.24x.  Delaying the static term's rise
-#: itself (a one- or two-sample confirmation, or a noise allowance on the undelayed path until
-#: the load has been steady for 0.1 s) drops slow lifts (0.5 rad): the lift-off needs the
-#: whole of the undelayed rise.  The label box's fast lift stays above 1.25x: the hold keeps
-#: the grip while the load falls at the end of the acceleration and in the deceleration.
+#: 0.2 s hold the label box's slow lift is 1.21-1.24x; a 3 ms low-pass on what the hold takes
+#: while the load moves lets the cereal box turn 0.09-0.12 rad in the fast lift.  Delaying
+#: the static term's rise itself (a one- or two-sample confirmation, or a noise allowance on
+#: the undelayed path until the load has been steady for 0.1 s) drops slow lifts (0.5 rad):
+#: the lift-off needs the whole of the undelayed rise.  The label box's fast lift stays above
+#: 1.25x: the hold keeps the grip while the load falls at the end of the acceleration and in
+#: the deceleration.
 SLIP_STATIC_FILTER_S = 0.01
 
 #: Slipping avoidance's gate in the lift runs (noise std; ``transient_sigmas``): the hold takes
