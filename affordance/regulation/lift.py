@@ -186,7 +186,10 @@ class LiftScenarioConfig:
         0.6 kg hand at up to 4 m/s^2 in the fast lift.  It leaves the pads' load to 0.02 N
         (1.6 N off without it), but the fast lift's grip ratio with slipping avoidance does
         not change (seed 0: label box 1.35 -> 1.35, uniform 1.21 -> 1.21, cereal 1.22 ->
-        1.22); that excess is sensor noise in the peak hold (noiseless: 1.23).  Off by default.
+        1.22); that excess is sensor noise in the peak hold (noiseless: 1.23).  With the per-pad
+        stick/slip law and the hold's gate it is worse: the cereal box's fast lift turns
+        0.43-0.50 rad (seeds 0-2, two drop) -- the hand's inertia on the wrist is margin the
+        lift-off uses.  Off by default.
     noise, seed
         Wrist-sensor noise and its seed.
     """
