@@ -525,3 +525,9 @@ def test_slip_avoidance_hold_gate_takes_the_unfiltered_term_only_while_the_load_
     ref = ctrl.reference_N
     assert ctrl.step(10.0, 0.0, DT) == pytest.approx(a * ref + (1 - a) * 5.5, rel=1e-12)
     assert ctrl.since_transient_s == 0.0
+    with pytest.raises(ValueError, match="static_filter_s > 0"):
+        SlipAvoidanceConfig(release_time_constant_s=0.05, transient_sigmas=3.0,
+                            noise_std_f_t_N=1.0)  # fmt: skip
+    with pytest.raises(ValueError, match="noise_std_f_t_N or noise_std_tau_n_Nm"):
+        SlipAvoidanceConfig(release_time_constant_s=0.05, static_filter_s=0.01,
+                            transient_sigmas=3.0)  # fmt: skip

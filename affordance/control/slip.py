@@ -160,6 +160,18 @@ class SlipAvoidanceConfig:
         as_nonnegative("transient_hold_s", self.transient_hold_s)
         as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
         as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
+        if self.transient_sigmas > 0.0:
+            if not (self.static_filter_s > 0.0 and self.release_time_constant_s > 0.0):
+                raise ValueError(
+                    "transient_sigmas gates the peak hold's low-pass: it needs "
+                    "release_time_constant_s > 0 and static_filter_s > 0, got "
+                    f"{self.release_time_constant_s!r} and {self.static_filter_s!r}"
+                )
+            if not (self.noise_std_f_t_N > 0.0 or self.noise_std_tau_n_Nm > 0.0):
+                raise ValueError(
+                    "transient_sigmas counts noise std: set noise_std_f_t_N or "
+                    "noise_std_tau_n_Nm > 0 (both are 0)"
+                )
 
 
 class SlipAvoidanceController(GripController):
