@@ -284,6 +284,7 @@ class SlipAvoidanceController(GripController):
         lo, hi = c.min_force_N, c.max_force_N
         if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
             rh = r
+            sigma = -1.0  # the static term's noise std, computed once if a setting needs it
             if self._static_a > 0.0:  # the held path sees the static term low-passed
                 sf = self.static_filtered_N
                 sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
@@ -299,7 +300,9 @@ class SlipAvoidanceController(GripController):
             n_sig = c.hold_noise_sigmas
             low = rh
             if n_sig > 0.0:  # decay towards the load less the noise allowance
-                allowance = n_sig * self._static_noise(f_t_N, tau_n_Nm, f_ls)
+                if sigma < 0.0:
+                    sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
+                allowance = n_sig * sigma
                 low = rh - allowance if rh - allowance > fd else fd
             held = self._decay * self.reference_N + (1.0 - self._decay) * low
             held = rh if rh > held else held

@@ -299,20 +299,16 @@ def run_quick_lift(
     an optional visualizer)."""
     spec = ControllerSpec(controller) if isinstance(controller, str) else controller
     c = config
-    if spec.release_time_constant_s is None:
-        spec = replace(spec, release_time_constant_s=SLIP_RELEASE_S)
-    if spec.observer_filter_s is None:
-        spec = replace(spec, observer_filter_s=SLIP_OBSERVER_FILTER_S)
-    if spec.static_filter_s is None:
-        spec = replace(spec, static_filter_s=SLIP_STATIC_FILTER_S)
-    if spec.hold_noise_sigmas is None:
-        spec = replace(spec, hold_noise_sigmas=SLIP_HOLD_NOISE_SIGMAS)
-    if spec.transient_sigmas is None:
-        spec = replace(spec, transient_sigmas=SLIP_TRANSIENT_SIGMAS)
-    if spec.transient_hold_s is None:
-        spec = replace(spec, transient_hold_s=SLIP_TRANSIENT_HOLD_S)
-    if spec.gsm_grip is None:
-        spec = replace(spec, gsm_grip=LIFT_GSM_GRIP)
+    scenario_choice = {
+        "release_time_constant_s": SLIP_RELEASE_S,
+        "observer_filter_s": SLIP_OBSERVER_FILTER_S,
+        "static_filter_s": SLIP_STATIC_FILTER_S,
+        "hold_noise_sigmas": SLIP_HOLD_NOISE_SIGMAS,
+        "transient_sigmas": SLIP_TRANSIENT_SIGMAS,
+        "transient_hold_s": SLIP_TRANSIENT_HOLD_S,
+        "gsm_grip": LIFT_GSM_GRIP,
+    }  # the settings the spec leaves to the scenario (None)
+    spec = replace(spec, **{k: v for k, v in scenario_choice.items() if getattr(spec, k) is None})
     obj = get_object(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
