@@ -4,9 +4,10 @@ Run::
 
     OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_regulation.py --out bench_out/regulation
 
-Writes ``load.csv`` (scenario (a): every controller x {mass, torque}), ``pivot.csv``
+Writes ``load.csv`` (scenario (a): every controller, and ``gsm_pi`` also at the R_y set-point
+0.20 as ``gsm_pi_R0.2``, x {mass, torque}), ``pivot.csv``
 (scenario (c): every object x seeds 0-2 x {controlled_sliding, ramp}), ``lift.csv``
-(scenario (b): every controller x {slow, fast}), ``lift_objects.csv`` (scenario (b) with
+(scenario (b): the same controllers x {slow, fast}), ``lift_objects.csv`` (scenario (b) with
 slipping avoidance: every liftable object x {slow, fast} x seeds 0-2), ``pour.csv``
 (scenario (d): every controller, controlled sliding also at seed 002's published margin),
 ``summary.md`` and PNG plots of grip force (the pads' ground truth and the servo's
@@ -41,6 +42,12 @@ from affordance.regulation.scenarios import (
 
 #: The objects of the per-object quick-lift table (every station object the left hand lifts).
 LIFT_OBJECTS = ("uniform_box", "cereal_box", "label_box")
+
+#: The GSM PI's extra row in (a) and (b): seed 000's set-point 0.40 gives 1.4-1.5x the minimum
+#: grip by construction (``tests/test_regulation.py::test_gsm_pi_grip_over_the_minimum_follows_
+#: its_set_point``); 0.20 is the set-point of the issue's 1.25x goal.
+GSM_GOAL_SETPOINT = 0.2
+GSM_GOAL_TAG = "gsm_pi_R0.2"
 
 
 def _plot(run, path: Path, title: str, t0: float) -> None:
@@ -87,22 +94,26 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     controllers = ("slip_avoidance", "constant") if args.quick else LOAD_CONTROLLERS
 
+    specs = [(name, ControllerSpec(name)) for name in controllers]
+    if not args.quick:  # the GSM PI also at the set-point the 1.25x goal implies
+        specs.insert(3, (GSM_GOAL_TAG, ControllerSpec("gsm_pi", gsm_setpoint=GSM_GOAL_SETPOINT)))
+
     load = ScoreTable()
     base = LoadScenarioConfig()
     for variant in ("mass", "torque"):
-        for name in controllers:
-            run = run_increasing_load(replace(base, variant=variant), name)
-            load.append(run.result)
+        for name, spec in specs:
+            run = run_increasing_load(replace(base, variant=variant), spec)
+            load.append(replace(run.result, controller=name))
             _plot(run, out / f"load_{variant}_{name}.png", f"(a) {variant}: {name}", base.settle_s)
             print(f"(a) {variant:6s} {name:18s} held={run.result.held}", flush=True)
     _save(load, out / "load.csv")
 
     lift = ScoreTable()
     for speed in ("slow", "fast"):
-        for name in controllers:
+        for name, spec in specs:
             cfg = LiftScenarioConfig(speed=speed)
-            run = run_quick_lift(cfg, name)
-            lift.append(run.result)
+            run = run_quick_lift(cfg, spec)
+            lift.append(replace(run.result, controller=name))
             _plot(run, out / f"lift_{speed}_{name}.png", f"(b) {speed}: {name}", cfg.lift_start_s)
             print(f"(b) {speed:6s} {name:18s} held={run.result.held}", flush=True)
     _save(lift, out / "lift.csv")

@@ -241,6 +241,30 @@ def test_slip_avoidance_holds_a_growing_load_where_a_constant_grip_lets_go() -> 
 
 
 @pytest.mark.drake
+def test_gsm_pi_grip_over_the_minimum_follows_its_set_point() -> None:
+    """Scenario (a) with the GSM PI (seed 000 Sec. III-H) at seed 000's R_y set-point 0.40 and
+    at 0.20: both hold the growing load, and the mean grip over the ground-truth minimum is
+    the one the set-point implies.  At a margin R the grip is the minimum over a fraction
+    (1 - R) of the capacity; the capacity grows as f_n for a force load (Coulomb) and as
+    f_n^(4/3) for a torsion load (the Hertz patch radius grows as f_n^(1/3)), so the ratio
+    lies between (1 - R)^(-3/4) and (1 - R)^(-1), less the sensor noise's share: 1.47-1.67 at
+    0.40, 1.18-1.25 at 0.20 (measured: 1.42 and 1.13).  The issue's 1.25x goal therefore
+    needs a set-point of about 0.2, not seed 000's 0.40."""
+    from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
+
+    config = LoadScenarioConfig(n_steps=2, step_period_s=0.4, hold_s=0.3, seed=3)
+    ratio = {}
+    for set_point in (0.4, 0.2):
+        r = run_increasing_load(config, ControllerSpec("gsm_pi", gsm_setpoint=set_point)).result
+        assert r.held and not r.dropped, set_point
+        assert r.max_slip_m < 1e-3 and r.max_rotation_rad < 0.05, set_point
+        low, high = (1.0 - set_point) ** -0.75, 1.0 / (1.0 - set_point)
+        assert low - 0.08 < r.mean_grip_force_ratio < high, (set_point, r.mean_grip_force_ratio)
+        ratio[set_point] = r.mean_grip_force_ratio
+    assert ratio[0.2] <= 1.25 < ratio[0.4]
+
+
+@pytest.mark.drake
 @pytest.mark.parametrize("object_name", ["uniform_box", "label_box"])
 def test_predicted_margin_is_near_zero_at_the_onset_of_pivoting(object_name) -> None:
     """Scenario (c): hold with slipping avoidance, release with controlled sliding; seed 000

@@ -189,7 +189,20 @@ class LiftScenarioConfig:
         1.22); that excess is sensor noise in the peak hold (noiseless: 1.23).  With the per-pad
         stick/slip law and the hold's gate it is worse: the cereal box's fast lift turns
         0.43-0.50 rad (seeds 0-2, two drop) -- the hand's inertia on the wrist is margin the
-        lift-off uses.  Off by default.
+        lift-off uses.  Off by default.  Why the compensated lift-off slides (fast lift,
+        seed 0, measured): with a NOISELESS sensor it drops the uniform and cereal boxes and
+        turns the label box 0.28 rad.  The pads' normal forces differ by 0.25-0.3 N at
+        lift-off (the resting box's pre-load against the table, then its lateral
+        acceleration: ``N_b - N_a`` is the ``f_x`` the wrist reads), so the weaker pad reaches
+        ``mu_s N`` at 86-88 % of the mean grip's capacity; a slide, once begun, runs at the
+        kinetic level, which ``alpha_s = 1.1 < mu_s / mu_k = 1.33`` cannot arrest while the
+        LuGre observer does not see it.  Adding the weaker pad's deficit ``|f_x| / 2`` to the
+        static term holds the cereal box on seed 0 (1.22x) but not on seeds 1-2 (0.47-0.48
+        rad); compensating the torque alone drops the cereal box (0.35 rad).  Without the
+        compensation, the label box's fast lift (1.32x, seed 0) takes its excess over 1.25x
+        at the lift-off (+0.027 of the ratio), after the acceleration (+0.018) and as the arm
+        stops (+0.040: the reading's torsion over-reads the pads' by up to 0.025 N m, the
+        hand's rotational inertia), and gives 0.01 back while the box hangs still.
     noise, seed
         Wrist-sensor noise and its seed.
     """
