@@ -202,7 +202,14 @@ class LiftScenarioConfig:
         compensation, the label box's fast lift (1.32x, seed 0) takes its excess over 1.25x
         at the lift-off (+0.027 of the ratio), after the acceleration (+0.018) and as the arm
         stops (+0.040: the reading's torsion over-reads the pads' by up to 0.025 N m, the
-        hand's rotational inertia), and gives 0.01 back while the box hangs still.
+        hand's rotational inertia), and gives 0.01 back while the box hangs still.  A 6 ms
+        rate lead on the compensated load (``alpha_s f_nLS(w + 6 ms x max(dw/dt, 0))``, dw/dt
+        from a 5 ms low-pass, in the command's maximum) stops the compensated lift-off's
+        slides: fast lift, three objects x seeds 0-1, at most 0.005 rad, nothing dropped,
+        uniform 1.22-1.23x, cereal 1.24x, but label box 1.36-1.37x (the derivative's noise).
+        With a 10 ms low-pass and a dead band of 1-2 noise std, or only while the hold's gate
+        sees the load move, the lead comes too late and the slides return (cereal box, seed
+        1: 0.27-0.48 rad, dropped in three of the four variants tried).
     noise, seed
         Wrist-sensor noise and its seed.
     """
