@@ -220,6 +220,65 @@ def test_grip_low_pass_is_the_wrench_filter_sample_for_sample(tau_s) -> None:
         LowPassSystem(0, 0.01)
 
 
+def _step_hand_wrench(system, readings) -> np.ndarray:
+    """Outputs of ``system`` for ``readings`` (n, 6) fed one sample per period."""
+    ctx = system.CreateDefaultContext()
+    out = []
+    for w in readings:
+        system.get_input_port().FixValue(ctx, w)
+        out.append(system.get_output_port().Eval(ctx).copy())
+        if ctx.num_discrete_state_groups():
+            ctx.SetDiscreteState(
+                system.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().get_value()
+            )
+    return np.array(out)
+
+
+@pytest.mark.drake
+def test_lever_filter_delays_only_the_lever_term_of_the_torsion() -> None:
+    """H 0.12 m below S: the torsion about x_H is the sensor's t_x plus ``p_z f_y``.  The lever
+    filter passes the force and t_x at once and the lever term through its first-order
+    low-pass, primed at the first reading (closed form ``-0.12 (1 - a^k)`` for a 1 N step);
+    a NaN reading gives a NaN output and keeps the state; on white F/T noise the torsion's std
+    is :func:`grasp_torsion_noise_std_Nm` (4.25 -> 2.2 mN m at 3 ms)."""
+    from affordance.regulation.systems import HandWrenchSystem, grasp_torsion_noise_std_Nm
+
+    p_SH = np.array([0.0, 0.0, -0.12])
+    tau_s = 0.01
+    filtered = HandWrenchSystem(np.eye(3), p_SH, np.zeros(6), lever_filter_s=tau_s)
+    plain = HandWrenchSystem(np.eye(3), p_SH, np.zeros(6))
+    steps = np.zeros((8, 6))
+    steps[1:, 1] = 1.0  # f_y: 1 N from sample 1 on
+    steps[3:, 3] = 0.05  # t_x: 0.05 N m from sample 3 on
+    a = math.exp(-DT / tau_s)
+    k = np.arange(8)
+    lever = np.where(k >= 1, -0.12 * (1.0 - a ** np.maximum(k, 0)), 0.0)
+    out = _step_hand_wrench(filtered, steps)
+    np.testing.assert_allclose(out[:, :3], steps[:, :3], atol=1e-15)  # force undelayed
+    np.testing.assert_allclose(out[:, 3], steps[:, 3] + lever, atol=1e-12)
+    np.testing.assert_allclose(
+        _step_hand_wrench(plain, steps)[:, 3], steps[:, 3] - 0.12 * steps[:, 1]
+    )
+    # a NaN reading: NaN out, state kept (the next reading continues the same low-pass)
+    bad = steps.copy()
+    bad[4, 1] = math.nan
+    out_bad = _step_hand_wrench(filtered, bad)
+    assert math.isnan(out_bad[4, 3]) and np.all(np.isfinite(np.delete(out_bad, 4, axis=0)))
+    kept = a * (-0.12 * (1.0 - a**3)) + (1.0 - a) * -0.12  # sample 5 from sample 3's state
+    assert out_bad[5, 3] - 0.05 == pytest.approx(kept, abs=1e-12)
+    # white noise: the std the hold's gate counts in
+    rng = np.random.default_rng(7)
+    noise = np.zeros((20000, 6))
+    noise[:, 1] = rng.normal(0.0, 0.035, 20000)
+    noise[:, 3] = rng.normal(0.0, 6.3e-4, 20000)
+    for lever_s in (0.0, 0.003):
+        system = HandWrenchSystem(np.eye(3), p_SH, np.zeros(6), lever_filter_s=lever_s)
+        std = _step_hand_wrench(system, noise)[100:, 3].std()
+        assert std == pytest.approx(grasp_torsion_noise_std_Nm(lever_s), rel=0.03)
+    with pytest.raises(ValueError, match="lever_filter_s"):
+        HandWrenchSystem(np.eye(3), p_SH, np.zeros(6), lever_filter_s=-1.0)
+
+
 @pytest.mark.drake
 def test_slip_avoidance_holds_a_growing_load_where_a_constant_grip_lets_go() -> None:
     """Scenario (a), mass growing to 3x in two steps; F/T noise on."""
@@ -313,8 +372,12 @@ def test_hand_inertia_compensation_leaves_the_grasp_load() -> None:
 
     errors = {}
     for on in (False, True):
-        config = LiftScenarioConfig(
-            object_name="label_box", speed="fast", noise=False, inertia_compensation=on
+        config = LiftScenarioConfig(  # no lever filter: its lag is not the hand's inertia
+            object_name="label_box",
+            speed="fast",
+            noise=False,
+            inertia_compensation=on,
+            lever_filter_s=0.0,
         )
         trace = run_quick_lift(config, "slip_avoidance").trace
         moving = trace[trace["t"] > config.lift_start_s]
@@ -475,14 +538,15 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     within the goals; the former global law (every pad kinetic once one slips) turns the
     local slip into the whole box spinning at the kinetic level, which alpha_s = 1.1 of the
     measured (kinetic) load cannot stop (measured: 0.034 rad, 1.23x with the per-pad law;
-    0.14 rad, 1.33x with the global one)."""
+    0.14 rad, 1.33x with the global one).  Without the lever filter: with it the lift-off's
+    torsion is less noisy and even the global law holds the box (0.005 rad)."""
     import functools
 
     from affordance.regulation import closed_loop
     from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
     from affordance.sim.stick_slip import StickSlipFriction
 
-    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", seed=1)
+    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", seed=1, lever_filter_s=0.0)
     r = run_quick_lift(config, "slip_avoidance").result
     assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05
     assert r.mean_grip_force_ratio <= 1.25

@@ -147,6 +147,7 @@ def build_closed_loop(
     setup_force_N: float,
     arm_plan=None,
     wrench_filter_s: float = 0.0,
+    lever_filter_s: float = 0.0,
     lag_compensation_s: float = 0.0,
     inertia_compensation: bool = False,
     meshcat=None,
@@ -159,7 +160,9 @@ def build_closed_loop(
     side holds still.  ``wrench_filter_s``: time constant of the low-pass on the wrench the
     controllers see (:class:`HandWrenchSystem`; 0: none); when > 0 the grip estimate reaches
     the controllers (and the recorded ``R_y_pred``) through the same low-pass
-    (:class:`LowPassSystem`), so load and grip stay time-aligned.  ``lag_compensation_s > 0``: the
+    (:class:`LowPassSystem`), so load and grip stay time-aligned.  ``lever_filter_s``: time
+    constant of the low-pass on the torsion's lever term alone (:class:`HandWrenchSystem`; 0:
+    none).  ``lag_compensation_s > 0``: the
     hand command passes through :class:`GripLagCompensatorSystem`, which makes the grip
     follow the phases' commands with that time constant instead of the finger servo's
     ``kd / F'`` (12-80 ms; :mod:`affordance.control.actuator`); 0: the commands go to the
@@ -182,7 +185,13 @@ def build_closed_loop(
     tare = hand_tare_S(station, probe, SIDE)
     wrench = builder.AddNamedSystem(
         "wrench_H",
-        HandWrenchSystem(R_HS, p_SH, tare, filter_time_constant_s=wrench_filter_s),
+        HandWrenchSystem(
+            R_HS,
+            p_SH,
+            tare,
+            filter_time_constant_s=wrench_filter_s,
+            lever_filter_s=lever_filter_s,
+        ),
     )
     wrench_true = builder.AddNamedSystem("wrench_H_true", HandWrenchSystem(R_HS, p_SH, tare))
     if inertia_compensation:

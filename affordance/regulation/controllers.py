@@ -111,7 +111,9 @@ def _noise_settings(spec) -> dict:
         "transient_sigmas": k_t,
         **hold,
         "noise_std_f_t_N": WRIST_NOISE_STD_F_T_N,
-        "noise_std_tau_n_Nm": WRIST_NOISE_STD_TAU_NM,
+        "noise_std_tau_n_Nm": (
+            WRIST_NOISE_STD_TAU_NM if spec.noise_std_tau_n_Nm is None else spec.noise_std_tau_n_Nm
+        ),
     }
 
 
@@ -266,6 +268,10 @@ class ControllerSpec:
         static term (with ``static_filter_s`` > 0; :class:`~affordance.control.slip.
         SlipAvoidanceConfig`; the same noise std; None: the scenario's choice, off and
         0.1 s where it does not say).
+    noise_std_tau_n_Nm : float or None
+        The torsion's noise std those two settings count in (None:
+        :data:`WRIST_NOISE_STD_TAU_NM`, the unfiltered reading's).  The quick lift sets that
+        of its lever filter (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`).
     gsm_grip : {"measured", "command"} or None
         The grip ``gsm_pi`` evaluates R_y at: the loop's grip estimate (``"measured"``, the
         finger servo's effort, seed 000's measured current) or its own last command
@@ -293,6 +299,7 @@ class ControllerSpec:
     hold_noise_sigmas: float | None = None
     transient_sigmas: float | None = None
     transient_hold_s: float | None = None
+    noise_std_tau_n_Nm: float | None = None
 
     def __post_init__(self) -> None:
         if self.name not in CONTROLLERS:
@@ -325,6 +332,8 @@ class ControllerSpec:
         ):
             if getattr(self, name) is not None:
                 as_nonnegative(name, getattr(self, name))
+        if self.noise_std_tau_n_Nm is not None:
+            as_positive("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
 
     def with_name(self, name: str) -> ControllerSpec:
         return replace(self, name=name)

@@ -42,10 +42,12 @@ from affordance.regulation.scenarios import (
     grasp_scenario,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
+from affordance.regulation.systems import grasp_torsion_noise_std_Nm
 from affordance.station import get_object, plan_line
 
 __all__ = [
     "LAG_COMPENSATION_S",
+    "LEVER_FILTER_S",
     "LIFT_GSM_GRIP",
     "LIFT_SPEEDS",
     "SLIP_HOLD_NOISE_SIGMAS",
@@ -68,6 +70,41 @@ LIFT_SPEEDS = {"slow": 0.05, "fast": 0.25}
 #: longer than the 15-20 ms in which the lift moves the weight from the table to the hand.
 LAG_COMPENSATION_S = 0.004
 
+#: Time constant of the low-pass on the torsion's lever term in the lift runs (s;
+#: :class:`~affordance.regulation.systems.HandWrenchSystem` ``lever_filter_s``), for every
+#: controller alike.  The torsion at the grasp centre is the sensor's own moment plus the
+#: moment of the force over the 0.12 m from the sensor; that lever term carries nearly all
+#: its noise (4.25 of 4.25 mN m), the sensor's moment the box's gravity torsion.  3 ms leaves
+#: 2.2 mN m (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`, the noise std
+#: the hold's gate then counts in).  Measured with slipping avoidance, seeds 0-2, mean grip over
+#: the minimum (max rotation), nothing dropped:
+#:
+#: ========== ===================== ===================== =====================
+#: lever LP   uniform slow / fast   cereal slow / fast    label slow / fast
+#: ========== ===================== ===================== =====================
+#: none       1.15-1.16 / 1.19      1.16 / 1.22-1.23      1.21-1.22 / 1.31-1.35
+#:            (0.012 rad)           (0.034 rad)           (0.020 rad)
+#: 3 ms       1.14 / 1.18-1.19      1.14-1.15 / 1.19-1.20 1.17-1.19 / 1.26-1.28
+#:            (0.013 rad)           (0.021 rad)           (0.056 rad, slow s1)
+#: 7.5 ms     1.14 / 1.20           1.14 / 1.19 (s0),     1.16 / 1.26-1.27
+#:                                  0.20 rad (s1-2)
+#: ========== ===================== ===================== =====================
+#:
+#: (10, 20, 30 ms: label box fast 1.26-1.27, 1.29-1.30, 1.31.)  Longer filters lag the
+#: lever term, which carries real load while the arm moves: the cereal box's lift-off then
+#: turns it.  The label box's fast lift keeps its excess where the arm starts and stops: the
+#: sensor's own moment over-reads the pads' there by up to 25 mN m, the hand's inertia
+#: (``LiftScenarioConfig.inertia_compensation``).  With the filter the hold's gate settings
+#: hardly matter any more (label / cereal box fast, seeds 0-2: ``transient_sigmas`` 4,
+#: ``transient_hold_s`` 0.05 s or ``static_filter_s`` 5 or 20 ms change the ratios by at most
+#: 0.01); a 30 ms release turns the label box 0.07-0.08 rad, a 5-6 ms lag compensation gains
+#: nothing (6 ms turns the cereal box 0.16-0.22 rad).  Removing the hand's inertia from the
+#: torsion alone as well brings the label box's fast lift to 1.24-1.25x but lets the cereal
+#: box's lift-off slide on seeds 0 and 2 (0.36 rad, dropped; 0.25 rad).  The other
+#: controllers see the same filtered wrench: ``gsm_pi`` at set-point 0.2 then drops the fast
+#: lift (0.43 rad; 0.15 rad without the filter), the other lift ratios move by <= 0.02.
+LEVER_FILTER_S = 0.003
+
 #: Slipping avoidance's settings in the lift runs (a spec that leaves them None gets these;
 #: :class:`~affordance.regulation.controllers.ControllerSpec`): a 50 ms peak hold of the grip
 #: reference and a 10 ms low-pass on the observer's torque.
@@ -81,7 +118,9 @@ SLIP_OBSERVER_FILTER_S = 0.01
 #: mean grip over the minimum in the final hold (its 29 mN m torsional load is only 7 noise
 #: std of the wrist's torsion at the grasp); a hold of the low-passed term lags the lift-off,
 #: where a grasp that starts to slide loses its grip with the load it measures.  Measured
-#: (seeds 0-2, mean grip over the minimum, max rotation; per-pad stick/slip law):
+#: (seeds 0-2, mean grip over the minimum, max rotation; per-pad stick/slip law; before the
+#: lever filter, :data:`LEVER_FILTER_S`, which halves the torsion's noise -- with it these
+#: settings hardly matter):
 #:
 #: ============================ =================== =================== ===================
 #: hold                         uniform slow / fast cereal slow / fast  label slow / fast
@@ -177,6 +216,9 @@ class LiftScenarioConfig:
         Path of a saved affordance model (``affordance fit``): the controllers' bounds are
         its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
         LearnedGripModel`) instead of the pads' model at ``model_mu``.
+    lever_filter_s : float
+        Low-pass of the torsion's lever term in the wrench every controller sees (0: off;
+        :data:`LEVER_FILTER_S`).
     lag_compensation_s : float
         The gripper driver inverts the finger servo's force lag down to this time constant
         (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
@@ -190,8 +232,9 @@ class LiftScenarioConfig:
         stick/slip law and the hold's gate it is worse: the cereal box's fast lift turns
         0.43-0.50 rad (seeds 0-2, two drop) -- the hand's inertia on the wrist is margin the
         lift-off uses.  Off by default.  Why the compensated lift-off slides (fast lift,
-        seed 0, measured): with a NOISELESS sensor it drops the uniform and cereal boxes and
-        turns the label box 0.28 rad.  The pads' normal forces differ by 0.25-0.3 N at
+        seed 0; this paragraph was measured without the lever filter, ``lever_filter_s`` 0):
+        with a NOISELESS sensor it drops the uniform and cereal boxes and turns the label box
+        0.28 rad.  The pads' normal forces differ by 0.25-0.3 N at
         lift-off (the resting box's pre-load against the table, then its lateral
         acceleration: ``N_b - N_a`` is the ``f_x`` the wrist reads), so the weaker pad reaches
         ``mu_s N`` at 86-88 % of the mean grip's capacity; a slide, once begun, runs at the
@@ -225,6 +268,7 @@ class LiftScenarioConfig:
     model_mu: float | None = None
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
+    lever_filter_s: float = LEVER_FILTER_S
     lag_compensation_s: float = LAG_COMPENSATION_S
     inertia_compensation: bool = False
     noise: bool = True
@@ -232,6 +276,7 @@ class LiftScenarioConfig:
 
     def __post_init__(self) -> None:
         as_nonnegative("wrench_filter_s", self.wrench_filter_s)
+        as_nonnegative("lever_filter_s", self.lever_filter_s)
         as_nonnegative("lag_compensation_s", self.lag_compensation_s)
         if self.speed not in LIFT_SPEEDS:
             raise ValueError(f"speed must be one of {', '.join(LIFT_SPEEDS)}, got {self.speed!r}")
@@ -268,8 +313,8 @@ def build_lift_loop(
     """The closed loop of a lifting scenario: ``spec`` grips from ``config.settle_s``, the
     left arm lifts H straight up at ``speed_m_s`` for ``config.lift_duration_s`` from
     ``config.lift_start_s``, on the compliant table (:func:`compliant_table`).  ``config``
-    also gives ``wrench_filter_s`` and ``lag_compensation_s`` (the quick lift's and the
-    pour's configs both do)."""
+    also gives ``wrench_filter_s``, ``lever_filter_s`` and ``lag_compensation_s`` (the quick
+    lift's and the pour's configs all do)."""
 
     def lift(station, context):
         return plan_line(
@@ -289,6 +334,7 @@ def build_lift_loop(
         setup_force_N=setup_force_N,
         arm_plan=lift,
         wrench_filter_s=config.wrench_filter_s,
+        lever_filter_s=config.lever_filter_s,
         lag_compensation_s=config.lag_compensation_s,
         inertia_compensation=inertia_compensation,
         meshcat=meshcat,
@@ -328,6 +374,8 @@ def run_quick_lift(
         "transient_hold_s": SLIP_TRANSIENT_HOLD_S,
         "gsm_grip": LIFT_GSM_GRIP,
     }  # the settings the spec leaves to the scenario (None)
+    if c.lever_filter_s > 0.0:  # the hold's gate counts in the filtered torsion's noise
+        scenario_choice["noise_std_tau_n_Nm"] = grasp_torsion_noise_std_Nm(c.lever_filter_s)
     spec = replace(spec, **{k: v for k, v in scenario_choice.items() if getattr(spec, k) is None})
     obj = get_object(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)

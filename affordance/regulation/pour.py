@@ -83,8 +83,9 @@ class PourScenarioConfig:
     settle_s, lift_delay_s, hold_s : float
         Set-up, then the controller alone (the box resting on the rim), then the lift, then
         the arm at rest.
-    model_mu, learned_model, wrench_filter_s, lag_compensation_s, noise, seed
-        As in the other scenarios (the lag compensation is off here: nothing is fast).
+    model_mu, learned_model, wrench_filter_s, lever_filter_s, lag_compensation_s, noise, seed
+        As in the other scenarios (the lag compensation and the lever filter are off here:
+        nothing is fast).
     drop_distance_m : float
         Translation in the hand that counts as a drop.
     sliding_margin : float
@@ -104,6 +105,7 @@ class PourScenarioConfig:
     model_mu: float | None = None
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
+    lever_filter_s: float = 0.0
     lag_compensation_s: float = 0.0
     noise: bool = True
     seed: int = 0
@@ -126,7 +128,13 @@ class PourScenarioConfig:
         ):
             as_positive(name, getattr(self, name))
         as_positive("sliding_margin", self.sliding_margin)
-        for name in ("clearance_m", "hold_s", "wrench_filter_s", "lag_compensation_s"):
+        for name in (
+            "clearance_m",
+            "hold_s",
+            "wrench_filter_s",
+            "lever_filter_s",
+            "lag_compensation_s",
+        ):
             as_nonnegative(name, getattr(self, name))
         check_model_choice(self.model_mu, self.learned_model)
 

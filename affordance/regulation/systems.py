@@ -40,6 +40,7 @@ __all__ = [
     "GripTargetSystem",
     "HandWrenchSystem",
     "LowPassSystem",
+    "grasp_torsion_noise_std_Nm",
     "hand_tare_S",
     "sensor_to_hand",
 ]
@@ -92,6 +93,17 @@ class HandWrenchSystem(LeafSystem):
     torsional load.  A
     non-finite reading is not filtered in: the state keeps its last value and the output
     turns NaN for that sample (the controllers then hold and flag a fault).
+
+    ``lever_filter_s > 0`` low-passes only that lever term, ``-R_HS (p_SH x f)`` (first order,
+    exact ZOH pole, sampled at ``period_s``, starting at the first reading), and passes the
+    force and the sensor's own moment ``R_HS t`` undelayed: the output at a sample uses that
+    sample's reading and the filter's state before it, so nothing is a period late.  The
+    lever term carries nearly all the torsion noise at the grasp centre (4.2 of 4.2 mN m;
+    the Mini45's torque channel has 0.63) but only the part of the torsion that a
+    force across the hand makes; a box hanging in the hand puts its gravity torsion on the
+    sensor's own moment (:func:`grasp_torsion_noise_std_Nm` gives the std after the filter).
+    A non-finite reading leaves the filter's state as it was.  With both filters the
+    wrench low-pass acts on the lever-filtered wrench.
     """
 
     def __init__(
@@ -101,6 +113,7 @@ class HandWrenchSystem(LeafSystem):
         tare_S,
         *,
         filter_time_constant_s: float = 0.0,
+        lever_filter_s: float = 0.0,
         period_s: float = 1.0 / 650.0,
     ) -> None:
         super().__init__()
@@ -113,13 +126,20 @@ class HandWrenchSystem(LeafSystem):
                 f"{self._p.shape}, {self._tare.shape}"
             )
         tau = float(as_nonnegative("filter_time_constant_s", filter_time_constant_s))
+        lever = float(as_nonnegative("lever_filter_s", lever_filter_s))
         dt = float(as_positive("period_s", period_s))
         self.DeclareVectorInputPort("wrench_S", 6)
-        if tau > 0.0:
-            self._a = math.exp(-dt / tau)
-            # state: filtered wrench (6), last reading bad (0/1), primed (0/1)
+        self._a = math.exp(-dt / tau) if tau > 0.0 else 0.0
+        self._a_lever = math.exp(-dt / lever) if lever > 0.0 else 0.0
+        self._state = None
+        self._lever = None
+        if lever > 0.0:  # state: the lever term's low-pass (3), primed (0/1)
+            self._lever = self.DeclareDiscreteState(4)
+        if tau > 0.0:  # state: filtered wrench (6), last reading bad (0/1), primed (0/1)
             self._state = self.DeclareDiscreteState(8)
+        if tau > 0.0 or lever > 0.0:
             self.DeclarePeriodicDiscreteUpdateEvent(dt, 0.0, self._update)
+        if tau > 0.0:
             self.DeclareVectorOutputPort(
                 "wrench_H",
                 6,
@@ -129,9 +149,37 @@ class HandWrenchSystem(LeafSystem):
         else:
             self.DeclareVectorOutputPort("wrench_H", 6, self._calc)
 
+    def _split(self, wrench_S) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(R_HS f, R_HS t, -R_HS (p_SH x f))`` of the tared reading(s)."""
+        w = np.asarray(wrench_S, dtype=float) - self._tare
+        f, t = w[..., :3], w[..., 3:]
+        return f @ self._R.T, t @ self._R.T, -np.cross(self._p, f) @ self._R.T
+
+    def transform(self, wrench_S) -> np.ndarray:
+        """The map without the filters, on an array of readings (..., 6)."""
+        f_H, t_H, lever_H = self._split(wrench_S)
+        return np.concatenate([f_H, t_H + lever_H], axis=-1)
+
+    def _lever_step(self, context) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(wrench_H, new lever state)`` at this sample (the state None: not advanced)."""
+        f_H, t_H, lever_H = self._split(self.get_input_port(0).Eval(context))
+        if not np.all(np.isfinite(lever_H)):
+            return np.concatenate([f_H, t_H + lever_H]), None
+        x = context.get_discrete_state(self._lever).get_value()
+        a = self._a_lever
+        lp = a * x[:3] + (1.0 - a) * lever_H if x[3] > 0.5 else lever_H
+        return np.concatenate([f_H, t_H + lp]), lp
+
     def _update(self, context, discrete_state) -> None:
+        if self._lever is not None:
+            w, lp = self._lever_step(context)
+            if lp is not None:
+                discrete_state.get_mutable_vector(self._lever).SetFromVector([*lp, 1.0])
+        else:
+            w = self.transform(self.get_input_port(0).Eval(context))
+        if self._state is None:
+            return
         x = context.get_discrete_state(self._state).get_value()
-        w = self.transform(self.get_input_port(0).Eval(context))
         out = discrete_state.get_mutable_vector(self._state)
         if not np.all(np.isfinite(w)):
             out.SetFromVector([*x[:6], 1.0, x[7]])
@@ -143,15 +191,40 @@ class HandWrenchSystem(LeafSystem):
         x = context.get_discrete_state(self._state).get_value()
         output.SetFromVector(x[:6] if x[6] < 0.5 else np.full(6, math.nan))
 
-    def transform(self, wrench_S) -> np.ndarray:
-        """The same map on an array of readings (..., 6)."""
-        w = np.asarray(wrench_S, dtype=float) - self._tare
-        f, t = w[..., :3], w[..., 3:]
-        t_H = t - np.cross(self._p, f)
-        return np.concatenate([f @ self._R.T, t_H @ self._R.T], axis=-1)
-
     def _calc(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self.transform(self.get_input_port(0).Eval(context)))
+        if self._lever is not None:
+            output.SetFromVector(self._lever_step(context)[0])
+        else:
+            output.SetFromVector(self.transform(self.get_input_port(0).Eval(context)))
+
+
+def grasp_torsion_noise_std_Nm(
+    lever_filter_s: float = 0.0,
+    *,
+    lever_m: float = 0.12,
+    force_std_N: float = 0.035,
+    torque_std_Nm: float = 6.3e-4,
+    period_s: float = 1.0 / 650.0,
+) -> float:
+    """Std of the torsion about ``x_H`` at the grasp centre from white F/T noise, N m.
+
+    ``sqrt(torque_std^2 + (lever force_std)^2 (1 - a) / (1 + a))`` with ``a = exp(-dt /
+    lever_filter_s)`` (0 without the filter): the variance of a first-order low-pass of white
+    noise is ``(1 - a) / (1 + a)`` of the input's.  Defaults: the Mini45 at 650 Hz (force
+    ``sqrt(0.03^2 + 0.0625^2 / 12)``, torque ``sqrt(0.0005^2 + (1/752)^2 / 12)``) 0.12 m
+    above the grasp centre (:class:`HandWrenchSystem`).
+
+    >>> [round(grasp_torsion_noise_std_Nm(t) * 1e3, 2) for t in (0.0, 0.003)]  # mN m
+    [4.25, 2.2]
+    """
+    tau = float(as_nonnegative("lever_filter_s", lever_filter_s))
+    dt = float(as_positive("period_s", period_s))
+    a = math.exp(-dt / tau) if tau > 0.0 else 0.0
+    lever = float(as_nonnegative("lever_m", lever_m)) * float(
+        as_nonnegative("force_std_N", force_std_N)
+    )
+    t = float(as_nonnegative("torque_std_Nm", torque_std_Nm))
+    return math.sqrt(t * t + lever * lever * (1.0 - a) / (1.0 + a))
 
 
 class GripCommandSystem(LeafSystem):
