@@ -364,6 +364,60 @@ def test_quick_lift_carries_the_object_up_with_a_sufficient_grip() -> None:
 
 
 @pytest.mark.drake
+@pytest.mark.slow
+def test_stiffer_arm_keeps_the_fast_lift_on_its_line() -> None:
+    """The fast lift is a straight vertical line.  Holding the label box with a firm 30 N,
+    the hand wanders 1.65 mm sideways with the station's default joint impedance and 0.58 mm
+    with the lift's stiffness (x4 kp, x2 kd: natural frequencies x2, damping ratios kept);
+    in the quick lift itself, 3.6 and 1.2 mm (:data:`ARM_STIFFNESS_SCALE`).  ``stiffen_arm``
+    by hand."""
+    from affordance.regulation.lift import (
+        LIFT_SPEEDS,
+        LiftScenarioConfig,
+        build_lift_loop,
+        stiffen_arm,
+    )
+    from affordance.regulation.scenarios import _models, grasp_scenario
+
+    base = grasp_scenario("label_box", 0.03, 1.2, noise=False, seed=0)
+    kp0, kd0 = list(base.sides["left"].arm_driver.kp), list(base.sides["left"].arm_driver.kd)
+    stiffen_arm(base, "left", 4.0)
+    assert base.sides["left"].arm_driver.kp == [4.0 * k for k in kp0]
+    assert base.sides["left"].arm_driver.kd == [2.0 * k for k in kd0]
+    with pytest.raises(ValueError, match="scale"):
+        stiffen_arm(base, "left", 0.0)
+
+    wander = {}
+    for scale in (1.0, 4.0):
+        config = LiftScenarioConfig(
+            object_name="label_box",
+            speed="fast",
+            noise=False,
+            hold_s=0.1,
+            arm_stiffness_scale=scale,
+        )
+        scenario = grasp_scenario("label_box", config.grasp_x_m, 1.2, noise=False, seed=0)
+        stiffen_arm(scenario, "left", scale)
+        model, _ = _models(get_object("label_box"), config.grasp_x_m, None)
+        loop = build_lift_loop(
+            scenario, ControllerSpec("constant", constant_force_N=30.0), model, config,
+            LIFT_SPEEDS["fast"], 30.0,
+        )  # fmt: skip
+        loop.advance(config.lift_start_s)
+        p0 = loop.station.X_WH(loop.root_context, "left").translation().copy()
+        path: list[np.ndarray] = []
+
+        def log(root, loop=loop, path=path) -> None:
+            path.append(loop.station.X_WH(root, "left").translation())
+
+        loop.advance(config.duration_s, callbacks=[log])
+        p = np.array(path)
+        wander[scale] = float(np.hypot(p[:, 0] - p0[0], p[:, 1] - p0[1]).max())
+        rise = float(np.ptp(p[:, 2]))  # it did lift
+        assert 0.9 * config.lift_height_m < rise < 1.1 * config.lift_height_m, scale
+    assert wander[1.0] > 1e-3 and wander[4.0] < 0.5 * wander[1.0], wander
+
+
 def test_hand_inertia_compensation_leaves_the_grasp_load() -> None:
     """Newton-Euler below the sensor: in the fast lift (noiseless sensor) the wrist reading
     carries the 0.6 kg hand's inertia, > 1 N over the pads' load; adding the hand's dL/dt
@@ -538,15 +592,18 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     within the goals; the former global law (every pad kinetic once one slips) turns the
     local slip into the whole box spinning at the kinetic level, which alpha_s = 1.1 of the
     measured (kinetic) load cannot stop (measured: 0.034 rad, 1.23x with the per-pad law;
-    0.14 rad, 1.33x with the global one).  Without the lever filter: with it the lift-off's
-    torsion is less noisy and even the global law holds the box (0.005 rad)."""
+    0.14 rad, 1.33x with the global one).  Without the lever filter and at the station's
+    default arm stiffness, where this was measured: with the filter the lift-off's torsion is
+    less noisy and even the global law holds the box (0.005 rad)."""
     import functools
 
     from affordance.regulation import closed_loop
     from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
     from affordance.sim.stick_slip import StickSlipFriction
 
-    config = LiftScenarioConfig(object_name="cereal_box", speed="fast", seed=1, lever_filter_s=0.0)
+    config = LiftScenarioConfig(
+        object_name="cereal_box", speed="fast", seed=1, lever_filter_s=0.0, arm_stiffness_scale=1.0
+    )
     r = run_quick_lift(config, "slip_avoidance").result
     assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05
     assert r.mean_grip_force_ratio <= 1.25

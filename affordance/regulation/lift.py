@@ -20,6 +20,7 @@ untouched).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -46,6 +47,7 @@ from affordance.regulation.systems import grasp_torsion_noise_std_Nm
 from affordance.station import get_object, plan_line
 
 __all__ = [
+    "ARM_STIFFNESS_SCALE",
     "LAG_COMPENSATION_S",
     "LEVER_FILTER_S",
     "LIFT_GSM_GRIP",
@@ -60,6 +62,7 @@ __all__ = [
     "LiftScenarioConfig",
     "compliant_table",
     "run_quick_lift",
+    "stiffen_arm",
 ]
 
 #: Arm speeds of the two lifts, m/s.
@@ -70,6 +73,22 @@ LIFT_SPEEDS = {"slow": 0.05, "fast": 0.25}
 #: longer than the 15-20 ms in which the lift moves the weight from the table to the hand.
 LAG_COMPENSATION_S = 0.004
 
+#: Joint stiffness of the lifting arm in the lift runs, over the station's default (kp times
+#: this, kd times its square root: the joints' natural frequencies x2, damping ratios kept;
+#: ``LiftScenarioConfig.arm_stiffness_scale``).  Why: the station's default impedance (made
+#: for the training procedures' slow pushes) lets the hand lag and wander off the fast lift's
+#: straight line -- measured (label box, seed 0; hand frame H against the planned line): up
+#: to 4.2 mm behind the plan, 3.6 mm sideways, 7.8 mrad of rotation, lateral accelerations of
+#: 2.4 m/s^2 in a purely vertical move.  A position-controlled arm follows such a line within
+#: a millimetre; at x4: 1.6 mm, 1.2 mm, 2.6 mrad, 1.3 m/s^2.  The wrist reads the hand's
+#: inertia in that shake -- up to 25 mN m over the pads' torsion where the arm starts and
+#: stops, which slipping avoidance's peak hold keeps (the label box's fast-lift excess).
+#: Measured with slipping avoidance and the lever filter (mean grip over the minimum, seeds
+#: 0-2, nothing dropped): x1 label / cereal box fast 1.26-1.28 / 1.19-1.20; x2 1.25-1.26 /
+#: 1.19-1.20; x4 1.23-1.24 / 1.19 (seeds 3-5: 1.23-1.24 / 1.19-1.20); x9 1.21-1.26 (seed 1:
+#: 0.039 rad) / 1.18.  x4 without the lever filter: label box 1.27-1.30.
+ARM_STIFFNESS_SCALE = 4.0
+
 #: Time constant of the low-pass on the torsion's lever term in the lift runs (s;
 #: :class:`~affordance.regulation.systems.HandWrenchSystem` ``lever_filter_s``), for every
 #: controller alike.  The torsion at the grasp centre is the sensor's own moment plus the
@@ -77,7 +96,8 @@ LAG_COMPENSATION_S = 0.004
 #: its noise (4.25 of 4.25 mN m), the sensor's moment the box's gravity torsion.  3 ms leaves
 #: 2.2 mN m (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`, the noise std
 #: the hold's gate then counts in).  Measured with slipping avoidance, seeds 0-2, mean grip over
-#: the minimum (max rotation), nothing dropped:
+#: the minimum (max rotation), nothing dropped; the station's default arm stiffness
+#: (:data:`ARM_STIFFNESS_SCALE` 1):
 #:
 #: ========== ===================== ===================== =====================
 #: lever LP   uniform slow / fast   cereal slow / fast    label slow / fast
@@ -180,7 +200,10 @@ SLIP_HOLD_NOISE_SIGMAS = 0.0
 #: the fast lift turns the box 0.14-0.16 rad (seeds 0-1; 1.32-1.33x) with the grip swinging
 #: 9-31 N (10-90 %) at ~6 Hz while the box slides, 0.2 turns it 0.15-0.24 rad (1.33-1.36x).
 #: Lower gains at 0.3 are too slow for a load that arrives in 20 ms: Kp 2.5 on ln F holds the
-#: slow lift (1.30x, 0.013 rad) and drops the fast one, Kp 1.5 drops both.
+#: slow lift (1.30x, 0.013 rad) and drops the fast one, Kp 1.5 drops both.  With the lever
+#: filter and the stiffer arm (:data:`LEVER_FILTER_S`, :data:`ARM_STIFFNESS_SCALE`; seed 0):
+#: set-point 0.4 1.41x slow / 1.37x fast at 0.011 / 0.23 rad, 0.2 1.26x / 1.36x at 0.032 /
+#: 0.27 rad -- the hand's shake on the wrist no longer adds margin at the lift-off.
 LIFT_GSM_GRIP = "command"
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
@@ -219,6 +242,9 @@ class LiftScenarioConfig:
     lever_filter_s : float
         Low-pass of the torsion's lever term in the wrench every controller sees (0: off;
         :data:`LEVER_FILTER_S`).
+    arm_stiffness_scale : float
+        The left arm's joint stiffness over the station's default (kp times this, kd times
+        its square root; 1: the default; :data:`ARM_STIFFNESS_SCALE`).
     lag_compensation_s : float
         The gripper driver inverts the finger servo's force lag down to this time constant
         (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
@@ -269,6 +295,7 @@ class LiftScenarioConfig:
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
     lever_filter_s: float = LEVER_FILTER_S
+    arm_stiffness_scale: float = ARM_STIFFNESS_SCALE
     lag_compensation_s: float = LAG_COMPENSATION_S
     inertia_compensation: bool = False
     noise: bool = True
@@ -280,7 +307,13 @@ class LiftScenarioConfig:
         as_nonnegative("lag_compensation_s", self.lag_compensation_s)
         if self.speed not in LIFT_SPEEDS:
             raise ValueError(f"speed must be one of {', '.join(LIFT_SPEEDS)}, got {self.speed!r}")
-        for name in ("lift_height_m", "contact_force_N", "settle_s", "lift_delay_s"):
+        for name in (
+            "lift_height_m",
+            "contact_force_N",
+            "settle_s",
+            "lift_delay_s",
+            "arm_stiffness_scale",
+        ):
             as_positive(name, getattr(self, name))
         as_nonnegative("hold_s", self.hold_s)
         check_model_choice(self.model_mu, self.learned_model)
@@ -388,6 +421,7 @@ def run_quick_lift(
     scenario = grasp_scenario(
         c.object_name, c.grasp_x_m, c.contact_force_N, noise=c.noise, seed=c.seed
     )
+    stiffen_arm(scenario, SIDE, c.arm_stiffness_scale)
     X_WO = scenario.object.X_WO.GetDeterministicValue()
     p = X_WO.translation().copy()
     p[2] = _TABLE_TOP_Z_M + obj.size_m[2] / 2.0 + _CLEARANCE_M
@@ -423,6 +457,17 @@ def run_quick_lift(
         **scores,
     )
     return RegulationRun(result, trace)
+
+
+def stiffen_arm(scenario, side: str, scale: float) -> None:
+    """Scale ``side``'s joint impedance in ``scenario`` (in place): kp times ``scale``, kd
+    times ``sqrt(scale)``, so each joint's natural frequency grows by ``sqrt(scale)`` and its
+    damping ratio ``kd / (2 sqrt(kp I))`` stays."""
+    s = float(as_positive("scale", scale))
+    d = scenario.sides[side].arm_driver
+    scenario.sides[side].arm_driver = replace(
+        d, kp=[s * k for k in d.kp], kd=[math.sqrt(s) * k for k in d.kd]
+    )
 
 
 def compliant_table(loop, modulus_Pa: float = TABLE_MODULUS_PA) -> int:
