@@ -31,6 +31,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
+from affordance.regulation.controllers import WRIST_NOISE_STD_F_T_N
 from affordance.sim.ft_sensor import gravity_wrench_S
 
 __all__ = [
@@ -202,7 +203,7 @@ def grasp_torsion_noise_std_Nm(
     lever_filter_s: float = 0.0,
     *,
     lever_m: float = 0.12,
-    force_std_N: float = 0.035,
+    force_std_N: float = WRIST_NOISE_STD_F_T_N,
     torque_std_Nm: float = 6.3e-4,
     period_s: float = 1.0 / 650.0,
 ) -> float:
@@ -211,8 +212,9 @@ def grasp_torsion_noise_std_Nm(
     ``sqrt(torque_std^2 + (lever force_std)^2 (1 - a) / (1 + a))`` with ``a = exp(-dt /
     lever_filter_s)`` (0 without the filter): the variance of a first-order low-pass of white
     noise is ``(1 - a) / (1 + a)`` of the input's.  Defaults: the Mini45 at 650 Hz (force
-    ``sqrt(0.03^2 + 0.0625^2 / 12)``, torque ``sqrt(0.0005^2 + (1/752)^2 / 12)``) 0.12 m
-    above the grasp centre (:class:`HandWrenchSystem`).
+    ``sqrt(0.03^2 + 0.0625^2 / 12)``, the controllers' ``WRIST_NOISE_STD_F_T_N``; torque
+    ``sqrt(0.0005^2 + (1/752)^2 / 12)``) 0.12 m above the grasp centre
+    (:class:`HandWrenchSystem`).
 
     >>> [round(grasp_torsion_noise_std_Nm(t) * 1e3, 2) for t in (0.0, 0.003)]  # mN m
     [4.25, 2.2]
