@@ -396,3 +396,52 @@ def test_run_smoke_on_the_simulated_station(tmp_path):
     for key in ("test_push_coverage", "ground_truth_coverage", "extraction_error",
                 "consistency", "episodes", "wall_time_s"):  # fmt: skip
         assert key in s
+
+
+@pytest.fixture
+def user_model(tmp_path):
+    """A user's own object made from a profile, in a folder beside the campaign YAML."""
+    from affordance.station.profiles import FrictionProfile, ProfileFeature, write_object
+
+    profile = FrictionProfile(
+        name="my_box", mass_kg=0.2, size_m=[0.3, 0.05, 0.08], mu_static=0.7,
+        mu_kinetic=0.525, kinetic_ratio=0.75,
+        features=[ProfileFeature("strip", 0.04, 0.06, mu_static=0.3)],
+    )  # fmt: skip
+    write_object(profile, tmp_path / "models")
+    return tmp_path
+
+
+@pytest.mark.parametrize("form", ["models/my_box.sdf", "models/my_box.yaml", "absolute"])
+def test_run_finds_the_ground_truth_of_a_user_object(user_model, form, monkeypatch):
+    """The campaign's object, relative to the campaign file or absolute, reaches the report:
+    the manifest records the resolved sidecar and the summary has its ground truth."""
+    ref = str(user_model / "models" / "my_box.sdf") if form == "absolute" else form
+    cfg = user_model / "mine.yaml"
+    cfg.write_text(
+        f"seed: 2\nobject: {ref}\ngrip_force_N: 20.0\ndesigns:\n"
+        "  - {procedure: sliding, count: 4, pose_x_m: [-0.04, 0.1]}\n"
+        "  - {procedure: pushing, count: 3, pose_x_m: [-0.04, 0.1]}\n"
+    )
+    monkeypatch.chdir(user_model.parent)  # the working directory is not the YAML's folder
+    out = user_model / "report"
+    res = runner.invoke(app, ["run", "--dry-run", "--config", str(cfg), "--out", str(out),
+                              "--quiet", "--workers", "1"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    manifest = load(out / "dataset").manifest
+    assert manifest["campaign"]["object"]["sidecar"] == str(user_model / "models" / "my_box.yaml")
+    s = json.loads((out / "summary.json").read_text())
+    assert s["object"] == "my_box"
+    assert s["ground_truth_coverage"]["f_slip"] is not None
+    assert s["ground_truth_detail"]["truth"] == "analytic"  # a dry run
+
+
+def test_missing_ground_truth_says_which_paths_it_tried(dataset, tmp_path):
+    events = load(dataset).to_pandas()
+    events["object"] = "somebody_elses_box"
+    manifest = {"campaign": {"object": {"sidecar": str(tmp_path / "gone.yaml")},
+                             "config": {"campaign": {"object": "gone.sdf"}}}}  # fmt: skip
+    spec, why = report.find_object_spec(events, manifest)
+    assert spec is None
+    assert str(tmp_path / "gone.yaml") in why and "gone.sdf" in why
+    assert "somebody_elses_box" in why

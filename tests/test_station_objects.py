@@ -159,3 +159,70 @@ def test_sidecar_round_trip_and_errors(tmp_path) -> None:
         load_object_spec(tmp_path / "neg.yaml")
     with pytest.raises(ValueError, match="unknown object 'teapot'"):
         get_object("teapot")
+
+
+# ---------------------------------------------------------------------------- object refs
+@pytest.fixture
+def my_box(tmp_path):
+    from affordance.station.profiles import FrictionProfile, ProfileFeature, write_object
+
+    p = FrictionProfile(name="my_box", mass_kg=0.2, size_m=[0.3, 0.05, 0.08], mu_static=0.7,
+                        mu_kinetic=0.5, features=[ProfileFeature("strip", 0.0, 0.02,
+                                                                 mu_static=0.3)])  # fmt: skip
+    write_object(p, tmp_path / "models")
+    return tmp_path
+
+
+@pytest.mark.parametrize("form", ["models/my_box.sdf", "models/my_box.yaml"])
+def test_object_ref_resolves_relative_to_a_base_folder(my_box, form, monkeypatch):
+    from affordance.station.objects import resolve_object_ref
+
+    monkeypatch.chdir(my_box.parent)
+    ref = resolve_object_ref(form, base_dir=my_box)
+    assert ref.name == "my_box" and ref.sidecar == my_box / "models" / "my_box.yaml"
+    assert ref.spec.mu_static_at(0.01) == 0.3
+    with pytest.raises(ValueError, match=str(my_box.parent / "models")):
+        resolve_object_ref(form)  # relative to the working directory: tried there, named
+
+
+@pytest.mark.parametrize("ref", ["box", "uniform", "label_box", "strip_box"])
+def test_object_ref_names_and_aliases(ref):
+    from affordance.station.objects import OBJECT_ALIASES, resolve_object_ref
+
+    r = resolve_object_ref(ref)
+    assert r.sidecar is None and r.name == OBJECT_ALIASES.get(ref, ref)
+
+
+def test_every_command_builds_a_scene_for_a_user_model(my_box):
+    """Procedures and regulation place your model in the uniform box's scene."""
+    from affordance.procedures._common import make_scenario, resolve_object
+    from affordance.regulation.scenarios import grasp_scenario
+
+    path = str(my_box / "models" / "my_box.sdf")
+    assert resolve_object(path) == str(my_box / "models" / "my_box.yaml")
+    scenario, spec = make_scenario(resolve_object(path), 0.0, 0.0, 0.0, noise=False, seed=0,
+                                   fast_pad_mesh=False)  # fmt: skip
+    assert spec.name == "my_box" and scenario.object.name.endswith("my_box.yaml")
+    reg = grasp_scenario(path, 0.01, 10.0, noise=False, seed=0)
+    assert reg.object.name == str(my_box / "models" / "my_box.yaml")
+
+
+def test_object_cli_make_check_list(my_box, tmp_path):
+    from typer.testing import CliRunner
+
+    from affordance.cli import app
+
+    runner = CliRunner()
+    profile = tmp_path / "p.yaml"
+    profile.write_text("name: cli_box\nmass_kg: 0.15\nsize_m: [0.2, 0.05, 0.08]\n"
+                       "mu_static: 0.6\nmu_kinetic: 0.45\n"
+                       "features: [{kind: strip, x_min_m: 0.0, x_max_m: 0.015, mu_static: 1.2}]\n")  # fmt: skip
+    res = runner.invoke(app, ["object", "make", str(profile), "--out", str(tmp_path / "m")])
+    assert res.exit_code == 0, res.output
+    assert "3 friction strips" in res.output and "Drake check passed" in res.output
+    res = runner.invoke(app, ["object", "check", str(tmp_path / "m" / "cli_box.sdf")])
+    assert res.exit_code == 0 and "cli_box: ok" in res.output
+    res = runner.invoke(app, ["object", "check", str(tmp_path / "m" / "nope.sdf")])
+    assert res.exit_code == 2 and "no such object model file" in res.output
+    res = runner.invoke(app, ["object", "list"])
+    assert res.exit_code == 0 and "strip_box:" in res.output

@@ -30,7 +30,7 @@ import numpy as np
 
 from affordance.campaign.config import CampaignConfigError
 
-__all__ = ["check_object_model", "object_path", "resolve_object"]
+__all__ = ["check_object_model", "object_path", "object_ref", "resolve_object"]
 
 #: Tolerances of the checks against the sidecar.
 MASS_RTOL = 0.01
@@ -38,28 +38,16 @@ FRICTION_RTOL = 1e-3
 BOX_ATOL_M = 1e-3
 
 
-def _sidecar_path(ref: str, base_dir=None) -> Path:
-    path = Path(ref).expanduser()
-    if not path.is_absolute() and base_dir is not None:
-        path = Path(base_dir) / path
-    if path.suffix.lower() == ".sdf":
-        sidecar = path.with_suffix(".yaml")
-        if not path.is_file():
-            raise CampaignConfigError(f"object: {path}: no such object model file")
-        if not sidecar.is_file():
-            raise CampaignConfigError(
-                f"object: {path}: its sidecar {sidecar.name} (ground truth, size, friction; "
-                "see docs/OBJECTS.md) is missing"
-            )
-        return sidecar
-    if path.suffix.lower() not in (".yaml", ".yml"):
-        raise CampaignConfigError(
-            f"object: {ref!r} is neither a station object nor a path to an .sdf or sidecar "
-            ".yaml file"
-        )
-    if not path.is_file():
-        raise CampaignConfigError(f"object: {path}: no such object sidecar file")
-    return path
+def object_ref(ref, base_dir=None):
+    """:func:`~affordance.station.objects.resolve_object_ref` with a
+    :class:`CampaignConfigError` (no Drake check of the model)."""
+    from affordance.station.objects import resolve_object_ref
+
+    try:
+        return resolve_object_ref(ref, base_dir=base_dir)
+    except ValueError as exc:
+        msg = str(exc)
+        raise CampaignConfigError(msg if msg.startswith("object") else f"object: {msg}") from None
 
 
 def object_path(ref: str, base_dir=None) -> Path | None:
@@ -68,11 +56,7 @@ def object_path(ref: str, base_dir=None) -> Path | None:
     A relative path is taken relative to ``base_dir`` (the campaign file's folder), or to
     the working directory.
     """
-    from affordance.station.objects import list_objects
-
-    if _aliases().get(ref, ref) in list_objects():
-        return None
-    return _sidecar_path(ref, base_dir).resolve()
+    return object_ref(ref, base_dir).sidecar
 
 
 def resolve_object(ref: str, *, base_dir=None):
@@ -83,28 +67,10 @@ def resolve_object(ref: str, *, base_dir=None):
     fully checked by :func:`check_object_model`.  Raises :class:`CampaignConfigError`
     naming the file.
     """
-    from affordance.station.objects import list_objects
-
-    if not isinstance(ref, str) or not ref:
-        raise CampaignConfigError(f"object: expected an object name or a path, got {ref!r}")
-    ref = _aliases().get(ref, ref)
-    if ref in list_objects():
-        return _shipped(ref)
-    if "/" not in ref and "\\" not in ref and not Path(ref).suffix:
-        raise CampaignConfigError(
-            f"object: unknown object {ref!r}; known objects: {', '.join(list_objects())}, "
-            "or give a path to your own model's .sdf or sidecar .yaml"
-        )
-    return _user(str(_sidecar_path(ref, base_dir).resolve()))
-
-
-def _aliases() -> dict[str, str]:
-    """Short names of shipped objects the procedures accept (``box`` -> ``uniform_box``)."""
-    try:
-        from affordance.procedures import OBJECT_ALIASES
-    except ImportError:  # pragma: no cover - procedures not installed
-        return {}
-    return dict(OBJECT_ALIASES)
+    resolved = object_ref(ref, base_dir)
+    if resolved.sidecar is None:
+        return _shipped(resolved.name)
+    return _user(str(resolved.sidecar))
 
 
 @cache

@@ -106,6 +106,17 @@ class CampaignResult:
         return "\n".join(lines)
 
 
+def object_info(config: CampaignConfig) -> dict:
+    """Where ``config.object`` resolves (``ObjectRef.to_dict()``) and the campaign file's
+    folder, for the dataset manifest (:class:`~affordance.dataset.DatasetWriter`)."""
+    from affordance.campaign.object_check import object_ref
+
+    source = Path(config.source)
+    base = source.parent.resolve() if source.is_file() else None
+    return {**object_ref(config.object, base_dir=base).to_dict(),
+            "campaign_dir": None if base is None else str(base)}  # fmt: skip
+
+
 def plan_campaign(config: CampaignConfig, procedures=None) -> tuple[object, list[EpisodeSpec]]:
     """Validate ``config`` and list its episodes: ``(object spec, episode specs)``.
 
@@ -463,7 +474,9 @@ def run_campaign(
         raise CampaignConfigError(f"--out: {out} exists and is not a folder")
     with _locked(out):
         _check_same_campaign(out, config.seed, identity)
-        writer = DatasetWriter(out, campaign_seed=config.seed, config=identity)
+        writer = DatasetWriter(
+            out, campaign_seed=config.seed, config=identity, object_info=object_info(config)
+        )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DatasetWarning)
             done = set(writer.completed_episode_ids(repair=True))

@@ -48,6 +48,7 @@ _COMMAND_MODULES: tuple[str, ...] = (
     "campaign",
     "regulate",
     "episode",
+    "object",
 )
 
 for _name in _COMMAND_MODULES:

@@ -113,6 +113,11 @@ class DatasetWriter:
         JSON-serializable campaign configuration (stored in the manifest).
     sample_rate_hz : float
         Sample rate the signal files must have (650 Hz, seed 001 Sec. V).
+    object_info : dict, optional
+        Where the campaign's object was found (``ObjectRef.to_dict()`` plus the campaign
+        file's folder), stored as the manifest's ``campaign.object`` so that a report
+        finds the object's ground truth again; not part of the campaign's identity (a
+        moved project folder still resumes).
 
     Several processes may call :meth:`write_episode` for *different* episodes at once;
     run :meth:`completed_episode_ids` with ``repair=True`` and :meth:`finalize` from
@@ -120,7 +125,13 @@ class DatasetWriter:
     """
 
     def __init__(
-        self, path, *, campaign_seed: int, config: dict, sample_rate_hz: float = SAMPLE_RATE_HZ
+        self,
+        path,
+        *,
+        campaign_seed: int,
+        config: dict,
+        sample_rate_hz: float = SAMPLE_RATE_HZ,
+        object_info: dict | None = None,
     ) -> None:
         if isinstance(campaign_seed, bool) or not isinstance(campaign_seed, int):
             raise ValueError(f"campaign_seed must be an integer, got {campaign_seed!r}")
@@ -133,6 +144,8 @@ class DatasetWriter:
         self.path = Path(path)
         self.campaign = {"seed": campaign_seed, "config": config_json,
                          "sample_rate_hz": float(sample_rate_hz)}  # fmt: skip
+        if object_info is not None:  # where the object was found (not part of the identity)
+            self.campaign["object"] = json.loads(json.dumps(object_info, allow_nan=False))
         self.problems: list[tuple[str, str]] = []
         (self.path / EPISODES).mkdir(parents=True, exist_ok=True)
         camp = self.path / CAMPAIGN

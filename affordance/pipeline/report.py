@@ -77,6 +77,7 @@ __all__ = [
     "build_summary",
     "consistency",
     "extraction_error",
+    "find_object_spec",
     "ground_truth_coverage",
     "implied_limits",
     "informative_pushes",
@@ -205,25 +206,37 @@ def _ill(implied, lower, other_ratio, mask) -> dict:
 def object_spec_for(events: pd.DataFrame, manifest: dict | None = None):
     """The :class:`ObjectSpec` of the dataset's object, or ``None`` if it cannot be found.
 
-    A shipped object by name, else the campaign config's ``object`` as a sidecar path.
+    :func:`find_object_spec` without the reason.
     """
-    from affordance.station.objects import get_object, load_object_spec
+    return find_object_spec(events, manifest)[0]
+
+
+def find_object_spec(events: pd.DataFrame, manifest: dict | None = None):
+    """``(spec or None, reason or None)``: the dataset's object's ground truth.
+
+    Tried in order: the object the campaign resolved (the manifest's ``campaign.object``:
+    your model's sidecar by its absolute path, or a shipped name), the campaign's
+    ``object`` relative to the campaign file's folder recorded there, then the events'
+    object name as a shipped object.  ``reason`` says every path tried and why it failed.
+    """
+    from affordance.station.objects import resolve_object_ref
 
     names = sorted(set(events["object"].astype(str)))
     if len(names) != 1:
-        return None
-    try:
-        return get_object(names[0])
-    except ValueError:
-        pass
-    cfg = ((manifest or {}).get("campaign") or {}).get("config") or {}
-    for candidate in (cfg.get("object"), names[0]):
-        if isinstance(candidate, str) and candidate.endswith((".yaml", ".yml")):
-            try:
-                return load_object_spec(candidate)
-            except ValueError:
-                continue
-    return None
+        return None, f"the dataset holds {len(names)} objects ({names}), not one"
+    camp = (manifest or {}).get("campaign") or {}
+    found = camp.get("object") or {}
+    ref = ((camp.get("config") or {}).get("campaign") or {}).get("object")
+    candidates = [(found.get("sidecar"), None), (ref, found.get("campaign_dir")), (names[0], None)]
+    tried = []
+    for candidate, base in candidates:
+        if not isinstance(candidate, str) or not candidate:
+            continue
+        try:
+            return resolve_object_ref(candidate, base_dir=base).spec, None
+        except ValueError as exc:
+            tried.append(str(exc))
+    return None, "object ground truth not found: " + "; ".join(tried or ["no object recorded"])
 
 
 def _pose_range(result: FitResult) -> tuple[float, float]:
@@ -267,7 +280,8 @@ def truth_patch(result: FitResult, spec, manifest: dict | None):
     config = ((manifest or {}).get("campaign") or {}).get("config") or {}
     options = config.get("options") or {}
     hand = LEFT_HAND_FAST if options.get("fast_pad_mesh") else LEFT_HAND
-    ref = (config.get("campaign") or {}).get("object") or spec.name
+    found = ((manifest or {}).get("campaign") or {}).get("object") or {}
+    ref = found.get("sidecar") or spec.name  # your model by its resolved path
     return measure_contact_patch(ref, result.training_grip_force_N, pad=hand.sphere_pad)
 
 
@@ -484,7 +498,8 @@ def build_summary(
     (then ``ground_truth_detail.truth`` says ``"analytic"``).
     """
     if spec is None:
-        gt = {"f_slip": None, "tau_slip": None, "reason": "object ground truth not found"}
+        why = find_object_spec(events, manifest)[1] if manifest is not None else None
+        gt = {"f_slip": None, "tau_slip": None, "reason": why or "object ground truth not found"}
     else:
         note = None if manifest is not None else "no dataset manifest given"
         try:

@@ -16,7 +16,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -30,10 +29,15 @@ from affordance.grasp import transform_wrench
 from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
 from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S, hand_momentum_W
 from affordance.sim.stick_slip import StickSlipFriction
-from affordance.station import SCENARIOS_URL, build_station, load_scenario
+from affordance.station import build_station
 from affordance.station.control import connect_plan
 from affordance.station.hardware import LEFT_HAND
-from affordance.station.objects import object_spec_for
+from affordance.station.objects import (
+    OBJECT_ALIASES,
+    list_objects,
+    resolve_object_ref,
+)
+from affordance.station.scenario import object_scenario
 
 __all__ = [
     "OBJECT_ALIASES",
@@ -48,15 +52,8 @@ __all__ = [
     "run_motion",
 ]
 
-#: Names a user may type for the shipped objects (the campaign's default is ``"box"``).
-OBJECT_ALIASES = {
-    "box": "uniform_box",
-    "uniform": "uniform_box",
-    "label": "label_box",
-    "label_box_fast": "label_box",
-    "cereal": "cereal_box",
-}
-_GRASPABLE = ("uniform_box", "label_box", "cereal_box")
+#: Shipped objects that are scenery, not grasped by the training procedures.
+_FIXTURES = ("table", "bowl")
 _RIGHT_X_M = -0.10  # the right gripper's default grasp position ^O x (the object's end)
 _MIN_HAND_GAP_M = 0.07  # closest the two hands' H frames may come along x_O
 _FACE_MARGIN_M = 0.012  # pad centre at least this far inside the grasp face's edges
@@ -71,26 +68,27 @@ class EpisodeFailure(RuntimeError):
 
 def resolve_object(name: str) -> str:
     """The object a user's name means: a shipped object (``"box"`` -> ``"uniform_box"``)
-    or, for your own model, the absolute path of its sidecar YAML (or SDF file).
+    or, for your own model, the absolute path of its sidecar YAML
+    (:func:`~affordance.station.objects.resolve_object_ref`).
 
     >>> resolve_object("box"), resolve_object("label_box")
     ('uniform_box', 'label_box')
     """
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"object must be a non-empty name, got {name!r}")
-    out = OBJECT_ALIASES.get(name, name)
-    if out in _GRASPABLE:
-        return out
-    path = Path(name).expanduser()
-    if path.suffix.lower() in (".yaml", ".yml", ".sdf"):
-        if not path.is_file():
-            raise ValueError(f"object {name!r}: no such object model file")
-        return str(path.resolve())
-    known = sorted({*_GRASPABLE, *OBJECT_ALIASES})
-    raise ValueError(
-        f"unknown object {name!r} for an episode; expected one of {known} or the path of "
-        "your model's sidecar .yaml / .sdf"
-    )
+    ref = resolve_object_ref(name)
+    if ref.sidecar is not None:
+        return str(ref.sidecar)
+    if ref.name not in _graspable():
+        raise ValueError(
+            f"object {name!r} is scenery, not grasped by the procedures; expected one of "
+            f"{sorted({*_graspable(), *OBJECT_ALIASES})} or the path of your model's "
+            "sidecar .yaml / .sdf"
+        )
+    return ref.name
+
+
+def _graspable() -> tuple[str, ...]:
+    """The shipped objects the procedures grasp: every box of the catalog."""
+    return tuple(n for n in list_objects() if n not in _FIXTURES)
 
 
 def grasp_heights(spec) -> tuple[float, float]:
@@ -113,16 +111,7 @@ def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, 
     ``pose_y_m`` moves H along ``z_O`` from the standard depth (2 cm below the top edge);
     ``angle_rad`` turns the hand about its grasp axis ``x_H``.
     """
-    spec = object_spec_for(obj)
-    template = obj if obj in _GRASPABLE else "uniform_box"  # your model: the box's scene
-    if fast_pad_mesh and template == "label_box":
-        template = "label_box_fast"
-    scenario = load_scenario(SCENARIOS_URL, scenario_name=template)
-    if fast_pad_mesh and template != "label_box_fast":
-        scenario.directives = load_scenario(
-            SCENARIOS_URL, scenario_name="label_box_fast"
-        ).directives
-    scenario.object.name = obj
+    scenario, spec = object_scenario(obj, fast_pad_mesh=fast_pad_mesh)
     width = LEFT_HAND.max_width_m - 2 * _MIN_OPENING_M
     xs = np.linspace(-spec.length_m / 2, spec.length_m / 2, 9)
     if float(np.max(spec.thickness_at(xs))) > width:

@@ -44,7 +44,7 @@ from affordance.regulation.scenarios import (
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.regulation.systems import grasp_torsion_noise_std_Nm
-from affordance.station import get_object, plan_line
+from affordance.station import object_spec_for, plan_line
 
 __all__ = [
     "ARM_STIFFNESS_SCALE",
@@ -410,7 +410,7 @@ def run_quick_lift(
     if c.lever_filter_s > 0.0:  # the hold's gate counts in the filtered torsion's noise
         scenario_choice["noise_std_tau_n_Nm"] = grasp_torsion_noise_std_Nm(c.lever_filter_s)
     spec = replace(spec, **{k: v for k, v in scenario_choice.items() if getattr(spec, k) is None})
-    obj = get_object(c.object_name)
+    obj = object_spec_for(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
         # "just sufficient for the weight at rest", with slipping avoidance's 10 % margin

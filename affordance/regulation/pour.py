@@ -45,7 +45,7 @@ from affordance.regulation.scenarios import (
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.sim.pads import sphere_pad_penetration
-from affordance.station import SCENARIOS_URL, get_object, load_scenario
+from affordance.station import SCENARIOS_URL, load_scenario, object_spec_for
 
 __all__ = [
     "POUR_SLIDING_MARGIN",
@@ -192,7 +192,7 @@ def pour_scenario(config: PourScenarioConfig, setup_force_N: float):
     """The station's ``pouring`` scenario with the box placed on the rim (module docstring)."""
     c = config
     scenario = load_scenario(SCENARIOS_URL, scenario_name="pouring")
-    spec = get_object(scenario.object.name)
+    spec = object_spec_for(scenario.object.name)
     rim = bowl_rim_W()
     X_WO = scenario.object.X_WO.GetDeterministicValue()
     R_WO = X_WO.rotation()
@@ -230,7 +230,7 @@ def run_pouring(
     if spec.sliding_margin is None:
         spec = replace(spec, sliding_margin=c.sliding_margin)
     scenario = pour_scenario(c, c.setup_force_N)
-    obj = get_object(scenario.object.name)
+    obj = object_spec_for(scenario.object.name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     if spec.name == "constant" and spec.constant_force_N is None:
         spec = replace(spec, constant_force_N=c.setup_force_N)

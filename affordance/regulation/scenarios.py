@@ -53,7 +53,8 @@ from affordance.regulation.score import (
     score_trace,
 )
 from affordance.sim.pads import sphere_pad_penetration
-from affordance.station import SCENARIOS_URL, get_object, load_scenario
+from affordance.station import object_spec_for
+from affordance.station.scenario import object_scenario
 
 __all__ = [
     "PIVOT_GRASPS",
@@ -122,11 +123,7 @@ def grasp_scenario(
     ``^O x_H = grasp_x_m`` (height and orientation of the YAML's grasp), the pads starting
     pressed in by the depth of ``setup_force_N``, the right side without grasp, and the
     plant's ``stiction_tolerance`` set (None: the scenario's)."""
-    try:
-        scenario = load_scenario(SCENARIOS_URL, scenario_name=object_name)
-    except Exception as exc:  # unknown scenario name: say which exist
-        raise ValueError(f"no station scenario for object {object_name!r}: {exc}") from None
-    spec = get_object(object_name)
+    scenario, spec = object_scenario(object_name)
     left = scenario.sides[SIDE].grasp
     if left is None:
         raise ValueError(f"scenario {object_name!r} has no left grasp to start from")
@@ -290,7 +287,7 @@ def run_increasing_load(
     optional visualizer to draw in (record on it to export a replay)."""
     spec_c = ControllerSpec(controller) if isinstance(controller, str) else controller
     c = config
-    obj = get_object(c.object_name)
+    obj = object_spec_for(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
     # the initial load's ground-truth minimum grip (scenario geometry and true mass)
     probe = grasp_scenario(c.object_name, c.grasp_x_m, 10.0, noise=False, seed=c.seed)
@@ -448,7 +445,7 @@ def run_pivoting(
     spec_h = ControllerSpec(hold) if isinstance(hold, str) else hold
     c = config
     x = c.grasp_x()
-    obj = get_object(c.object_name)
+    obj = object_spec_for(c.object_name)
     model, truth = _models(obj, x, c.model_mu, c.learned_model)
     probe = grasp_scenario(c.object_name, x, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)

@@ -11,7 +11,14 @@
 
 from affordance.station.control import JointPlan, plan_line, plan_rotation, solve_ik
 from affordance.station.models import add_package, package_map, package_path
-from affordance.station.objects import FrictionPatch, ObjectSpec, get_object, list_objects
+from affordance.station.objects import (
+    FrictionPatch,
+    ObjectSpec,
+    get_object,
+    list_objects,
+    object_spec_for,
+    resolve_object_ref,
+)
 from affordance.station.scenario import (
     SCENARIOS_URL,
     Scenario,
@@ -36,9 +43,11 @@ __all__ = [
     "get_object",
     "list_objects",
     "load_scenario",
+    "object_spec_for",
     "package_map",
     "package_path",
     "plan_line",
     "plan_rotation",
+    "resolve_object_ref",
     "solve_ik",
 ]

@@ -1,7 +1,9 @@
 """The objects shipped in ``drake_models/objects``: specs (sidecars) and SDF writers.
 
-Each object is defined once here as an :class:`~affordance.station.objects.ObjectSpec`;
-:mod:`affordance.station.modelgen` writes its SDF (and meshes) and its sidecar YAML.  The
+Each graspable box is defined once, by its friction profile in
+``drake_models/objects/profiles/<name>.yaml`` (:mod:`affordance.station.profiles`); the
+table and the bowl are specs here.  :mod:`affordance.station.modelgen` writes every SDF (and
+meshes) and sidecar YAML.  The
 friction coefficients of a spec are COMBINED pad/object values for the left hand's pads;
 the SDF gets the object's own coefficient (``object_friction_for``).
 """
@@ -9,9 +11,9 @@ the SDF gets the object's own coefficient (``object_friction_for``).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
-from scipy.special import erf
 
 from affordance.sim.stick_slip import object_friction_for
 from affordance.station._sdf import (
@@ -25,124 +27,61 @@ from affordance.station._sdf import (
 )
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import FrictionPatch, ObjectSpec
+from affordance.station.profiles import FrictionProfile, profile_files, profile_spec
 
-__all__ = ["OBJECTS", "graded_label_patches", "object_files"]
+__all__ = ["OBJECTS", "PROFILES", "object_files", "shipped_profiles", "strip_box_files"]
 
-OBJECTS: dict[str, ObjectSpec] = {
-    "uniform_box": ObjectSpec(
-        name="uniform_box",
-        sdf="uniform_box.sdf",
-        mass_kg=0.3,
-        size_m=[0.30, 0.05, 0.08],
-        mu_static=0.8,
-        mu_kinetic=0.6,
-        description="Control case: one rigid box, uniform friction; f_slip does not depend "
-        "on the grasp position.",
-    ),
-    "cereal_box": ObjectSpec(
-        name="cereal_box",
-        sdf="cereal_box.sdf",
-        mass_kg=0.35,
-        size_m=[0.20, 0.07, 0.28],
-        mu_static=0.6,
-        mu_kinetic=0.45,
-        description="A cereal box (seed 001 Fig. 6): printed cardboard, uniform friction.",
-    ),
-    "label_box": ObjectSpec(
-        name="label_box",
-        sdf="label_box.sdf",
-        mass_kg=0.1,
-        size_m=[0.30, 0.05, 0.08],
-        mu_static=0.8,
-        mu_kinetic=0.6,
-        collision="core",
-        description="Cardboard box (mu_s 0.8) with a sprayed glossy varnish band across its "
-        "grasp faces: the coat is thickest at x_O = 0.035 m and thins out like a spray "
-        "deposit, mu_s(x) = 0.8 - 0.5 exp(-(x - 0.035)^2 / (2 (0.02 m)^2)), laid down as 13 "
-        "strips of 7.7 mm over -0.015 <= x_O < 0.085 m, each with the profile's mean "
-        "coefficient.  The pads' contact patch (radius 5-7 mm at 10-25 N) averages "
-        "neighbouring strips, so f_slip and tau_slip dip smoothly and nonlinearly with the "
-        "grasp position (seed 001 Figs. 10-11) on a scale (sd 20 mm) that 14 / 10 poses over "
-        "[-0.045, 0.12] m resolve.  Each strip is an open surface mesh (both grasp faces); "
-        "the core box is 5 mm recessed under them.",
-    ),
-    "table": ObjectSpec(
-        name="table",
-        sdf="table.sdf",
-        mass_kg=20.0,
-        size_m=[0.8, 1.2, 0.04],
-        mu_static=0.5,
-        mu_kinetic=0.4,
-        collision="top",
-        description="Table top; O at the centre of the top surface (not of the slab).",
-    ),
-    "bowl": ObjectSpec(
-        name="bowl",
-        sdf="bowl.sdf",
-        mass_kg=0.4,
-        size_m=[0.18, 0.18, 0.075],
-        mu_static=0.5,
-        mu_kinetic=0.4,
-        collision="bottom",
-        description="A flared bowl of 12 wall panels on a disk (seed 001 Fig. 6); O at the "
-        "centre of its bottom face.  Panel geometries are wall_0 .. wall_11.",
-    ),
-}
-
-#: The label box's varnish band: centre, spread (sd) and depth of the dip in mu_s, where it
-#: is laid down (+-2.5 sd) and in how many strips, mu_k / mu_s of the varnish.
-LABEL_CENTRE_M, LABEL_SD_M, LABEL_DEPTH = 0.035, 0.02, 0.5
-LABEL_HALF_WIDTH_SD, LABEL_STRIPS, LABEL_KINETIC_RATIO = 2.5, 13, 0.75
+#: Where the shipped boxes' friction profiles live (``drake_models/objects/profiles``).
+PROFILE_DIR = Path(__file__).resolve().parents[2] / "drake_models" / "objects" / "profiles"
 
 
-def graded_label_patches(
-    spec: ObjectSpec,
-    centre_m: float = LABEL_CENTRE_M,
-    sd_m: float = LABEL_SD_M,
-    depth: float = LABEL_DEPTH,
-    half_width_sd: float = LABEL_HALF_WIDTH_SD,
-    n_strips: int = LABEL_STRIPS,
-    kinetic_ratio: float = LABEL_KINETIC_RATIO,
-) -> list[FrictionPatch]:
-    """Strips ``strip_0 .. strip_{n+1}`` covering both grasp faces end to end.
+def shipped_profiles() -> dict[str, FrictionProfile]:
+    """``name -> profile`` of every box in ``drake_models/objects/profiles/*.yaml``."""
+    from affordance.station.profiles import load_profile
 
-    ``mu_s(x) = mu - depth exp(-(x - centre)^2 / (2 sd^2))`` (``mu`` = ``spec.mu_static``)
-    over ``centre +- half_width_sd sd`` in ``n_strips`` equal strips, each with the mean
-    of the profile over it (exact, by the error function), rounded to 1e-3; plain faces
-    (``spec``'s coefficients) before and after.  ``mu_k = kinetic_ratio mu_s`` on the strips.
-
-    >>> spec = ObjectSpec(name="b", mass_kg=1.0, size_m=[0.3, 0.05, 0.08], mu_static=0.8,
-    ...                   mu_kinetic=0.6)
-    >>> p = graded_label_patches(spec)
-    >>> len(p), p[0].x_max_m, p[-1].x_min_m, min(q.mu_static for q in p)
-    (15, -0.015, 0.085, 0.303)
-    """
-    half = spec.length_m / 2
-    lo, hi = centre_m - half_width_sd * sd_m, centre_m + half_width_sd * sd_m
-    edges = np.round(np.linspace(lo, hi, n_strips + 1), 6)
-    u = (edges - centre_m) / (math.sqrt(2.0) * sd_m)
-    # mean of exp(-(x - c)^2 / (2 sd^2)) over a strip: sqrt(pi / 2) sd (erf(u1) - erf(u0)) / w
-    dip = depth * math.sqrt(math.pi / 2) * sd_m * np.diff(erf(u)) / np.diff(edges)
-    out = [FrictionPatch("strip_0", -half, float(edges[0]), spec.mu_static, spec.mu_kinetic)]
-    for i, mean_dip in enumerate(dip):
-        mu = round(float(spec.mu_static - mean_dip), 3)
-        out.append(
-            FrictionPatch(
-                f"strip_{i + 1}",
-                float(edges[i]),
-                float(edges[i + 1]),
-                mu,
-                round(kinetic_ratio * mu, 3),
-            )
-        )
-    last = FrictionPatch(f"strip_{n_strips + 1}", float(edges[-1]), half, spec.mu_static,
-                         spec.mu_kinetic)  # fmt: skip
-    out.append(last)
+    out = {}
+    for path in sorted(PROFILE_DIR.glob("*.yaml")):
+        profile = load_profile(path)
+        out[profile.name] = profile
     return out
 
 
-# the label box's faces: plain, the graded varnish band, plain
-OBJECTS["label_box"].patches = graded_label_patches(OBJECTS["label_box"])
+def _fixtures() -> dict[str, ObjectSpec]:
+    """The scene's other objects (not grasped by the training procedures)."""
+    return {
+        "table": ObjectSpec(
+            name="table",
+            sdf="table.sdf",
+            mass_kg=20.0,
+            size_m=[0.8, 1.2, 0.04],
+            mu_static=0.5,
+            mu_kinetic=0.4,
+            collision="top",
+            description="Table top; O at the centre of the top surface (not of the slab).",
+        ),
+        "bowl": ObjectSpec(
+            name="bowl",
+            sdf="bowl.sdf",
+            mass_kg=0.4,
+            size_m=[0.18, 0.18, 0.075],
+            mu_static=0.5,
+            mu_kinetic=0.4,
+            collision="bottom",
+            description="A flared bowl of 12 wall panels on a disk (seed 001 Fig. 6); O at the "
+            "centre of its bottom face.  Panel geometries are wall_0 .. wall_11.",
+        ),
+    }
+
+
+PROFILES: dict[str, FrictionProfile] = shipped_profiles()
+OBJECTS: dict[str, ObjectSpec] = {
+    **{name: profile_spec(p) for name, p in PROFILES.items()},
+    **_fixtures(),
+}
+
+#: The depth of the label box's varnish dip in mu_s (``profiles/label_box.yaml``): it scales
+#: the strips' colour, 0 (plain) .. 1 (full varnish).
+LABEL_DEPTH = 0.5
 
 _RECESS_M = 0.005  # label_box: core box below the strip meshes on the grasp faces
 
@@ -163,23 +102,36 @@ def box_object_sdf(spec: ObjectSpec, color) -> str:
 
 
 def strip_obj(spec: ObjectSpec, patch: FrictionPatch) -> str:
-    """Two outward-facing quads on the grasp faces y = +-t/2 over the patch's x range."""
-    _, t, h = spec.size_m
-    x0, x1, y, z = patch.x_min_m, patch.x_max_m, t / 2, h / 2
-    verts = [(x0, y, -z), (x0, y, z), (x1, y, z), (x1, y, -z)]
-    verts += [(x0, -y, -z), (x1, -y, -z), (x1, -y, z), (x0, -y, z)]
+    """Two outward-facing quads on the grasp faces ``y = +-t(x)/2`` over the patch's x range
+    (``t`` the spec's thickness profile: a tapered face is followed strip by strip)."""
+    h = spec.size_m[2]
+    x0, x1, z = patch.x_min_m, patch.x_max_m, h / 2
+    y0, y1 = spec.thickness_at(x0) / 2, spec.thickness_at(x1) / 2
+    verts = [(x0, y0, -z), (x0, y0, z), (x1, y1, z), (x1, y1, -z)]
+    verts += [(x0, -y0, -z), (x1, -y1, -z), (x1, -y1, z), (x0, -y0, z)]
     lines = ["# Generated by affordance.station.modelgen: label strip (open surface)"]
     lines += [f"v {v(*vertex)}" for vertex in verts]
     lines += ["f 1 2 3", "f 1 3 4", "f 5 6 7", "f 5 7 8"]
     return "\n".join(lines) + "\n"
 
 
-def label_box_sdf(spec: ObjectSpec) -> str:
-    m, (length, t, h) = spec.mass_kg, spec.size_m
+def _strip_color(spec: ObjectSpec, patch: FrictionPatch) -> tuple[float, ...]:
+    """Glossier (lighter) where the strip is more slippery than the plain faces, darker
+    where it grips harder (rubber)."""
+    gloss = (spec.mu_static - patch.mu_static) / LABEL_DEPTH  # 0 plain .. 1 full varnish
+    rgb = (0.75 + 0.2 * gloss, 0.6 + 0.35 * gloss, 0.4 + 0.55 * gloss)
+    return (*(min(1.0, max(0.0, c)) for c in rgb), 1.0)
+
+
+def strip_box_sdf(spec: ObjectSpec, color=(0.75, 0.6, 0.4, 1)) -> str:
+    """A box whose grasp faces are the spec's friction strips (open surface meshes, one
+    collision geometry each) over a ``core`` box recessed 5 mm below the thinnest face."""
+    m, (length, _, h) = spec.mass_kg, spec.size_m
+    t = float(np.min(spec.thickness_at(np.array([-length / 2, *spec.thickness_x_m, length / 2]))))
     core = (length, t - 2 * _RECESS_M, h)
     parts = [
         inertial(m, box_moments(m, spec.size_m)),
-        visual("visual", "box", (length, t - 0.001, h), (0.75, 0.6, 0.4, 1)),
+        visual("visual", "box", (length, t - 0.001, h), color),
         collision(
             spec.collision,
             "box",
@@ -190,20 +142,26 @@ def label_box_sdf(spec: ObjectSpec) -> str:
     for p in spec.patches:
         props = rigid(_object_mu(p.mu_static), _object_mu(p.mu_kinetic))
         parts.append(collision(p.geometry, "mesh", (f"{spec.name}_{p.geometry}.obj",), props))
-        # 0 (plain) .. 1 (full varnish), for the colour
-        gloss = (spec.mu_static - p.mu_static) / LABEL_DEPTH
-        color = (0.75 + 0.2 * gloss, 0.6 + 0.35 * gloss, 0.4 + 0.55 * gloss, 1.0)
         width = p.x_max_m - p.x_min_m
+        t_mid = float(spec.thickness_at(0.5 * (p.x_min_m + p.x_max_m)))
         parts.append(
             visual(
                 f"{p.geometry}_visual",
                 "box",
-                (width, t, h),
-                color,
+                (width, t_mid, h),
+                _strip_color(spec, p),
                 ((p.x_min_m + p.x_max_m) / 2, 0, 0),
             )
         )
     return model(spec.name, f'<link name="{spec.body}">{"".join(parts)}</link>')
+
+
+def strip_box_files(spec: ObjectSpec, color=(0.75, 0.6, 0.4, 1)) -> dict[str, str]:
+    """``file name -> text``: the strip box's SDF and one mesh per strip."""
+    files = {f"{spec.name}.sdf": strip_box_sdf(spec, color)}
+    for p in spec.patches:
+        files[f"{spec.name}_{p.geometry}.obj"] = strip_obj(spec, p)
+    return files
 
 
 def table_sdf(spec: ObjectSpec) -> str:
@@ -253,16 +211,10 @@ def bowl_sdf(spec: ObjectSpec, n_walls: int = 12) -> str:
 def object_files() -> dict[str, str]:
     """``relative path -> text`` of every object's SDF and meshes (not the sidecars)."""
     files = {}
-    colors = {"uniform_box": (0.8, 0.3, 0.3, 1), "cereal_box": (0.9, 0.8, 0.2, 1)}
-    for name, spec in OBJECTS.items():
-        if name in colors:
-            files[f"objects/{name}.sdf"] = box_object_sdf(spec, colors[name])
-        elif name == "label_box":
-            files[f"objects/{name}.sdf"] = label_box_sdf(spec)
-            for p in spec.patches:
-                files[f"objects/{name}_{p.geometry}.obj"] = strip_obj(spec, p)
-        elif name == "table":
-            files[f"objects/{name}.sdf"] = table_sdf(spec)
-        else:
-            files[f"objects/{name}.sdf"] = bowl_sdf(spec)
+    for profile in PROFILES.values():
+        for rel, text in profile_files(profile).items():
+            if not rel.endswith(".yaml"):
+                files[f"objects/{rel}"] = text
+    files["objects/table.sdf"] = table_sdf(OBJECTS["table"])
+    files["objects/bowl.sdf"] = bowl_sdf(OBJECTS["bowl"])
     return files

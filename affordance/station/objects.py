@@ -35,12 +35,15 @@ from affordance._validation import as_finite, as_nonnegative, as_positive
 from affordance.friction import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
 
 __all__ = [
+    "OBJECT_ALIASES",
     "FrictionPatch",
+    "ObjectRef",
     "ObjectSpec",
     "get_object",
     "list_objects",
     "load_object_spec",
     "object_spec_for",
+    "resolve_object_ref",
     "save_object_spec",
 ]
 
@@ -371,17 +374,79 @@ def get_object(name: str) -> ObjectSpec:
     return dc.replace(catalog[name], patches=list(catalog[name].patches))
 
 
+#: Short names of shipped objects that every command accepts (``box`` -> ``uniform_box``).
+OBJECT_ALIASES = {
+    "box": "uniform_box",
+    "uniform": "uniform_box",
+    "label": "label_box",
+    "label_box_fast": "label_box",
+    "cereal": "cereal_box",
+}
+
+
+@dc.dataclass(frozen=True)
+class ObjectRef:
+    """What a user's object reference resolved to.
+
+    ``name``: the object's name (the sidecar's); ``spec``: its ground truth; ``sidecar``:
+    the absolute path of your model's sidecar YAML (None for a shipped object);
+    ``ref``: what was given.
+    """
+
+    ref: str
+    name: str
+    spec: ObjectSpec
+    sidecar: Path | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready record (a dataset manifest keeps it to find the ground truth again)."""
+        return {"ref": self.ref, "name": self.name,
+                "sidecar": None if self.sidecar is None else str(self.sidecar)}  # fmt: skip
+
+
+def resolve_object_ref(ref, *, base_dir: str | os.PathLike | None = None) -> ObjectRef:
+    """Resolve a shipped object name or the path of your model (sidecar ``.yaml``/``.yml``,
+    or its ``.sdf`` with the sidecar of the same stem beside it).
+
+    A relative path is taken relative to ``base_dir`` (e.g. the campaign YAML's folder), else
+    to the working directory.  Raises ``ValueError`` naming the path it tried and why.
+
+    >>> resolve_object_ref("label_box").sidecar is None
+    True
+    """
+    if not isinstance(ref, str) or not ref.strip():
+        raise ValueError(f"object: expected an object name or a path, got {ref!r}")
+    name = OBJECT_ALIASES.get(ref, ref)
+    if name in _catalog():
+        return ObjectRef(ref, name, get_object(name), None)
+    path = Path(ref).expanduser()
+    if not path.is_absolute() and base_dir is not None:
+        path = Path(base_dir) / path
+    suffix = path.suffix.lower()
+    if suffix not in (".yaml", ".yml", ".sdf"):
+        raise ValueError(
+            f"unknown object {ref!r}: neither a shipped object ({', '.join(sorted(_catalog()))}) "
+            "nor the path of an object's sidecar .yaml or .sdf file"
+        )
+    if suffix == ".sdf":
+        if not path.is_file():
+            raise ValueError(f"object {ref!r}: tried {path.absolute()}: no such object model file")
+        sidecar = path.with_suffix(".yaml")
+        if not sidecar.is_file():
+            raise ValueError(
+                f"object {ref!r}: tried {sidecar.absolute()}: the sidecar of {path.name} "
+                "(ground truth, size, friction; docs/OBJECTS.md) is missing"
+            )
+        path = sidecar
+    elif not path.is_file():
+        raise ValueError(f"object {ref!r}: tried {path.absolute()}: no such object sidecar file")
+    path = path.resolve()
+    spec = load_object_spec(path)
+    return ObjectRef(ref, spec.name, spec, path)
+
+
 def object_spec_for(ref: str) -> ObjectSpec:
     """A shipped object by name, or your own model by the path of its sidecar YAML (or of
-    its SDF file, the sidecar next to it with the same stem); ``ValueError`` otherwise."""
-    if ref in _catalog():
-        return get_object(ref)
-    path = Path(str(ref)).expanduser()
-    if path.suffix.lower() == ".sdf":
-        path = path.with_suffix(".yaml")
-    if path.suffix.lower() in (".yaml", ".yml") and path.is_file():
-        return load_object_spec(path)
-    raise ValueError(
-        f"unknown object {ref!r}: neither a shipped object ({', '.join(sorted(_catalog()))}) "
-        "nor the path of an object's sidecar .yaml / .sdf file"
-    )
+    its SDF file, the sidecar next to it with the same stem); ``ValueError`` otherwise
+    (:func:`resolve_object_ref` with the working directory as the base)."""
+    return resolve_object_ref(ref).spec

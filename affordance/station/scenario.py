@@ -152,6 +152,36 @@ def _is_filename(arg) -> bool:
     return "\n" not in s and (s.startswith("package://") or s.endswith((".yaml", ".yml")))
 
 
+#: Shipped objects with a scene of their own in :data:`SCENARIOS_URL`; every other box
+#: (shipped or yours) is placed in the uniform box's scene.
+OBJECT_SCENES = ("uniform_box", "label_box", "cereal_box")
+
+
+def object_scenario(ref: str, *, fast_pad_mesh: bool = False) -> "tuple[Scenario, typing.Any]":
+    """The station scene holding the object ``ref`` (a shipped name or your model's path)
+    and the object's spec.
+
+    The object's own scene when it has one (:data:`OBJECT_SCENES`), else the uniform box's
+    with the object in its place (``scenario.object.name`` is then the resolved sidecar
+    path of your model, or the shipped name).  ``fast_pad_mesh``: the left hand with the
+    level-1 pad mesh (the ``label_box_fast`` scene's hand).
+    """
+    from affordance.station.objects import resolve_object_ref
+
+    obj = resolve_object_ref(ref)
+    shipped = obj.sidecar is None
+    template = obj.name if shipped and obj.name in OBJECT_SCENES else "uniform_box"
+    if fast_pad_mesh and template == "label_box":
+        template = "label_box_fast"
+    scenario = load_scenario(SCENARIOS_URL, scenario_name=template)
+    if fast_pad_mesh and template != "label_box_fast":
+        scenario.directives = load_scenario(
+            SCENARIOS_URL, scenario_name="label_box_fast"
+        ).directives
+    scenario.object.name = obj.name if shipped else str(obj.sidecar)
+    return scenario, obj.spec
+
+
 def load_scenario(
     path_or_data: "str | os.PathLike", *, scenario_name: str | None = None
 ) -> Scenario:
