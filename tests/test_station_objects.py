@@ -214,9 +214,11 @@ def test_object_cli_make_check_list(my_box, tmp_path):
 
     runner = CliRunner()
     profile = tmp_path / "p.yaml"
-    profile.write_text("name: cli_box\nmass_kg: 0.15\nsize_m: [0.2, 0.05, 0.08]\n"
-                       "mu_static: 0.6\nmu_kinetic: 0.45\n"
-                       "features: [{kind: strip, x_min_m: 0.0, x_max_m: 0.015, mu_static: 1.2}]\n")  # fmt: skip
+    profile.write_text(
+        "name: cli_box\nmass_kg: 0.15\nsize_m: [0.2, 0.05, 0.08]\nmu_static: 0.6\n"
+        "mu_kinetic: 0.45\nfeatures: [{kind: strip, x_min_m: 0.0, x_max_m: 0.015, "
+        "mu_static: 1.2}]\n"
+    )
     res = runner.invoke(app, ["object", "make", str(profile), "--out", str(tmp_path / "m")])
     assert res.exit_code == 0, res.output
     assert "3 friction strips" in res.output and "Drake check passed" in res.output

@@ -65,7 +65,11 @@ def test_label_box_profile_gives_the_erf_strip_means():
 @pytest.mark.parametrize(
     ("feature", "x", "mu"),
     [
-        (ProfileFeature("strip", 0.02, 0.035, mu_static=0.35), [0.0, 0.025, 0.04], [0.8, 0.35, 0.8]),
+        (
+            ProfileFeature("strip", 0.02, 0.035, mu_static=0.35),
+            [0.0, 0.025, 0.04],
+            [0.8, 0.35, 0.8],
+        ),
         (
             ProfileFeature("ramp", -0.15, 0.15, mu_start=0.5, mu_end=0.95),
             [-0.15, 0.0, 0.149],
