@@ -131,11 +131,25 @@ def test_test_push_records_the_wrench_at_slip_onset(seed) -> None:
     assert abs(r.gt_extra["gt_tau_n_star_Nm"]) < r.gt_tau_slip_Nm
 
 
-def test_test_push_off_centre_fails_cleanly_when_the_weight_twists_the_grasp() -> None:
-    # 0.3 kg at 0.1 m: m g x = 0.29 N m >> the 10 N grasp's 0.05 N m; the hand-over slips
+def test_a_handover_slip_under_the_weight_is_a_test_push_observation() -> None:
+    """0.3 kg at -0.068 m: m g x = 0.20 N m > the 25 N grasp's 0.15 N m; the hand-over
+    slips.  That slip is a combined-load event (the weight's wrench), not a failure."""
+    out = run_episode(_spec("test_push", x=-0.068, f=25.0))
+    r = out.record
+    assert r.status == "completed", r.failure_reason
+    assert r.gt_extra["gt_handover_slip"] == 1.0
+    # the event's torque is the grasp's torsional limit under the weight's force
+    assert abs(r.tau_n_star_Nm) == pytest.approx(abs(r.gt_extra["gt_tau_n_star_Nm"]), rel=0.1)
+    assert abs(r.tau_n_star_Nm) < 1.1 * r.gt_tau_slip_Nm
+
+
+def test_an_unmeasurable_handover_slip_fails_cleanly() -> None:
+    # 0.3 kg at 0.1 m: m g x = 0.29 N m >> the 10 N grasp's 0.05 N m: the object turns at
+    # once, with no ramp the wrist's torque noise (6.5 mN m) resolves
     out = run_episode(_spec("test_push", x=0.1, f=10.0))
     assert out.record.status == "failed"
     assert "own weight" in out.record.failure_reason
+    assert "shows no slip event" in out.record.failure_reason
 
 
 def test_same_spec_gives_bit_identical_record_and_signals() -> None:

@@ -34,6 +34,8 @@ import yaml
 
 __all__ = [
     "PROCEDURES",
+    "TRAINING_PROCEDURES",
+    "AdaptiveConfig",
     "CampaignConfig",
     "CampaignConfigError",
     "DesignConfig",
@@ -43,6 +45,8 @@ __all__ = [
 PROCEDURES = ("sliding", "pushing", "rotating", "test_push")
 LAYOUTS = ("grid", "random", "list")
 POSE_FIELDS = ("pose_x_m", "pose_y_m", "pose_angle_rad")
+#: Most episodes one design or adaptive count may ask for (a bound, not a goal).
+MAX_EPISODES = 10_000
 
 
 class CampaignConfigError(ValueError):
@@ -67,9 +71,51 @@ class DesignConfig:
     avoid_training: bool = False
 
 
+#: Procedures whose slip values train a GP, in the order an adaptive round plans them.
+TRAINING_PROCEDURES = ("sliding", "pushing", "rotating")
+
+
+@dc.dataclass(frozen=True)
+class AdaptiveConfig:
+    """An adaptive campaign: the robot chooses its next grasp poses (``adaptive:`` in YAML).
+
+    Round 0 runs ``initial[p]`` poses of each training procedure ``p`` on a grid over the
+    pose range (``pose_x_m``, default: the poses the object and the holding hand allow,
+    :func:`affordance.campaign.design.reachable_pose_range`) plus ``replicates[p]`` repeats
+    of grid poses (they measure the extraction noise, :mod:`affordance.pipeline.noise`).
+    Every later round fits the GPs and runs the ``batch_size`` poses where the latent band
+    is widest relative to the signal (:mod:`affordance.pipeline.acquisition`), until no
+    pose's ``2 sigma / mean`` exceeds ``target_band`` or the training episodes reach
+    ``max_training_episodes``.  Then ``test_pushes`` test pushes, ``uncertain_share`` of
+    them where the model is least sure and the rest at seeded random poses.
+    """
+
+    initial: tuple[tuple[str, int], ...] = (("sliding", 6), ("pushing", 5), ("rotating", 4))
+    replicates: tuple[tuple[str, int], ...] = (("sliding", 2), ("pushing", 2), ("rotating", 1))
+    pose_x_m: tuple[float, float] | None = None
+    batch_size: int = 4
+    max_training_episodes: int = 48
+    target_band: float = 0.03
+    test_pushes: int = 8
+    uncertain_share: float = 0.5
+
+    def count(self, table: str, procedure: str) -> int:
+        """``initial`` / ``replicates`` count of ``procedure`` (0 when absent)."""
+        return dict(getattr(self, table)).get(procedure, 0)
+
+    def to_dict(self) -> dict:
+        d = dc.asdict(self)
+        d["initial"], d["replicates"] = dict(self.initial), dict(self.replicates)
+        return d
+
+
 @dc.dataclass(frozen=True)
 class CampaignConfig:
-    """A whole campaign: object, seed, grip force, designs, parallelism."""
+    """A whole campaign: object, seed, grip force, designs, parallelism.
+
+    ``designs``: fixed designs (seed 001's grid); ``adaptive``: an adaptive campaign
+    (:class:`AdaptiveConfig`) run before the fixed designs, or None.
+    """
 
     object: str = "box"
     seed: int = 0
@@ -77,10 +123,15 @@ class CampaignConfig:
     workers: int = 0
     designs: tuple[DesignConfig, ...] = ()
     source: str = "<defaults>"
+    adaptive: AdaptiveConfig | None = None
 
     def to_dict(self) -> dict:
         d = dc.asdict(self)
         d["designs"] = [dc.asdict(x) for x in self.designs]
+        if self.adaptive is None:
+            d.pop("adaptive")  # a fixed campaign's identity is as before
+        else:
+            d["adaptive"] = self.adaptive.to_dict()
         return d
 
 
@@ -149,11 +200,86 @@ def _design(source: str, where: str, raw) -> DesignConfig:
     )
 
 
+def _count(source: str, field: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        _fail(source, field, f"expected an integer in [{lo}, {hi}], got {value!r}")
+    return int(value)
+
+
+def _counts(source: str, field: str, raw, default, lo: int) -> tuple[tuple[str, int], ...]:
+    if raw is None:
+        return default
+    if not isinstance(raw, dict):
+        _fail(source, field, f"expected a mapping procedure: count, got {raw!r}")
+    out = []
+    for proc, n in raw.items():
+        if proc not in TRAINING_PROCEDURES:
+            _fail(source, f"{field}.{proc}", f"expected one of {TRAINING_PROCEDURES}")
+        out.append((proc, _count(source, f"{field}.{proc}", n, lo, MAX_EPISODES)))
+    return tuple(sorted(out, key=lambda pn: TRAINING_PROCEDURES.index(pn[0])))
+
+
+def _adaptive(source: str, raw) -> AdaptiveConfig:
+    where = "adaptive"
+    if not isinstance(raw, dict):
+        _fail(source, where, f"expected a mapping, got {raw!r}")
+    known = {f.name for f in dc.fields(AdaptiveConfig)}
+    for key in raw:
+        if key not in known:
+            _fail(source, f"{where}.{key}", f"unknown field (expected one of {sorted(known)})")
+    base = AdaptiveConfig()
+    initial = _counts(source, f"{where}.initial", raw.get("initial"), base.initial, 2)
+    reps = _counts(source, f"{where}.replicates", raw.get("replicates"), base.replicates, 0)
+    if {p for p, _ in initial} != set(TRAINING_PROCEDURES):
+        _fail(source, f"{where}.initial", f"needs a count for each of {TRAINING_PROCEDURES}")
+    pose = raw.get("pose_x_m")
+    if pose is not None:
+        pose = _values(source, f"{where}.pose_x_m", pose, "grid")
+        if len(pose) != 2 or pose[0] >= pose[1]:
+            _fail(source, f"{where}.pose_x_m", f"expected [low, high] with low < high, got {pose}")
+    target = _number(source, f"{where}.target_band", raw.get("target_band", base.target_band))
+    share = _number(source, f"{where}.uncertain_share",
+                    raw.get("uncertain_share", base.uncertain_share))  # fmt: skip
+    if not 0.0 < target < 1.0:
+        _fail(source, f"{where}.target_band", f"expected a fraction in (0, 1), got {target!r}")
+    if not 0.0 <= share <= 1.0:
+        _fail(source, f"{where}.uncertain_share", f"expected a fraction in [0, 1], got {share!r}")
+    cfg = AdaptiveConfig(
+        initial=initial,
+        replicates=reps,
+        pose_x_m=pose,
+        batch_size=_count(
+            source, f"{where}.batch_size", raw.get("batch_size", base.batch_size), 1, 64
+        ),
+        max_training_episodes=_count(
+            source,
+            f"{where}.max_training_episodes",
+            raw.get("max_training_episodes", base.max_training_episodes),
+            3,
+            MAX_EPISODES,
+        ),
+        target_band=target,
+        test_pushes=_count(
+            source,
+            f"{where}.test_pushes",
+            raw.get("test_pushes", base.test_pushes),
+            0,
+            MAX_EPISODES,
+        ),
+        uncertain_share=share,
+    )
+    n0 = sum(n for _, n in cfg.initial) + sum(n for _, n in cfg.replicates)
+    if n0 > cfg.max_training_episodes:
+        _fail(source, f"{where}.max_training_episodes",
+              f"{cfg.max_training_episodes} is below round 0's {n0} episodes")  # fmt: skip
+    return cfg
+
+
 def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     """Validate a parsed campaign mapping (the YAML's content)."""
     if not isinstance(raw, dict):
         _fail(source, "<top>", f"expected a mapping, got {type(raw).__name__}")
-    known = {"object", "seed", "grip_force_N", "workers", "designs"}
+    known = {"object", "seed", "grip_force_N", "workers", "designs", "adaptive"}
     for key in raw:
         if key not in known:
             _fail(source, key, f"unknown field (expected one of {sorted(known)})")
@@ -169,13 +295,15 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     obj = raw.get("object", "box")
     if not isinstance(obj, str) or not obj:
         _fail(source, "object", f"expected an object name or sidecar path, got {obj!r}")
-    designs_raw = raw.get("designs")
-    if not isinstance(designs_raw, list) or not designs_raw:
+    adaptive = None if raw.get("adaptive") is None else _adaptive(source, raw["adaptive"])
+    designs_raw = raw.get("designs", [] if adaptive is not None else None)
+    if not isinstance(designs_raw, list) or (not designs_raw and adaptive is None):
         _fail(source, "designs", "expected a non-empty list of procedure designs")
     designs = tuple(_design(source, f"designs[{i}]", d) for i, d in enumerate(designs_raw))
     return CampaignConfig(
-        object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs, source=source
-    )
+        object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs,
+        source=source, adaptive=adaptive,
+    )  # fmt: skip
 
 
 def load_campaign_config(path) -> CampaignConfig:

@@ -22,11 +22,16 @@ from affordance.campaign.config import (
     CampaignConfigError,
     DesignConfig,
 )
+from affordance.station.layout import EDGE_MARGIN_M, left_pose_range
 
-__all__ = ["EpisodeSpec", "derive_seed", "expand_design", "grasp_limits"]
-
-#: Keep the finger pads this far from the object's ends and top/bottom edges (m).
-EDGE_MARGIN_M = 0.015
+__all__ = [
+    "EDGE_MARGIN_M",
+    "EpisodeSpec",
+    "derive_seed",
+    "expand_design",
+    "grasp_limits",
+    "reachable_pose_range",
+]
 
 
 @dc.dataclass(frozen=True)
@@ -67,6 +72,12 @@ def grasp_limits(length_m: float, height_m: float) -> dict[str, tuple[float, flo
     hx = max(0.0, 0.5 * length_m - EDGE_MARGIN_M)
     hy = max(0.0, 0.5 * height_m - EDGE_MARGIN_M)
     return {"pose_x_m": (-hx, hx), "pose_y_m": (-hy, hy), "pose_angle_rad": (-math.pi, math.pi)}
+
+
+def reachable_pose_range(spec) -> tuple[float, float]:
+    """The grasp poses ``^O x_H`` (m) an object affords the left hand beside the holding
+    right gripper (:func:`affordance.station.layout.left_pose_range`)."""
+    return left_pose_range(spec)
 
 
 def _axis_points(values, n: int) -> np.ndarray:

@@ -32,6 +32,7 @@ from affordance.sim.stick_slip import StickSlipFriction
 from affordance.station import build_station
 from affordance.station.control import connect_plan
 from affordance.station.hardware import LEFT_HAND
+from affordance.station.layout import grasp_heights, right_grasp_x
 from affordance.station.objects import (
     OBJECT_ALIASES,
     list_objects,
@@ -54,9 +55,6 @@ __all__ = [
 
 #: Shipped objects that are scenery, not grasped by the training procedures.
 _FIXTURES = ("table", "bowl")
-_RIGHT_X_M = -0.10  # the right gripper's default grasp position ^O x (the object's end)
-_MIN_HAND_GAP_M = 0.07  # closest the two hands' H frames may come along x_O
-_FACE_MARGIN_M = 0.012  # pad centre at least this far inside the grasp face's edges
 _GRASP_DEPTH_M = 0.02  # H below the top edge in the station's top-down grasps
 _MIN_OPENING_M = 0.002  # pad clearance on each side when the hand opens around the object
 _MIN_WINDOW_S = 0.42  # the slip extraction needs 2 fit windows (0.2 s) after act start
@@ -89,18 +87,6 @@ def resolve_object(name: str) -> str:
 def _graspable() -> tuple[str, ...]:
     """The shipped objects the procedures grasp: every box of the catalog."""
     return tuple(n for n in list_objects() if n not in _FIXTURES)
-
-
-def grasp_heights(spec) -> tuple[float, float]:
-    """Range of H's ``z_O`` that keeps the pads on the grasp face (top-down grasps)."""
-    h = float(spec.size_m[2]) / 2
-    return -h + _FACE_MARGIN_M, h - _FACE_MARGIN_M
-
-
-def right_grasp_x(spec, pose_x_m: float) -> float:
-    """Where the right gripper holds (its side of the object, away from the left hand)."""
-    lo = -spec.length_m / 2 + _FACE_MARGIN_M
-    return max(lo, min(_RIGHT_X_M, pose_x_m - 0.11))
 
 
 def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, *,

@@ -40,12 +40,13 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from affordance.campaign.design import EDGE_MARGIN_M, EpisodeSpec
+from affordance.campaign.design import EpisodeSpec
 from affordance.dataset import EpisodeRecord
 from affordance.dataset.record import PROCEDURES
 from affordance.procedures._common import EpisodeFailure, make_scenario, resolve_object
 from affordance.procedures.options import EpisodeOptions
 from affordance.station.hardware import LEFT_HAND
+from affordance.station.layout import EDGE_MARGIN_M
 from affordance.station.objects import object_spec_for
 
 __all__ = ["EpisodeOutcome", "run_episode", "validate_spec"]

@@ -53,7 +53,7 @@ from affordance.procedures._common import (
     grip_sequence,
     right_grasp_x,
 )
-from affordance.signals import extract_push_event
+from affordance.signals import SlipEvent, extract_push_event, extract_torque_slip
 
 __all__ = ["force_push_point", "push_point", "run"]
 
@@ -133,6 +133,27 @@ def force_push_point(spec, p_OH: np.ndarray, weight_torque_Nm: float, reference_
     return p, d
 
 
+def _handover_event(run_, world, o, t_release: float, t_push: float, episode) -> SlipEvent:
+    """The slip of a grasp that the object's own weight overcame during the hand-over.
+
+    The release ramps the weight's wrench into the left grasp; where its torque about x_H
+    exceeds the grasp's limit the object turns in the hand before any push: a combined-load
+    slip event like a push's.  It is the peak of ``|t_x|`` on the release's ramp (the
+    torque falls as the object turns), with ``f_t`` at that instant.
+    """
+    ev = extract_torque_slip(run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_release,
+                             act_end_s=t_push, settings=o.torque_settings)  # fmt: skip
+    if not ev.detected:
+        raise EpisodeFailure(
+            f"the object slipped in the left hand under its own weight during the hand-over "
+            f"(t = {run_.t_slip:.3f} s at ^O x_H = {episode.pose_x_m:g} m, "
+            f"{episode.grip_force_N:g} N grasp) but the wrist's reading shows no slip event "
+            f"({ev.reason})"
+        )
+    return SlipEvent("push", ev.f_t_N, ev.onset_time_s, ev.peak_index, ev.f_t_N, ev.tau_n_Nm,
+                     True, None, f"handover-{ev.shape}")  # fmt: skip
+
+
 def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     """One test push; see the module docstring."""
     o = options
@@ -196,19 +217,16 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     )
     during_release = run_.t_slip is not None and run_.t_slip < t_push
     if during_release:
-        raise EpisodeFailure(
-            f"the object slipped in the left hand under its own weight during the hand-over "
-            f"(t = {run_.t_slip:.3f} s; its weight's torque about x_H at ^O x_H = "
-            f"{episode.pose_x_m:g} m exceeds a {episode.grip_force_N:g} N grasp)"
-        )
-    # the load history starts at the hand-over: the weight's share of the load is part of
-    # the ramp (a slip right after the push starts is still a break after a rise)
-    event = extract_push_event(
-        run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push,
-        settings=o.force_settings if force_push else o.torque_settings,
-        history_start_s=t_release,
-        onset_channels=("f_t",) if force_push else ("f_t", "tau_n"),
-    )  # fmt: skip
+        event = _handover_event(run_, world, o, t_release, t_push, episode)
+    else:
+        # the load history starts at the hand-over: the weight's share of the load is part
+        # of the ramp (a slip right after the push starts is still a break after a rise)
+        event = extract_push_event(
+            run_.t, run_.left_S, X_HS=world.X_HS, act_start_s=t_push,
+            settings=o.force_settings if force_push else o.torque_settings,
+            history_start_s=t_release,
+            onset_channels=("f_t",) if force_push else ("f_t", "tau_n"),
+        )  # fmt: skip
     x, f_n = episode.pose_x_m, episode.grip_force_N
     gt = {
         "gt_f_slip_N": spec.ground_truth_f_slip_N(x, f_n),
@@ -222,6 +240,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
             "gt_push_dir_x": float(d_O[0]),
             "gt_push_dir_z": float(d_O[2]),
             "gt_push_force_dominated": float(force_push),
+            "gt_handover_slip": float(during_release),
         },
     }
     return Outcome(event=event, run=run_, world=world, gt=gt)

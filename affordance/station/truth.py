@@ -130,7 +130,7 @@ class ContactPatch:
 
 def _default_pose(spec) -> float:
     """A pose whose patch lies on one friction segment, where the right gripper fits."""
-    from affordance.campaign.design import EDGE_MARGIN_M
+    from affordance.station.layout import EDGE_MARGIN_M
 
     half = spec.length_m / 2
     lo, hi = -half + 0.085, half - EDGE_MARGIN_M  # right gripper >= 7 cm away, on the face

@@ -1,0 +1,129 @@
+"""Where to grasp next: batched acquisition of grasp poses for the slip-bound GPs.
+
+An adaptive campaign (:mod:`affordance.pipeline.adaptive`) fits one GP per training
+procedure after each round and asks this module for the next ``batch`` poses.  The rule
+targets what the stability boundary needs: the boundary is ``mean - 2 sigma`` of each GP
+(seed 001 Fig. 10), so a pose is worth a new episode where the *latent* band of its GP is
+wide relative to the signal, ``2 sigma(x) / mean``, above the campaign's target.  Why the
+posterior std, not integrated variance reduction or LOO residuals alone: the boundary is a
+pointwise bound, so its worst pose is what limits every query there; with the noise level
+bounded by what the sensor explains (:mod:`affordance.pipeline.noise`) an unresolved edge
+cannot be called noise, ML-II shortens the length scale and the band between the poses
+widens exactly where the edge is, so the std already carries the LOO residuals' message.
+
+Batches are greedy and exact: a GP's posterior covariance does not depend on the values
+still to be measured, so after each pick the candidates' covariance is updated by the
+rank-one step of one more observation at that pose (with the GP's noise variance), and the
+next pick sees the reduced band ("kriging believer" without the belief).  Picks go to the
+procedure and pose with the largest ratio of band to target, so a batch is shared between
+procedures by need.  Everything is deterministic: ties go to the lower pose and to the
+procedure first in ``TRAINING_PROCEDURES``.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["BandState", "Pick", "band_state", "next_batch", "uncertain_poses"]
+
+
+@dc.dataclass
+class BandState:
+    """One procedure's latent band over the candidate poses (relative to its signal).
+
+    ``x``: candidate poses (m), shape (m,); ``cov``: latent posterior covariance over them
+    divided by ``level**2`` (shape (m, m)); ``level``: the GP's mean level (N or N m);
+    ``noise_rel2``: the GP's ``(sigma_n / level)**2``.
+    """
+
+    procedure: str
+    x: np.ndarray
+    cov: np.ndarray
+    level: float
+    noise_rel2: float
+
+    def band(self) -> np.ndarray:
+        """``2 sigma(x) / level`` at every candidate, shape (m,)."""
+        return 2.0 * np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+
+    def observe(self, j: int) -> None:
+        """Condition on one more noisy observation at candidate ``j`` (rank-one update)."""
+        c = self.cov[:, j].copy()
+        self.cov -= np.outer(c, c) / (c[j] + self.noise_rel2)
+
+
+@dc.dataclass(frozen=True)
+class Pick:
+    """One acquired pose: ``procedure``, ``pose_x_m`` and its band before the pick."""
+
+    procedure: str
+    pose_x_m: float
+    band_before: float
+
+    def to_dict(self) -> dict:
+        return dc.asdict(self)
+
+
+def band_state(procedure: str, gp, x_candidates) -> BandState:
+    """The latent band of a fitted GP (:class:`~affordance.gp.SlipBoundGP`) over candidates.
+
+    ``level`` is the mean of the posterior mean over the candidates (the signal the band is
+    relative to; a GP of a positive slip threshold has a positive level).
+    """
+    x = np.asarray(x_candidates, dtype=float).reshape(-1)
+    mean, cov = gp.predict(x.reshape(-1, 1), return_cov=True, kind="latent")
+    level = float(np.mean(np.abs(mean)))
+    if not np.isfinite(level) or level <= 0.0:
+        raise ValueError(f"{procedure}: the GP's mean level must be positive, got {level!r}")
+    return BandState(procedure, x, np.array(cov) / level**2, level,
+                     float(gp.sigma_n_) ** 2 / level**2)  # fmt: skip
+
+
+def next_batch(states: list[BandState], batch: int, target_band: float) -> list[Pick]:
+    """Up to ``batch`` picks, greedily where ``band / target_band`` is largest; only bands
+    above the target are picked (an empty list: every procedure is resolved)."""
+    if batch < 0 or not 0.0 < target_band:
+        raise ValueError(f"need batch >= 0 and target_band > 0, got {batch!r}, {target_band!r}")
+    states = [dc.replace(s, cov=s.cov.copy()) for s in states]
+    picks: list[Pick] = []
+    for _ in range(int(batch)):
+        best = None
+        for k, s in enumerate(states):
+            b = s.band()
+            j = int(np.argmax(b))  # first (lowest pose) of ties
+            if b[j] > target_band and (best is None or b[j] > best[2] + 1e-12):
+                best = (k, j, float(b[j]))
+        if best is None:
+            break
+        k, j, b = best
+        picks.append(Pick(states[k].procedure, float(states[k].x[j]), b))
+        states[k].observe(j)
+    return picks
+
+
+def uncertain_poses(
+    x_candidates, band: np.ndarray, n: int, avoid_x, min_gap_m: float
+) -> list[float]:
+    """``n`` poses of largest ``band`` (any array over the candidates), each at least
+    ``min_gap_m`` from the others and from ``avoid_x`` (the training poses): where a test
+    push tells most about a bound the model is least sure of."""
+    x = np.asarray(x_candidates, dtype=float)
+    order = np.lexsort((x, -np.asarray(band, dtype=float)))
+    taken = [float(v) for v in np.asarray(avoid_x, dtype=float).reshape(-1)]
+    out: list[float] = []
+    for j in order:
+        if len(out) >= n:
+            break
+        if all(abs(x[j] - t) >= min_gap_m for t in taken):
+            out.append(float(x[j]))
+            taken.append(float(x[j]))
+    return out
+
+
+def picks_to_pandas(picks: list[Pick]) -> pd.DataFrame:
+    """One row per pick."""
+    return pd.DataFrame([p.to_dict() for p in picks], columns=["procedure", "pose_x_m",
+                                                                 "band_before"])  # fmt: skip

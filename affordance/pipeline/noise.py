@@ -1,0 +1,164 @@
+"""The extraction's noise and systematic error: what the sensor and the procedure vouch for.
+
+A GP fitted by ML-II chooses its noise level ``sigma_n`` freely.  On a few poses of an
+object with sharp friction edges it may call an unresolved edge noise (a long length scale
+and a ``sigma_n`` many times the measurement's), and on a smooth one it may shrink the band
+below what any F/T sensor can vouch for.  This module supplies the two numbers that stop
+both (issue 15; seed 001 Sec. III-B takes ``sigma_n`` from ML-II alone):
+
+* **the random error of one extracted slip value**, measured by the campaign itself from
+  replicate episodes (the same commanded pose and grip force, other sensor-noise seeds),
+  pooled with the lab's calibration of the procedure as a prior worth ``PRIOR_DOF``
+  replicate degrees of freedom (a scaled-inverse-chi-square prior: the estimate is
+  ``(r s^2 + r0 s0^2) / (r + r0)``).  Its ``alpha``-confidence interval bounds ML-II's
+  ``sigma_n`` (:meth:`NoiseEstimate.bounds`), and a free ML-II ``sigma_n`` above the
+  interval flags a misfit: the model calls structure noise;
+* **a systematic floor**: the procedure's known bias on the reference object and the
+  sensor's calibration (gain) accuracy, relative to the value, common to every pose (a
+  miscalibrated sensor scales every reading alike).  It widens the latent band
+  (:class:`~affordance.gp.SlipBoundGP` ``systematic_rel``), so a uniform object is not
+  claimed to 0.1 %.
+
+The calibration (:data:`CALIBRATION`) is the lab's once-off characterization of each
+procedure on the reference object, ``benchmarks/calibrate_extraction.py`` (its table:
+``docs/experiments/extraction_noise.md``); a real station would put its own replicate
+study and its sensor's datasheet accuracy here (ATI specifies a Mini45's to 1-2 % of full
+scale; the simulated sensor has no gain error, so ``sensor_gain_rel`` is 0 by default).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+__all__ = [
+    "CALIBRATION",
+    "PRIOR_DOF",
+    "ErrorBudget",
+    "NoiseEstimate",
+    "estimate_noise",
+    "replicate_spread",
+]
+
+#: Weight of the lab calibration in the noise estimate, in replicate degrees of freedom.
+PRIOR_DOF = 4.0
+#: Columns that make two episodes replicates of each other.
+_SAME = ("pose_x_m", "pose_y_m", "pose_angle_rad", "grip_force_N")
+
+
+@dc.dataclass(frozen=True)
+class ErrorBudget:
+    """What one procedure's extracted slip values can vouch for, relative to the value.
+
+    ``random_rel``: std of a replicate over the value (the lab calibration); ``bias_rel``:
+    the size of the procedure's systematic error on the reference object;
+    ``sensor_gain_rel``: the F/T sensor's calibration (gain) accuracy (0: the simulated
+    sensor; a real one's datasheet value otherwise).
+    """
+
+    random_rel: float
+    bias_rel: float
+    sensor_gain_rel: float = 0.0
+
+    @property
+    def systematic_rel(self) -> float:
+        """``hypot(bias_rel, sensor_gain_rel)``: the floor of the latent band's std."""
+        return float(math.hypot(self.bias_rel, self.sensor_gain_rel))
+
+
+#: The lab calibration per procedure (uniform box, 25 N and 10 N, benchmarks/
+#: calibrate_extraction.py; docs/experiments/extraction_noise.md).
+CALIBRATION: dict[str, ErrorBudget] = {
+    "sliding": ErrorBudget(random_rel=9e-4, bias_rel=1.5e-3),
+    "pushing": ErrorBudget(random_rel=3.5e-3, bias_rel=6e-3),
+    "rotating": ErrorBudget(random_rel=4e-3, bias_rel=6e-3),
+}
+
+
+@dc.dataclass(frozen=True)
+class NoiseEstimate:
+    """The random error of one procedure's slip values (value units: N or N m).
+
+    ``sigma``: pooled estimate; ``dof``: its degrees of freedom (replicates + prior);
+    ``replicate_sigma`` / ``replicate_dof``: the campaign's own replicates (None / 0 when
+    it has none); ``calibrated_sigma``: the lab prior at this signal level;
+    ``systematic_rel``: the floor of the latent band (relative).
+    """
+
+    procedure: str
+    sigma: float
+    dof: float
+    replicate_sigma: float | None
+    replicate_dof: int
+    calibrated_sigma: float
+    systematic_rel: float
+
+    def bounds(self, alpha: float = 0.01) -> tuple[float, float]:
+        """The two-sided ``1 - alpha`` confidence interval of ``sigma`` (chi-square)."""
+        lo = self.sigma * math.sqrt(self.dof / stats.chi2.ppf(1.0 - alpha / 2.0, self.dof))
+        hi = self.sigma * math.sqrt(self.dof / stats.chi2.ppf(alpha / 2.0, self.dof))
+        return float(lo), float(hi)
+
+    def to_dict(self) -> dict:
+        return {**dc.asdict(self), "bounds_99": list(self.bounds())}
+
+
+def replicate_spread(rows: pd.DataFrame, values) -> tuple[float | None, int]:
+    """Pooled within-group std of replicate episodes and its degrees of freedom.
+
+    Replicates share ``pose_x_m``, ``pose_y_m``, ``pose_angle_rad`` and ``grip_force_N``
+    (commanded); ``values`` are their slip values (same order as ``rows``).
+
+    >>> rows = pd.DataFrame({"pose_x_m": [0.0, 0.0, 0.1], "pose_y_m": 0.0,
+    ...                      "pose_angle_rad": 0.0, "grip_force_N": 10.0})
+    >>> replicate_spread(rows, [1.0, 1.2, 5.0])
+    (0.1414213562373099, 1)
+    """
+    y = np.asarray(values, dtype=float)
+    if len(rows) != y.size:
+        raise ValueError(f"values must have {len(rows)} entries, got {y.size}")
+    keys = rows.reindex(columns=list(_SAME)).fillna(0.0).to_numpy(float).round(9)
+    ss, dof = 0.0, 0
+    for key in np.unique(keys, axis=0):
+        g = y[np.all(keys == key, axis=1) & np.isfinite(y)]
+        if g.size > 1:
+            ss += float(np.sum((g - g.mean()) ** 2))
+            dof += g.size - 1
+    return (math.sqrt(ss / dof) if dof else None), dof
+
+
+def estimate_noise(
+    procedure: str,
+    rows: pd.DataFrame,
+    values,
+    *,
+    budget: ErrorBudget | None = None,
+    prior_dof: float = PRIOR_DOF,
+) -> NoiseEstimate:
+    """The noise of ``procedure``'s slip values from its replicates and the calibration.
+
+    ``rows``: the procedure's completed episodes; ``values``: their slip values (moved to
+    the reference grip force like the GP's targets).  ``budget`` defaults to
+    :data:`CALIBRATION`; its ``random_rel`` times the median value is the prior.
+    """
+    budget = CALIBRATION[procedure] if budget is None else budget
+    y = np.asarray(values, dtype=float)
+    level = float(np.median(np.abs(y[np.isfinite(y)]))) if np.isfinite(y).any() else 0.0
+    if not level > 0.0:
+        raise ValueError(f"{procedure}: no positive slip values to estimate the noise from")
+    prior = budget.random_rel * level
+    s, r = replicate_spread(rows, y)
+    pooled = (r * (s or 0.0) ** 2 + prior_dof * prior**2) / (r + prior_dof)
+    return NoiseEstimate(
+        procedure=procedure,
+        sigma=float(math.sqrt(pooled)),
+        dof=float(r + prior_dof),
+        replicate_sigma=s,
+        replicate_dof=int(r),
+        calibrated_sigma=float(prior),
+        systematic_rel=budget.systematic_rel,
+    )
