@@ -65,7 +65,8 @@ def measure(replicates: int, grip_N: float, workers: int, seed: int) -> list[dic
         rel = y / truth - 1.0
         rows.append({
             "procedure": proc, "grip_N": grip_N, "n": int(y.size),
-            "n_failed": int(((events["procedure"] == proc) & (events["status"] != "completed")).sum()),
+            "n_failed": int(((events["procedure"] == proc) & (events["status"] != "completed"))
+                            .sum()),
             "random_std": float(np.sqrt(np.sum(within**2) / dof)), "dof": int(dof),
             "random_rel": float(np.sqrt(np.sum(within**2) / dof) / np.mean(truth)),
             "bias_rel": float(np.mean(rel)), "max_abs_rel": float(np.max(np.abs(rel))),
@@ -95,7 +96,8 @@ def main(argv=None) -> int:
         "the replicates; `bias_rel`: mean of value / truth - 1; `max_abs_rel`: largest "
         "relative error of one episode.",
         "",
-        "| procedure | grip N | n | failed | random std | dof | random rel | bias rel | max abs rel |",
+        "| procedure | grip N | n | failed | random std | dof | random rel | bias rel "
+        "| max abs rel |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:

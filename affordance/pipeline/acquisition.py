@@ -85,7 +85,7 @@ def band_state(procedure: str, gp, x_candidates) -> BandState:
 def next_batch(states: list[BandState], batch: int, target_band: float) -> list[Pick]:
     """Up to ``batch`` picks, greedily where ``band / target_band`` is largest; only bands
     above the target are picked (an empty list: every procedure is resolved)."""
-    if batch < 0 or not 0.0 < target_band:
+    if batch < 0 or not target_band > 0.0:
         raise ValueError(f"need batch >= 0 and target_band > 0, got {batch!r}, {target_band!r}")
     states = [dc.replace(s, cov=s.cov.copy()) for s in states]
     picks: list[Pick] = []
