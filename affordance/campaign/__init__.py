@@ -7,6 +7,9 @@
 * :mod:`~affordance.campaign.object_check`: the campaign's object, shipped or your own
   model, checked before anything runs (``docs/OBJECTS.md``).
 * :mod:`~affordance.campaign.runner`: :func:`run_campaign` -> :class:`CampaignResult`.
+* :mod:`~affordance.campaign.executor`: where episodes run, :class:`Executor`
+  (:func:`open_executor`: local processes, or Ray tasks on a cluster,
+  :mod:`~affordance.campaign.ray_executor`, ``docs/CLUSTER.md``).
 * :mod:`~affordance.campaign.synthetic`: a dry-run episode without simulation.
 * :func:`default_campaign`: the default campaign (``procedures/campaign.yaml``).
 """
@@ -23,14 +26,15 @@ from affordance.campaign.config import (
     CampaignConfig,
     CampaignConfigError,
     DesignConfig,
+    ExecutorConfig,
     campaign_from_dict,
     load_campaign_config,
 )
 from affordance.campaign.design import EpisodeSpec, derive_seed, expand_design
+from affordance.campaign.executor import Executor, ExecutorError, WorkerStartError, open_executor
 from affordance.campaign.runner import (
     CampaignLockedError,
     CampaignResult,
-    WorkerStartError,
     plan_campaign,
     run_campaign,
 )
@@ -44,12 +48,16 @@ __all__ = [
     "CampaignResult",
     "DesignConfig",
     "EpisodeSpec",
+    "Executor",
+    "ExecutorConfig",
+    "ExecutorError",
     "WorkerStartError",
     "default_campaign",
     "default_campaign_text",
     "derive_seed",
     "expand_design",
     "load_campaign_config",
+    "open_executor",
     "plan_campaign",
     "run_campaign",
     "smoke_campaign",

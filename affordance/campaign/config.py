@@ -6,6 +6,9 @@ A campaign is a YAML file (see ``procedures/campaign.yaml``)::
     object: box                   # a station object name, or a path to your own sidecar YAML
     grip_force_N: 10.0            # default grip force of every design
     workers: 0                    # processes; 0 = one per core
+    executor:                     # optional: where episodes run (default: local processes)
+      kind: ray                   # local | ray (docs/CLUSTER.md)
+      address: auto               # ray only: the cluster's head; omit to start Ray here
     designs:
       - procedure: sliding        # sliding | pushing | rotating | test_push
         count: 14
@@ -33,16 +36,19 @@ from pathlib import Path
 import yaml
 
 __all__ = [
+    "EXECUTORS",
     "PROCEDURES",
     "CampaignConfig",
     "CampaignConfigError",
     "DesignConfig",
+    "ExecutorConfig",
     "load_campaign_config",
 ]
 
 PROCEDURES = ("sliding", "pushing", "rotating", "test_push")
 LAYOUTS = ("grid", "random", "list")
 POSE_FIELDS = ("pose_x_m", "pose_y_m", "pose_angle_rad")
+EXECUTORS = ("local", "ray")
 
 
 class CampaignConfigError(ValueError):
@@ -68,8 +74,47 @@ class DesignConfig:
 
 
 @dc.dataclass(frozen=True)
+class ExecutorConfig:
+    """Where a campaign's episodes run (:mod:`affordance.campaign.executor`).
+
+    ``kind``: ``"local"`` (default: worker processes on this machine) or ``"ray"`` (Ray
+    tasks, ``docs/CLUSTER.md``).  ``address``: Ray only, the cluster to join (``"auto"``,
+    ``"HOST:PORT"`` of the head, ``"ray://HOST:10001"``); ``None`` starts a private Ray on
+    this machine (or joins ``RAY_ADDRESS`` if set).  ``max_retries``: Ray only, how often
+    an episode whose worker process or node died is rerun (default 3, Ray's own default).
+    Not part of the dataset's identity: the same campaign gives the same dataset on any
+    executor, and a folder started on one resumes on the other.
+    """
+
+    kind: str = "local"
+    address: str | None = None
+    max_retries: int = 3
+
+    def __post_init__(self) -> None:
+        if self.kind not in EXECUTORS:
+            raise CampaignConfigError(
+                f"executor.kind: unknown executor {self.kind!r}, expected one of {EXECUTORS}"
+            )
+        if self.address is not None and (not isinstance(self.address, str) or not self.address):
+            raise CampaignConfigError(
+                f"executor.address: expected a Ray address such as 'auto' or 'HOST:6379', "
+                f"got {self.address!r}"
+            )
+        if self.address is not None and self.kind != "ray":
+            raise CampaignConfigError(
+                f"executor.address: only the ray executor takes an address, got kind "
+                f"{self.kind!r} with address {self.address!r}"
+            )
+        r = self.max_retries
+        if isinstance(r, bool) or not isinstance(r, int) or r < 0:
+            raise CampaignConfigError(
+                f"executor.max_retries: expected a non-negative integer, got {r!r}"
+            )
+
+
+@dc.dataclass(frozen=True)
 class CampaignConfig:
-    """A whole campaign: object, seed, grip force, designs, parallelism."""
+    """A whole campaign: object, seed, grip force, designs, parallelism, executor."""
 
     object: str = "box"
     seed: int = 0
@@ -77,6 +122,7 @@ class CampaignConfig:
     workers: int = 0
     designs: tuple[DesignConfig, ...] = ()
     source: str = "<defaults>"
+    executor: ExecutorConfig = dc.field(default_factory=ExecutorConfig)
 
     def to_dict(self) -> dict:
         d = dc.asdict(self)
@@ -153,7 +199,7 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     """Validate a parsed campaign mapping (the YAML's content)."""
     if not isinstance(raw, dict):
         _fail(source, "<top>", f"expected a mapping, got {type(raw).__name__}")
-    known = {"object", "seed", "grip_force_N", "workers", "designs"}
+    known = {"object", "seed", "grip_force_N", "workers", "designs", "executor"}
     for key in raw:
         if key not in known:
             _fail(source, key, f"unknown field (expected one of {sorted(known)})")
@@ -174,8 +220,27 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
         _fail(source, "designs", "expected a non-empty list of procedure designs")
     designs = tuple(_design(source, f"designs[{i}]", d) for i, d in enumerate(designs_raw))
     return CampaignConfig(
-        object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs, source=source
-    )
+        object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs, source=source,
+        executor=_executor(source, raw.get("executor")),
+    )  # fmt: skip
+
+
+def _executor(source: str, raw) -> ExecutorConfig:
+    """The ``executor:`` section: ``local``, ``ray``, or a mapping of ExecutorConfig fields."""
+    if raw is None:
+        return ExecutorConfig()
+    if isinstance(raw, str):
+        raw = {"kind": raw}
+    if not isinstance(raw, dict):
+        _fail(source, "executor", f"expected 'local', 'ray' or a mapping, got {raw!r}")
+    known = {f.name for f in dc.fields(ExecutorConfig)}
+    for key in raw:
+        if key not in known:
+            _fail(source, f"executor.{key}", f"unknown field (expected one of {sorted(known)})")
+    try:
+        return ExecutorConfig(**raw)
+    except CampaignConfigError as exc:
+        raise CampaignConfigError(f"{source}: {exc}") from None
 
 
 def load_campaign_config(path) -> CampaignConfig:

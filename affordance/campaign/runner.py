@@ -11,16 +11,18 @@
    (:meth:`~affordance.dataset.DatasetWriter.completed_episode_ids` with ``repair=True``;
    a corrupted or partial episode is deleted and redone) and skipped.  The folder must
    hold the same campaign (same config, procedures, episode function and options).
-3. **Runs** the others over ``workers`` processes (default: the config's ``workers``, or
-   one per core), at most one episode per worker in flight, committing each episode as it
-   returns (atomic writes in this process: a ``kill -9`` loses only the episodes in
-   flight).  Every episode has its own seed (:func:`~affordance.campaign.design.derive_seed`)
-   and is independent of the others, so the result does not depend on the number of
-   workers or on the order episodes finish in.
+3. **Runs** the others on an :mod:`executor <affordance.campaign.executor>`: ``local``
+   (default) over ``workers`` processes (default: the config's ``workers``, or one per
+   core), at most one episode per worker in flight, or ``ray``, as Ray tasks on a cluster
+   (``docs/CLUSTER.md``).  Each episode is committed as it returns (atomic writes in this
+   process: a ``kill -9`` loses only the episodes in flight).  Every episode has its own
+   seed (:func:`~affordance.campaign.design.derive_seed`) and is independent of the
+   others, so the result does not depend on the executor, the number of workers or the
+   order episodes finish in.
 4. **Isolates failures**: an exception in an episode, an invalid outcome, or the death of
    its worker process becomes a ``failed`` record with the reason; the campaign goes on.
-   When a worker dies, the episodes that were in flight are rerun one by one in fresh
-   processes to find the culprit.
+   When a local worker dies, the episodes that were in flight are rerun one by one in
+   fresh processes to find the culprit (Ray reruns the task, ``max_retries``).
 5. **Finalizes** the dataset (``events.parquet``, ``manifest.json``) and returns a
    :class:`CampaignResult` summarizing it.
 """
@@ -30,22 +32,31 @@ from __future__ import annotations
 import contextlib
 import dataclasses as dc
 import fcntl
-import os
 import time
 import warnings
-from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
-from affordance.campaign._workers import mp_context, ping, run_isolated, run_task, worker_init
-from affordance.campaign.config import PROCEDURES, CampaignConfig, CampaignConfigError
+from affordance.campaign.config import (
+    EXECUTORS,
+    PROCEDURES,
+    CampaignConfig,
+    CampaignConfigError,
+    ExecutorConfig,
+)
 from affordance.campaign.design import EpisodeSpec, expand_design
+from affordance.campaign.executor import (
+    Executor,
+    ExecutorError,
+    WorkerStartError,
+    n_cores,
+    open_executor,
+)
 from affordance.dataset import DatasetWarning, DatasetWriter, EpisodeRecord
 
 __all__ = [
     "CampaignLockedError",
     "CampaignResult",
+    "ExecutorError",
     "WorkerStartError",
     "plan_campaign",
     "run_campaign",
@@ -58,10 +69,6 @@ class CampaignLockedError(RuntimeError):
     """Another campaign process is writing into the same output folder."""
 
 
-class WorkerStartError(RuntimeError):
-    """Worker processes cannot start (nothing was run or recorded)."""
-
-
 @dc.dataclass(frozen=True)
 class CampaignResult:
     """Summary of a campaign's dataset after :func:`run_campaign`.
@@ -72,6 +79,8 @@ class CampaignResult:
     ``episode_wall_time_s`` / ``episode_cpu_time_s`` sum the episodes run now (in the
     workers); ``wall_time_s`` is the whole call.
     ``failures`` lists every failed episode ``(episode_id, reason)``, sorted by id.
+    ``workers`` is how many episodes ran at once (Ray: the cluster's CPUs), ``executor``
+    ``"local"`` or ``"ray"``.
     """
 
     dataset_path: Path
@@ -86,6 +95,7 @@ class CampaignResult:
     workers: int
     episode_wall_time_s: float
     episode_cpu_time_s: float
+    executor: str = "local"
 
     def to_dict(self) -> dict:
         d = dc.asdict(self)
@@ -101,6 +111,7 @@ class CampaignResult:
             f"{self.n_failed} failed ({self.n_run} run now, {self.n_skipped} already done"
             + (f", {len(self.repaired)} corrupted ones redone" if self.repaired else "")
             + f") in {self.wall_time_s:.1f} s with {self.workers} worker(s)"
+            + (f" on {self.executor}" if self.executor != "local" else "")
         ]
         lines += [f"  failed {eid}: {reason}" for eid, reason in self.failures]
         return "\n".join(lines)
@@ -150,14 +161,6 @@ def _procedures(procedures) -> tuple[str, ...]:
             f"procedures: unknown procedure(s) {bad or out!r}, expected some of {PROCEDURES}"
         )
     return tuple(sorted(set(out)))
-
-
-def _n_cores() -> int:
-    """The cores this process may run on (its CPU affinity where known)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - macOS, Windows
-        return os.cpu_count() or 1
 
 
 def _qualname(fn) -> str:
@@ -245,72 +248,10 @@ def _mismatch(spec: EpisodeSpec, record) -> str | None:
     return None
 
 
-def _pool(n: int, episode_fn) -> ProcessPoolExecutor:
-    return ProcessPoolExecutor(
-        n, mp_context=mp_context(episode_fn), initializer=worker_init, initargs=(os.getpid(),)
-    )
-
-
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    for proc in list((getattr(pool, "_processes", None) or {}).values()):
-        with contextlib.suppress(Exception):
-            proc.terminate()
-    pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _run_all(todo: list[EpisodeSpec], n: int, episode_fn, options, commit: _Committer) -> None:
-    pending = deque(todo)
-    first = True
-    while pending:
-        suspects: list[EpisodeSpec] = []
-        pool = _pool(min(n, len(pending)), episode_fn)
-        inflight: dict = {}
-        try:
-            if first:  # a start-up failure is no episode's fault: stop, record nothing
-                first = False
-                try:
-                    pool.submit(ping, episode_fn).result()
-                except BrokenProcessPool:
-                    raise WorkerStartError(
-                        "worker processes cannot start (each one imports the main module: "
-                        "run from a script file with an `if __name__ == '__main__':` "
-                        "guard, not from stdin)"
-                    ) from None
-                except Exception as exc:  # e.g. episode_fn cannot be unpickled there
-                    raise WorkerStartError(
-                        f"worker processes cannot load the episode function: {exc}"
-                    ) from None
-            while pending or inflight:
-                while pending and len(inflight) < n:
-                    spec = pending.popleft()
-                    inflight[pool.submit(run_task, episode_fn, spec, options)] = spec
-                finished, _ = wait(inflight, return_when=FIRST_COMPLETED)
-                broken = False
-                for fut in sorted(finished, key=lambda f: inflight[f].episode_id):
-                    spec = inflight.pop(fut)
-                    try:
-                        result = fut.result()
-                    except BrokenProcessPool:
-                        suspects.append(spec)
-                        broken = True
-                        continue
-                    commit(spec, result)
-                if broken:
-                    suspects.extend(inflight.values())
-                    inflight.clear()
-                    break
-        except BaseException:
-            _terminate(pool)
-            raise
-        pool.shutdown(wait=True, cancel_futures=True)
-        for spec in sorted(suspects, key=lambda s: s.episode_id):
-            commit(spec, run_isolated(episode_fn, spec, options))
-
-
 class _Bar:
     """A rich progress bar with ETA (or nothing)."""
 
-    def __init__(self, enabled: bool, total: int, skipped: int, workers: int) -> None:
+    def __init__(self, enabled: bool, total: int, skipped: int, where: str) -> None:
         self.progress = None
         self.failed = 0
         if enabled and total:
@@ -333,7 +274,7 @@ class _Bar:
                 TimeRemainingColumn(),
                 transient=False,
             )
-            note = f"({workers} workers" + (f", {skipped} already done)" if skipped else ")")
+            note = f"({where}" + (f", {skipped} already done)" if skipped else ")")
             self.task = self.progress.add_task(note, total=total, failed=0)
 
     def __enter__(self):
@@ -413,6 +354,8 @@ def run_campaign(
     episode_fn=None,
     options=None,
     procedures=None,
+    executor=None,
+    address: str | None = None,
 ) -> CampaignResult:
     """Run (or resume) every episode of ``config`` into the dataset folder ``out_dir``.
 
@@ -424,7 +367,8 @@ def run_campaign(
     out_dir : str or Path
         Dataset folder; rerunning on it resumes.
     workers : int, optional
-        Worker processes (default: ``config.workers``, 0 meaning one per core).
+        Worker processes (default: ``config.workers``, 0 meaning one per core); for Ray,
+        the episodes in flight at most (0: the cluster's CPUs, twice over).
     progress : bool
         Show a progress bar with ETA on the terminal.
     episode_fn : callable, optional
@@ -436,24 +380,44 @@ def run_campaign(
         Passed to ``episode_fn`` (recorded in the dataset's campaign config).
     procedures : str or sequence of str, optional
         Run only these procedures' episodes (a separate dataset).
+    executor : str, ExecutorConfig or Executor, optional
+        Where the episodes run: ``"local"`` or ``"ray"`` (the config's ``executor:``
+        settings otherwise), an :class:`~affordance.campaign.config.ExecutorConfig`, or an
+        :class:`~affordance.campaign.executor.Executor` you opened (it is used and left
+        open; its episode function and options are the campaign's).  Default: the
+        config's (``local`` unless the YAML says otherwise).
+    address : str, optional
+        The Ray cluster to join (``executor="ray"`` only; overrides the config's).
 
     Raises
     ------
     CampaignConfigError
-        Anything wrong with the config, object, selection or ``out_dir`` (nothing ran).
+        Anything wrong with the config, object, selection or ``out_dir`` (nothing ran),
+        or ``executor="ray"`` without Ray installed.
     CampaignLockedError
         Another campaign is running in ``out_dir``.
+    WorkerStartError
+        Worker processes cannot start, or the Ray cluster cannot be joined (nothing ran).
+    ExecutorError
+        Ray lost episodes it could not rerun (the others are committed: rerun to resume).
     """
     t_start = time.perf_counter()
     obj, specs = plan_campaign(config, procedures)
+    choice = _executor_choice(config, executor, address)
+    if isinstance(choice, ExecutorConfig) and choice.kind == "ray":
+        from affordance.campaign.ray_executor import import_ray
+
+        import_ray()  # not installed: say how, before touching the folder
+    if isinstance(choice, Executor):
+        episode_fn, options = _same_function(choice, episode_fn, options)
     episode_fn = _default_episode_fn() if episode_fn is None else episode_fn
     if workers is None:
         workers = config.workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise CampaignConfigError(f"workers: expected a non-negative integer, got {workers!r}")
-    workers = workers or _n_cores()
+    not_identity = ("source", "workers", "executor")  # any executor gives the same dataset
     identity = {
-        "campaign": {k: v for k, v in config.to_dict().items() if k not in ("source", "workers")},
+        "campaign": {k: v for k, v in config.to_dict().items() if k not in not_identity},
         "procedures": None if procedures is None else list(_procedures(procedures)),
         "episode_fn": _qualname(episode_fn),
         "options": _options_dict(options),
@@ -469,11 +433,14 @@ def run_campaign(
             done = set(writer.completed_episode_ids(repair=True))
         repaired = tuple(writer.problems)
         todo = [s for s in specs if s.episode_id not in done]
-        n = max(1, min(workers, len(todo)))
-        with _Bar(progress, len(todo), len(specs) - len(todo), n) as bar:
-            commit = _Committer(writer, obj.name, bar)
-            if todo:
-                _run_all(todo, n, episode_fn, options, commit)
+        with contextlib.ExitStack() as stack:
+            ex = _opened(stack, choice, episode_fn, options, workers, len(todo)) if todo else None
+            n, kind = (ex.slots, ex.kind) if ex is not None else (1, "local")
+            where = ex.describe() if ex is not None else ""
+            with _Bar(progress, len(todo), len(specs) - len(todo), where) as bar:
+                commit = _Committer(writer, obj.name, bar)
+                for spec, result in ex.map_unordered(todo) if ex is not None else ():
+                    commit(spec, result)
         manifest = writer.finalize()
     from affordance.dataset import load
 
@@ -492,4 +459,58 @@ def run_campaign(
         workers=n,
         episode_wall_time_s=commit.episode_wall,
         episode_cpu_time_s=commit.episode_cpu,
+        executor=kind,
     )
+
+
+def _executor_choice(config: CampaignConfig, executor, address):
+    """The executor of a run: an opened :class:`Executor`, or an ``ExecutorConfig``."""
+    if isinstance(executor, Executor):
+        if address is not None:
+            raise CampaignConfigError("address: give it to the executor you opened, not here")
+        return executor
+    base = config.executor
+    if executor is None:
+        cfg = base
+    elif isinstance(executor, ExecutorConfig):
+        cfg = executor
+    elif isinstance(executor, str):
+        if executor not in EXECUTORS:
+            raise CampaignConfigError(
+                f"--executor: unknown executor {executor!r}, expected one of {EXECUTORS}"
+            )
+        cfg = base if executor == base.kind else ExecutorConfig(executor, None, base.max_retries)
+    else:
+        raise CampaignConfigError(
+            f"executor: expected 'local', 'ray', an ExecutorConfig or an Executor, got {executor!r}"
+        )
+    if address is not None:
+        if cfg.kind != "ray":
+            raise CampaignConfigError(
+                f"--address: only the ray executor joins a cluster (executor is {cfg.kind!r}): "
+                "add --executor ray"
+            )
+        cfg = dc.replace(cfg, address=address)
+    return cfg
+
+
+def _same_function(ex: Executor, episode_fn, options):
+    """An opened executor's episode function and options (which must match any given)."""
+    if episode_fn is not None and episode_fn is not ex.episode_fn:
+        raise CampaignConfigError(
+            f"episode_fn {episode_fn!r} differs from the executor's {ex.episode_fn!r}"
+        )
+    if options is not None and options != ex.options:
+        raise CampaignConfigError(f"options {options!r} differ from the executor's {ex.options!r}")
+    return ex.episode_fn, ex.options
+
+
+def _opened(stack, choice, episode_fn, options, workers: int, n_todo: int) -> Executor:
+    """Start the executor of ``choice`` for ``n_todo`` episodes (closed with ``stack``)."""
+    if isinstance(choice, Executor):
+        if hasattr(choice, "start"):
+            choice.start()  # idempotent; the caller closes it
+        return choice
+    if choice.kind == "local":  # never more processes than episodes
+        workers = max(1, min(workers or n_cores(), n_todo))
+    return stack.enter_context(open_executor(choice, episode_fn, options, workers=workers))

@@ -36,6 +36,18 @@ def campaign_command(
         help="No simulation: synthetic signals from the object's ground truth "
         "(affordance.campaign.synthetic).",
     ),
+    executor: str | None = typer.Option(
+        None,
+        "--executor",
+        help="Where episodes run: local (processes here) or ray (Ray tasks on a cluster, "
+        "docs/CLUSTER.md). Default: the config's executor section, else local.",
+    ),
+    address: str | None = typer.Option(
+        None,
+        "--address",
+        help="Ray cluster to join with --executor ray: auto, HOST:PORT of the head, or "
+        "ray://HOST:10001 (default: RAY_ADDRESS, else a private Ray on this machine).",
+    ),
     no_progress: bool = typer.Option(False, "--no-progress", help="No progress bar."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
@@ -43,6 +55,7 @@ def campaign_command(
     from affordance.campaign import (
         CampaignConfigError,
         CampaignLockedError,
+        ExecutorError,
         WorkerStartError,
         default_campaign,
         load_campaign_config,
@@ -66,9 +79,13 @@ def campaign_command(
             progress=not no_progress,
             episode_fn=episode_fn,
             procedures=procedure or None,
+            executor=executor,
+            address=address,
         )
     except (CampaignConfigError, CampaignLockedError, WorkerStartError) as exc:
         _fail(str(exc))
+    except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
+        _fail(str(exc), 1)
     except KeyboardInterrupt:
         _fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
     if as_json:

@@ -41,10 +41,17 @@ def run_command(
     dry_run: bool = typer.Option(
         False, "--dry-run", help="Synthetic ideal-station episodes instead of the simulation."
     ),
+    executor: str | None = typer.Option(
+        None, "--executor", help="Where episodes run: local or ray (docs/CLUSTER.md)."
+    ),
+    address: str | None = typer.Option(
+        None, "--address", help="Ray cluster to join with --executor ray (auto, HOST:PORT)."
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
     from affordance.campaign.config import CampaignConfigError
+    from affordance.campaign.executor import ExecutorError, WorkerStartError
     from affordance.dataset import DatasetError
     from affordance.pipeline.fit import FitConfig, FitError
     from affordance.pipeline.run import RunConfig, run_pipeline
@@ -65,9 +72,13 @@ def run_command(
             config_path=config,
             progress=not quiet,
             fit=FitConfig(surface=surface, backend=backend),
+            executor=executor,
+            address=address,
         )
         result = run_pipeline(run)
     except (CampaignConfigError, DatasetError, FitError, ValueError, OSError) as exc:
+        _fail(str(exc))
+    except (WorkerStartError, ExecutorError) as exc:
         _fail(str(exc))
     s = result.summary
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],

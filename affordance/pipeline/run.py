@@ -37,6 +37,9 @@ class RunConfig:
 
     ``dry_run``: episodes from :func:`affordance.campaign.synthetic.synthetic_episode` (the
     object's ground truth as ideal F/T signals, no simulation) instead of the Drake procedures.
+    ``executor`` / ``address``: where the campaign's episodes run (``"local"`` or ``"ray"``
+    and the Ray cluster, :func:`~affordance.campaign.runner.run_campaign`; default: the
+    campaign config's ``executor:`` section).
     """
 
     out_dir: Path = Path("report")
@@ -48,6 +51,8 @@ class RunConfig:
     progress: bool = True
     figures: bool = True
     fit: FitConfig = dc.field(default_factory=FitConfig)
+    executor: str | None = None
+    address: str | None = None
 
 
 @dc.dataclass(frozen=True)
@@ -120,8 +125,8 @@ def _partial_summary(dataset_dir: Path, config, error: str, wall_time_s: float) 
 def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None = None) -> RunResult:
     """Run the whole job (see the module doc); returns a :class:`RunResult`.
 
-    ``campaign_fn(config, out_dir, workers=, progress=[, episode_fn=])`` runs the campaign
-    (default :func:`affordance.campaign.runner.run_campaign`).
+    ``campaign_fn(config, out_dir, workers=, progress=[, episode_fn=, executor=, address=])``
+    runs the campaign (default :func:`affordance.campaign.runner.run_campaign`).
     """
     from affordance.pipeline import report
 
@@ -141,6 +146,7 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         from affordance.campaign.synthetic import synthetic_episode
 
         kw["episode_fn"] = synthetic_episode
+    kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
     campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
     t1 = time.perf_counter()
     _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
