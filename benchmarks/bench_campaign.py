@@ -147,16 +147,20 @@ def _ray_run(name: str, config, episode_fn, out: Path) -> dict:
     nodes = RAY_CONFIGS[name]
     load0, cluster_s = os.getloadavg()[0], 0.0
     if nodes is None:
+        cpu0 = time.process_time()
         result = run_campaign(config, out, workers=2, progress=False, episode_fn=episode_fn)
     else:
         t = time.perf_counter()
         with LocalRayCluster(nodes) as cluster:
             cluster_s = time.perf_counter() - t
+            cpu0 = time.process_time()
             result = run_campaign(config, out, progress=False, episode_fn=episode_fn,
                                   executor="ray", address=cluster.address)  # fmt: skip
+    driver_cpu = time.process_time() - cpu0
     row = {"config": name, "wall_time_s": result.wall_time_s, "cluster_start_s": cluster_s,
            "episode_wall_time_s": result.episode_wall_time_s, "n_total": result.n_total,
            "n_failed": result.n_failed, "slots": result.workers, "load_before": load0,
+           "campaign_process_cpu_s": driver_cpu,
            "load_after": os.getloadavg()[0],
            "sha256": hashlib.sha256((out / "events.parquet").read_bytes()).hexdigest()}  # fmt: skip
     print(f"{name:24s} {result.wall_time_s:7.1f} s for {result.n_total} episodes "
@@ -235,13 +239,15 @@ def _ray_table(summary: dict, command: str) -> str:
         f"({summary['campaign']}), {summary['repeats']} repeat(s), medians, "
         f"{summary['cpu_count']} cores, load average {summary['load']:.1f} at the start.",
         "",
-        "| configuration | campaign wall time (s) | vs local pool | cluster start (s) |",
-        "| --- | --- | --- | --- |",
+        "| configuration | campaign wall time (s) | vs local pool | campaign process CPU "
+        "per episode (ms) | cluster start (s) |",
+        "| --- | --- | --- | --- | --- |",
     ]
     base = med["local pool, 2 workers"]
     for name in RAY_CONFIGS:
         start = summary["median_cluster_start_s"][name]
-        lines.append(f"| {name} | {med[name]:.1f} | {med[name] / base:.3f}x | "
+        cpu = 1e3 * summary["median_campaign_process_cpu_s"][name] / summary["episodes"]
+        lines.append(f"| {name} | {med[name]:.1f} | {med[name] / base:.3f}x | {cpu:.0f} | "
                      + (f"{start:.1f} |" if RAY_CONFIGS[name] else "- |"))  # fmt: skip
     o, b = summary["overhead"], summary["result_bytes"]
     lines += [
@@ -293,11 +299,14 @@ def ray_main(args) -> None:
            for n in RAY_CONFIGS}  # fmt: skip
     starts = {n: statistics.median(r["cluster_start_s"] for r in runs if r["config"] == n)
               for n in RAY_CONFIGS}  # fmt: skip
+    driver = {n: statistics.median(r["campaign_process_cpu_s"] for r in runs if r["config"] == n)
+              for n in RAY_CONFIGS}  # fmt: skip
     summary = {
         "episodes": runs[0]["n_total"], "repeats": args.repeats, "cpu_count": os.cpu_count(),
         "campaign": ("smoke" if args.smoke else "default") + " campaign, "
         + ("synthetic dry-run" if args.dry_run else "simulated Drake") + " episodes",
         "load": load, "median_wall_time_s": med, "median_cluster_start_s": starts,
+        "median_campaign_process_cpu_s": driver,
         "ray_over_local": med["ray, 1 node x 2 CPUs"] / med["local pool, 2 workers"],
         "two_nodes_speedup": med["ray, 1 node x 1 CPU"] / med["ray, 2 nodes x 1 CPU"],
         "overhead": overhead,

@@ -167,3 +167,39 @@ def test_without_ray_the_ray_executor_says_how_to_install_it(
         "error: executor ray: Ray is not installed; install it with pip install 'affordance[ray]'"
     )
     assert not out.exists()  # checked before anything is created
+
+
+def test_a_cluster_address_nobody_answers_at_is_one_line_not_a_hang(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, [
+        "campaign", "--out", str(out), "--dry-run", "--smoke", "--executor", "ray",
+        "--address", "127.0.0.1:1",
+    ])  # fmt: skip
+    assert result.exit_code == 2, result.output
+    (line,) = result.stderr.strip().splitlines()
+    assert line.startswith("error: executor ray: cannot join 127.0.0.1:1: nothing answers"), line
+    assert not list((out / "episodes").glob("*.json"))
+
+
+def test_affordance_run_passes_the_executor_to_the_campaign(tmp_path: Path) -> None:
+    from affordance.pipeline.run import RunConfig, run_pipeline
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def campaign_fn(config, out_dir, **kwargs):
+        seen.update(kwargs)
+        raise Stop
+
+    run = RunConfig(out_dir=tmp_path, dry_run=True, smoke=True, progress=False,
+                    executor="ray", address="10.0.0.1:6379")  # fmt: skip
+    with pytest.raises(Stop):
+        run_pipeline(run, campaign_fn=campaign_fn)
+    assert (seen["executor"], seen["address"]) == ("ray", "10.0.0.1:6379")
+    seen.clear()
+    with pytest.raises(Stop):  # not given: the campaign_fn's own defaults (the config's)
+        run_pipeline(dc.replace(run, executor=None, address=None), campaign_fn=campaign_fn)
+    assert "executor" not in seen and "address" not in seen

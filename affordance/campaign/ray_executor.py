@@ -97,6 +97,33 @@ def _episode_task(episode_fn, spec, options) -> tuple[dict, tuple, tuple]:
     return _identity(), _where(), run_task(episode_fn, spec, options)
 
 
+def _unreachable(ray, address: str, timeout_s: float = 10.0) -> str | None:
+    """Why nothing answers at a ``HOST:PORT`` (or ``auto``) cluster address; ``None`` if it does.
+
+    ``"local"`` and ``ray://`` (Ray Client) addresses are left to Ray.
+    """
+    import socket
+
+    if address == "local" or "://" in address:
+        return None
+    target = address
+    if address == "auto":  # the cluster ray start recorded on this machine
+        try:
+            target = ray._private.services.canonicalize_bootstrap_address_or_die("auto")
+        except ConnectionError as exc:
+            return str(exc).strip().splitlines()[0]
+        except Exception:  # pragma: no cover - Ray internals changed: let ray.init say
+            return None
+    host, sep, port = target.rpartition(":")
+    if not sep or not port.isdigit():
+        return None  # not HOST:PORT: ray.init says what is wrong
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s):
+            return None
+    except OSError as exc:
+        return f"nothing answers at {target} ({exc.strerror or exc})"
+
+
 class RayExecutor:
     """Episodes as Ray tasks (the module docstring); reusable across batches.
 
@@ -172,6 +199,12 @@ class RayExecutor:
 
     def _init(self, ray) -> None:
         address = self.address or os.environ.get("RAY_ADDRESS") or "local"
+        why = _unreachable(ray, address)
+        if why:  # ray.init would wait for it for minutes
+            raise WorkerStartError(
+                f"executor ray: cannot join {address}: {why} (is the cluster's head started? "
+                "docs/CLUSTER.md)"
+            )
         kw = {"include_dashboard": False, "log_to_driver": False,
               "logging_level": logging.ERROR, **self.init_kwargs}  # fmt: skip
         if address == "local":
