@@ -29,7 +29,7 @@ from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import get_object
 from affordance.station.truth import measure_contact_patch, simulated_slip_limits
 
-POSES_M = (-0.04, 0.03, 0.1)
+POSES_M = (-0.06, -0.02, 0.03, 0.08, 0.12)
 PROCEDURES = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
 OUT = Path(__file__).resolve().parents[1] / "docs" / "experiments" / "extraction_noise.md"
 
@@ -63,6 +63,9 @@ def measure(replicates: int, grip_N: float, workers: int, seed: int) -> list[dic
         within = np.concatenate([g - g.mean() for g in groups if g.size > 1])
         dof = sum(g.size - 1 for g in groups if g.size > 1)
         rel = y / truth - 1.0
+        pose_bias = [
+            float(np.mean(rel[np.isclose(x, p)])) for p in POSES_M if np.isclose(x, p).any()
+        ]
         rows.append({
             "procedure": proc, "grip_N": grip_N, "n": int(y.size),
             "n_failed": int(((events["procedure"] == proc) & (events["status"] != "completed"))
@@ -70,6 +73,8 @@ def measure(replicates: int, grip_N: float, workers: int, seed: int) -> list[dic
             "random_std": float(np.sqrt(np.sum(within**2) / dof)), "dof": int(dof),
             "random_rel": float(np.sqrt(np.sum(within**2) / dof) / np.mean(truth)),
             "bias_rel": float(np.mean(rel)), "max_abs_rel": float(np.max(np.abs(rel))),
+            "bias_rms_rel": float(np.sqrt(np.mean(np.square(pose_bias)))),
+            "rms_rel": float(np.sqrt(np.mean(rel**2))),
         })  # fmt: skip
     return rows
 
@@ -94,17 +99,20 @@ def main(argv=None) -> int:
         "(different sensor-noise seeds); truth: the simulated world's limits from the pads' "
         "contact patch (`affordance.station.truth`).  `random_*`: pooled within-pose std of "
         "the replicates; `bias_rel`: mean of value / truth - 1; `max_abs_rel`: largest "
-        "relative error of one episode.",
+        "relative error of one episode; `pose bias rms`: RMS over the poses of the replicates' "
+        "mean relative error (the systematic part, pose by pose); `rms rel`: RMS relative "
+        "error of one episode.",
         "",
         "| procedure | grip N | n | failed | random std | dof | random rel | bias rel "
-        "| max abs rel |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| pose bias rms | rms rel | max abs rel |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['procedure']} | {r['grip_N']:g} | {r['n']} | {r['n_failed']} | "
             f"{r['random_std']:.3g} | {r['dof']} | {100 * r['random_rel']:.3f} % | "
-            f"{100 * r['bias_rel']:+.3f} % | {100 * r['max_abs_rel']:.3f} % |"
+            f"{100 * r['bias_rel']:+.3f} % | {100 * r['bias_rms_rel']:.3f} % | "
+            f"{100 * r['rms_rel']:.3f} % | {100 * r['max_abs_rel']:.3f} % |"
         )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
