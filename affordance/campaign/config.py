@@ -347,6 +347,9 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     if not isinstance(designs_raw, list) or (not designs_raw and adaptive is None):
         _fail(source, "designs", "expected a non-empty list of procedure designs")
     designs = tuple(_design(source, f"designs[{i}]", d) for i, d in enumerate(designs_raw))
+    if adaptive is not None and designs:
+        _fail(source, "designs", "an adaptive campaign plans its own episodes: give either "
+              "adaptive: or designs:, not both")  # fmt: skip
     return CampaignConfig(
         object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs,
         source=source, adaptive=adaptive, executor=_executor(source, raw.get("executor")),

@@ -162,6 +162,17 @@ def plan_campaign(config: CampaignConfig, procedures=None) -> tuple[object, list
     return obj, specs
 
 
+def _given(specs) -> list[EpisodeSpec]:
+    out = list(specs)
+    bad = [s for s in out if not isinstance(s, EpisodeSpec)]
+    if bad:
+        raise CampaignConfigError(f"specs: expected EpisodeSpec items, got {bad[0]!r}")
+    ids = [s.episode_id for s in out]
+    if len(set(ids)) != len(ids):
+        raise CampaignConfigError("specs: episode ids must be unique")
+    return out
+
+
 def _procedures(procedures) -> tuple[str, ...]:
     if isinstance(procedures, str):
         procedures = (procedures,)
@@ -192,7 +203,8 @@ def _options_dict(options) -> dict | None:
     raise CampaignConfigError(f"options must be a dataclass or None, got {type(options).__name__}")
 
 
-def _default_episode_fn():
+def default_episode_fn():
+    """The simulated procedures' episode function (:func:`affordance.procedures.run_episode`)."""
     try:
         from affordance.procedures import run_episode
     except ImportError as exc:  # pragma: no cover - depends on the install
@@ -367,6 +379,7 @@ def run_campaign(
     procedures=None,
     executor=None,
     address: str | None = None,
+    specs=None,
 ) -> CampaignResult:
     """Run (or resume) every episode of ``config`` into the dataset folder ``out_dir``.
 
@@ -399,6 +412,10 @@ def run_campaign(
         config's (``local`` unless the YAML says otherwise).
     address : str, optional
         The Ray cluster to join (``executor="ray"`` only; overrides the config's).
+    specs : list of EpisodeSpec, optional
+        Run these episodes instead of the config's designs (one round of an adaptive
+        campaign, :mod:`affordance.pipeline.adaptive`); the folder's identity is still
+        the config's, so several calls with other specs fill one dataset.
 
     Raises
     ------
@@ -413,15 +430,16 @@ def run_campaign(
         Ray lost episodes it could not rerun (the others are committed: rerun to resume).
     """
     t_start = time.perf_counter()
-    obj, specs = plan_campaign(config, procedures)
-    choice = _executor_choice(config, executor, address)
+    obj, planned = plan_campaign(config, procedures)
+    specs = planned if specs is None else _given(specs)
+    choice = executor_choice(config, executor, address)
     if isinstance(choice, ExecutorConfig) and choice.kind == "ray":
         from affordance.campaign.ray_executor import import_ray
 
         import_ray()  # not installed: say how, before touching the folder
     if isinstance(choice, Executor):
         episode_fn, options = _same_function(choice, episode_fn, options)
-    episode_fn = _default_episode_fn() if episode_fn is None else episode_fn
+    episode_fn = default_episode_fn() if episode_fn is None else episode_fn
     if workers is None:
         workers = config.workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
@@ -476,7 +494,7 @@ def run_campaign(
     )
 
 
-def _executor_choice(config: CampaignConfig, executor, address):
+def executor_choice(config: CampaignConfig, executor, address):
     """The executor of a run: an opened :class:`Executor`, or an ``ExecutorConfig``."""
     if isinstance(executor, Executor):
         if address is not None:

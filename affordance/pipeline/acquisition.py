@@ -16,7 +16,10 @@ still to be measured, so after each pick the candidates' covariance is updated b
 rank-one step of one more observation at that pose (with the GP's noise variance), and the
 next pick sees the reduced band ("kriging believer" without the belief).  Picks go to the
 procedure and pose with the largest ratio of band to target, so a batch is shared between
-procedures by need.  Everything is deterministic: ties go to the lower pose and to the
+procedures by need.  Procedures whose slip limits integrate the same friction map follow
+each other's bands (:data:`COUPLING`): a sticker that the pushing grid hit and the sliding
+grid missed draws sliding episodes too, and each such pick conditions both bands.
+Everything is deterministic: ties go to the lower pose and to the
 procedure first in ``TRAINING_PROCEDURES``.
 """
 
@@ -27,32 +30,37 @@ import dataclasses as dc
 import numpy as np
 import pandas as pd
 
-__all__ = ["BandState", "Pick", "band_state", "next_batch", "uncertain_poses"]
+__all__ = ["COUPLING", "BandState", "Pick", "band_state", "next_batch", "uncertain_poses"]
 
 
 @dc.dataclass
 class BandState:
-    """One procedure's latent band over the candidate poses (relative to its signal).
+    """One procedure's latent bands over the candidate poses (relative to their signals).
 
-    ``x``: candidate poses (m), shape (m,); ``cov``: latent posterior covariance over them
-    divided by ``level**2`` (shape (m, m)); ``level``: the GP's mean level (N or N m);
-    ``noise_rel2``: the GP's ``(sigma_n / level)**2``.
+    ``x``: candidate poses (m), shape (m,); ``covs``: latent posterior covariances over them,
+    each divided by its GP's ``level**2`` (shape (m, m)): the procedure's own GP first, then
+    the GPs it shares structure with (see :func:`coupled`); ``noise_rel2``: each GP's
+    ``(sigma_n / level)**2``; ``level``: the own GP's mean level (N or N m).
     """
 
     procedure: str
     x: np.ndarray
-    cov: np.ndarray
+    covs: list
+    noise_rel2: list
     level: float
-    noise_rel2: float
 
     def band(self) -> np.ndarray:
-        """``2 sigma(x) / level`` at every candidate, shape (m,)."""
-        return 2.0 * np.sqrt(np.maximum(np.diag(self.cov), 0.0))
+        """``max over the GPs of 2 sigma(x) / level`` at every candidate, shape (m,)."""
+        return np.max([2.0 * np.sqrt(np.maximum(np.diag(c), 0.0)) for c in self.covs], axis=0)
 
     def observe(self, j: int) -> None:
-        """Condition on one more noisy observation at candidate ``j`` (rank-one update)."""
-        c = self.cov[:, j].copy()
-        self.cov -= np.outer(c, c) / (c[j] + self.noise_rel2)
+        """Condition every GP on one more noisy observation at candidate ``j`` (rank one)."""
+        for cov, n2 in zip(self.covs, self.noise_rel2, strict=True):
+            c = cov[:, j].copy()
+            cov -= np.outer(c, c) / (c[j] + n2)
+
+    def copy(self) -> BandState:
+        return dc.replace(self, covs=[c.copy() for c in self.covs])
 
 
 @dc.dataclass(frozen=True)
@@ -67,19 +75,37 @@ class Pick:
         return dc.asdict(self)
 
 
-def band_state(procedure: str, gp, x_candidates) -> BandState:
-    """The latent band of a fitted GP (:class:`~affordance.gp.SlipBoundGP`) over candidates.
+#: Which other procedures' GPs a procedure's acquisition also follows: sliding's f_slip and
+#: pushing's tau_slip are integrals of the same friction map mu(x_O) over the pads' patch
+#: (seed 001 Eqs. 2-3), so an edge one of them sees is an edge of the other; rotating's
+#: tau_slip follows pushing's (the same quantity, checked against each other, Fig. 12).
+COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",), "rotating": ("pushing",)}
 
-    ``level`` is the mean of the posterior mean over the candidates (the signal the band is
-    relative to; a GP of a positive slip threshold has a positive level).
-    """
-    x = np.asarray(x_candidates, dtype=float).reshape(-1)
+
+def _relative(gp, x: np.ndarray) -> tuple[np.ndarray, float, float]:
     mean, cov = gp.predict(x.reshape(-1, 1), return_cov=True, kind="latent")
     level = float(np.mean(np.abs(mean)))
     if not np.isfinite(level) or level <= 0.0:
-        raise ValueError(f"{procedure}: the GP's mean level must be positive, got {level!r}")
-    return BandState(procedure, x, np.array(cov) / level**2, level,
-                     float(gp.sigma_n_) ** 2 / level**2)  # fmt: skip
+        raise ValueError(f"a GP's mean level must be positive, got {level!r}")
+    return np.array(cov) / level**2, level, float(gp.sigma_n_) ** 2 / level**2
+
+
+def band_state(procedure: str, gps: dict, x_candidates) -> BandState:
+    """The latent bands of ``gps[procedure]`` and of the GPs it is coupled with
+    (:data:`COUPLING`, those present in ``gps``) over the candidate poses.
+
+    A GP's ``level`` is the mean of its posterior mean over the candidates (the signal its
+    band is relative to; a GP of a positive slip threshold has a positive level).
+    """
+    x = np.asarray(x_candidates, dtype=float).reshape(-1)
+    cov, level, n2 = _relative(gps[procedure], x)
+    covs, noise = [cov], [n2]
+    for other in COUPLING.get(procedure, ()):
+        if other in gps:
+            c, _, n2_other = _relative(gps[other], x)
+            covs.append(c)
+            noise.append(n2_other)
+    return BandState(procedure, x, covs, noise, level)
 
 
 def next_batch(states: list[BandState], batch: int, target_band: float) -> list[Pick]:
@@ -87,7 +113,7 @@ def next_batch(states: list[BandState], batch: int, target_band: float) -> list[
     above the target are picked (an empty list: every procedure is resolved)."""
     if batch < 0 or not target_band > 0.0:
         raise ValueError(f"need batch >= 0 and target_band > 0, got {batch!r}, {target_band!r}")
-    states = [dc.replace(s, cov=s.cov.copy()) for s in states]
+    states = [s.copy() for s in states]
     picks: list[Pick] = []
     for _ in range(int(batch)):
         best = None

@@ -32,6 +32,7 @@ __all__ = [
     "FitResult",
     "fit_dataset",
     "fit_events",
+    "fit_procedure_gps",
     "select_mean",
     "training_poses",
     "training_sets",
@@ -310,6 +311,21 @@ def _fit_gp(X: np.ndarray, y: np.ndarray, config: FitConfig, caught: list[str], 
     for w in ws:
         caught.append(f"{name}: {w.category.__name__}: {w.message}")
     return gp, selection
+
+
+def fit_procedure_gps(events: pd.DataFrame, config: FitConfig | None = None) -> dict:
+    """``procedure -> fitted GP`` for each training procedure with >= 2 completed episodes,
+    fitted as :func:`fit_events` fits them (the adaptive campaign's rounds use it)."""
+    config = FitConfig() if config is None else config
+    _check_columns(events)
+    g0 = _grip_force(events, [])
+    sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent,
+                         pose=config.pose)  # fmt: skip
+    out = {}
+    for proc, (X, y) in sets.items():
+        if y.size >= 2:
+            out[proc], _ = _fit_gp(X, y, config, [], proc)
+    return out
 
 
 def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResult:

@@ -86,6 +86,7 @@ __all__ = [
     "push_coverage",
     "sanitize",
     "truth_patch",
+    "unsafe_answers",
     "versions",
     "write_summary",
 ]
@@ -374,6 +375,49 @@ def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=N
     return out
 
 
+# ------------------------------------------------------------------------------ unsafe answers
+#: Load directions of :func:`unsafe_answers` in the normalized load plane (degrees from pure
+#: force) and magnitudes along each ray as multiples of the true limit.
+UNSAFE_DIRECTIONS_DEG = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0)
+UNSAFE_MAGNITUDES = (1.02, 1.05, 1.1, 1.2, 1.35, 1.5)
+
+
+def unsafe_answers(result: FitResult, spec, *, patch=None, n_poses: int = 41) -> dict:
+    """How often the model calls a load safe that the simulated world does not hold.
+
+    Over ``n_poses`` poses spanning the training poses x every direction of
+    :data:`UNSAFE_DIRECTIONS_DEG` x every magnitude of :data:`UNSAFE_MAGNITUDES`: a load
+    ``m`` times beyond the true limit surface along its ray (the pads' integrated-pressure
+    surface, seed 002 Sec. II-A, through the true ``f_slip`` and ``tau_slip`` of
+    :func:`ground_truth_curves`), applied as ``f_y`` and ``t_x`` in H at the training grip
+    force.  ``fraction``: the share of these loads the model's :meth:`query
+    <affordance.query.AffordanceModel.query>` calls ``safe``; ``worst``: the pose, direction
+    and magnitude of the largest unsafe load it accepted.
+    """
+    x, f_gt, t_gt = ground_truth_curves(result, spec, n_poses, patch=patch)
+    true = unit_shape("virtual", pressure="hertz")
+    th = np.deg2rad(np.asarray(UNSAFE_DIRECTIONS_DEG))
+    u, v = np.cos(th), np.sin(th)
+    on = np.asarray(true.load_ratio(u, v), float)  # boundary point along the ray: (u, v)/on
+    X, T, M = np.meshgrid(np.arange(x.size), np.arange(th.size), UNSAFE_MAGNITUDES,
+                          indexing="ij")  # fmt: skip
+    X, T, M = X.ravel(), T.ravel(), M.ravel()
+    f = M * f_gt[X] * u[T] / on[T]
+    tau = M * t_gt[X] * v[T] / on[T]
+    W = np.column_stack([np.zeros_like(f), f, np.zeros_like(f), tau, np.zeros((f.size, 2))])
+    rep = result.model.query(x[X].reshape(-1, 1), W)
+    safe = np.asarray(rep.safe, bool)
+    out = {"fraction": float(np.mean(safe)), "n_loads": int(safe.size), "n_safe": int(safe.sum()),
+           "n_poses": int(x.size), "directions_deg": list(UNSAFE_DIRECTIONS_DEG),
+           "magnitudes": list(UNSAFE_MAGNITUDES), "truth": "analytic" if patch is None
+           else "simulated", "worst": None}  # fmt: skip
+    if safe.any():
+        k = int(np.argmax(np.where(safe, M, -np.inf)))
+        out["worst"] = {"pose_x_m": float(x[X[k]]), "direction_deg": float(np.rad2deg(th[T[k]])),
+                        "magnitude": float(M[k])}  # fmt: skip
+    return out
+
+
 # ------------------------------------------------------------------------------ extraction
 def extraction_error(events: pd.DataFrame) -> dict:
     """Relative error of the extracted slip values against the ``gt_`` columns."""
@@ -511,12 +555,19 @@ def build_summary(
         if note is not None:
             gt["truth_note"] = note
     push = push_coverage(result, events)
+    unsafe = None
+    if spec is not None:
+        try:
+            unsafe = unsafe_answers(result, spec, patch=_patch_or_none(result, spec, manifest))
+        except (RuntimeError, ValueError) as exc:
+            unsafe = {"fraction": None, "reason": str(exc)}
     summary = {
         "seed": seed,
         "test_push_coverage": {k: push[k] for k in _KEYS},
         "test_push_detail": push,
         "ground_truth_coverage": {k: gt[k] for k in _KEYS},
         "ground_truth_detail": gt,
+        "unsafe_answers": unsafe,
         "simulated_truth": simulated_truth(result, events),
         "extraction_error": extraction_error(events),
         "consistency": consistency(result, events),
@@ -536,6 +587,13 @@ def build_summary(
     if extra:
         summary.update(extra)
     return sanitize(summary)
+
+
+def _patch_or_none(result: FitResult, spec, manifest):
+    try:
+        return truth_patch(result, spec, manifest) if manifest is not None else None
+    except (RuntimeError, ValueError):  # e.g. a tapered object: the analytic truth
+        return None
 
 
 def write_summary(summary: dict, path) -> Path:

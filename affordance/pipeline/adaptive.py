@@ -1,0 +1,264 @@
+"""Adaptive campaigns: the robot chooses where to grasp next (beyond seed 001's fixed grid).
+
+Seed 001 Sec. V-A collects its slip events on a fixed grid of grasp poses (14 sliding, 10
+pushing, 10 rotating).  A grid fine enough for a label's sharp edge wastes episodes on a
+uniform box, and one coarse enough for the box misses the label.  An adaptive campaign
+(``adaptive:`` in the campaign YAML, :class:`~affordance.campaign.config.AdaptiveConfig`)
+instead runs
+
+1. **round 0**: a coarse grid per training procedure over the poses the object affords
+   (:func:`~affordance.campaign.design.reachable_pose_range`), plus replicate episodes at
+   a few of its poses, which measure the extraction noise (:mod:`affordance.pipeline.noise`);
+2. **rounds 1, 2, ...**: fit the procedures' GPs exactly as the final fit does
+   (:func:`affordance.pipeline.fit.fit_procedure_gps`) and run the batch of poses where the
+   latent band is widest relative to its signal (:func:`affordance.pipeline.acquisition.
+   next_batch`), until no candidate pose's ``2 sigma / mean`` exceeds ``target_band``
+   (stopping rule: ``"target"``) or the training episodes reach ``max_training_episodes``
+   (``"budget"``);
+3. **test pushes**: ``uncertain_share`` of them at the poses where the two bounds are least
+   sure (largest of the two relative bands, away from the training poses) and the rest at
+   seeded random poses, so the self-check looks where the model could be wrong.
+
+Every round is a pure function of the dataset so far and the config, the episodes' seeds
+derive from the campaign seed and their ids (``<procedure>-<k>``, numbered in the order
+they are planned), and each round is committed by the campaign runner before the next is
+planned: the same seed gives the same dataset, and a rerun after ``kill -9`` recomputes the
+rounds from the committed episodes, skips them and goes on where it stopped.  Each round's
+batch goes through one :class:`~affordance.campaign.executor.Executor` (local processes or
+a Ray cluster), opened once for the whole campaign.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses as dc
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from affordance.campaign.config import TRAINING_PROCEDURES, CampaignConfig, CampaignConfigError
+from affordance.campaign.design import EpisodeSpec, derive_seed, reachable_pose_range
+from affordance.pipeline.acquisition import Pick, band_state, next_batch, uncertain_poses
+
+__all__ = ["AdaptiveResult", "Round", "plan_initial", "run_adaptive_campaign"]
+
+#: Candidate poses per metre of the pose range (one per millimetre).
+CANDIDATES_PER_M = 1000
+
+
+@dc.dataclass(frozen=True)
+class Round:
+    """One planning step: the widest relative band per procedure and the poses picked."""
+
+    index: int
+    n_training: int
+    max_band: dict
+    picks: tuple[Pick, ...]
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "n_training": self.n_training, "max_band": self.max_band,
+                "picks": [p.to_dict() for p in self.picks]}  # fmt: skip
+
+
+@dc.dataclass(frozen=True)
+class AdaptiveResult:
+    """What an adaptive campaign did: its rounds, why it stopped, what it ran."""
+
+    dataset_path: str
+    pose_range_m: tuple[float, float]
+    rounds: tuple[Round, ...]
+    stopped: str
+    n_training: int
+    test_push_poses_m: tuple[float, ...]
+    uncertain_test_push_poses_m: tuple[float, ...]
+
+    def to_dict(self) -> dict:
+        d = dc.asdict(self)
+        d["rounds"] = [r.to_dict() for r in self.rounds]
+        return d
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per acquired pose: ``round, procedure, pose_x_m, band_before``."""
+        rows = [{"round": r.index, **p.to_dict()} for r in self.rounds for p in r.picks]
+        return pd.DataFrame(rows, columns=["round", "procedure", "pose_x_m", "band_before"])
+
+
+class _Planner:
+    """Numbers the episodes of each procedure in planning order."""
+
+    def __init__(self, config: CampaignConfig, object_ref: str) -> None:
+        self.config, self.object_ref = config, object_ref
+        self.counts: dict[str, int] = {}
+
+    def spec(self, procedure: str, pose_x_m: float) -> EpisodeSpec:
+        k = self.counts.get(procedure, 0)
+        self.counts[procedure] = k + 1
+        eid = f"{procedure}-{k:03d}"
+        return EpisodeSpec(
+            episode_id=eid, procedure=procedure, object=self.object_ref,
+            pose_x_m=float(pose_x_m), pose_y_m=0.0, pose_angle_rad=0.0,
+            grip_force_N=float(self.config.grip_force_N),
+            seed=derive_seed(self.config.seed, eid),
+        )  # fmt: skip
+
+    def n_training(self) -> int:
+        return sum(self.counts.get(p, 0) for p in TRAINING_PROCEDURES)
+
+
+def _replicate_indices(n: int, r: int) -> list[int]:
+    """``r`` interior grid indices spread over ``n`` grid points (ends only if needed)."""
+    if r <= 0:
+        return []
+    inner = list(range(1, n - 1)) or list(range(n))
+    picks = np.linspace(0, len(inner) - 1, r + 2)[1:-1] if r < len(inner) else range(r)
+    return [inner[round(i) % len(inner)] for i in picks]
+
+
+def plan_initial(planner: _Planner, lo: float, hi: float) -> list[EpisodeSpec]:
+    """Round 0: each procedure's coarse grid over ``[lo, hi]``, then its replicates."""
+    cfg = planner.config.adaptive
+    specs = []
+    for proc in TRAINING_PROCEDURES:
+        n = cfg.count("initial", proc)
+        grid = np.linspace(lo, hi, n)
+        specs += [planner.spec(proc, x) for x in grid]
+        specs += [planner.spec(proc, grid[i]) for i in
+                  _replicate_indices(n, cfg.count("replicates", proc))]  # fmt: skip
+    return specs
+
+
+def _candidates(lo: float, hi: float) -> np.ndarray:
+    return np.linspace(lo, hi, max(21, round((hi - lo) * CANDIDATES_PER_M) + 1))
+
+
+def _plan_round(index: int, gps: dict, planner: _Planner, lo, hi) -> tuple[Round, list]:
+    cfg = planner.config.adaptive
+    x = _candidates(lo, hi)
+    states = [band_state(p, gps, x) for p in TRAINING_PROCEDURES if p in gps]
+    left = cfg.max_training_episodes - planner.n_training()
+    picks = next_batch(states, max(0, min(cfg.batch_size, left)), cfg.target_band)
+    specs = [planner.spec(p.procedure, p.pose_x_m) for p in picks]
+    bands = {s.procedure: float(np.max(s.band())) for s in states}
+    return Round(index, planner.n_training(), bands, tuple(picks)), specs
+
+
+def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x) -> tuple[list, list]:
+    """``(uncertain, random)`` test-push poses (see the module doc)."""
+    cfg = config.adaptive
+    n = cfg.test_pushes
+    n_unsure = round(n * cfg.uncertain_share)
+    xs = np.unique(np.round(np.asarray(training_x, float), 9))
+    gap = 0.25 * float(np.median(np.diff(xs))) if xs.size > 1 else 0.0
+    x = _candidates(lo, hi)
+    bands = [band_state(p, gps, x).band() for p in ("sliding", "pushing") if p in gps]
+    band = np.max(bands, axis=0) if bands else np.zeros_like(x)
+    unsure = uncertain_poses(x, band, n_unsure, xs, gap)
+    rng = np.random.default_rng(derive_seed(config.seed, "adaptive-test-pushes"))
+    taken, out = [*xs.tolist(), *unsure], []
+    for _ in range(1000 * max(n, 1)):
+        if len(out) >= n - len(unsure):
+            break
+        v = float(rng.uniform(lo, hi))
+        if all(abs(v - t) >= gap for t in taken):
+            out.append(v)
+            taken.append(v)
+    return unsure, out
+
+
+def _fit(dataset, fit_config):
+    from affordance.dataset import load
+    from affordance.pipeline.fit import fit_procedure_gps
+
+    events = load(dataset).to_pandas()
+    return fit_procedure_gps(events, fit_config), events
+
+
+def run_adaptive_campaign(
+    config: CampaignConfig,
+    out_dir,
+    *,
+    fit=None,
+    workers: int | None = None,
+    progress: bool = True,
+    episode_fn=None,
+    options=None,
+    executor=None,
+    address: str | None = None,
+) -> AdaptiveResult:
+    """Run (or resume) the adaptive campaign ``config`` into the dataset folder ``out_dir``.
+
+    ``fit``: the :class:`~affordance.pipeline.fit.FitConfig` the rounds fit with (default
+    the pipeline's); the other arguments are :func:`affordance.campaign.run_campaign`'s.
+    Raises :class:`~affordance.campaign.config.CampaignConfigError` as the runner does, and
+    for a config without an ``adaptive:`` section.
+    """
+    from affordance.campaign.object_check import object_ref
+    from affordance.campaign.runner import run_campaign
+    from affordance.pipeline.fit import FitConfig
+
+    if not isinstance(config, CampaignConfig) or config.adaptive is None:
+        raise CampaignConfigError(f"{getattr(config, 'source', config)}: no adaptive: section")
+    fit = FitConfig() if fit is None else fit
+    source = Path(config.source)
+    ref = object_ref(config.object, base_dir=source.parent if source.is_file() else None)
+    lo, hi = config.adaptive.pose_x_m or reachable_pose_range(ref.spec)
+    _check_range(config, ref.spec, lo, hi)
+    planner = _Planner(config, ref.name if ref.sidecar is None else str(ref.sidecar))
+    kw = {"workers": workers, "progress": progress, "episode_fn": episode_fn,
+          "options": options, "address": address}  # fmt: skip
+    with _executor(config, executor, kw) as ex:
+
+        def run(specs):
+            return run_campaign(config, out_dir, specs=specs, executor=ex, **kw)
+
+        run(plan_initial(planner, lo, hi))
+        rounds, stopped = [], "target"
+        for index in range(1, 10_000):
+            gps, events = _fit(out_dir, fit)
+            r, specs = _plan_round(index, gps, planner, lo, hi)
+            rounds.append(r)
+            if not specs:
+                left = config.adaptive.max_training_episodes - planner.n_training()
+                stopped = "budget" if left <= 0 and any(
+                    b > config.adaptive.target_band for b in r.max_band.values()
+                ) else "target"  # fmt: skip
+                break
+            run(specs)
+        training_x = events.loc[events["procedure"].isin(TRAINING_PROCEDURES), "pose_x_m"]
+        unsure, rand = _test_push_poses(gps, config, lo, hi, training_x)
+        run([planner.spec("test_push", x) for x in [*unsure, *rand]])
+    return AdaptiveResult(
+        dataset_path=str(out_dir), pose_range_m=(float(lo), float(hi)), rounds=tuple(rounds),
+        stopped=stopped, n_training=planner.n_training(),
+        test_push_poses_m=tuple(float(v) for v in [*unsure, *rand]),
+        uncertain_test_push_poses_m=tuple(float(v) for v in unsure),
+    )  # fmt: skip
+
+
+def _check_range(config: CampaignConfig, spec, lo: float, hi: float) -> None:
+    a, b = reachable_pose_range(spec)
+    if not (a - 1e-12 <= lo < hi <= b + 1e-12) or not math.isfinite(lo + hi):
+        raise CampaignConfigError(
+            f"{config.source}: adaptive.pose_x_m: [{lo:.4g}, {hi:.4g}] is not within the poses "
+            f"the {spec.name} affords the left hand, [{a:.4g}, {b:.4g}] m"
+        )
+
+
+@contextlib.contextmanager
+def _executor(config: CampaignConfig, executor, kw: dict):
+    """One executor for every round (opened here unless the caller passed one)."""
+    from affordance.campaign.executor import Executor, open_executor
+    from affordance.campaign.runner import default_episode_fn, executor_choice
+
+    choice = executor_choice(config, executor, kw.pop("address"))
+    if isinstance(choice, Executor):
+        yield choice
+        return
+    fn = kw.get("episode_fn") or default_episode_fn()
+    workers = kw.get("workers")
+    workers = config.workers if workers is None else workers
+    with open_executor(choice, fn, kw.get("options"), workers=workers) as ex:
+        kw["episode_fn"] = fn
+        yield ex
