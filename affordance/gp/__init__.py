@@ -8,6 +8,12 @@
   ``beta(pose) = tau_slip / f_n**(4/3)`` (Eqs. 2-3) to predict at any grip force.
 * :mod:`~affordance.gp.calibration`: coverage, calibration report and the
   procedure-consistency test of Fig. 12.
+* Kernels (``SlipBoundGP(kernel=...)``): seed 001's squared exponential, Matérn
+  5/2, 3/2, 1/2 (:mod:`~affordance.gp.matern`), chosen per GP by
+  :func:`select_kernel` (LOO predictive density or BIC).
+* :meth:`SlipBoundGP.loo`: closed-form leave-one-out calibration (:mod:`~affordance.gp.loo`).
+* Censored points (``fit(X, y, censored=...)``): bounds instead of values, Tobit
+  likelihood by EP (:mod:`~affordance.gp.censored`).
 """
 
 from affordance.gp.calibration import (
@@ -17,6 +23,7 @@ from affordance.gp.calibration import (
     consistency_test,
     coverage,
 )
+from affordance.gp.censored import CENSORED_ABOVE, CENSORED_BELOW, EXACT
 from affordance.gp.estimator import SlipBoundGP
 from affordance.gp.exceptions import (
     GPConvergenceWarning,
@@ -24,6 +31,8 @@ from affordance.gp.exceptions import (
     HyperparameterBoundWarning,
 )
 from affordance.gp.fast import FastGPPredictor
+from affordance.gp.kernel import KERNELS
+from affordance.gp.loo import LOOResult, LOOSummary
 from affordance.gp.physics import (
     FORCE_EXPONENT,
     TORQUE_EXPONENT,
@@ -33,7 +42,11 @@ from affordance.gp.physics import (
 )
 
 __all__ = [
+    "CENSORED_ABOVE",
+    "CENSORED_BELOW",
+    "EXACT",
     "FORCE_EXPONENT",
+    "KERNELS",
     "TORQUE_EXPONENT",
     "CalibrationReport",
     "ConsistencyResult",
@@ -42,6 +55,8 @@ __all__ = [
     "GPConvergenceWarning",
     "GPFormatError",
     "HyperparameterBoundWarning",
+    "LOOResult",
+    "LOOSummary",
     "PhysicsInformedSlipGP",
     "SlipBoundGP",
     "calibration_report",

@@ -8,6 +8,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from affordance._validation import as_finite, as_positive
+from affordance.gp.kernel import check_kernel
 
 __all__ = ["backend_module", "check_X", "check_settings", "check_xy"]
 
@@ -37,6 +38,7 @@ def check_settings(est) -> None:
     if not isinstance(est.ard_threshold, Real):
         raise ValueError(f"ard_threshold must be a number, got {est.ard_threshold!r}")
     as_positive("ard_threshold", est.ard_threshold)
+    check_kernel(getattr(est, "kernel", "se"))
 
 
 def check_X(X, name: str = "X", n_features: int | None = None) -> np.ndarray:

@@ -1,5 +1,9 @@
 """scikit-learn backend: ``GaussianProcessRegressor(ConstantKernel * RBF + WhiteKernel)``.
 
+(``Matern(nu)`` in place of ``RBF`` for the Matérn kernels: scikit-learn's own
+implementation and analytic gradients, a second one beside
+:mod:`affordance.gp.matern`.)
+
 Everything here works in the estimator's normalized units. To optimize the
 *same* objective as the gpytorch backend:
 
@@ -32,12 +36,20 @@ import numpy as np
 from scipy.linalg import cholesky
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
-from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+from sklearn.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 
 from affordance.gp._hyper import Optimum, SearchSpace, optimize_restarts
-from affordance.gp.kernel import cholesky_with_jitter, profile_mean_constant
+from affordance.gp.kernel import check_kernel, cholesky_with_jitter, profile_mean_constant
+from affordance.gp.matern import MATERN_NU
 
-__all__ = ["Posterior", "make_kernel", "make_objective", "optimize"]
+__all__ = ["Posterior", "kernel_terms", "make_kernel", "make_objective", "optimize"]
+
+
+def _base_kernel(length_scale, bounds, kernel: str):
+    """scikit-learn's ``RBF`` or ``Matern(nu)`` with the given length scales and bounds."""
+    if check_kernel(kernel) == "se":
+        return RBF(length_scale, bounds)
+    return Matern(length_scale, bounds, nu=MATERN_NU[kernel])
 
 
 class _ProfiledMeanGPR(GaussianProcessRegressor):
@@ -60,19 +72,40 @@ class _ProfiledMeanGPR(GaussianProcessRegressor):
             self.y_train_ = y_raw
 
 
-def make_kernel(theta, space: SearchSpace):
-    """``ConstantKernel(sigma_f^2) * RBF(l) + WhiteKernel(sigma_n^2)`` at ``theta`` in ``space``."""
+def make_kernel(theta, space: SearchSpace, kernel: str = "se"):
+    """``ConstantKernel(sigma_f^2) * RBF(l) + WhiteKernel(sigma_n^2)`` at ``theta`` in ``space``.
+
+    ``RBF`` is ``Matern(l, nu)`` for a Matérn ``kernel``.
+    """
     t = np.asarray(theta, dtype=float)
     lo, hi = np.exp(space.lower), np.exp(space.upper)
-    return ConstantKernel(np.exp(t[0]), (lo[0], hi[0])) * RBF(
-        np.exp(t[1:-1]), np.column_stack([lo[1:-1], hi[1:-1]])
+    return ConstantKernel(np.exp(t[0]), (lo[0], hi[0])) * _base_kernel(
+        np.exp(t[1:-1]), np.column_stack([lo[1:-1], hi[1:-1]]), kernel
     ) + WhiteKernel(np.exp(t[-1]), (lo[-1], hi[-1]))
 
 
-def _regressor(Xn, yn, theta, space, constant_mean: bool, optimizer):
+def kernel_terms(Xn, theta_kernel, kernel: str = "se"):
+    """``K_f`` (n, n) and ``contract(W) -> [sum_ij W_ij dK_ij/dtheta_k]_k`` by scikit-learn.
+
+    ``theta_kernel = [log sigma_f**2, log l_1..l_N]`` (no noise entry); used by the
+    censored-data likelihood (:mod:`affordance.gp.censored`), which needs only the kernel.
+    """
+    t = np.asarray(theta_kernel, dtype=float)
+    free = ConstantKernel(np.exp(t[0]), (1e-300, 1e300)) * _base_kernel(
+        np.exp(t[1:]), (1e-300, 1e300), kernel
+    )
+    Kf, dK = free(np.asarray(Xn, dtype=float), eval_gradient=True)
+
+    def contract(W):
+        return np.einsum("ij,ijk->k", np.asarray(W, dtype=float), dK)
+
+    return Kf, contract
+
+
+def _regressor(Xn, yn, theta, space, constant_mean: bool, optimizer, kernel: str = "se"):
     cls = _ProfiledMeanGPR if constant_mean else GaussianProcessRegressor
     gpr = cls(
-        kernel=make_kernel(theta, space),
+        kernel=make_kernel(theta, space, kernel),
         alpha=0.0,
         optimizer=optimizer,
         n_restarts_optimizer=0,
@@ -82,10 +115,10 @@ def _regressor(Xn, yn, theta, space, constant_mean: bool, optimizer):
     return gpr
 
 
-def make_objective(Xn, yn, space: SearchSpace, constant_mean: bool):
+def make_objective(Xn, yn, space: SearchSpace, constant_mean: bool, kernel: str = "se"):
     """``theta -> (-lml, -grad)`` evaluated by scikit-learn (normalized units)."""
     theta0 = space.starts(0, 0)[0]
-    gpr = _regressor(Xn, yn, theta0, space, constant_mean, optimizer=None)
+    gpr = _regressor(Xn, yn, theta0, space, constant_mean, optimizer=None, kernel=kernel)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         gpr.fit(Xn, yn)
@@ -97,7 +130,7 @@ def make_objective(Xn, yn, space: SearchSpace, constant_mean: bool):
     return fun
 
 
-def optimize(Xn, yn, starts, space: SearchSpace, constant_mean: bool):
+def optimize(Xn, yn, starts, space: SearchSpace, constant_mean: bool, kernel: str = "se"):
     """ML-II with scikit-learn; returns ``(Optimum, theta, mean_constant)`` (normalized)."""
     record: dict[str, Optimum] = {}
 
@@ -106,7 +139,7 @@ def optimize(Xn, yn, starts, space: SearchSpace, constant_mean: bool):
         record["best"] = best
         return best.theta, best.neg_lml
 
-    gpr = _regressor(Xn, yn, starts[0], space, constant_mean, optimizer=optimizer)
+    gpr = _regressor(Xn, yn, starts[0], space, constant_mean, optimizer=optimizer, kernel=kernel)
     with warnings.catch_warnings():
         # bound and convergence warnings are raised by the estimator, in original units
         warnings.simplefilter("ignore", ConvergenceWarning)
@@ -120,23 +153,31 @@ def optimize(Xn, yn, starts, space: SearchSpace, constant_mean: bool):
     theta = np.asarray(best.theta, dtype=float)
     c = 0.0
     if constant_mean:
-        K = make_kernel(theta, space)(Xn)
+        K = make_kernel(theta, space, kernel)(Xn)
         c = profile_mean_constant(cholesky_with_jitter(K)[0], yn)
     return best, theta, c
 
 
 class Posterior:
-    """Latent posterior in normalized units from scikit-learn's ``predict``."""
+    """Latent posterior in normalized units from scikit-learn's ``predict``.
+
+    ``noise``: per-point noise variances (n,) in place of ``sigma_n**2`` (the
+    pseudo-observations of censored data), or None.
+    """
 
     chunk_size = 4096
 
-    def __init__(self, Xn, yn, theta, mean_constant: float, jitter: float):
+    def __init__(self, Xn, yn, theta, mean_constant: float, jitter: float, kernel="se", noise=None):
         t = np.asarray(theta, dtype=float)
-        kernel = ConstantKernel(np.exp(t[0]), "fixed") * RBF(np.exp(t[1:-1]), "fixed")
+        base = _base_kernel(np.exp(t[1:-1]), "fixed", kernel)
         self.mean_constant = float(mean_constant)
+        if noise is None:
+            alpha = float(np.exp(t[-1]) + jitter)
+        else:
+            alpha = np.asarray(noise, dtype=float) + jitter
         self.gpr = GaussianProcessRegressor(
-            kernel=kernel,
-            alpha=float(np.exp(t[-1]) + jitter),
+            kernel=ConstantKernel(np.exp(t[0]), "fixed") * base,
+            alpha=alpha,
             optimizer=None,
             normalize_y=False,
         ).fit(Xn, np.asarray(yn, dtype=float) - self.mean_constant)

@@ -2,9 +2,12 @@
 
 One GP per slip quantity (``f_slip`` or ``tau_slip``, seed 001 Eq. 8) against
 grasp-pose features (Eq. 7), squared-exponential ARD kernel with Gaussian
-noise (Eq. 6, see :mod:`affordance.gp.kernel`), hyperparameters by ML-II
-(maximum log marginal likelihood, as with the GPML toolbox in Sec. V-B),
-lower ``k``-sigma bound as the stability boundary (Fig. 10).
+noise (Eq. 6, see :mod:`affordance.gp.kernel`; Matérn kernels that can follow
+a friction step are an option, :mod:`affordance.gp.matern`), hyperparameters
+by ML-II (maximum log marginal likelihood, as with the GPML toolbox in
+Sec. V-B), lower ``k``-sigma bound as the stability boundary (Fig. 10).
+Censored points (a bound instead of a value, "no slip up to F_max") enter
+through a Tobit likelihood approximated by EP (:mod:`affordance.gp.censored`).
 
 Normalization: the GP works internally on inputs ``(z - mean) / std`` (per
 feature) and targets divided by their RMS (zero or callable mean: scale
@@ -28,6 +31,7 @@ bound has 97.7 % of a Gaussian above it; the two-sided band holds 95.4 %.)
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -37,14 +41,14 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.gp import _checks, _hyper, features
+from affordance.gp import _checks, _hyper, censored, features
 from affordance.gp.exceptions import GPConvergenceWarning, HyperparameterBoundWarning
 from affordance.gp.fast import FastGPPredictor, _check_kind
 from affordance.gp.kernel import (
+    ard_kernel,
     cholesky_with_jitter,
     log_marginal_likelihood,
     pack_theta,
-    se_ard_kernel,
     unpack_theta,
 )
 
@@ -58,7 +62,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
     """Gaussian-process regressor of a slip threshold with ML-II hyperparameters.
 
     Kernel (seed 001 Eq. 6, one length scale per feature):
-    ``k(x, x') = sigma_f**2 exp(-sum_j (x_j - x'_j)**2 / (2 l_j**2)) + sigma_n**2 delta(x, x')``.
+    ``k(x, x') = sigma_f**2 exp(-sum_j (x_j - x'_j)**2 / (2 l_j**2)) + sigma_n**2 delta(x, x')``
+    (``kernel="se"``; the Matérn kernels replace the exponential by a Matérn
+    function of the same scaled distance, see :mod:`affordance.gp.matern`).
 
     Parameters
     ----------
@@ -91,6 +97,11 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         PCA components (int) or explained-variance fraction (float in (0, 1)).
     ard_threshold : float
         ARD selection drops features with ``l_j > ard_threshold * range_j``.
+    kernel : {"se", "matern52", "matern32", "matern12"}
+        Covariance function. Default ``"se"``, seed 001's squared exponential (the
+        reference). Matérn ``nu`` = 5/2, 3/2, 1/2 have rougher sample paths and can
+        follow a friction step (a label edge, a tape) instead of calling it noise;
+        :func:`affordance.gp.select_kernel` chooses one per GP by leave-one-out.
 
     Attributes
     ----------
@@ -104,6 +115,10 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
     jitter_ : diagonal jitter added to factorize ``K_y`` (target units squared, usually 0).
     selected_features_ : kept raw-feature indices (``feature_selection="ard"``).
     predictor_ : :class:`~affordance.gp.fast.FastGPPredictor` for control loops.
+    censored_ : (n,) int codes of the training points (0 exact, +1 / -1 bound).
+    site_mean_, site_var_ : (n_censored,) EP sites of the censored points (target
+        units and units squared): the Gaussian pseudo-observations that replace them.
+    ep_converged_ : bool, whether EP met its tolerance (True without censored points).
 
     Examples
     --------
@@ -128,6 +143,7 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         feature_selection: str | None = None,
         n_components: int | float = 0.99,
         ard_threshold: float = 10.0,
+        kernel: str = "se",
     ):
         self.backend = backend
         self.mean = mean
@@ -139,6 +155,7 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         self.feature_selection = feature_selection
         self.n_components = n_components
         self.ard_threshold = ard_threshold
+        self.kernel = kernel
 
     def _mean_values(self, X: np.ndarray) -> np.ndarray:
         if not callable(self.mean):
@@ -151,15 +168,20 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         return m
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, X, y):
+    def fit(self, X, y, censored=None):
         """Fit hyperparameters by ML-II and cache the posterior; returns ``self``.
 
         ``X``: (n, n_features) grasp-pose features (a 1-D array is one
-        feature); ``y``: (n,) slip thresholds. Warns
+        feature); ``y``: (n,) slip thresholds. ``censored``: None or (n,) codes,
+        0 = exact observation, +1 = the true value is above ``y`` (no slip up to
+        the largest load ``y``), -1 = below ``y`` (slipped under a load ``y``);
+        censored points enter through a Tobit likelihood and EP, ML-II then
+        maximizes EP's ``log Z`` (:mod:`affordance.gp.censored`). With no
+        censored point the fit is the plain Gaussian one. Warns
         :class:`HyperparameterBoundWarning` for an optimum on a bound and
-        :class:`GPConvergenceWarning` when L-BFGS-B did not converge.
+        :class:`GPConvergenceWarning` when L-BFGS-B (or EP) did not converge.
         """
-        Xa = self._prepare(X, y)
+        Xa = self._prepare(X, y, censored)
         d = Xa.shape[1]
         if self.feature_selection != "ard":
             self._fit_core()
@@ -180,11 +202,15 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             self._fit_core(length_scale_rows=keep)
         return self
 
-    def _prepare(self, X, y) -> np.ndarray:
+    def _prepare(self, X, y, censored_codes=None) -> np.ndarray:
         """Check settings and data, store the training set and the PCA map; return X."""
         _checks.check_settings(self)
         Xa, ya = _checks.check_xy(X, y)
+        self._censored = censored.check_censored(censored_codes, ya.size)
+        self._sites_n = None
+        self.ep_converged_ = True
         self.X_train_, self.y_train_ = Xa.copy(), ya.copy()
+        self.censored_ = np.zeros(ya.size, int) if self._censored is None else self._censored
         self.n_features_in_ = Xa.shape[1]
         A = b = None
         if self.feature_selection == "pca":
@@ -271,13 +297,50 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         # busy machine make each L-BFGS-B step ~10x slower); restored on exit
         limit = 1 if Zn.shape[0] <= _SINGLE_THREAD_MAX_N else None
         with threadpool_limits(limits=limit):
-            opt, theta, c = backend.optimize(Zn, yn, starts, space, constant)
+            if self._censored is None:
+                opt, theta, c = backend.optimize(
+                    Zn, yn, starts, space, constant, kernel=self.kernel
+                )
+            else:
+                terms = functools.partial(backend.kernel_terms, kernel=self.kernel)
+                opt, theta, c = censored.optimize(
+                    Zn, yn, self._censored, starts, space, constant, terms
+                )
         self._theta, self._c = np.asarray(theta, dtype=float), float(c)
-        self.log_marginal_likelihood_ = -opt.neg_lml - yn.size * np.log(self._y_scale)
+        n_exact = yn.size if self._censored is None else int(np.sum(self._censored == 0))
+        self.log_marginal_likelihood_ = -opt.neg_lml - n_exact * np.log(self._y_scale)
         self.converged_ = opt.success
         self.n_iter_ = opt.n_iter
+        if self._censored is not None:
+            self._run_ep(Zn, yn)
         self._build()
         self._warn(opt, space)
+
+    def _run_ep(self, Zn, yn) -> None:
+        """EP at the fitted hyperparameters (numpy kernel): the sites that ``_build`` uses."""
+        sf, ell, sn = unpack_theta(self._theta)
+        Kf = ard_kernel(Zn, Zn, sf, ell, self.kernel)
+        ep = censored.run_ep(Kf, yn, sn**2, self._censored, self._c)
+        idx = np.flatnonzero(self._censored)
+        self._sites_n = (idx, ep.site_mean, ep.site_var)
+        self.ep_converged_ = ep.converged
+        if not ep.converged:
+            warnings.warn(
+                f"EP did not converge in {ep.n_sweeps} sweeps at the fitted hyperparameters",
+                GPConvergenceWarning,
+                stacklevel=4,
+            )
+
+    def _pseudo_data(self, yn: np.ndarray, sn: float):
+        """Targets and noise of the (pseudo-)GP: ``(yn, None)`` without censored points."""
+        if getattr(self, "_sites_n", None) is None:
+            return yn, None
+        idx, mean, var = self._sites_n
+        y_eff = yn.copy()
+        y_eff[idx] = mean
+        noise = np.full(yn.size, sn**2)
+        noise[idx] = var
+        return y_eff, noise
 
     def _build(self, jitter_n: float | None = None) -> None:
         """Hyperparameters in original units, Cholesky factor, backend posterior, fast path.
@@ -294,7 +357,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             self.mean_constant_ = self._y_offset + s_y * self._c
         Zn = (self._features(self.X_train_) - self._z_offset) / self._z_scale
         yn = (self.y_train_ - self._mean_values(self.X_train_) - self._y_offset) / s_y
-        Ky = se_ard_kernel(Zn, Zn, sf, ell) + sn**2 * np.eye(Zn.shape[0])
+        yn, noise = self._pseudo_data(yn, sn)
+        Kf = ard_kernel(Zn, Zn, sf, ell, self.kernel)
+        Ky = Kf + (sn**2 * np.eye(Zn.shape[0]) if noise is None else np.diag(noise))
         if jitter_n is None:
             L, jitter = cholesky_with_jitter(Ky, scale=sf**2)
         else:
@@ -303,8 +368,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         self._jitter_n = jitter
         self.jitter_ = jitter * s_y**2
         alpha = cho_solve((L, True), yn - self._c, check_finite=False)
+        self._factor = (L, yn, noise, alpha)  # normalized: for loo()
         self._posterior = _backend_module(self.backend).Posterior(
-            Zn, yn, self._theta, self._c, jitter
+            Zn, yn, self._theta, self._c, jitter, kernel=self.kernel, noise=noise
         )
         d_in = self.n_features_in_
         A = np.eye(d_in) if self._input_matrix is None else self._input_matrix
@@ -321,7 +387,13 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             output_scale=s_y,
             noise_var=self.sigma_n_**2,
             mean_function=self.mean if callable(self.mean) else None,
+            kernel=self.kernel,
         )
+        if getattr(self, "_sites_n", None) is not None:
+            idx = self._sites_n[0]
+            m_x = self._mean_values(self.X_train_)[idx]
+            self.site_mean_ = self._y_offset + s_y * self._sites_n[1] + m_x
+            self.site_var_ = s_y**2 * self._sites_n[2]
 
     def _warn(self, opt: _hyper.Optimum, space: _hyper.SearchSpace) -> None:
         notes = _hyper.bound_notes(space, self._theta, self._y_scale, self._z_scale)
@@ -392,13 +464,25 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         mean, std = self.predict(X, return_std=True, kind=kind)
         return mean + k * std
 
+    def loo(self):
+        """Leave-one-out predictions and calibration in closed form (GPML Eqs. 5.10-5.12).
+
+        At the fitted hyperparameters, without refitting; returns a
+        :class:`~affordance.gp.loo.LOOResult` (``.summary``: rms and max of the
+        standardized residuals, fraction beyond 2, LOO log predictive density).
+        """
+        from affordance.gp.loo import loo_predictions
+
+        return loo_predictions(self)
+
     def log_marginal_likelihood(
         self, sigma_f=None, length_scale=None, sigma_n=None, mean_constant=None
     ):
         """Log marginal likelihood (nats) of the training data at given hyperparameters.
 
         Each argument defaults to the fitted value (original units); evaluated
-        by the numpy reference :func:`affordance.gp.kernel.log_marginal_likelihood`.
+        by the numpy reference :func:`affordance.gp.kernel.log_marginal_likelihood`
+        (with censored points: EP's ``log Z``, :func:`affordance.gp.censored.run_ep`).
         """
         check_is_fitted(self, "predictor_")
         sf = self.sigma_f_ if sigma_f is None else float(as_positive("sigma_f", sigma_f))
@@ -411,7 +495,11 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         c = getattr(self, "mean_constant_", 0.0) if mean_constant is None else float(mean_constant)
         Z = self._features(self.X_train_)
         r = self.y_train_ - self._mean_values(self.X_train_)
-        return log_marginal_likelihood(pack_theta(sf, ell, sn), Z, r, mean_constant=c)
+        theta = pack_theta(sf, ell, sn)
+        if getattr(self, "_censored", None) is not None:
+            Kf = ard_kernel(Z, Z, sf, ell, self.kernel)
+            return censored.run_ep(Kf, r, sn**2, self._censored, c).log_z
+        return log_marginal_likelihood(theta, Z, r, mean_constant=c, kernel=self.kernel)
 
     # ------------------------------------------------------------- persistence
     def save(self, path) -> None:

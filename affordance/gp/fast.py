@@ -10,9 +10,13 @@ vector product:
 
 .. math::
 
-    e_i = \\exp(-\\tfrac12 |u - u_i|^2), \\quad
+    e_i = \\kappa(|u - u_i|), \\quad
     \\mu = m_0 + w^\\top e + m(x), \\quad
     \\sigma_f^2(x) = v_0 - |B e|^2 \\;(+\\,\\sigma_n^2 \\text{ for observations})
+
+with ``kappa(r) = exp(-r**2 / 2)`` for the squared exponential of seed 001
+(the default, computed as before from the squared distance, no square root)
+and the unit-variance Matérn function of :mod:`affordance.gp.matern` otherwise.
 
 It agrees with :meth:`affordance.gp.SlipBoundGP.predict` to about 1e-12
 relative on well-conditioned problems (the tests hold it to 1e-10).
@@ -26,6 +30,8 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from affordance._validation import as_finite, as_nonnegative
+from affordance.gp.kernel import check_kernel
+from affordance.gp.matern import MATERN_NU, matern_of_distance
 
 __all__ = ["FastGPPredictor"]
 
@@ -41,7 +47,7 @@ def _check_kind(kind: str) -> None:
 
 
 class FastGPPredictor:
-    """Posterior mean and standard deviation of a fitted SE-ARD GP, numpy only.
+    """Posterior mean and standard deviation of a fitted ARD GP, numpy only.
 
     Build it with :meth:`affordance.gp.SlipBoundGP.fit` (attribute
     ``predictor_``) rather than by hand.
@@ -57,6 +63,8 @@ class FastGPPredictor:
     output_scale : ``s_y``, the target scale.
     noise_var : ``sigma_n**2`` in original units (added for ``kind="observation"``).
     mean_function : callable ``X (m, d_in) -> (m,)`` or None.
+    kernel : str
+        ``"se"`` (default) or a Matérn kernel name (see :data:`affordance.gp.kernel.KERNELS`).
     """
 
     def __init__(
@@ -71,7 +79,10 @@ class FastGPPredictor:
         output_scale: float,
         noise_var: float,
         mean_function=None,
+        kernel: str = "se",
     ):
+        self.kernel = check_kernel(kernel)
+        self._nu = MATERN_NU.get(self.kernel)  # None: the squared exponential
         U = np.ascontiguousarray(U_train, dtype=float)
         self.n_train, self.n_dims = U.shape
         self._A = np.ascontiguousarray(input_matrix, dtype=float)
@@ -115,7 +126,7 @@ class FastGPPredictor:
                 raise ValueError(f"x must be finite, got {xq!r}")
             diff = self._U - (xq @ self._A + self._b)
             d2 = np.einsum("ij,ij->i", diff, diff)
-        e = np.exp(-0.5 * d2)
+        e = np.exp(-0.5 * d2) if self._nu is None else matern_of_distance(np.sqrt(d2), self._nu)
         mean = self._m0 + float(self._w @ e)
         if self.mean_function is not None:
             mean += float(self.mean_function(np.reshape(np.asarray(x, dtype=float), (1, -1)))[0])
@@ -172,7 +183,7 @@ class FastGPPredictor:
         return mean, np.sqrt(np.maximum(var, 0.0))
 
     def _kernel_rows(self, Xq: np.ndarray) -> np.ndarray:
-        """``exp(-|u - u_i|^2 / 2)`` for the rows of ``Xq`` (c, d_in) -> (c, n), in place."""
+        """``kappa(|u - u_i|)`` for the rows of ``Xq`` (c, d_in) -> (c, n), in place for SE."""
         if self._scalar:
             u = Xq[:, 0] * self._a1
             u += self._b1
@@ -185,6 +196,8 @@ class FastGPPredictor:
                 diff = Uq[:, j, None] - self._U[None, :, j]
                 diff *= diff
                 D += diff
+        if self._nu is not None:
+            return matern_of_distance(np.sqrt(D, out=D), self._nu)
         D *= -0.5
         return np.exp(D, out=D)
 

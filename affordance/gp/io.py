@@ -15,7 +15,10 @@ numpy ``.npz`` archive read with ``allow_pickle=False``, holding
 * float64 arrays ``X_train``, ``y_train``, ``theta`` (normalized
   log-hyperparameters, see :mod:`affordance.gp.kernel`), ``z_offset``,
   ``z_scale`` and, with feature selection, ``input_matrix``,
-  ``input_offset`` (and int ``selected_features`` for ARD).
+  ``input_offset`` (and int ``selected_features`` for ARD); with censored
+  points int ``censored``, the EP sites ``site_mean_n``, ``site_var_n``
+  (normalized) and ``ep_converged``. The kernel is a setting (``"kernel"``;
+  a file without it is the squared exponential).
 
 Loading refits nothing: the cached factorization is recomputed from the same
 numbers, so predictions are identical to the saved model's. The write is
@@ -36,6 +39,7 @@ import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
 from affordance import __version__
+from affordance.gp import censored
 from affordance.gp.exceptions import GPFormatError
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "load_model", "save_model"]
@@ -115,6 +119,7 @@ def _gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
         arrays["input_offset"] = gp._input_offset
     if hasattr(gp, "selected_features_"):
         arrays["selected_features"] = np.asarray(gp.selected_features_, dtype=np.int64)
+    arrays.update(censored.state_arrays(gp))  # censored points: codes and EP sites
     meta = {"settings": settings, "hyperparameters": hyper, "fitted": fitted}
     return meta, arrays
 
@@ -148,6 +153,7 @@ def _gp_from_payload(meta: dict, arrays, prefix: str = ""):
     gp._input_offset = np.array(arrays[prefix + "input_offset"]) if has_map else None
     if prefix + "selected_features" in arrays:
         gp.selected_features_ = np.array(arrays[prefix + "selected_features"], dtype=int)
+    censored.restore_state(gp, arrays, prefix)
     gp._build(jitter_n=float(fitted["jitter_normalized"]))
     return gp
 

@@ -1,7 +1,8 @@
-"""Squared-exponential ARD kernel, log marginal likelihood and its gradient (numpy).
+"""ARD kernels, log marginal likelihood and its gradient (numpy).
 
-This is the reference math of the package (seed 001 Sec. III-B, Eq. 6, with
-one length scale per input feature, "automatic relevance determination"):
+This is the reference math of the package. The reference kernel is seed 001's
+squared exponential (Sec. III-B, Eq. 6, with one length scale per input
+feature, "automatic relevance determination"):
 
 .. math::
 
@@ -25,6 +26,11 @@ and its gradient with respect to a log-hyperparameter :math:`\\theta_i` is
 The hyperparameter vector ``theta`` is, as in scikit-learn's
 ``ConstantKernel * RBF + WhiteKernel``:
 ``[log sigma_f**2, log l_1, ..., log l_N, log sigma_n**2]``.
+
+The Matérn kernels ``"matern52"``, ``"matern32"``, ``"matern12"`` (see
+:mod:`affordance.gp.matern`) replace the exponential by a Matérn function of
+the same scaled distance and share this ``theta`` layout; :data:`KERNELS` lists
+the names, smoothest first.
 """
 
 from __future__ import annotations
@@ -32,9 +38,20 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import cho_solve, cholesky
 
+from affordance.gp.matern import (
+    MATERN_NU,
+    matern_gradient_factor,
+    matern_of_distance,
+    scaled_sq_distance,
+)
+
 __all__ = [
     "JITTER_LADDER",
+    "KERNELS",
+    "ard_kernel",
+    "check_kernel",
     "cholesky_with_jitter",
+    "kernel_terms",
     "log_marginal_likelihood",
     "pack_theta",
     "profile_mean_constant",
@@ -45,6 +62,21 @@ __all__ = [
 #: Diagonal jitters tried in turn (in units of the normalized signal variance)
 #: when a Cholesky factorization fails: 0, then 1e-8 escalating to 1e-2.
 JITTER_LADDER: tuple[float, ...] = (0.0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
+
+#: Kernel names, smoothest first: seed 001's squared exponential (the reference), then
+#: Matérn 5/2, 3/2, 1/2 (sample paths twice, once, not differentiable).
+KERNELS: tuple[str, ...] = ("se", "matern52", "matern32", "matern12")
+
+
+def check_kernel(kernel) -> str:
+    """``kernel`` if it is one of :data:`KERNELS`, else a one-line ``ValueError``.
+
+    >>> check_kernel("matern32")
+    'matern32'
+    """
+    if not isinstance(kernel, str) or kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {', '.join(map(repr, KERNELS))}, got {kernel!r}")
+    return kernel
 
 
 def se_ard_kernel(X1, X2, sigma_f: float, length_scale) -> np.ndarray:
@@ -78,6 +110,57 @@ def se_ard_kernel(X1, X2, sigma_f: float, length_scale) -> np.ndarray:
         diff = (A[:, j, None] - B[None, :, j]) / ell[j]
         d2 += diff * diff
     return sigma_f**2 * np.exp(-0.5 * d2)
+
+
+def ard_kernel(X1, X2, sigma_f: float, length_scale, kernel: str = "se") -> np.ndarray:
+    """Covariance (no noise term) of the named kernel (see :data:`KERNELS`), (n1, n2).
+
+    ``"se"`` is :func:`se_ard_kernel`; the Matérn kernels are
+    :func:`affordance.gp.matern.matern_ard_kernel`.
+
+    >>> ard_kernel([[0.0], [1.0]], [[0.0]], 1.0, 1.0, kernel="matern12").ravel()
+    array([1.        , 0.36787944])
+    """
+    if check_kernel(kernel) == "se":
+        return se_ard_kernel(X1, X2, sigma_f, length_scale)
+    r = np.sqrt(scaled_sq_distance(X1, X2, length_scale))
+    return sigma_f**2 * matern_of_distance(r, MATERN_NU[kernel])
+
+
+def _kernel_and_factor(X, sigma_f, ell, kernel: str) -> tuple[np.ndarray, np.ndarray]:
+    """``K_f`` and ``G`` with ``dK_f/dlog l_j = G * d_j**2 / l_j**2`` (``G = K_f`` for SE)."""
+    if kernel == "se":
+        Kf = se_ard_kernel(X, X, sigma_f, ell)
+        return Kf, Kf
+    r = np.sqrt(scaled_sq_distance(X, X, ell))
+    nu = MATERN_NU[kernel]
+    return sigma_f**2 * matern_of_distance(r, nu), sigma_f**2 * matern_gradient_factor(r, nu)
+
+
+def kernel_terms(X, theta_kernel, kernel: str = "se"):
+    """``K_f`` (n, n) and ``contract(W) -> [sum_ij W_ij dK_ij/dtheta_k]_k`` (numpy reference).
+
+    ``theta_kernel = [log sigma_f**2, log l_1..l_N]`` (``theta`` without its noise
+    entry). The backends' ``kernel_terms`` compute the same with scikit-learn and torch.
+
+    >>> Kf, contract = kernel_terms([[0.0], [1.0]], [0.0, 0.0])
+    >>> contract(np.eye(2))  # d trace(K_f) / d theta: 2 sigma_f**2, and 0 for the length scale
+    array([2., 0.])
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    t = np.asarray(theta_kernel, dtype=float)
+    ell = np.exp(t[1:])
+    Kf, G = _kernel_and_factor(X, float(np.exp(0.5 * t[0])), ell, check_kernel(kernel))
+
+    def contract(W):
+        W = np.asarray(W, dtype=float)
+        out = [np.sum(W * Kf)]
+        for j in range(X.shape[1]):
+            diff = (X[:, j, None] - X[None, :, j]) / ell[j]
+            out.append(np.sum(W * G * diff * diff))
+        return np.array(out)
+
+    return Kf, contract
 
 
 def pack_theta(sigma_f: float, length_scale, sigma_n: float) -> np.ndarray:
@@ -152,8 +235,9 @@ def log_marginal_likelihood(
     y,
     mean_constant: float = 0.0,
     eval_gradient: bool = False,
+    kernel: str = "se",
 ):
-    """Log marginal likelihood of the SE-ARD + noise GP (nats), optionally with gradient.
+    """Log marginal likelihood of the ARD kernel + noise GP (nats), optionally with gradient.
 
     Parameters
     ----------
@@ -166,6 +250,8 @@ def log_marginal_likelihood(
     eval_gradient : bool
         Also return the gradient with respect to ``[theta..., c]``
         (shape ``(N + 3,)``; the last entry is ``d/dc = 1^T alpha``).
+    kernel : str
+        One of :data:`KERNELS` (default ``"se"``, seed 001 Eq. 6).
 
     Returns
     -------
@@ -185,7 +271,7 @@ def log_marginal_likelihood(
     theta = np.asarray(theta, dtype=float)
     sigma_f, ell, sigma_n = unpack_theta(theta)
     n = X.shape[0]
-    Kf = se_ard_kernel(X, X, sigma_f, ell)
+    Kf, G = _kernel_and_factor(X, sigma_f, ell, check_kernel(kernel))
     Ky = Kf + sigma_n**2 * np.eye(n)
     try:
         L = cholesky(Ky, lower=True, check_finite=False)
@@ -200,7 +286,7 @@ def log_marginal_likelihood(
     grad[0] = 0.5 * np.sum(W * Kf)  # dK/dlog sigma_f^2 = Kf
     for j in range(X.shape[1]):
         diff = (X[:, j, None] - X[None, :, j]) / ell[j]
-        grad[1 + j] = 0.5 * np.sum(W * Kf * diff * diff)  # dK/dlog l_j = Kf * d_j^2 / l_j^2
+        grad[1 + j] = 0.5 * np.sum(W * G * diff * diff)  # dK/dlog l_j = G * d_j^2 / l_j^2
     grad[-2] = 0.5 * sigma_n**2 * np.trace(W)  # dK/dlog sigma_n^2 = sigma_n^2 I
     grad[-1] = alpha.sum()
     return float(lml), grad
