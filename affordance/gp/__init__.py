@@ -40,6 +40,7 @@ from affordance.gp.physics import (
     PhysicsInformedSlipGP,
     compare_extrapolation,
 )
+from affordance.gp.selection import KernelCandidate, KernelSelection, select_kernel
 
 __all__ = [
     "CENSORED_ABOVE",
@@ -55,6 +56,8 @@ __all__ = [
     "GPConvergenceWarning",
     "GPFormatError",
     "HyperparameterBoundWarning",
+    "KernelCandidate",
+    "KernelSelection",
     "LOOResult",
     "LOOSummary",
     "PhysicsInformedSlipGP",
@@ -63,4 +66,5 @@ __all__ = [
     "compare_extrapolation",
     "consistency_test",
     "coverage",
+    "select_kernel",
 ]
