@@ -116,11 +116,12 @@ class _Model:
             self.likelihood = gpytorch.likelihoods.GaussianLikelihood(
                 noise_constraint=_exp_positive()
             ).to(_DTYPE)
-        else:
-            self.likelihood = gpytorch.likelihoods.FixedNoiseGaussianLikelihood(
-                noise=torch.as_tensor(np.asarray(noise, dtype=float), dtype=_DTYPE),
-                learn_additional_noise=False,
-            ).to(_DTYPE)
+        else:  # exact per-point noise: no rounding up to gpytorch's 1e-6 floor
+            with gpytorch.settings.min_fixed_noise(double_value=0.0):
+                self.likelihood = gpytorch.likelihoods.FixedNoiseGaussianLikelihood(
+                    noise=torch.as_tensor(np.asarray(noise, dtype=float), dtype=_DTYPE),
+                    learn_additional_noise=False,
+                ).to(_DTYPE)
         self.model = _ExactSE(
             self.x, self.y, self.likelihood, self.x.shape[1], constant_mean, kernel
         ).to(_DTYPE)

@@ -100,7 +100,7 @@ def check_censored(censored, n: int) -> np.ndarray | None:
         bad = c[~np.isin(c, (EXACT, CENSORED_ABOVE, CENSORED_BELOW))][0]
         raise ValueError(
             f"censored values must be 0 (exact), +1 (true value > y) or -1 "
-            f"(true value < y), got {bad!r}"
+            f"(true value < y), got {bad.item()!r}"
         )
     c = c.astype(int)
     if not c.any():

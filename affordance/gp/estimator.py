@@ -220,20 +220,21 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
 
     @classmethod
     def from_hyperparameters(
-        cls, X, y, *, sigma_f, length_scale, sigma_n, mean_constant=None, **settings
+        cls, X, y, *, sigma_f, length_scale, sigma_n, mean_constant=None, censored=None, **settings
     ) -> SlipBoundGP:
         """A fitted model conditioned on ``(X, y)`` at given hyperparameters, without ML-II.
 
         For hyperparameters learned elsewhere (another dataset, a paper) or
         large ``n`` where the optimization is too slow. ``settings`` are
         constructor arguments (not ``feature_selection="ard"``, which needs a
-        fit); ``mean_constant`` is required for ``mean="constant"``.
+        fit); ``mean_constant`` is required for ``mean="constant"``;
+        ``censored`` as in :meth:`fit` (EP runs at the given hyperparameters).
         """
         gp = cls(**settings)
         if gp.feature_selection == "ard":
             raise ValueError("from_hyperparameters cannot select features by ARD; fit instead")
-        gp._prepare(X, y)
-        gp._normalize()
+        gp._prepare(X, y, censored)
+        Zn, yn = gp._normalize()
         ell = as_positive("length_scale", length_scale).reshape(-1)
         if ell.size == 1:
             ell = np.full(np.size(gp._z_scale), ell[0])
@@ -250,6 +251,8 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             if mean_constant is None:
                 raise ValueError("mean_constant is required with mean='constant'")
             gp._c = (float(as_finite("mean_constant", mean_constant)) - gp._y_offset) / s_y
+        if gp._censored is not None:
+            gp._run_ep(Zn, yn)
         gp._build()
         gp.log_marginal_likelihood_ = gp.log_marginal_likelihood()
         gp.converged_, gp.n_iter_ = True, 0
