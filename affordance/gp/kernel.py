@@ -230,12 +230,7 @@ def profile_mean_constant(L: np.ndarray, y: np.ndarray) -> float:
 
 
 def log_marginal_likelihood(
-    theta,
-    X,
-    y,
-    mean_constant: float = 0.0,
-    eval_gradient: bool = False,
-    kernel: str = "se",
+    theta, X, y, mean_constant: float = 0.0, eval_gradient: bool = False, kernel: str = "se"
 ):
     """Log marginal likelihood of the ARD kernel + noise GP (nats), optionally with gradient.
 
