@@ -161,3 +161,48 @@ def test_predict_scaling(benchmark, how, n):
     rounds = 1 if n >= 1000 else 5
     mean, std = benchmark.pedantic(fn, args=(xq,), kwargs=kwargs, rounds=rounds, warmup_rounds=1)
     assert np.all(np.isfinite(mean)) and np.all(std > 0)
+
+
+def _step_data(seed: int = 0):
+    """20 poses over 100 mm across a 30 % friction step (10 N -> 13 N), 0.1 N noise."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(-0.05, 0.05, 20)[:, None]
+    y = 10.0 * (1.0 + 0.15 * (1.0 + np.tanh(x[:, 0] / 0.0005))) + 0.1 * rng.standard_normal(20)
+    return x, y
+
+
+@pytest.mark.benchmark(group="fit-kernels-20-points")
+@pytest.mark.parametrize("censored", [False, True], ids=["exact", "censored"])
+@pytest.mark.parametrize("kernel", ["se", "matern52", "matern32", "matern12"])
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_fit_kernel(benchmark, backend, kernel, censored):
+    """ML-II on the step data, 1 + 3 starts; "censored": the 5 highest points as bounds
+    (no slip up to 12.9 N; EP's log Z, one EP per likelihood evaluation)."""
+    x, y = _step_data()
+    codes = None
+    if censored:
+        codes = np.zeros(20, int)
+        codes[-5:] = 1
+        y = np.where(codes == 1, 12.9, y)
+
+    def fit():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return SlipBoundGP(backend=backend, mean="constant", kernel=kernel).fit(
+                x, y, censored=codes
+            )
+
+    gp = benchmark.pedantic(fit, rounds=3, iterations=1, warmup_rounds=1)
+    assert np.isfinite(gp.log_marginal_likelihood_)
+
+
+@pytest.mark.benchmark(group="predict-one-kernel")
+@pytest.mark.parametrize("kernel", ["se", "matern52", "matern32", "matern12"])
+def test_predict_one_kernel(benchmark, kernel):
+    """FastGPPredictor.predict_one (float query) on the 14-point model, per kernel."""
+    x, y = _slip_data(14)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = SlipBoundGP(backend="sklearn", mean="constant", kernel=kernel).fit(x, y).predictor_
+    out = benchmark(fast.predict_one, 0.05)
+    assert np.all(np.isfinite(out))

@@ -81,3 +81,15 @@ def test_table_and_errors():
     with pytest.raises(ValueError, match=r"candidates=\.\.\., not kernel="):
         select_kernel(x, x, kernel="se")
     assert KERNELS == ("se", "matern52", "matern32", "matern12")
+
+
+def test_censored_points_are_passed_through_and_scored():
+    x, eps = _poses_and_noise(1)
+    y = 10.0 + 10.0 * np.exp(-0.5 * (x / 0.012) ** 2) + eps
+    codes = np.where(y > 15.0, 1, 0)
+    y = np.where(codes == 1, 15.0, y)
+    gp, table = _fit(x, y, censored=codes, candidates=("se", "matern32"))
+    np.testing.assert_array_equal(gp.censored_, codes)
+    row = next(c for c in table.candidates if c.chosen)
+    assert row.loo_log_predictive == pytest.approx(float(np.sum(gp.loo().log_predictive)))
+    assert row.lml == gp.log_marginal_likelihood_
