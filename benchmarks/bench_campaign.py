@@ -61,13 +61,13 @@ def main() -> None:
         ray_main(args)
         return
 
-    from affordance.campaign import default_campaign, run_campaign
+    from affordance.campaign import paper_campaign, run_campaign
 
     if args.dry_run:
         from affordance.campaign.synthetic import synthetic_episode as episode_fn
     else:
         from affordance.procedures import run_episode as episode_fn
-    config = default_campaign(smoke=args.smoke)
+    config = paper_campaign(smoke=args.smoke)
     counts = [int(w) for w in args.workers.split(",")]
     startup = {
         "spawn": _pool_ready_s("spawn", episode_fn),
@@ -189,12 +189,12 @@ def _ray_overhead(n: int) -> dict:
     """Per-task cost of Ray on a fresh 1-CPU node: no-op and dry-run round trips."""
     import ray
 
-    from affordance.campaign import default_campaign, plan_campaign
+    from affordance.campaign import paper_campaign, plan_campaign
     from affordance.campaign.ray_cluster import LocalRayCluster
     from affordance.campaign.ray_executor import RayExecutor
     from affordance.campaign.synthetic import synthetic_episode
 
-    specs = plan_campaign(default_campaign(smoke=True))[1]
+    specs = plan_campaign(paper_campaign(smoke=True))[1]
     with (
         LocalRayCluster((1,)) as cluster,
         RayExecutor(synthetic_episode, address=cluster.address) as ex,
@@ -280,13 +280,13 @@ def ray_main(args) -> None:
 
     os.environ.setdefault("RAY_AUTH_MODE", "disabled")  # loopback clusters: no token file
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    from affordance.campaign import default_campaign
+    from affordance.campaign import paper_campaign
 
     if args.dry_run:
         from affordance.campaign.synthetic import synthetic_episode as episode_fn
     else:
         from affordance.procedures import run_episode as episode_fn
-    config = default_campaign(smoke=args.smoke)
+    config = paper_campaign(smoke=args.smoke)
     load = os.getloadavg()[0]
     runs = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -19,8 +19,8 @@ from affordance.campaign import (
     CampaignConfigError,
     Executor,
     ExecutorConfig,
-    default_campaign,
     open_executor,
+    paper_campaign,
     plan_campaign,
     run_campaign,
 )
@@ -29,7 +29,7 @@ from affordance.campaign.executor import LocalExecutor
 from affordance.campaign.synthetic import synthetic_episode
 from affordance.cli import app
 
-SMOKE = default_campaign(smoke=True)
+SMOKE = paper_campaign(smoke=True)
 
 
 def _sha(path: Path) -> str:

@@ -35,7 +35,7 @@ from typer.testing import CliRunner  # noqa: E402
 from affordance.campaign import (  # noqa: E402
     ExecutorConfig,
     WorkerStartError,
-    default_campaign,
+    paper_campaign,
     plan_campaign,
     ray_executor,
     run_campaign,
@@ -49,7 +49,7 @@ from affordance.dataset import load  # noqa: E402
 pytestmark = pytest.mark.slow  # a two-node cluster takes ~10 s to start
 
 REPO = Path(__file__).resolve().parents[1]
-SMOKE = default_campaign(smoke=True)  # 8 episodes
+SMOKE = paper_campaign(smoke=True)  # 8 episodes
 OPTS = SyntheticOptions(min_wall_time_s=0.5)
 # The head declares a node dead after ~4 missed 1 s health checks (Ray's default: ~15 s).
 FAST_NODE_DEATH = {
@@ -256,9 +256,9 @@ def test_a_killed_campaign_process_resumes_to_the_same_dataset(
     out = tmp_path / "killed"
     script = textwrap.dedent(
         f"""
-        from affordance.campaign import default_campaign, run_campaign
+        from affordance.campaign import paper_campaign, run_campaign
         from affordance.campaign.synthetic import SyntheticOptions, synthetic_episode
-        run_campaign(default_campaign(smoke=True), {str(out)!r}, progress=False,
+        run_campaign(paper_campaign(smoke=True), {str(out)!r}, progress=False,
                      episode_fn=synthetic_episode, options=SyntheticOptions(min_wall_time_s=0.5),
                      executor="ray", address={cluster.address!r})
         """
@@ -293,7 +293,7 @@ def test_real_simulated_episodes_over_ray_match_this_process(
     from affordance.procedures import run_episode
 
     config = dc.replace(
-        default_campaign(),
+        paper_campaign(),
         object="uniform_box",
         designs=(
             DesignConfig("sliding", count=1, layout="list", pose_x_m=(0.03,)),

@@ -26,7 +26,7 @@ from typer.testing import CliRunner
 from affordance.campaign import (
     CampaignConfigError,
     CampaignLockedError,
-    default_campaign,
+    paper_campaign,
     plan_campaign,
     run_campaign,
     smoke_campaign,
@@ -38,7 +38,7 @@ from affordance.cli import app
 from affordance.dataset import DatasetError, load
 
 REPO = Path(__file__).resolve().parents[1]
-SMOKE = default_campaign(smoke=True)  # 2 episodes per procedure, 8 in all
+SMOKE = paper_campaign(smoke=True)  # 2 episodes per procedure, 8 in all
 
 
 def _sha(path: Path) -> str:
@@ -109,7 +109,7 @@ def reference(tmp_path_factory) -> Path:
 def test_default_campaign_yaml_is_the_packaged_one() -> None:
     packaged = (REPO / "affordance" / "campaign" / "default.yaml").read_bytes()
     assert (REPO / "procedures" / "campaign.yaml").read_bytes() == packaged
-    config = default_campaign()
+    config = paper_campaign()
     assert [(d.procedure, d.count) for d in config.designs] == [
         ("sliding", 14), ("pushing", 10), ("rotating", 10), ("test_push", 10),
     ]  # fmt: skip
@@ -158,9 +158,9 @@ def test_resume_after_sigkill_gives_the_uninterrupted_dataset(
     out = tmp_path / "killed"
     script = textwrap.dedent(
         f"""
-        from affordance.campaign import default_campaign, run_campaign
+        from affordance.campaign import paper_campaign, run_campaign
         from affordance.campaign.synthetic import SyntheticOptions, synthetic_episode
-        run_campaign(default_campaign(smoke=True), {str(out)!r}, workers=2, progress=False,
+        run_campaign(paper_campaign(smoke=True), {str(out)!r}, workers=2, progress=False,
                      episode_fn=synthetic_episode, options=SyntheticOptions(min_wall_time_s=0.5))
         """
     )
@@ -395,7 +395,7 @@ def test_dry_run_values_match_the_object_ground_truth(name: str) -> None:
     """The dry-run episode is the real slip extraction on ground-truth signals: within 2 %."""
     import dataclasses as dc
 
-    _, specs = plan_campaign(dc.replace(default_campaign(), object=name))
+    _, specs = plan_campaign(dc.replace(paper_campaign(), object=name))
     for spec in specs[::3]:
         r = synthetic_episode(spec).record
         assert r.status == "completed", r.failure_reason
@@ -409,7 +409,7 @@ def test_dry_run_values_match_the_object_ground_truth(name: str) -> None:
 
 
 def test_the_smoke_campaign_caps_each_design() -> None:
-    assert [d.count for d in smoke_campaign(default_campaign()).designs] == [2, 2, 2, 2]
+    assert [d.count for d in smoke_campaign(paper_campaign()).designs] == [2, 2, 2, 2]
 
 
 def test_a_procedure_script_runs_its_procedure_only(tmp_path: Path) -> None:
@@ -438,7 +438,7 @@ def test_a_tiny_real_campaign_on_the_uniform_box(tmp_path: Path) -> None:
     from affordance.procedures import run_episode
 
     config = dc.replace(
-        default_campaign(),
+        paper_campaign(),
         object="uniform_box",
         designs=(
             DesignConfig("sliding", count=1, layout="list", pose_x_m=(0.03,)),

@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from affordance.campaign import default_campaign, run_campaign
+from affordance.campaign import paper_campaign, run_campaign
 from affordance.campaign.synthetic import synthetic_episode
 from affordance.cli import app
 from affordance.dataset import load
@@ -32,7 +32,7 @@ runner = CliRunner()
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     out = tmp_path_factory.mktemp("campaign") / "dataset"
-    run_campaign(default_campaign(), out, workers=1, progress=False, episode_fn=synthetic_episode)
+    run_campaign(paper_campaign(), out, workers=1, progress=False, episode_fn=synthetic_episode)
     return out
 
 
@@ -65,7 +65,7 @@ def test_fit_recovers_the_ground_truth_within_the_band(fitted, events):
             (fitted.f_slip_gp if key == "f_slip" else fitted.tau_slip_gp).sigma_n_
         )
     assert fitted.n_training == {"sliding": 14, "pushing": 10, "rotating": 10}
-    assert fitted.training_grip_force_N == default_campaign().grip_force_N
+    assert fitted.training_grip_force_N == paper_campaign().grip_force_N
 
 
 def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset):
@@ -100,7 +100,7 @@ def test_gpytorch_and_sklearn_fits_agree(dataset, fitted):
 
 
 def _pushes(x, f, tau) -> pd.DataFrame:
-    n, g = len(x), default_campaign().grip_force_N
+    n, g = len(x), paper_campaign().grip_force_N
     return pd.DataFrame({"procedure": ["test_push"] * n, "status": ["completed"] * n,
                          "pose_x_m": x, "grip_force_N": g, "f_t_star_N": f,
                          "tau_n_star_Nm": tau})  # fmt: skip
@@ -182,7 +182,7 @@ def many_pushes(tmp_path_factory):
     """The default campaign with 40 test pushes (enough torque-dominated ones to test)."""
     import dataclasses as dc
 
-    config = default_campaign()
+    config = paper_campaign()
     designs = tuple(
         dc.replace(d, count=40) if d.procedure == "test_push" else d for d in config.designs
     )
@@ -274,7 +274,7 @@ def test_auto_tau_procedure_falls_back_to_rotating(events):
 def test_other_grip_forces_are_moved_by_the_friction_laws(events, fitted):
     """Half the sliding / pushing episodes at twice the grip, with f x 2 and tau x 2^(5/4)
     (seed 001 Eqs. 2-3): the fit at the median grip (the campaign's) is the same as without."""
-    g0 = default_campaign().grip_force_N
+    g0 = paper_campaign().grip_force_N
     moved = events.copy()
     for proc, col, k in (("sliding", "f_slip_N", 1.0), ("pushing", "tau_slip_Nm", 1.25)):
         rows = moved.index[moved["procedure"] == proc][::2]
@@ -306,7 +306,7 @@ def test_fit_cli_bad_inputs_exit_2(tmp_path, dataset):
     assert res.exit_code == 2 and "no such dataset folder" in res.output
     # a dataset without sliding episodes
     only = tmp_path / "pushing_only"
-    run_campaign(default_campaign(smoke=True), only, workers=1, progress=False,
+    run_campaign(paper_campaign(smoke=True), only, workers=1, progress=False,
                  episode_fn=synthetic_episode, procedures=("pushing", "test_push"))  # fmt: skip
     res = runner.invoke(app, ["fit", "--data", str(only), "--out", str(tmp_path / "m")])
     assert res.exit_code == 2 and "no completed sliding episodes" in res.output

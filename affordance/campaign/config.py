@@ -100,7 +100,7 @@ class AdaptiveConfig:
     replicates: tuple[tuple[str, int], ...] = (("sliding", 2), ("pushing", 2), ("rotating", 1))
     pose_x_m: tuple[float, float] | None = None
     batch_size: int = 4
-    max_training_episodes: int = 48
+    max_training_episodes: int = 50
     target_band: float = 0.03
     test_pushes: int = 8
     uncertain_share: float = 0.5

@@ -1,39 +1,32 @@
-# The default training/test campaign (seed 001 Sec. V-A/B: 14 sliding, 10 pushing and
-# 10 rotating grasp poses along ^O x_H, plus 10 test pushes at other poses).
+# The default campaign: adaptive (the robot chooses its grasp poses; issue 15).
 #
-# Run it:    affordance campaign --config procedures/campaign.yaml --out data/campaign
-# Dry run:   affordance campaign --config procedures/campaign.yaml --out /tmp/dry --dry-run
-# Fields:    affordance/campaign/config.py (designs may be N-D: pose_y_m, pose_angle_rad,
-#            grip_force_N as ranges or lists; layout grid | random | list).
+# Round 0 grids the poses the object affords the left hand beside the holding right gripper
+# (affordance.campaign.design.reachable_pose_range), with replicate episodes that measure
+# the extraction noise; each later round fits the GPs and runs the poses where a label's edge
+# is unresolved or the latent band is widest (affordance.pipeline.acquisition), until the
+# band is below target_band everywhere or the budget of training episodes is spent; then the
+# test pushes, half where the model is least sure.  Seed 001's fixed design (14 sliding,
+# 10 pushing, 10 rotating, 10 test pushes) is affordance/campaign/paper.yaml
+# (affordance run --design paper).
+#
+# Run it:    affordance run            (or: affordance campaign --out data/campaign)
+# Dry run:   affordance run --dry-run
+# Fields:    affordance/campaign/config.py (AdaptiveConfig).
 #
 # This file is procedures/campaign.yaml and, identical, affordance/campaign/default.yaml
 # (package data, affordance.campaign.default_campaign()).
 seed: 0
 # The box with a sprayed glossy varnish band across its grasp faces (mu_s 0.8 -> 0.31 at
-# x_O = 0.035 m, a Gaussian profile of sd 20 mm): f_slip and tau_slip dip smoothly along
-# x_O on a scale these poses resolve.  uniform_box is the control case; a path to your own
-# model's .sdf or sidecar .yaml works too (docs/OBJECTS.md).
+# x_O = 0.035 m); uniform_box is the control case; `affordance object list` shows the suite;
+# a path to your own model's .sdf or sidecar .yaml works too (docs/OBJECTS.md).
 object: label_box
 grip_force_N: 25.0
 workers: 0                 # 0: one process per core
-designs:
-  # The right gripper holds the object near x_O = -0.11 m; the left hand's poses stay clear.
-  - procedure: sliding
-    count: 14
-    layout: grid
-    pose_x_m: [-0.045, 0.12]
-  - procedure: pushing
-    count: 10
-    layout: grid
-    pose_x_m: [-0.045, 0.12]
-  - procedure: rotating
-    count: 10
-    layout: grid
-    pose_x_m: [-0.045, 0.12]
-  # Test pushes: about half (seeded) torque pushes, half force pushes through the grasp
-  # (affordance/procedures/test_push.py), so both bounds are tested.
-  - procedure: test_push
-    count: 10
-    layout: random           # seeded Latin hypercube
-    pose_x_m: [-0.045, 0.12]
-    avoid_training: true     # at least a third of the training spacing from every training pose
+adaptive:
+  initial: {sliding: 6, pushing: 5, rotating: 4}     # round 0's grid per procedure
+  replicates: {sliding: 2, pushing: 2, rotating: 1}  # repeats of grid poses (noise)
+  batch_size: 4              # episodes per round (spread over the workers)
+  max_training_episodes: 50  # budget (seed 001's fixed design uses 34)
+  target_band: 0.03          # resolved: 2 sigma / signal below this at every pose
+  test_pushes: 8
+  uncertain_share: 0.5       # test pushes where the model is least sure; the rest random

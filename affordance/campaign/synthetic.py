@@ -50,18 +50,23 @@ class SyntheticOptions:
 
     ``min_wall_time_s`` makes an episode last at least that long (it sleeps the rest):
     it emulates a simulation's cost when testing or benchmarking the runner's machinery.
+    ``slide_max_force_N``: the sliding load ceiling, as the station's procedure
+    (:class:`affordance.procedures.EpisodeOptions`): a slip force above it gives a
+    censored record at the ceiling (the ramp stops there, nothing slips).
     """
 
     duration_s: float = 3.0
     act_start_s: float = 0.5
     noise_factor: float = 1.0
     min_wall_time_s: float = 0.0
+    slide_max_force_N: float = 60.0
 
     def __post_init__(self) -> None:
         as_positive("SyntheticOptions.duration_s", self.duration_s)
         as_nonnegative("SyntheticOptions.act_start_s", self.act_start_s)
         as_nonnegative("SyntheticOptions.noise_factor", self.noise_factor)
         as_nonnegative("SyntheticOptions.min_wall_time_s", self.min_wall_time_s)
+        as_positive("SyntheticOptions.slide_max_force_N", self.slide_max_force_N)
         if self.act_start_s + 1.0 >= self.duration_s:
             raise ValueError(
                 "SyntheticOptions: duration_s must exceed act_start_s + 1 s, got "
@@ -88,6 +93,19 @@ class SyntheticOutcome:
             "real_time_factor": self.real_time_factor,
             "wall_time_s": self.wall_time_s,
         }
+
+
+def _censored_record(record: EpisodeRecord, t, left, t0: float, pose_extra) -> EpisodeRecord:
+    """No slip up to the ceiling: the bound is the largest 31 ms moving average of the
+    measured ``f_t``, as the station's sliding records it
+    (:func:`affordance.procedures._common.load_bound`)."""
+    f = np.hypot(left[:, 1], left[:, 2])[t >= t0]
+    bound = float(np.max(np.convolve(f, np.ones(20) / 20, mode="valid")))
+    d = record.to_dict()
+    reason = f"no slip up to the load ceiling: f_slip_N > {bound:.4g} N"
+    d.update(status="censored", f_slip_N=bound, onset_time_s=math.nan, failure_reason=reason)
+    d.pop("pose_onset_x_m", None)
+    return EpisodeRecord.from_dict(d)
 
 
 def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=None):
@@ -117,7 +135,11 @@ def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=
     shape = {"t_start_s": t0, "t_peak_s": t_peak}
     profiles: dict[str, np.ndarray] = {}
     gt: dict[str, float] = {}
-    if spec.procedure == "sliding":
+    capped = spec.procedure == "sliding" and f_slip > opts.slide_max_force_N
+    if capped:  # the ramp stops at the load ceiling and holds there: nothing slips
+        top = opts.slide_max_force_N
+        profiles["fy"] = slip_profile(t, peak=top, kinetic=top, **shape)
+    elif spec.procedure == "sliding":
         profiles["fy"] = slip_profile(t, peak=f_slip, kinetic=kin * f_slip, **shape)
     elif spec.procedure in ("pushing", "rotating"):
         profiles["tx"] = slip_profile(t, peak=tau_slip, kinetic=kin * tau_slip, **shape)
@@ -153,6 +175,8 @@ def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=
         pose_extra=pose_extra,
         gt_extra={"gt_onset_time_s": t_peak, **gt},
     )
+    if capped:
+        record = _censored_record(record, t, left, t0, pose_extra)
     signals = pd.DataFrame(
         {"t": t, **dict(zip(WRENCH_COLUMNS, np.hstack([left, right]).T, strict=True))}
     )

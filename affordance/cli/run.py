@@ -47,6 +47,12 @@ def run_command(
     address: str | None = typer.Option(
         None, "--address", help="Ray cluster to join with --executor ray (auto, HOST:PORT)."
     ),
+    design: str = typer.Option(
+        "adaptive",
+        "--design",
+        help="Packaged campaign without --config: adaptive (the robot chooses its grasp "
+        "poses) or paper (seed 001's fixed 14/10/10/10 design).",
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
@@ -74,6 +80,7 @@ def run_command(
             fit=FitConfig(surface=surface, backend=backend),
             executor=executor,
             address=address,
+            design=design,
         )
         result = run_pipeline(run)
     except (CampaignConfigError, DatasetError, FitError, ValueError, OSError) as exc:
@@ -84,7 +91,22 @@ def run_command(
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
                       s["extraction_error"], s["episodes"])  # fmt: skip
     typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
-    typer.echo(f"episodes: {ep['completed']} completed, {ep['failed']} failed")
+    typer.echo(
+        f"episodes: {ep['completed']} completed, {ep.get('censored', 0)} censored (no slip up "
+        f"to the load ceiling), {ep['failed']} failed"
+    )
+    ad = (s.get("campaign") or {}).get("adaptive")
+    if ad:
+        typer.echo(f"adaptive design: {ad['n_training']} training episodes in "
+                   f"{len(ad['rounds'])} rounds, stopped at the {ad['stopped']}")  # fmt: skip
+    fit = s.get("model_adequacy") or {}
+    if fit.get("adequate") is False:
+        typer.echo("MODEL CANNOT VOUCH FOR ITS BOUNDS (every query answers not safe):")
+        for note in fit.get("notes", []):
+            typer.echo(f"  {note}")
+    elif fit:
+        typer.echo("model adequacy: the GPs' noise and leave-one-out residuals are what the "
+                   "sensor explains")  # fmt: skip
     typer.echo(f"test-push coverage: f_slip {_fmt(tp['f_slip'])}, tau_slip {_fmt(tp['tau_slip'])}")
     detail = s.get("ground_truth_detail", {}).get("detail", {})
     obs = {k: detail.get(k, {}).get("observation_band") for k in ("f_slip", "tau_slip")}
@@ -98,4 +120,8 @@ def run_command(
         flag = {True: "FLAGGED", False: "consistent", None: "n/a"}[c["flagged"]]
         typer.echo(f"consistency of tau_slip[{proc}] with the test pushes: {flag} "
                    f"(statistic {_fmt(c['statistic'], pct=False)})")  # fmt: skip
+    un = s.get("unsafe_answers") or {}
+    if un.get("fraction") is not None:
+        typer.echo(f"unsafe answers (loads 2-50 % beyond the true limit called safe): "
+                   f"{_fmt(un['fraction'])}")  # fmt: skip
     typer.echo(f"wall time: {s['wall_time_s']:.1f} s")

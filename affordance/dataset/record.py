@@ -14,6 +14,7 @@ import numpy as np
 from affordance._validation import as_finite, as_nonnegative
 
 __all__ = [
+    "CENSORED_VALUES",
     "EVENT_COLUMNS",
     "PROCEDURES",
     "REQUIRED_VALUES",
@@ -27,7 +28,10 @@ __all__ = [
 SCHEMA_NAME = "affordance.slip_events"
 SCHEMA_VERSION = 1
 PROCEDURES = ("sliding", "pushing", "rotating", "test_push")
-STATUSES = ("completed", "failed")
+STATUSES = ("completed", "censored", "failed")
+#: The column that holds a censored episode's bound (the value is above it): a training
+#: procedure whose load reached its ceiling without a slip.
+CENSORED_VALUES = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
 REQUIRED_VALUES = {
     "sliding": ("f_slip_N",),
     "pushing": ("tau_slip_Nm",),
@@ -184,8 +188,15 @@ class EpisodeRecord:
         elif not isinstance(reason, str) or not reason.strip():
             raise ValueError(
                 "EpisodeRecord.failure_reason must be a non-empty string when status is "
-                f"'failed', got {reason!r}"
+                f"{self.status!r}, got {reason!r}"
             )
+        elif self.status == "censored":
+            value = CENSORED_VALUES.get(self.procedure)
+            if value is None or math.isnan(getattr(self, value)):
+                raise ValueError(
+                    f"EpisodeRecord: a censored {self.procedure!r} episode needs its bound in "
+                    f"{value or 'a training value'}, got nan"
+                )
 
     # -- conversion ---------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:

@@ -27,7 +27,13 @@ import pandas as pd
 import pyarrow as pa
 
 from affordance.dataset._io import TMP_SUFFIX, atomic_write, dumps_json, parquet_bytes, sha256_bytes
-from affordance.dataset.record import SCHEMA_NAME, SCHEMA_VERSION, EpisodeRecord, software_versions
+from affordance.dataset.record import (
+    SCHEMA_NAME,
+    SCHEMA_VERSION,
+    STATUSES,
+    EpisodeRecord,
+    software_versions,
+)
 from affordance.dataset.tables import event_table, signal_table
 from affordance.signals.kalman import SAMPLE_RATE_HZ
 
@@ -286,7 +292,7 @@ class DatasetWriter:
             "campaign": self.campaign,
             "event_table": {"path": EVENTS, "sha256": sha256_bytes(events),
                             "n_bytes": len(events), "n_rows": table.num_rows},
-            "counts": {s: statuses.count(s) for s in ("completed", "failed")},
+            "counts": {s: statuses.count(s) for s in STATUSES},
             "episodes": [
                 {"episode_id": i, "procedure": good[i]["record"]["procedure"],
                  "status": good[i]["record"]["status"], **_signals_entry(good[i]["signals"])}

@@ -39,6 +39,9 @@ def check_settings(est) -> None:
         raise ValueError(f"ard_threshold must be a number, got {est.ard_threshold!r}")
     as_positive("ard_threshold", est.ard_threshold)
     check_kernel(getattr(est, "kernel", "se"))
+    r = getattr(est, "systematic_rel", 0.0)
+    if isinstance(r, bool) or not isinstance(r, Real) or not 0.0 <= float(r) < 1.0:
+        raise ValueError(f"systematic_rel must be a fraction in [0, 1), got {r!r}")
 
 
 def check_X(X, name: str = "X", n_features: int | None = None) -> np.ndarray:

@@ -51,6 +51,7 @@ from affordance.gp.kernel import (
     pack_theta,
     unpack_theta,
 )
+from affordance.gp.warp import check_warp, warp_inputs
 
 __all__ = ["SlipBoundGP"]
 
@@ -102,6 +103,17 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         reference). Matérn ``nu`` = 5/2, 3/2, 1/2 have rougher sample paths and can
         follow a friction step (a label edge, a tape) instead of calling it noise;
         :func:`affordance.gp.select_kernel` chooses one per GP by leave-one-out.
+    systematic_rel : float in [0, 1)
+        A systematic error common to every measurement, relative to the value (a sensor's
+        calibration accuracy, the procedure's known bias; :mod:`affordance.pipeline.noise`).
+        Default 0 (seed 001's model).  ML-II cannot see it (it scales all targets alike);
+        every predictive std gets ``(systematic_rel * mean)**2`` added, so no band claims a
+        precision the sensor cannot vouch for.
+    input_warp : None or (x_knots, u_knots)
+        A monotone piecewise-linear map of the first feature applied before everything
+        else (:mod:`affordance.gp.warp`: the arc length of a profile with sharp edges makes
+        the length scale vary along the object).  Default None.  Length scales are then in
+        the warped units.
 
     Attributes
     ----------
@@ -144,6 +156,8 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         n_components: int | float = 0.99,
         ard_threshold: float = 10.0,
         kernel: str = "se",
+        systematic_rel: float = 0.0,
+        input_warp=None,
     ):
         self.backend = backend
         self.mean = mean
@@ -156,6 +170,8 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         self.n_components = n_components
         self.ard_threshold = ard_threshold
         self.kernel = kernel
+        self.systematic_rel = systematic_rel
+        self.input_warp = input_warp
 
     def _mean_values(self, X: np.ndarray) -> np.ndarray:
         if not callable(self.mean):
@@ -212,9 +228,12 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         self.X_train_, self.y_train_ = Xa.copy(), ya.copy()
         self.censored_ = np.zeros(ya.size, int) if self._censored is None else self._censored
         self.n_features_in_ = Xa.shape[1]
+        self._warp = check_warp(self.input_warp)
         A = b = None
         if self.feature_selection == "pca":
-            A, b = features.fit_pca_map(Xa, self.n_components, self.random_state)
+            A, b = features.fit_pca_map(
+                warp_inputs(Xa, self._warp), self.n_components, self.random_state
+            )
         self._input_matrix, self._input_offset = A, b
         return Xa
 
@@ -259,6 +278,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         return gp
 
     def _features(self, X: np.ndarray) -> np.ndarray:
+        if getattr(self, "_warp", None) is None and self.input_warp is not None:
+            self._warp = check_warp(self.input_warp)  # a model read from a file
+        X = warp_inputs(X, getattr(self, "_warp", None))
         if self._input_matrix is None:
             return X
         return X @ self._input_matrix + self._input_offset
@@ -391,6 +413,8 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             noise_var=self.sigma_n_**2,
             mean_function=self.mean if callable(self.mean) else None,
             kernel=self.kernel,
+            systematic_rel=float(self.systematic_rel),
+            input_warp=getattr(self, "_warp", None),
         )
         if getattr(self, "_sites_n", None) is not None:
             idx = self._sites_n[0]
@@ -423,7 +447,9 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         """Posterior mean at ``X`` and, on request, its std or covariance (original units).
 
         ``kind="latent"`` (default): the noise-free slip threshold ``f``;
-        ``"observation"``: a new measurement ``y = f + eps`` (adds ``sigma_n**2``).
+        ``"observation"``: a new measurement ``y = f + eps`` (adds ``sigma_n**2``).  Both add
+        the systematic floor ``(systematic_rel * mean)**2`` (fully correlated between
+        points in the covariance).
         """
         check_is_fitted(self, "predictor_")
         _check_kind(kind)
@@ -444,11 +470,12 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             ]
             mean_n = np.concatenate([p[0] for p in parts]) if parts else np.empty(0)
         mean = self._y_offset + s_y * mean_n + self._mean_values(Xq)
+        r = float(self.systematic_rel)  # a common relative error: fully correlated
         if return_cov:
-            return mean, cov
+            return mean, cov + r * r * np.outer(mean, mean)
         if return_std:
             var_n = np.concatenate([p[1] for p in parts]) if parts else np.empty(0)
-            return mean, np.sqrt(np.maximum(s_y**2 * var_n, 0.0) + noise)
+            return mean, np.sqrt(np.maximum(s_y**2 * var_n, 0.0) + noise + (r * mean) ** 2)
         return mean
 
     def lower_bound(self, X, k: float = 2.0, kind: str = "observation") -> np.ndarray:

@@ -32,6 +32,7 @@ from scipy.linalg import solve_triangular
 from affordance._validation import as_finite, as_nonnegative
 from affordance.gp.kernel import check_kernel
 from affordance.gp.matern import MATERN_NU, matern_of_distance
+from affordance.gp.warp import check_warp, warp_inputs
 
 __all__ = ["FastGPPredictor"]
 
@@ -80,8 +81,12 @@ class FastGPPredictor:
         noise_var: float,
         mean_function=None,
         kernel: str = "se",
+        systematic_rel: float = 0.0,
+        input_warp=None,
     ):
         self.kernel = check_kernel(kernel)
+        self._warp = check_warp(input_warp)
+        self.systematic_rel = float(as_nonnegative("systematic_rel", systematic_rel))
         self._nu = MATERN_NU.get(self.kernel)  # None: the squared exponential
         U = np.ascontiguousarray(U_train, dtype=float)
         self.n_train, self.n_dims = U.shape
@@ -111,7 +116,10 @@ class FastGPPredictor:
         Raises ``ValueError`` for a non-finite query or a wrong number of features.
         """
         if self._scalar and isinstance(x, (float, int)):
-            u = self._a1 * x + self._b1
+            xw = x if self._warp is None else float(np.interp(x, *self._warp))
+            if self._warp is not None and not self._warp[0][0] <= x <= self._warp[0][-1]:
+                xw = float(warp_inputs(np.array([[float(x)]]), self._warp)[0, 0])
+            u = self._a1 * xw + self._b1
             if not math.isfinite(u):
                 raise ValueError(f"x must be finite, got {x!r}")
             diff = self._u1 - u
@@ -124,7 +132,8 @@ class FastGPPredictor:
                 )
             if not np.isfinite(xq).all():
                 raise ValueError(f"x must be finite, got {xq!r}")
-            diff = self._U - (xq @ self._A + self._b)
+            xw = warp_inputs(xq[None, :], self._warp)[0]
+            diff = self._U - (xw @ self._A + self._b)
             d2 = np.einsum("ij,ij->i", diff, diff)
         e = np.exp(-0.5 * d2) if self._nu is None else matern_of_distance(np.sqrt(d2), self._nu)
         mean = self._m0 + float(self._w @ e)
@@ -132,6 +141,8 @@ class FastGPPredictor:
             mean += float(self.mean_function(np.reshape(np.asarray(x, dtype=float), (1, -1)))[0])
         v = self._B @ e
         var = self._v0 - float(v @ v)
+        if self.systematic_rel:
+            var += (self.systematic_rel * mean) ** 2
         if kind == "observation":
             var += self.noise_var
         elif kind != "latent":
@@ -178,12 +189,15 @@ class FastGPPredictor:
             mean += np.asarray(self.mean_function(Xq), dtype=float).reshape(m)
         if not return_std:
             return mean
+        if self.systematic_rel:
+            var += (self.systematic_rel * mean) ** 2
         if kind == "observation":
             var += self.noise_var
         return mean, np.sqrt(np.maximum(var, 0.0))
 
     def _kernel_rows(self, Xq: np.ndarray) -> np.ndarray:
         """``kappa(|u - u_i|)`` for the rows of ``Xq`` (c, d_in) -> (c, n), in place for SE."""
+        Xq = warp_inputs(Xq, self._warp)
         if self._scalar:
             u = Xq[:, 0] * self._a1
             u += self._b1

@@ -8,6 +8,10 @@ candidate kernel (ML-II each) and keeps one by
   What the stability boundary needs is a calibrated prediction at poses the
   robot has not tried; LOO scores exactly that, point by point, and punishes
   both a band too narrow at a step and one too wide elsewhere.
+* ``criterion="cv2"``: the interleaved two-fold predictive log density
+  (:mod:`affordance.gp.crossval`): every other pose predicted from the rest, so each
+  held-out pose lies in a gap of a design half as dense; it sees a kernel that is
+  overconfident between the poses, which LOO on a dense design cannot.
 * ``criterion="bic"``: ``BIC = -2 log p(y | X, theta*) + p log n`` (Schwarz
   1978), with ``p`` the number of hyperparameters. All the kernels here have
   the same ``p`` (``sigma_f``, one length scale per feature, ``sigma_n`` and a
@@ -35,12 +39,13 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from affordance._validation import as_nonnegative
+from affordance.gp.crossval import cv_predictions
 from affordance.gp.estimator import SlipBoundGP
 from affordance.gp.kernel import KERNELS, check_kernel
 
 __all__ = ["CRITERIA", "KernelCandidate", "KernelSelection", "select_kernel"]
 
-CRITERIA = ("loo", "bic")
+CRITERIA = ("loo", "cv2", "bic")
 
 
 @dataclass(frozen=True)
@@ -53,6 +58,8 @@ class KernelCandidate:
     loo_log_predictive: float  # sum over all points, nats (a bound: log P of the bound)
     loo_rms_z: float  # over the exact points
     loo_max_abs_z: float
+    cv2_log_predictive: float  # interleaved two-fold, summed over the exact points, nats
+    cv2_rms_z: float
     sigma_f: float
     sigma_n: float
     length_scale: tuple[float, ...]
@@ -98,6 +105,7 @@ def _fit_one(X, y, censored, kernel: str, settings: dict):
         warnings.simplefilter("always")
         gp = SlipBoundGP(kernel=kernel, **settings).fit(X, y, censored=censored)
     loo = gp.loo()
+    cv = cv_predictions(gp, 2)
     n = gp.X_train_.shape[0]
     p = gp.length_scale_.size + 2 + (gp.mean == "constant")
     row = KernelCandidate(
@@ -107,6 +115,8 @@ def _fit_one(X, y, censored, kernel: str, settings: dict):
         loo_log_predictive=float(np.sum(loo.log_predictive)),
         loo_rms_z=loo.summary.rms_z,
         loo_max_abs_z=loo.summary.max_abs_z,
+        cv2_log_predictive=cv.log_predictive_density,
+        cv2_rms_z=cv.rms_z,
         sigma_f=float(gp.sigma_f_),
         sigma_n=float(gp.sigma_n_),
         length_scale=tuple(float(v) for v in gp.length_scale_),
@@ -136,7 +146,7 @@ def select_kernel(
         Slip thresholds (N or N m); at a censored point its bound.
     candidates : sequence of str
         Kernel names from :data:`~affordance.gp.kernel.KERNELS` (default: all four).
-    criterion : {"loo", "bic"}
+    criterion : {"loo", "cv2", "bic"}
         ``"loo"``: largest LOO log predictive (the default, see module doc);
         ``"bic"``: smallest BIC.
     censored : None or array (n,)
@@ -155,13 +165,15 @@ def select_kernel(
     """
     names = _check_candidates(candidates)
     if criterion not in CRITERIA:
-        raise ValueError(f"criterion must be 'loo' or 'bic', got {criterion!r}")
+        raise ValueError(f"criterion must be one of {CRITERIA}, got {criterion!r}")
     if "kernel" in gp_settings:
         raise ValueError("pass the kernels as candidates=..., not kernel=...")
     tie = float(as_nonnegative("tie_nats", tie_nats))
     fits = [_fit_one(X, y, censored, name, gp_settings) for name in names]
     if criterion == "loo":
         score = np.array([row.loo_log_predictive for _, row, _ in fits])
+    elif criterion == "cv2":
+        score = np.array([row.cv2_log_predictive for _, row, _ in fits])
     else:
         score = np.array([-0.5 * row.bic for _, row, _ in fits])  # nats, larger is better
     score = np.where(np.isfinite(score), score, -np.inf)

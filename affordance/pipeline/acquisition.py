@@ -16,7 +16,20 @@ still to be measured, so after each pick the candidates' covariance is updated b
 rank-one step of one more observation at that pose (with the GP's noise variance), and the
 next pick sees the reduced band ("kriging believer" without the belief).  Picks go to the
 procedure and pose with the largest ratio of band to target, so a batch is shared between
-procedures by need.  Procedures whose slip limits integrate the same friction map follow
+procedures by need.
+
+A GP's band is only as good as its hyperparameters: one sampled pose inside a sticker gives
+ML-II a bump whose width nothing pins down, and a stationary kernel that can follow the
+sticker's edges is as unsure on the plain faces as at the edges.  So the batch first
+bisects *edges*: the intervals beside a pose whose value departs from the straight line
+through its neighbours by more than ``target_band`` of the signal (:func:`jumps`, a
+model-free leave-one-out residual: zero on a ramp, large at a label's edge) get a pose at
+their midpoint, as an experimenter would look for the edge, until the poses are ``2
+min_spacing_m`` apart (the pads' patch, radius 5-7 mm at 10-25 N, averages the friction
+over that scale, so finer poses tell little more).  Evidence in the data goes before the
+model's own doubt: bands are picked once no edge is left.
+
+Procedures whose slip limits integrate the same friction map follow
 each other's bands (:data:`COUPLING`): a sticker that the pushing grid hit and the sliding
 grid missed draws sliding episodes too, and each such pick conditions both bands.
 Everything is deterministic: ties go to the lower pose and to the
@@ -30,7 +43,16 @@ import dataclasses as dc
 import numpy as np
 import pandas as pd
 
-__all__ = ["COUPLING", "BandState", "Pick", "band_state", "next_batch", "uncertain_poses"]
+__all__ = [
+    "COUPLING",
+    "BandState",
+    "Jump",
+    "Pick",
+    "band_state",
+    "jumps",
+    "next_batch",
+    "uncertain_poses",
+]
 
 
 @dc.dataclass
@@ -65,7 +87,8 @@ class BandState:
 
 @dc.dataclass(frozen=True)
 class Pick:
-    """One acquired pose: ``procedure``, ``pose_x_m`` and its band before the pick."""
+    """One acquired pose: ``procedure``, ``pose_x_m`` and its score (the band or the edge's
+    relative jump) before the pick."""
 
     procedure: str
     pose_x_m: float
@@ -108,24 +131,109 @@ def band_state(procedure: str, gps: dict, x_candidates) -> BandState:
     return BandState(procedure, x, covs, noise, level)
 
 
-def next_batch(states: list[BandState], batch: int, target_band: float) -> list[Pick]:
-    """Up to ``batch`` picks, greedily where ``band / target_band`` is largest; only bands
-    above the target are picked (an empty list: every procedure is resolved)."""
+@dc.dataclass(frozen=True)
+class Jump:
+    """An interval between two neighbouring sampled poses of ``procedure`` next to a pose
+    whose slip value departs from the straight line through its neighbours by ``jump_rel``
+    of the signal level: an edge or a bend the poses do not resolve lies there."""
+
+    procedure: str
+    x_lo: float
+    x_hi: float
+    jump_rel: float
+
+    @property
+    def midpoint(self) -> float:
+        return 0.5 * (self.x_lo + self.x_hi)
+
+
+def jumps(procedure: str, x, y, level: float, min_spacing_m: float) -> list[Jump]:
+    """The intervals to bisect (see :class:`Jump`): for each interior distinct pose
+    (replicates averaged), ``r = |y_i - line(y_{i-1}, y_{i+1})(x_i)| / level``, the
+    residual of the local linear interpolant (a model-free leave-one-out: zero on a ramp,
+    large beside an edge); each interval wider than ``2 min_spacing_m`` gets the larger
+    ``r`` of its two ends.
+
+    >>> [round(j.jump_rel, 3) for j in jumps("sliding", [0.0, 0.04, 0.08], [40, 20, 40], 40.0,
+    ...                                            0.004)]
+    [0.5, 0.5]
+    """
+    x = np.round(np.asarray(x, dtype=float).reshape(-1), 9)
+    y = np.asarray(y, dtype=float).reshape(-1)
+    xs = np.unique(x)
+    ys = np.array([float(np.mean(y[x == v])) for v in xs])
+    r = np.zeros(xs.size)
+    for i in range(1, xs.size - 1):
+        t = (xs[i] - xs[i - 1]) / (xs[i + 1] - xs[i - 1])
+        r[i] = abs(ys[i] - (ys[i - 1] + t * (ys[i + 1] - ys[i - 1]))) / level
+    out = []
+    for i in range(xs.size - 1):
+        if xs[i + 1] - xs[i] > 2.0 * min_spacing_m:
+            out.append(Jump(procedure, float(xs[i]), float(xs[i + 1]), float(max(r[i], r[i + 1]))))
+    return out
+
+
+def _best_band(states, target_band):
+    best = None
+    for k, s in enumerate(states):
+        b = s.band()
+        j = int(np.argmax(b))  # first (lowest pose) of ties
+        if b[j] > target_band and (best is None or b[j] > best[2] + 1e-12):
+            best = (k, j, float(b[j]))
+    return best
+
+
+def _best_jump(states, pending: dict, posed: dict, min_spacing_m: float, target_band: float):
+    best = None
+    for k, s in enumerate(states):
+        for jmp in pending.get(s.procedure, ()):
+            near = any(abs(jmp.midpoint - v) < min_spacing_m for v in posed[s.procedure])
+            if (
+                jmp.jump_rel > target_band
+                and not near
+                and (best is None or jmp.jump_rel > best[2] + 1e-12)
+            ):
+                best = (k, jmp, jmp.jump_rel)
+    return best
+
+
+def next_batch(
+    states: list[BandState],
+    batch: int,
+    target_band: float,
+    *,
+    edges: dict | None = None,
+    posed: dict | None = None,
+    min_spacing_m: float = 0.004,
+) -> list[Pick]:
+    """Up to ``batch`` picks, greedily where the band or an edge is largest (see the module
+    doc); only scores above ``target_band`` are picked (an empty list: all resolved).
+
+    ``edges``: ``procedure -> list of Jump`` each procedure should bisect (its own and its
+    coupled procedures', :func:`jumps`); ``posed``: ``procedure -> sampled poses``, so an
+    edge is not bisected where the procedure already has a pose within ``min_spacing_m``.
+    """
     if batch < 0 or not target_band > 0.0:
         raise ValueError(f"need batch >= 0 and target_band > 0, got {batch!r}, {target_band!r}")
     states = [s.copy() for s in states]
+    pending = {p: list(v) for p, v in (edges or {}).items()}
+    posed = {s.procedure: list((posed or {}).get(s.procedure, ())) for s in states}
     picks: list[Pick] = []
     for _ in range(int(batch)):
-        best = None
-        for k, s in enumerate(states):
-            b = s.band()
-            j = int(np.argmax(b))  # first (lowest pose) of ties
-            if b[j] > target_band and (best is None or b[j] > best[2] + 1e-12):
-                best = (k, j, float(b[j]))
-        if best is None:
+        edge = _best_jump(states, pending, posed, min_spacing_m, target_band)
+        band = _best_band(states, target_band) if edge is None else None
+        if band is None and edge is None:
             break
-        k, j, b = best
-        picks.append(Pick(states[k].procedure, float(states[k].x[j]), b))
+        if edge is not None:
+            k, jmp, score = edge
+            pending[states[k].procedure].remove(jmp)
+            x = jmp.midpoint
+            j = int(np.argmin(np.abs(states[k].x - x)))
+        else:
+            k, j, score = band
+            x = float(states[k].x[j])
+        picks.append(Pick(states[k].procedure, float(x), score))
+        posed[states[k].procedure].append(float(x))
         states[k].observe(j)
     return picks
 

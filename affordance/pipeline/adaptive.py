@@ -40,7 +40,13 @@ import pandas as pd
 
 from affordance.campaign.config import TRAINING_PROCEDURES, CampaignConfig, CampaignConfigError
 from affordance.campaign.design import EpisodeSpec, derive_seed, reachable_pose_range
-from affordance.pipeline.acquisition import Pick, band_state, next_batch, uncertain_poses
+from affordance.pipeline.acquisition import (
+    Pick,
+    band_state,
+    jumps,
+    next_batch,
+    uncertain_poses,
+)
 
 __all__ = ["AdaptiveResult", "Round", "plan_initial", "run_adaptive_campaign"]
 
@@ -133,12 +139,40 @@ def _candidates(lo: float, hi: float) -> np.ndarray:
     return np.linspace(lo, hi, max(21, round((hi - lo) * CANDIDATES_PER_M) + 1))
 
 
-def _plan_round(index: int, gps: dict, planner: _Planner, lo, hi) -> tuple[Round, list]:
+#: Edge bisection stops when poses are this close (m); see pipeline.acquisition.
+MIN_SPACING_M = 0.004
+#: Who bisects edges, and whose besides its own: sliding and pushing share the friction map;
+#: rotating's GP only checks pushing's (seed 001 Fig. 12), so it takes band picks only.
+EDGE_COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",)}
+
+
+def _edges(gps: dict, states, events) -> tuple[dict, dict]:
+    """``(edges, posed)`` of every procedure (see :func:`~affordance.pipeline.acquisition.
+    next_batch`) from the committed training events."""
+    from affordance.pipeline.fit import _VALUE
+
+    level = {s.procedure: s.level for s in states}
+    own, posed = {}, {}
+    for p in gps:
+        rows = events[(events["procedure"] == p) & (events["status"] == "completed")]
+        x = rows["pose_x_m"].to_numpy(float)
+        y = rows[_VALUE[p]].to_numpy(float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        own[p] = jumps(p, x[ok], y[ok], level[p], MIN_SPACING_M) if p in EDGE_COUPLING else []
+        posed[p] = events.loc[events["procedure"] == p, "pose_x_m"].to_numpy(float).tolist()
+    edges = {p: [*own[p], *(j for q in EDGE_COUPLING.get(p, ()) if q in own for j in own[q])]
+             for p in gps}  # fmt: skip
+    return edges, posed
+
+
+def _plan_round(index: int, gps: dict, events, planner: _Planner, lo, hi) -> tuple[Round, list]:
     cfg = planner.config.adaptive
     x = _candidates(lo, hi)
     states = [band_state(p, gps, x) for p in TRAINING_PROCEDURES if p in gps]
     left = cfg.max_training_episodes - planner.n_training()
-    picks = next_batch(states, max(0, min(cfg.batch_size, left)), cfg.target_band)
+    edges, posed = _edges(gps, states, events)
+    picks = next_batch(states, max(0, min(cfg.batch_size, left)), cfg.target_band,
+                       edges=edges, posed=posed, min_spacing_m=MIN_SPACING_M)  # fmt: skip
     specs = [planner.spec(p.procedure, p.pose_x_m) for p in picks]
     bands = {s.procedure: float(np.max(s.band())) for s in states}
     return Round(index, planner.n_training(), bands, tuple(picks)), specs
@@ -172,7 +206,10 @@ def _fit(dataset, fit_config):
     from affordance.pipeline.fit import fit_procedure_gps
 
     events = load(dataset).to_pandas()
-    return fit_procedure_gps(events, fit_config), events
+    # the rounds fit with scikit-learn: the same ML-II objective as gpytorch (they agree to
+    # ~1e-6), in a third of the time on these small problems
+    cfg = dc.replace(fit_config, backend="sklearn")
+    return fit_procedure_gps(events, cfg, adequacy_check=False), events
 
 
 def run_adaptive_campaign(
@@ -217,7 +254,7 @@ def run_adaptive_campaign(
         rounds, stopped = [], "target"
         for index in range(1, 10_000):
             gps, events = _fit(out_dir, fit)
-            r, specs = _plan_round(index, gps, planner, lo, hi)
+            r, specs = _plan_round(index, gps, events, planner, lo, hi)
             rounds.append(r)
             if not specs:
                 left = config.adaptive.max_training_episodes - planner.n_training()

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from affordance.gp import SlipBoundGP
+from affordance.gp import KERNELS, SlipBoundGP
+from affordance.pipeline.acquisition import COUPLING
+from affordance.pipeline.gpfit import ProcedureFit, fit_procedure
 from affordance.query import AffordanceModel, fit_superellipse_exponent
 from affordance.query.shapes import SHAPES
 
@@ -39,6 +40,7 @@ __all__ = [
 ]
 
 BACKENDS = ("gpytorch", "sklearn")
+NOISES = ("measured", "free")
 TAU_PROCEDURES = ("pushing", "rotating")
 MEANS = ("auto", "zero", "constant")
 POSES = ("onset", "nominal")
@@ -101,8 +103,37 @@ class FitConfig:
     pressure: str = "hertz"
     min_noise_fraction: float = 1e-3
     pose: str = "onset"
+    noise: str = "measured"
+    kernels: tuple[str, ...] = KERNELS
+    kernel_criterion: str = "cv2"
+    warps: tuple[float, ...] = (0.0, 0.03, 0.1, 0.3)
+    systematic: bool = True
+    sensor_gain_rel: float = 0.0
+    misfit_alpha: float = 0.01
+
+    @classmethod
+    def paper(cls, **kw) -> FitConfig:
+        """Seed 001's fit: the squared exponential, ML-II's own noise level (with the
+        ``min_noise_fraction`` floor), no systematic floor; the adequacy is still checked."""
+        return cls(**{"noise": "free", "kernels": ("se",), "systematic": False, "warps": (0.0,),
+                      "kernel_criterion": "loo", **kw})  # fmt: skip
 
     def __post_init__(self) -> None:
+        if self.noise not in NOISES:
+            raise FitError(f"noise must be one of {NOISES}, got {self.noise!r}")
+        bad = [k for k in self.kernels if k not in KERNELS]
+        if not self.kernels or bad or isinstance(self.kernels, str):
+            raise FitError(f"kernels must be a non-empty tuple of {KERNELS}, got {self.kernels!r}")
+        if self.kernel_criterion not in ("loo", "cv2", "bic"):
+            raise FitError(
+                f"kernel_criterion must be 'loo', 'cv2' or 'bic', got {self.kernel_criterion!r}"
+            )
+        if not (math.isfinite(self.sensor_gain_rel) and 0.0 <= self.sensor_gain_rel < 1.0):
+            raise FitError(f"sensor_gain_rel must be in [0, 1), got {self.sensor_gain_rel!r}")
+        if not self.warps or any(not (math.isfinite(k) and 0.0 <= k <= 10.0) for k in self.warps):
+            raise FitError(f"warps must be kappas in [0, 10] m, got {self.warps!r}")
+        if not 0.0 < self.misfit_alpha < 0.5:
+            raise FitError(f"misfit_alpha must be in (0, 0.5), got {self.misfit_alpha!r}")
         if self.pose not in POSES:
             raise FitError(f"pose must be one of {POSES}, got {self.pose!r}")
         if not (math.isfinite(self.min_noise_fraction) and 0.0 <= self.min_noise_fraction < 1.0):
@@ -120,7 +151,9 @@ class FitConfig:
             raise FitError(f"mean must be one of {MEANS}, got {self.mean!r}")
 
     def to_dict(self) -> dict:
-        return dc.asdict(self)
+        d = dc.asdict(self)
+        d["kernels"], d["warps"] = list(self.kernels), list(self.warps)
+        return d
 
 
 @dc.dataclass(frozen=True)
@@ -139,6 +172,17 @@ class FitResult:
     fitted_exponent: float | None
     fit_warnings: tuple[str, ...]
     mean_selection: dict = dc.field(default_factory=dict)
+    fits: dict = dc.field(default_factory=dict)
+
+    @property
+    def model_adequate(self) -> bool:
+        """Whether both of the model's GPs can vouch for their bands (the misfit flag)."""
+        return all(self.fits[p].adequacy.adequate for p in ("sliding", self.tau_procedure)
+                   if p in self.fits)  # fmt: skip
+
+    def adequacy(self) -> dict:
+        """``procedure -> noise, kernel choice and adequacy`` of every fitted GP."""
+        return {p: f.to_dict() for p, f in self.fits.items()}
 
     def push_loads(self, events: pd.DataFrame):
         """:func:`push_loads` at this fit's reference grip force."""
@@ -172,6 +216,8 @@ class FitResult:
                 "mean_constant": float(getattr(gp, "mean_constant_", 0.0)),
                 "log_marginal_likelihood": float(gp.log_marginal_likelihood_),
                 "n_train": int(gp.X_train_.shape[0]),
+                "kernel": gp.kernel,
+                "systematic_rel": float(gp.systematic_rel),
             }
             if name in self.mean_selection:
                 out[name]["mean_selection"] = self.mean_selection[name]
@@ -218,16 +264,19 @@ def training_sets(
     torsion_exponent: float = 1.25,
     pose: str = "onset",
     fallbacks: dict | None = None,
+    rows_out: dict | None = None,
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """``procedure -> (X (n, 1) grasp pose, y (n,))`` of completed training episodes.
+    """``procedure -> (X (n, 1) grasp pose, y (n,))`` of completed and censored training
+    episodes (a censored one's ``y`` is its bound: the slip value is above it).
 
     ``pose``: which grasp pose is the input (:func:`training_poses`); ``fallbacks``, if
-    given, receives ``procedure -> number of rows without an onset pose``.  With
+    given, receives ``procedure -> number of rows without an onset pose``, ``rows_out`` the
+    rows behind each set.  With
     ``reference_grip_N`` the slip values are moved to that grip force (f_slip by
     ``g0 / g``, tau_slip by ``(g0 / g)^k``).  Rows whose value is not finite are dropped.
     """
     _check_columns(events)
-    ok = events["status"] == "completed"
+    ok = events["status"].isin(("completed", "censored"))  # a censored value is a bound
     out = {}
     for proc, col in _VALUE.items():
         rows = events[ok & (events["procedure"] == proc)]
@@ -236,6 +285,8 @@ def training_sets(
         x, n_fallback = training_poses(rows, pose)
         keep = np.isfinite(y) & np.isfinite(x)
         out[proc] = (x[keep].reshape(-1, 1), y[keep])
+        if rows_out is not None:
+            rows_out[proc] = rows[keep]
         if fallbacks is not None:
             fallbacks[proc] = n_fallback
     return out
@@ -266,24 +317,6 @@ def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
     return g0
 
 
-def _fit_one(X, y, config: FitConfig, mean: str):
-    bounds = "auto"
-    floor = config.min_noise_fraction * float(np.mean(np.abs(y)))
-    if floor > 0.0:  # above the estimator's own floor (1e-4 of the targets' scale)
-        bounds = (floor, 10.0 * float(np.sqrt(np.mean(y * y))))
-    gp = SlipBoundGP(
-        backend=config.backend,
-        mean=mean,
-        n_restarts=config.n_restarts,
-        random_state=config.random_state,
-        sigma_n_bounds=bounds,
-    )
-    with warnings.catch_warnings(record=True) as ws:
-        warnings.simplefilter("always")
-        gp.fit(X, y)
-    return gp, ws
-
-
 def select_mean(lml_zero: float, lml_constant: float, n: int) -> str:
     """``"constant"`` when it beats the zero mean by more than ``0.5 ln n`` nats, else ``"zero"``.
 
@@ -293,38 +326,61 @@ def select_mean(lml_zero: float, lml_constant: float, n: int) -> str:
     return "constant" if lml_constant - lml_zero > 0.5 * np.log(max(int(n), 1)) else "zero"
 
 
-def _fit_gp(X: np.ndarray, y: np.ndarray, config: FitConfig, caught: list[str], name: str):
-    """The GP of one quantity; with ``mean="auto"`` also the record of the mean's choice."""
+def censored_codes(rows: pd.DataFrame) -> np.ndarray:
+    """Per row: 0 an exact slip value, +1 a censored one (the value is above the bound).
+
+    >>> censored_codes(pd.DataFrame({"status": ["completed", "censored"]})).tolist()
+    [0, 1]
+    """
+    return (rows["status"].to_numpy() == "censored").astype(int)
+
+
+def _fit_gp(proc: str, sets: dict, rows: dict, config: FitConfig, caught: list[str], name: str,
+            g0: float, adequacy_check: bool = True):  # fmt: skip
+    """The GP of one procedure (:func:`~affordance.pipeline.gpfit.fit_procedure`, the
+    procedures it shares the friction map with warping it too); with ``mean="auto"`` both
+    means and the record of the choice."""
+    X, y = sets[proc]
+    codes = censored_codes(rows[proc])
+    shared = [(sets[q][0][codes_q == 0, 0], sets[q][1][codes_q == 0])
+              for q in COUPLING.get(proc, ()) if sets[q][1].size
+              for codes_q in (censored_codes(rows[q]),)]  # fmt: skip
+    kw = {"grip_N": g0, "shared": shared, "adequacy_check": adequacy_check,
+          "censored": codes if codes.any() else None}  # fmt: skip
     if config.mean != "auto":
-        gp, ws = _fit_one(X, y, config, config.mean)
+        fitted = fit_procedure(proc, X, y, rows[proc], config, **kw)
         selection = None
     else:
-        fits = {m: _fit_one(X, y, config, m) for m in ("zero", "constant")}
-        lml = {m: float(g.log_marginal_likelihood_) for m, (g, _) in fits.items()}
+        fits = {m: fit_procedure(proc, X, y, rows[proc], dc.replace(config, mean=m), **kw)
+                for m in ("zero", "constant")}  # fmt: skip
+        lml = {m: float(f.gp.log_marginal_likelihood_) for m, f in fits.items()}
         chosen = select_mean(lml["zero"], lml["constant"], y.size)
-        gp, ws = fits[chosen]
+        fitted = fits[chosen]
         selection = {
             "chosen": chosen,
             "log_marginal_likelihood": lml,
             "threshold_nats": 0.5 * float(np.log(max(y.size, 1))),
         }
-    for w in ws:
-        caught.append(f"{name}: {w.category.__name__}: {w.message}")
-    return gp, selection
+    caught += [f"{name}: {w}" for w in fitted.warnings]
+    return fitted, selection
 
 
-def fit_procedure_gps(events: pd.DataFrame, config: FitConfig | None = None) -> dict:
+def fit_procedure_gps(
+    events: pd.DataFrame, config: FitConfig | None = None, *, adequacy_check: bool = True
+) -> dict:
     """``procedure -> fitted GP`` for each training procedure with >= 2 completed episodes,
-    fitted as :func:`fit_events` fits them (the adaptive campaign's rounds use it)."""
+    fitted as :func:`fit_events` fits them (the adaptive campaign's rounds use it, without
+    the adequacy check's extra fit)."""
     config = FitConfig() if config is None else config
     _check_columns(events)
     g0 = _grip_force(events, [])
+    rows: dict = {}
     sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent,
-                         pose=config.pose)  # fmt: skip
+                         pose=config.pose, rows_out=rows)  # fmt: skip
     out = {}
-    for proc, (X, y) in sets.items():
+    for proc, (_, y) in sets.items():
         if y.size >= 2:
-            out[proc], _ = _fit_gp(X, y, config, [], proc)
+            out[proc] = _fit_gp(proc, sets, rows, config, [], proc, g0, adequacy_check)[0].gp
     return out
 
 
@@ -341,8 +397,9 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
     caught: list[str] = []
     g0 = _grip_force(events, caught)
     fallbacks: dict[str, int] = {}
+    rows: dict = {}
     sets = training_sets(events, reference_grip_N=g0, torsion_exponent=config.torsion_exponent,
-                         pose=config.pose, fallbacks=fallbacks)  # fmt: skip
+                         pose=config.pose, fallbacks=fallbacks, rows_out=rows)  # fmt: skip
     for proc, n_fallback in fallbacks.items():
         if n_fallback:
             caught.append(
@@ -365,16 +422,14 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
             f"the other tau procedure or add {tau_proc!r} episodes)"
         )
     selection: dict[str, dict] = {}
-    f_gp, sel = _fit_gp(*sets["sliding"], config, caught, "f_slip")
-    if sel is not None:
-        selection["f_slip"] = sel
-    tau: dict[str, SlipBoundGP | None] = {}
-    for proc in TAU_PROCEDURES:
-        tau[proc] = None
+    fits: dict[str, ProcedureFit] = {}
+    for proc, name in (("sliding", "f_slip"), *((p, f"tau_slip_{p}") for p in TAU_PROCEDURES)):
         if sets[proc][1].size:
-            tau[proc], sel = _fit_gp(*sets[proc], config, caught, f"tau_slip[{proc}]")
+            fits[proc], sel = _fit_gp(proc, sets, rows, config, caught, name, g0)
             if sel is not None:
-                selection[f"tau_slip_{proc}"] = sel
+                selection[name] = sel
+    f_gp = fits["sliding"].gp
+    tau = {p: (fits[p].gp if p in fits else None) for p in TAU_PROCEDURES}
     tau_gp = tau[tau_proc]
     exponent = None
     model_kw = {
@@ -387,7 +442,9 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
     if config.surface == "fitted":
         exponent = _fit_exponent(events, f_gp, tau_gp, g0, config.torsion_exponent)
         model_kw["fitted_exponent"] = exponent
-    model = AffordanceModel(f_gp, tau_gp, surface=config.surface, **model_kw)
+    notes = [f"{p}: {n}" for p in ("sliding", tau_proc) for n in fits[p].adequacy.notes]
+    model = AffordanceModel(f_gp, tau_gp, surface=config.surface, adequacy_notes=tuple(notes),
+                            **model_kw)  # fmt: skip
     return FitResult(
         model=model,
         tau_procedure=tau_proc,
@@ -401,6 +458,7 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
         fitted_exponent=exponent,
         fit_warnings=tuple(caught),
         mean_selection=selection,
+        fits=fits,
     )
 
 

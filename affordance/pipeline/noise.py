@@ -6,7 +6,7 @@ and a ``sigma_n`` many times the measurement's), and on a smooth one it may shri
 below what any F/T sensor can vouch for.  This module supplies the two numbers that stop
 both (issue 15; seed 001 Sec. III-B takes ``sigma_n`` from ML-II alone):
 
-* **the random error of one extracted slip value**, measured by the campaign itself from
+* **the random error of one extracted slip value** (N or N m), measured by the campaign itself from
   replicate episodes (the same commanded pose and grip force, other sensor-noise seeds),
   pooled with the lab's calibration of the procedure as a prior worth ``PRIOR_DOF``
   replicate degrees of freedom (a scaled-inverse-chi-square prior: the estimate is
@@ -52,30 +52,38 @@ _SAME = ("pose_x_m", "pose_y_m", "pose_angle_rad", "grip_force_N")
 
 @dc.dataclass(frozen=True)
 class ErrorBudget:
-    """What one procedure's extracted slip values can vouch for, relative to the value.
+    """What one procedure's extracted slip values can vouch for (the lab calibration).
 
-    ``random_rel``: std of a replicate over the value (the lab calibration); ``bias_rel``:
-    the size of the procedure's systematic error on the reference object;
+    ``grip_N``: the grip forces it was measured at (increasing); ``random_std``: the std
+    of a replicate at each (N or N m: the sensor's noise through the extraction, nearly
+    the same at any signal level); ``bias_rel``: the RMS over poses of the replicates'
+    mean relative error on the reference object (the procedure's systematic error);
     ``sensor_gain_rel``: the F/T sensor's calibration (gain) accuracy (0: the simulated
-    sensor; a real one's datasheet value otherwise).
+    sensor; a real one's datasheet value otherwise).  Between and beyond the grip forces
+    the numbers are interpolated linearly and held constant.
     """
 
-    random_rel: float
-    bias_rel: float
+    grip_N: tuple[float, ...]
+    random_std: tuple[float, ...]
+    bias_rel: tuple[float, ...]
     sensor_gain_rel: float = 0.0
 
-    @property
-    def systematic_rel(self) -> float:
-        """``hypot(bias_rel, sensor_gain_rel)``: the floor of the latent band's std."""
-        return float(math.hypot(self.bias_rel, self.sensor_gain_rel))
+    def random_at(self, grip_N: float) -> float:
+        """The calibrated replicate std at ``grip_N``."""
+        return float(np.interp(grip_N, self.grip_N, self.random_std))
+
+    def systematic_at(self, grip_N: float) -> float:
+        """``hypot(bias_rel, sensor_gain_rel)`` at ``grip_N``: the latent band's floor."""
+        return float(math.hypot(np.interp(grip_N, self.grip_N, self.bias_rel),
+                                self.sensor_gain_rel))  # fmt: skip
 
 
-#: The lab calibration per procedure (uniform box, 25 N and 10 N, benchmarks/
-#: calibrate_extraction.py; docs/experiments/extraction_noise.md).
+#: The lab calibration per procedure: uniform box, 5 poses x 3 replicates at 10 and 25 N
+#: (``benchmarks/calibrate_extraction.py``; ``docs/experiments/extraction_noise.md``).
 CALIBRATION: dict[str, ErrorBudget] = {
-    "sliding": ErrorBudget(random_rel=9e-4, bias_rel=1.5e-3),
-    "pushing": ErrorBudget(random_rel=3.5e-3, bias_rel=6e-3),
-    "rotating": ErrorBudget(random_rel=4e-3, bias_rel=6e-3),
+    "sliding": ErrorBudget((10.0, 25.0), (0.0311, 0.0310), (0.00095, 0.00101)),
+    "pushing": ErrorBudget((10.0, 25.0), (0.000524, 0.000373), (0.00381, 0.00325)),
+    "rotating": ErrorBudget((10.0, 25.0), (0.000366, 0.000346), (0.00688, 0.00385)),
 }
 
 
@@ -115,8 +123,9 @@ def replicate_spread(rows: pd.DataFrame, values) -> tuple[float | None, int]:
 
     >>> rows = pd.DataFrame({"pose_x_m": [0.0, 0.0, 0.1], "pose_y_m": 0.0,
     ...                      "pose_angle_rad": 0.0, "grip_force_N": 10.0})
-    >>> replicate_spread(rows, [1.0, 1.2, 5.0])
-    (0.1414213562373099, 1)
+    >>> s, dof = replicate_spread(rows, [1.0, 1.2, 5.0])
+    >>> round(s, 12), dof
+    (0.141421356237, 1)
     """
     y = np.asarray(values, dtype=float)
     if len(rows) != y.size:
@@ -136,21 +145,19 @@ def estimate_noise(
     rows: pd.DataFrame,
     values,
     *,
+    grip_N: float,
     budget: ErrorBudget | None = None,
     prior_dof: float = PRIOR_DOF,
 ) -> NoiseEstimate:
     """The noise of ``procedure``'s slip values from its replicates and the calibration.
 
     ``rows``: the procedure's completed episodes; ``values``: their slip values (moved to
-    the reference grip force like the GP's targets).  ``budget`` defaults to
-    :data:`CALIBRATION`; its ``random_rel`` times the median value is the prior.
+    the reference grip force ``grip_N`` like the GP's targets).  ``budget`` defaults to
+    :data:`CALIBRATION`; its replicate std at ``grip_N`` is the prior.
     """
     budget = CALIBRATION[procedure] if budget is None else budget
     y = np.asarray(values, dtype=float)
-    level = float(np.median(np.abs(y[np.isfinite(y)]))) if np.isfinite(y).any() else 0.0
-    if not level > 0.0:
-        raise ValueError(f"{procedure}: no positive slip values to estimate the noise from")
-    prior = budget.random_rel * level
+    prior = budget.random_at(grip_N)
     s, r = replicate_spread(rows, y)
     pooled = (r * (s or 0.0) ** 2 + prior_dof * prior**2) / (r + prior_dof)
     return NoiseEstimate(
@@ -160,5 +167,5 @@ def estimate_noise(
         replicate_sigma=s,
         replicate_dof=int(r),
         calibrated_sigma=float(prior),
-        systematic_rel=budget.systematic_rel,
+        systematic_rel=budget.systematic_at(grip_N),
     )

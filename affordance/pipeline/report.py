@@ -506,17 +506,17 @@ def versions() -> dict:
 
 
 def episode_counts(events: pd.DataFrame) -> dict:
-    """Completed / failed episodes, per procedure and the failures' reasons."""
+    """Completed / censored / failed episodes, per procedure and the failures' reasons."""
     counts = {
         "completed": int((events["status"] == "completed").sum()),
+        "censored": int((events["status"] == "censored").sum()),
         "failed": int((events["status"] == "failed").sum()),
         "per_procedure": {},
         "failures": [],
     }
     for proc, rows in events.groupby("procedure", sort=True):
         counts["per_procedure"][str(proc)] = {
-            "completed": int((rows["status"] == "completed").sum()),
-            "failed": int((rows["status"] == "failed").sum()),
+            s: int((rows["status"] == s).sum()) for s in ("completed", "censored", "failed")
         }
     bad = events[events["status"] == "failed"].sort_values("episode_id")
     counts["failures"] = [
@@ -579,6 +579,11 @@ def build_summary(
             "n_training": result.n_training,
             "hyperparameters": result.hyperparameters(),
             "fit_warnings": list(result.fit_warnings),
+            "procedures": result.adequacy(),
+        },
+        "model_adequacy": {
+            "adequate": result.model_adequate,
+            "notes": list(result.model.adequacy_notes),
         },
         "object": None if spec is None else spec.name,
         "versions": versions(),

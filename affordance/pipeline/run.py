@@ -39,7 +39,9 @@ class RunConfig:
     object's ground truth as ideal F/T signals, no simulation) instead of the Drake procedures.
     ``executor`` / ``address``: where the campaign's episodes run (``"local"`` or ``"ray"``
     and the Ray cluster, :func:`~affordance.campaign.runner.run_campaign`; default: the
-    campaign config's ``executor:`` section).
+    campaign config's ``executor:`` section).  ``design``: the packaged campaign without
+    ``config_path``: ``"adaptive"`` (default, :mod:`affordance.pipeline.adaptive`) or
+    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).
     """
 
     out_dir: Path = Path("report")
@@ -53,6 +55,7 @@ class RunConfig:
     fit: FitConfig = dc.field(default_factory=FitConfig)
     executor: str | None = None
     address: str | None = None
+    design: str = "adaptive"
 
 
 @dc.dataclass(frozen=True)
@@ -79,13 +82,13 @@ class RunResult:
 
 def campaign_config(run: RunConfig):
     """The campaign of a run: ``--config`` YAML, else the default (smoke) one; ``--seed``."""
-    from affordance.campaign import default_campaign
+    from affordance.campaign import named_campaign
     from affordance.campaign.config import load_campaign_config
 
     if run.config_path is not None:
         config = load_campaign_config(run.config_path)
     else:
-        config = default_campaign(smoke=run.smoke)
+        config = named_campaign(run.design, smoke=run.smoke)
     if run.seed is not None:
         if isinstance(run.seed, bool) or not isinstance(run.seed, int) or run.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {run.seed!r}")
@@ -136,18 +139,26 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     out = Path(run.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     dataset_dir = out / "dataset"
-    if campaign_fn is None:
+    if campaign_fn is None and config.adaptive is not None:
+        from affordance.pipeline.adaptive import run_adaptive_campaign
+
+        def campaign_fn(config, out_dir, **kw):
+            return run_adaptive_campaign(config, out_dir, fit=run.fit, **kw)
+    elif campaign_fn is None:
         from affordance.campaign.runner import run_campaign as campaign_fn
-    n_designs = sum(d.count for d in config.designs)
-    _say(run.progress, f"campaign: object {config.object!r}, seed {config.seed}, "
-                       f"~{n_designs} episodes -> {dataset_dir}")  # fmt: skip
+    if config.adaptive is None:
+        what = f"~{sum(d.count for d in config.designs)} episodes"
+    else:
+        what = f"adaptive, <= {config.adaptive.max_training_episodes} training episodes"
+    _say(run.progress, f"campaign: object {config.object!r}, seed {config.seed}, {what} "
+                       f"-> {dataset_dir}")  # fmt: skip
     kw = {}
     if run.dry_run:
         from affordance.campaign.synthetic import synthetic_episode
 
         kw["episode_fn"] = synthetic_episode
     kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
-    campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
+    outcome = campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
     t1 = time.perf_counter()
     _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
     try:
@@ -157,7 +168,10 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         path = report.write_summary(partial, out / "summary.json")
         raise FitError(f"{exc} (campaign summary without a model: {path})") from None
     campaign = {"object": config.object, "seed": config.seed, "smoke": bool(run.smoke),
-                "dry_run": bool(run.dry_run)}  # fmt: skip
+                "dry_run": bool(run.dry_run),
+                "design": "adaptive" if config.adaptive is not None else "fixed"}  # fmt: skip
+    if config.adaptive is not None and hasattr(outcome, "to_dict"):
+        campaign["adaptive"] = outcome.to_dict()
     return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1)
 
 

@@ -49,12 +49,12 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
 
     if smoke:
         from affordance import __version__
-        from affordance.campaign import default_campaign, run_campaign
+        from affordance.campaign import paper_campaign, run_campaign
         from affordance.campaign.synthetic import synthetic_episode
 
         # shared by the notebooks of one session: a rerun resumes (skips every episode);
         # keyed by the campaign so a changed default never meets an old folder
-        config = default_campaign()
+        config = paper_campaign()
         key = hashlib.sha256(repr(dc.asdict(config)).encode()).hexdigest()[:12]
         tag = f"affordance-study-smoke-{__version__}-{key}"
         path = Path(tempfile.gettempdir()) / tag / "dataset"

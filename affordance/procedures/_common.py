@@ -47,6 +47,7 @@ __all__ = [
     "Outcome",
     "Run",
     "grip_sequence",
+    "load_bound",
     "make_scenario",
     "resolve_object",
     "right_grasp_x",
@@ -287,10 +288,13 @@ class EpisodeWorld:
         return float(self.X_OR.multiply(X_RH.translation())[0])
 
     def run(self, t_end: float, callbacks=(), *, act_start_s: float,
-            window_start_s: float | None = None) -> Run:  # fmt: skip
+            window_start_s: float | None = None,
+            load_ceiling_N: float | None = None) -> Run:  # fmt: skip
         """Step to ``t_end`` (or ``post_slip_s`` after the first slip after ``act_start_s``,
         but at least until the slip extraction's window from ``window_start_s`` (default
-        ``act_start_s``) is long enough)."""
+        ``act_start_s``) is long enough).  ``load_ceiling_N``: also stop, without a slip,
+        once the pads' tangential load reaches it (the robot stops loading at its hardware
+        limit; its F/T reads that load within its noise, checked every 0.1 s)."""
         w0 = act_start_s if window_start_s is None else window_start_s
         min_end = w0 + _MIN_WINDOW_S
         h = self.plant.time_step()
@@ -298,6 +302,7 @@ class EpisodeWorld:
         start = time.perf_counter()
         self.law.reset(self.root)
         self.record_truth()
+        self.load_capped = False
         n_end = math.floor(t_end / h + 1e-9)
         t_slip = None
         stop = n_end
@@ -317,6 +322,10 @@ class EpisodeWorld:
                     t_slip = slips[0].time_s
                     stop = min(n_end, k + round(o.post_slip_s / h))
             if k % 65 == 0:
+                capped = load_ceiling_N is not None and t_slip is None and t >= min_end
+                if capped and abs(self.truth.rows[-1][0]) >= load_ceiling_N:  # gt_f_t_N
+                    self.load_capped = True
+                    break
                 moved = self.object_moved_m()
                 # After the first slip the object may fall out of the hand: only a
                 # non-finite state counts as divergence then.
@@ -483,6 +492,18 @@ class Outcome:
     run: Run
     world: EpisodeWorld
     gt: dict
+    censored_bound: float | None = None  # no slip up to this load (the F/T's), else None
+
+
+def load_bound(run_: Run, act_start_s: float, channel: str = "f_t", window: int = 20) -> float:
+    """The largest load the left wrist measured during the action: a ``window``-sample
+    (31 ms at 650 Hz) moving average of ``f_t = hypot(f_y, f_z)`` or ``|t_x|`` in H (the
+    average keeps the sensor's noise from raising the bound)."""
+    w = run_.left_H[run_.t >= act_start_s]
+    x = np.hypot(w[:, 1], w[:, 2]) if channel == "f_t" else np.abs(w[:, 3])
+    if x.size < window:
+        return float(np.max(x)) if x.size else math.nan
+    return float(np.max(np.convolve(x, np.ones(window) / window, mode="valid")))
 
 
 def grip_sequence(world: EpisodeWorld, grip_force_N: float) -> list:
@@ -503,17 +524,18 @@ def grip_sequence(world: EpisodeWorld, grip_force_N: float) -> list:
 
 
 def run_motion(scenario, spec, episode, options, plans, duration_s: float, extract, settings,
-               meshcat=None):  # fmt: skip
+               meshcat=None, load_ceiling_N=None):  # fmt: skip
     """The common body of sliding, pushing and rotating: build the episode's world with the
     arm ``plans``, close both grippers, act for ``duration_s`` from ``act_start_s`` (or until
-    just after the slip), and extract the slip from the left wrist with ``extract``.
+    just after the slip, or until the load reaches ``load_ceiling_N``), and extract the slip
+    from the left wrist with ``extract``.
 
     Returns ``(world, run, event)``.
     """
     world = EpisodeWorld(scenario, spec, plans, options=options, meshcat=meshcat)
     callbacks = grip_sequence(world, episode.grip_force_N)
     t0 = options.act_start_s
-    run_ = world.run(t0 + duration_s, callbacks, act_start_s=t0)
+    run_ = world.run(t0 + duration_s, callbacks, act_start_s=t0, load_ceiling_N=load_ceiling_N)
     event = extract(run_.t, run_.left_S, X_HS=world.X_HS, settings=settings,
                     act_start_s=t0, act_end_s=None)  # fmt: skip
     return world, run_, event

@@ -181,7 +181,10 @@ def run_episode(
     onset = getattr(out.event, "onset_time_s", math.nan)
     if spec.procedure in _TWO_HANDED and math.isfinite(onset):
         base["pose_extra"]["pose_onset_x_m"] = out.world.kinematic_pose_x_m(run, onset)
-    record = EpisodeRecord.from_slip_event(out.event, **base, **gt, gt_extra=extra)
+    if out.censored_bound is not None and run.t_slip is None:
+        record = _censored(base, gt, extra, out.censored_bound, spec.procedure)
+    else:
+        record = EpisodeRecord.from_slip_event(out.event, **base, **gt, gt_extra=extra)
     if record.status == "completed" and run.t_slip is None:
         record = _replace_failed(record, "no slip in the simulated world during the action")
     return EpisodeOutcome(
@@ -190,6 +193,21 @@ def run_episode(
         real_time_factor=run.sim_time_s / run.wall_sim_s if run.wall_sim_s > 0 else math.inf,
         wall_time_s=time.perf_counter() - start,
         sim_time_s=run.sim_time_s,
+    )
+
+
+def _censored(base: dict, gt: dict, extra: dict, bound: float, procedure: str) -> EpisodeRecord:
+    """A censored record: the grasp held up to the load ceiling, the value is that load."""
+    column = "f_slip_N" if procedure == "sliding" else "tau_slip_Nm"
+    unit = "N" if procedure == "sliding" else "N m"
+    return EpisodeRecord(
+        **base,
+        status="censored",
+        failure_reason=f"no slip up to the load ceiling: {column} > {bound:.4g} {unit} (the "
+        "largest load the wrist measured)",
+        **{column: bound},
+        **{k: v for k, v in gt.items() if k in ("gt_mu_static",)},
+        gt_extra=extra,
     )
 
 

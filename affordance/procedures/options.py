@@ -41,7 +41,14 @@ class EpisodeOptions:
         Grip force of the right (holding) gripper.
     slide_speed_m_s, slide_max_s : float
         Sliding (seed 001 Fig. 7): speed of the left hand along ``y_H`` and the longest
-        motion.
+        motion (5 s: the arms' impedance raises the load by ~17 N/s at 15 mm/s, so the
+        load reaches the ceiling below within it).
+    slide_max_force_N : float
+        Sliding's load ceiling: the hand stops pulling at this tangential load and a grasp
+        that still holds is a censored observation (``f_slip`` above the load).  60 N: below
+        what the right gripper's 40 N grip holds on the boxes' cardboard (its pads' mu 1.2
+        against the faces' own 0.67 combine to 0.86: 2 x 0.86 x 40 N = 69 N) and the wrist
+        sensor's torque range at the 12 cm lever (10 N m: 83 N).
     ramp_s : float
         Velocity ramp of every arm motion (smooth start and stop,
         :func:`~affordance.station.control.time_scaling`).
@@ -107,7 +114,8 @@ class EpisodeOptions:
     tare_end_s: float = 0.6
     act_start_s: float = 0.715
     slide_speed_m_s: float = 0.015
-    slide_max_s: float = 3.0
+    slide_max_s: float = 5.0
+    slide_max_force_N: float = 60.0
     rotate_rate_rad_s: float = 1.0
     rotate_max_s: float = 1.4
     ramp_s: float = 0.4
@@ -140,6 +148,7 @@ class EpisodeOptions:
             "act_start_s",
             "slide_speed_m_s",
             "slide_max_s",
+            "slide_max_force_N",
             "rotate_rate_rad_s",
             "rotate_max_s",
             "ramp_s",

@@ -149,7 +149,7 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
     k = model.torsion_exponent
     g_min = _min_grip(lam_fn, grad_fn, f, tau, f_lo / g, t_lo / g**k, k, 1.0)
     return {
-        "safe": bool(held and lam <= 1.0 and not extrap),
+        "safe": bool(held and lam <= 1.0 and not extrap and model.model_adequate),
         "slip_probability": p,
         "R_y": r_y,
         "R_x": r_x,
@@ -168,4 +168,5 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
         "f_slip_lower_N": f_lo,
         "tau_slip_lower_Nm": t_lo,
         "grip_force_N": g,
+        "model_adequate": model.model_adequate,
     }

@@ -67,6 +67,12 @@ class AffordanceModel:
         Exponent p of the fitted superellipse (1 = linear, 2 = ellipse).
     n_nodes : int
         Quadrature nodes of the slip probability.
+    adequacy_notes : sequence of str
+        Why the fit cannot vouch for its bounds (:mod:`affordance.pipeline.gpfit`: ML-II
+        calling structure noise, leave-one-out residuals too large for the measured
+        noise); empty for an adequate model.  A model with notes answers every query
+        ``safe=False`` with ``model_adequate=False``: it cannot vouch for a bound, however
+        small its slip probability.
     """
 
     def __init__(
@@ -83,7 +89,11 @@ class AffordanceModel:
         pressure: str = "uniform",
         fitted_exponent: float = 2.0,
         n_nodes: int = 32,
+        adequacy_notes=(),
     ):
+        if isinstance(adequacy_notes, str) or not all(isinstance(n, str) for n in adequacy_notes):
+            raise ValueError(f"adequacy_notes must be a list of strings, got {adequacy_notes!r}")
+        self.adequacy_notes = tuple(adequacy_notes)
         if surface not in SHAPES:
             raise ValueError(f"surface must be one of {SHAPES}, got {surface!r}")
         for name, gp in (("f_slip_gp", f_slip_gp), ("tau_slip_gp", tau_slip_gp)):
@@ -116,6 +126,11 @@ class AffordanceModel:
         self.pose_high_ = X.max(axis=0) + self.pose_tolerance * span
 
     # ------------------------------------------------------------------ inputs
+    @property
+    def model_adequate(self) -> bool:
+        """Whether the fit vouches for its bounds (no :attr:`adequacy_notes`)."""
+        return not self.adequacy_notes
+
     @property
     def n_features_in_(self) -> int:
         return int(self.f_slip_gp.n_features_in_)
@@ -230,7 +245,7 @@ class AffordanceModel:
             rotate = np.where(held, rotate, tau > f)
             max_f = np.where(held, max_f, 0.0)
             max_t = np.where(held, max_t, 0.0)
-        safe = held & (lam <= 1.0) & ~extrap
+        safe = held & (lam <= 1.0) & ~extrap & self.model_adequate
         p = slip_probability_unchecked(f, tau, mf, sf, mt, st, self._h, n_nodes=self.n_nodes)
         mode = _MODES.take(rotate.view(np.uint8))  # "rotate" where True, else "translate"
         kt = self.torsion_exponent
@@ -258,6 +273,7 @@ class AffordanceModel:
             f_slip_lower_N=f_lo,
             tau_slip_lower_Nm=t_lo,
             grip_force_N=g,
+            model_adequate=np.full(n, self.model_adequate),
         )
 
     def query_one(self, grasp_pose: float, wrench_H, grip_force_N: float | None = None) -> dict:
@@ -296,4 +312,5 @@ class AffordanceModel:
             "pressure": self.pressure,
             "fitted_exponent": self.fitted_exponent,
             "n_nodes": self.n_nodes,
+            "adequacy_notes": list(self.adequacy_notes),
         }

@@ -50,6 +50,9 @@ class QueryReport:
         The lower bounds (mean - k sigma, clipped at 0) that span the safe surface.
     grip_force_N : float
         The grip force the query was evaluated at.
+    model_adequate : bool
+        Whether the model can vouch for its bounds (the misfit flag of the fit:
+        :attr:`AffordanceModel.adequacy_notes`); a model that cannot never answers safe.
     """
 
     safe: np.ndarray
@@ -71,6 +74,7 @@ class QueryReport:
     f_slip_lower_N: np.ndarray
     tau_slip_lower_Nm: np.ndarray
     grip_force_N: np.ndarray
+    model_adequate: np.ndarray
 
     def __len__(self) -> int:
         return int(np.asarray(self.safe).shape[0])

@@ -1,0 +1,191 @@
+"""One procedure's slip-bound GP, fitted the pipeline's way, and whether it can vouch for it.
+
+:func:`fit_procedure` turns one training procedure's events into a
+:class:`~affordance.gp.SlipBoundGP`:
+
+1. **noise**: the extraction noise of the procedure (its replicates pooled with the lab
+   calibration, :func:`affordance.pipeline.noise.estimate_noise`); with ``noise="measured"``
+   ML-II's ``sigma_n`` is kept inside its 99 % confidence interval, so an unresolved edge
+   cannot be explained as noise; ``"free"`` is seed 001's ML-II (with the
+   ``min_noise_fraction`` floor);
+2. **kernel and warp**: the candidates of ``kernels`` (squared exponential, seed 001's, and
+   the Matérn family, which can follow a label's edge) on the pose itself and on the
+   pose warped by the arc length of the measured profiles for each ``warps`` strength
+   (:mod:`affordance.gp.warp`: a length scale that is short at the edges and long on a
+   plain face), fitted by ML-II and chosen by the interleaved two-fold predictive density
+   (:func:`affordance.gp.select_kernel`, ``criterion="cv2"``: predictions between poses,
+   where a kernel too smooth for an edge is overconfident);
+3. **systematic floor**: the procedure's calibrated bias and the sensor's gain accuracy
+   added to every band (``systematic_rel``);
+4. **adequacy** (the misfit flag): the model cannot vouch for its band when an ML-II fit
+   with a free noise level puts ``sigma_n`` above the measured noise's interval (it would
+   call structure noise), or when its leave-one-out residuals are too large for that noise
+   (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import warnings
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from affordance.gp import SlipBoundGP, select_kernel
+from affordance.gp.warp import arc_length_warp
+from affordance.pipeline.noise import CALIBRATION, ErrorBudget, NoiseEstimate, estimate_noise
+
+__all__ = ["Adequacy", "ProcedureFit", "fit_procedure"]
+
+
+@dc.dataclass(frozen=True)
+class Adequacy:
+    """Whether a GP can vouch for its band, and why not.
+
+    ``free_sigma_n``: ML-II's ``sigma_n`` with the noise level free; ``noise_upper``: the
+    measured noise's 99 % upper bound; ``loo_chi2`` / ``loo_chi2_limit``: ``sum z_i^2`` of
+    the standardized leave-one-out residuals and its chi-square limit.
+    """
+
+    adequate: bool
+    notes: tuple[str, ...]
+    free_sigma_n: float
+    noise_upper: float
+    loo_rms_z: float
+    loo_max_abs_z: float
+    loo_chi2: float
+    loo_chi2_limit: float
+
+    def to_dict(self) -> dict:
+        d = dc.asdict(self)
+        d["notes"] = list(self.notes)
+        return d
+
+
+@dc.dataclass(frozen=True)
+class ProcedureFit:
+    """A procedure's fitted GP with its noise estimate, kernel choice and adequacy."""
+
+    procedure: str
+    gp: SlipBoundGP
+    noise: NoiseEstimate
+    adequacy: Adequacy
+    kernel_table: pd.DataFrame | None
+    warnings: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {
+            "procedure": self.procedure,
+            "kernel": self.gp.kernel,
+            "noise": self.noise.to_dict(),
+            "adequacy": self.adequacy.to_dict(),
+            "kernel_selection": None if self.kernel_table is None
+            else self.kernel_table.to_dict(orient="records"),
+        }  # fmt: skip
+
+
+def _settings(config, y: np.ndarray, noise: NoiseEstimate) -> dict:
+    if config.noise == "measured":
+        bounds = noise.bounds(config.misfit_alpha)
+    else:
+        floor = config.min_noise_fraction * float(np.mean(np.abs(y)))
+        bounds = (floor, 10.0 * float(np.sqrt(np.mean(y * y)))) if floor > 0.0 else "auto"
+    return {"backend": config.backend, "mean": config.mean, "n_restarts": config.n_restarts,
+            "random_state": config.random_state, "sigma_n_bounds": bounds,
+            "systematic_rel": noise.systematic_rel if config.systematic else 0.0}  # fmt: skip
+
+
+_SCORE = {"loo": "loo_log_predictive", "cv2": "cv2_log_predictive", "bic": "bic"}
+
+
+def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles):
+    """Every (warp, kernel) candidate; the best by ``config.kernel_criterion`` (ties, within
+    0.1 nats, to the weaker warp and the smoother kernel)."""
+    best, tables = None, []
+    for kappa in config.warps:
+        warp = arc_length_warp(profiles, kappa) if kappa > 0 else None
+        with warnings.catch_warnings(record=True) as ws:
+            warnings.simplefilter("always")
+            gp, sel = select_kernel(X, y, candidates=config.kernels, censored=censored,
+                                    criterion=config.kernel_criterion, input_warp=warp,
+                                    **settings)  # fmt: skip
+        table = sel.to_pandas().assign(warp_kappa_m=kappa)
+        tables.append(table)
+        row = table[table["chosen"]].iloc[0]
+        score = -0.5 * row["bic"] if config.kernel_criterion == "bic" else row[
+            _SCORE[config.kernel_criterion]]  # fmt: skip
+        if best is None or score > best[0] + 0.1:
+            best = (score, gp, [f"{w.category.__name__}: {w.message}" for w in ws], kappa)
+    _, gp, msgs, kappa = best
+    caught += msgs
+    table = pd.concat(tables, ignore_index=True)
+    table["chosen"] = table["chosen"] & (table["warp_kappa_m"] == kappa)
+    return gp, table
+
+
+def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: float) -> Adequacy:
+    """The misfit flag of ``gp`` (see the module doc)."""
+    upper = noise.bounds(alpha)[1]
+    loo = gp.loo().summary
+    chi2 = float(loo.n * loo.rms_z**2)
+    limit = float(stats.chi2.ppf(1.0 - alpha, max(loo.n, 1)))
+    notes = []
+    if free_sigma_n > upper:
+        notes.append(
+            f"ML-II explains part of the data as noise: sigma_n = {free_sigma_n:.3g} with the "
+            f"noise level free, but the extraction's noise is at most {upper:.3g} (99 %): "
+            "unresolved structure, more poses are needed where the data change"
+        )
+    if chi2 > limit:
+        notes.append(
+            f"leave-one-out residuals too large for the measured noise (rms z = "
+            f"{loo.rms_z:.2f}, max |z| = {loo.max_abs_z:.1f}; sum z^2 = {chi2:.3g} > {limit:.3g})"
+        )
+    return Adequacy(not notes, tuple(notes), float(free_sigma_n), float(upper),
+                    float(loo.rms_z), float(loo.max_abs_z), chi2, limit)  # fmt: skip
+
+
+def fit_procedure(
+    procedure: str,
+    X: np.ndarray,
+    y: np.ndarray,
+    rows: pd.DataFrame,
+    config,
+    *,
+    grip_N: float,
+    censored=None,
+    budget: ErrorBudget | None = None,
+    shared=(),
+    adequacy_check: bool = True,
+) -> ProcedureFit:
+    """Fit ``procedure``'s GP on ``X`` (n, 1), ``y`` (n,) (see the module doc).
+
+    ``rows``: the episodes behind ``X, y`` (for their replicates); ``config``: a
+    :class:`~affordance.pipeline.fit.FitConfig`; ``grip_N``: the reference grip force the
+    values were moved to; ``censored``: per-point codes (0 exact, +1 a lower bound);
+    ``shared``: ``(x, y)`` profiles of procedures that measure the same friction map (their
+    edges stretch the warp too); ``adequacy_check=False`` skips the free-noise fit (an
+    adaptive round's acquisition does not need the flag).
+    """
+    budget = CALIBRATION[procedure] if budget is None else budget
+    if config.sensor_gain_rel:
+        budget = dc.replace(budget, sensor_gain_rel=config.sensor_gain_rel)
+    y = np.asarray(y, dtype=float)
+    exact = np.ones(y.size, bool) if censored is None else np.asarray(censored) == 0
+    noise = estimate_noise(procedure, rows[exact], y[exact], grip_N=grip_N, budget=budget)
+    caught: list[str] = []
+    settings = _settings(config, y, noise)
+    exact_xy = (np.asarray(X)[exact, 0], np.asarray(y)[exact])
+    gp, table = _fit(X, y, censored, config, settings, caught, [exact_xy, *shared])
+    if not adequacy_check:
+        free_sigma = float(gp.sigma_n_)
+    elif config.noise == "measured":
+        free = SlipBoundGP(kernel=gp.kernel, **{**settings, "sigma_n_bounds": "auto"})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            free_sigma = float(free.fit(X, y, censored=censored).sigma_n_)
+    else:
+        free_sigma = float(gp.sigma_n_)
+    return ProcedureFit(procedure, gp, noise, adequacy(gp, free_sigma, noise, config.misfit_alpha),
+                        table, tuple(caught))  # fmt: skip
