@@ -79,6 +79,32 @@ def measure(replicates: int, grip_N: float, workers: int, seed: int) -> list[dic
     return rows
 
 
+def measure_pushes(replicates: int, grip_N: float, workers: int, seed: int) -> list[dict]:
+    """Test pushes (torque pushes, combined loads): the onset wrench against the simulator's
+    (``gt_f_t_star_N``, ``gt_tau_n_star_Nm``): the random error of a test push's reading."""
+    from affordance.procedures import EpisodeOptions
+
+    poses = tuple(x for x in (-0.03, 0.0, 0.03) for _ in range(replicates))
+    design = DesignConfig(procedure="test_push", count=len(poses), layout="list", pose_x_m=poses)
+    cfg = CampaignConfig(object="uniform_box", seed=seed, grip_force_N=grip_N,
+                         designs=(design,), source="<cal>")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        run_campaign(cfg, Path(tmp) / "d", workers=workers, progress=False,
+                     options=EpisodeOptions(test_push_force_share=0.0))  # fmt: skip
+        ev = load(Path(tmp) / "d").to_pandas()
+    ok = ev[ev["status"] == "completed"]
+    rows = []
+    for col, gt in (("tau_n_star_Nm", "gt_tau_n_star_Nm"), ("f_t_star_N", "gt_f_t_star_N")):
+        rel = np.abs(ok[col].to_numpy(float)) / np.abs(ok[gt].to_numpy(float)) - 1.0
+        rows.append({"procedure": f"test_push {col}", "grip_N": grip_N, "n": int(rel.size),
+                     "n_failed": int(len(ev) - len(ok)), "random_std": float(np.std(rel)),
+                     "dof": int(rel.size - 1), "random_rel": float(np.std(rel, ddof=1)),
+                     "bias_rel": float(np.mean(rel)), "bias_rms_rel": float(abs(np.mean(rel))),
+                     "rms_rel": float(np.sqrt(np.mean(rel**2))),
+                     "max_abs_rel": float(np.max(np.abs(rel)))})  # fmt: skip
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--replicates", type=int, default=4)
@@ -88,6 +114,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
     rows = [r for g in args.grip for r in measure(args.replicates, g, args.workers, args.seed)]
+    rows += measure_pushes(args.replicates + 1, max(args.grip), args.workers, args.seed)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True, cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
     lines = [
@@ -101,7 +128,8 @@ def main(argv=None) -> int:
         "the replicates; `bias_rel`: mean of value / truth - 1; `max_abs_rel`: largest "
         "relative error of one episode; `pose bias rms`: RMS over the poses of the replicates' "
         "mean relative error (the systematic part, pose by pose); `rms rel`: RMS relative "
-        "error of one episode.",
+        "error of one episode.  Test pushes (torque pushes at -0.03, 0, 0.03 m): the onset "
+        "wrench against the simulator's at its slip (`random std` is then relative).",
         "",
         "| procedure | grip N | n | failed | random std | dof | random rel | bias rel "
         "| pose bias rms | rms rel | max abs rel |",

@@ -1,21 +1,21 @@
 """Rotating (seed 001 Fig. 9): the right gripper holds the object, the left hand rotates
 about x_H; tau_slip is the peak torque.
 
-Runs this procedure's episodes of a campaign YAML (default: ``procedures/campaign.yaml``)
+Runs this procedure's episodes of a campaign YAML (default: seed 001's fixed design,
+``affordance/campaign/paper.yaml``)
 through the library (``affordance campaign --procedure rotating``): in parallel, resumable
 (rerun the same command after an interruption), failures recorded with their reason.
 
-    python procedures/rotating.py --out data/rotating [--config procedures/campaign.yaml]
+    python procedures/rotating.py --out data/rotating [--config campaign.yaml]
         [--workers N] [--no-progress] [--dry-run] [--smoke]
 """
 
 import sys
-from pathlib import Path
 
 from affordance.cli import app
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if "--config" not in args:
-        args += ["--config", str(Path(__file__).with_name("campaign.yaml"))]
+    if "--config" not in args:  # seed 001's fixed design: one procedure's grid
+        args += ["--design", "paper"]
     app(["campaign", "--procedure", "rotating", *args], prog_name="rotating.py")

@@ -92,7 +92,7 @@ def test_round_trip(tmp_path):
     m = ds.manifest
     assert m["schema"] == {"name": "affordance.slip_events", "version": SCHEMA_VERSION}
     assert m["campaign"]["seed"] == 42 and m["campaign"]["config"] == CONFIG
-    assert m["counts"] == {"completed": 5, "failed": 1}
+    assert m["counts"] == {"completed": 5, "censored": 0, "failed": 1}
     assert m["event_table"]["sha256"] == sha256_file(tmp_path / "ds" / "events.parquet")
     for e in m["episodes"]:
         assert e["sha256"] == sha256_file(tmp_path / "ds" / e["path"]) and e["n_samples"] == 650
@@ -307,5 +307,5 @@ def test_empty_campaign_finalizes(tmp_path):
     DatasetWriter(tmp_path, campaign_seed=0, config={}).finalize()
     ds = load(tmp_path)
     assert len(ds) == 0 and ds.events == []
-    assert ds.manifest["counts"] == {"completed": 0, "failed": 0}
+    assert ds.manifest["counts"] == {"completed": 0, "censored": 0, "failed": 0}
     assert "episode_id" in ds.to_pandas().columns

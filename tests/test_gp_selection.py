@@ -72,7 +72,7 @@ def test_table_and_errors():
     assert list(df["kernel"]) == ["matern32", "se"]
     for col in ("lml", "loo_log_predictive", "loo_rms_z", "sigma_n", "length_scale_0", "chosen"):
         assert col in df.columns
-    with pytest.raises(ValueError, match="criterion must be 'loo' or 'bic', got 'aic'"):
+    with pytest.raises(ValueError, match=r"criterion must be one of .*, got 'aic'"):
         select_kernel(x, x, criterion="aic")
     with pytest.raises(ValueError, match="must not repeat"):
         select_kernel(x, x, candidates=("se", "se"))

@@ -38,7 +38,8 @@ def dataset(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def fitted(dataset):
-    return fit_dataset(dataset, FitConfig(backend="sklearn"))
+    """Seed 001's fit of seed 001's design (the reference the paper's figures come from)."""
+    return fit_dataset(dataset, FitConfig.paper(backend="sklearn"))
 
 
 @pytest.fixture(scope="module")
@@ -74,14 +75,14 @@ def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset):
     sigma_n ~ 5e-6 N m: its latent band then misses the truth near every training pose.
     (The ridge is the constant mean's; the zero mean puts the offset into sigma_f and
     stays off it.)"""
-    fitted = fit_dataset(dataset, FitConfig(backend="sklearn", mean="constant"))
+    fitted = fit_dataset(dataset, FitConfig.paper(backend="sklearn", mean="constant"))
     events = load(dataset).to_pandas()
     sliding, pushing = (events[events.procedure == p] for p in ("sliding", "pushing"))
     pairs = ((fitted.f_slip_gp, sliding["f_slip_N"]), (fitted.tau_slip_gp, pushing["tau_slip_Nm"]))
     for gp, y in pairs:
         assert gp.sigma_n_ >= 1e-3 * float(np.mean(np.abs(y))) * (1 - 1e-9)
     bare = fit_dataset(
-        dataset, FitConfig(backend="sklearn", mean="constant", min_noise_fraction=0.0)
+        dataset, FitConfig.paper(backend="sklearn", mean="constant", min_noise_fraction=0.0)
     )
     assert bare.tau_slip_gp.sigma_n_ < 0.1 * fitted.tau_slip_gp.sigma_n_  # on the ridge
     lml = bare.tau_slip_gp.log_marginal_likelihood_
@@ -89,14 +90,26 @@ def test_sigma_n_floor_keeps_the_search_off_the_noise_free_ridge(dataset):
     spec = report.object_spec_for(events)
     assert report.ground_truth_coverage(bare, spec)["tau_slip"] < 0.9
     with pytest.raises(FitError, match="min_noise_fraction"):
-        FitConfig(min_noise_fraction=-0.1)
+        FitConfig.paper(min_noise_fraction=-0.1)
 
 
 def test_gpytorch_and_sklearn_fits_agree(dataset, fitted):
-    other = fit_dataset(dataset, FitConfig(backend="gpytorch"))
+    other = fit_dataset(dataset, FitConfig.paper(backend="gpytorch"))
     x = np.linspace(-0.04, 0.11, 7).reshape(-1, 1)
     for a, b in ((fitted.f_slip_gp, other.f_slip_gp), (fitted.tau_slip_gp, other.tau_slip_gp)):
         np.testing.assert_allclose(a.lower_bound(x), b.lower_bound(x), rtol=1e-3)
+
+
+def test_the_default_fit_agrees_across_backends(dataset):
+    """Kernels x warps chosen by cross-validation, measured-noise bounds: the same choice and
+    the same bounds from both backends (the adaptive rounds fit with scikit-learn)."""
+    a = fit_dataset(dataset, FitConfig(backend="sklearn"))
+    b = fit_dataset(dataset, FitConfig(backend="gpytorch"))
+    x = np.linspace(-0.04, 0.11, 7).reshape(-1, 1)
+    for p in ("sliding", "pushing"):
+        ga, gb = a.fits[p].gp, b.fits[p].gp
+        assert (ga.kernel, ga.input_warp) == (gb.kernel, gb.input_warp)
+        np.testing.assert_allclose(ga.lower_bound(x), gb.lower_bound(x), rtol=1e-3)
 
 
 def _pushes(x, f, tau) -> pd.DataFrame:
@@ -202,7 +215,11 @@ def test_consistency_flags_a_biased_procedure(many_pushes):
     base = report.consistency(fitted, events, projection="elliptic")
     assert base["rotating"]["n"] >= 5, base
     assert base["pushing"]["flagged"] is False and base["rotating"]["flagged"] is False
-    assert report.consistency(fitted, events)["pushing"]["mean_shift_z"] > 5.0
+    # on the default virtual surface too: the test allows for the limit surface's own
+    # uncertainty (the spread of the implied torque over linear, elliptic and virtual
+    # shapes) and for a test push's reading error; without them the GPs' 0.5 % band
+    # flagged the few % by which the shapes differ (z = +12, issue 15)
+    assert report.consistency(fitted, events)["pushing"]["flagged"] is False
     biased = events.copy()
     rot = biased["procedure"] == "rotating"
     biased.loc[rot, "tau_slip_Nm"] *= 1.3
@@ -280,7 +297,7 @@ def test_other_grip_forces_are_moved_by_the_friction_laws(events, fitted):
         rows = moved.index[moved["procedure"] == proc][::2]
         moved.loc[rows, "grip_force_N"] = 2.0 * g0
         moved.loc[rows, col] *= 2.0**k
-    res = fit_events(moved, FitConfig(backend="sklearn"))
+    res = fit_events(moved, FitConfig.paper(backend="sklearn"))
     assert res.training_grip_force_N == g0
     assert any(f"moved to the median {g0:g} N" in w for w in res.fit_warnings)
     x = np.linspace(-0.04, 0.11, 5).reshape(-1, 1)
@@ -298,7 +315,9 @@ def test_fit_cli_writes_a_model_that_query_reads(dataset, tmp_path):
     res = runner.invoke(app, ["query", "--model", str(model), "--pose", "0.05",
                               "--wrench", "0,1,0,0,0,0", "--json"])  # fmt: skip
     assert res.exit_code == 0, res.output
-    assert json.loads(res.output)["safe"] is True
+    answer = json.loads(res.output)
+    assert answer["model_adequate"] is True and answer["safe"] is True
+    assert answer["max_translation_force_N"] > 5.0
 
 
 def test_fit_cli_bad_inputs_exit_2(tmp_path, dataset):
@@ -339,7 +358,8 @@ def test_run_dry_smoke_is_complete_and_deterministic(tmp_path):
     for name in ("fig10_f_slip.png", "fig11_tau_slip_pushing.png", "fig12_tau_slip_rotating.png",
                  "limit_surface.png", "affordance_map.png"):  # fmt: skip
         assert (a / "figures" / name).stat().st_size > 1000
-    assert len(load(a / "dataset")) == 8
+    assert len(load(a / "dataset")) == 14  # the adaptive smoke: 12 training + 2 test pushes
+    assert sa["campaign"]["design"] == "adaptive" and sa["campaign"]["adaptive"]["n_training"] == 12
     AffordanceModel.load(a / "model")
     # another seed into the same folder: a clear error, not a traceback
     res = _run(a, "--seed", "4")
@@ -348,7 +368,7 @@ def test_run_dry_smoke_is_complete_and_deterministic(tmp_path):
 
 def test_refit_report_rebuilds_the_summary_without_a_campaign(dataset, fitted, tmp_path):
     before = set(dataset.iterdir())
-    res = refit_report(dataset, tmp_path / "r", FitConfig(backend="sklearn"), figures=False)
+    res = refit_report(dataset, tmp_path / "r", FitConfig.paper(backend="sklearn"), figures=False)
     s = json.loads(res.summary_path.read_text())
     assert s["model"]["hyperparameters"] == json.loads(json.dumps(fitted.hyperparameters()))
     assert s["campaign"]["object"] == "label_box" and s["campaign"]["dry_run"] is True

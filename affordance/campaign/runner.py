@@ -431,6 +431,12 @@ def run_campaign(
     """
     t_start = time.perf_counter()
     obj, planned = plan_campaign(config, procedures)
+    if specs is None and config.adaptive is not None:
+        raise CampaignConfigError(
+            f"{config.source}: an adaptive campaign plans its episodes round by round: run "
+            "it with affordance.pipeline.adaptive.run_adaptive_campaign (affordance campaign "
+            "and affordance run do)"
+        )
     specs = planned if specs is None else _given(specs)
     choice = executor_choice(config, executor, address)
     if isinstance(choice, ExecutorConfig) and choice.kind == "ray":

@@ -19,7 +19,10 @@ def _fail(message: str, code: int = 2) -> None:
 def campaign_command(
     out: Path = typer.Option(..., "--out", help="Dataset folder (rerun on it to resume)."),
     config: Path | None = typer.Option(
-        None, "--config", help="Campaign YAML (default: the built-in default campaign)."
+        None, "--config", help="Campaign YAML (default: the packaged campaign of --design)."
+    ),
+    design: str = typer.Option(
+        "adaptive", "--design", help="Packaged campaign without --config: adaptive or paper."
     ),
     workers: int | None = typer.Option(
         None, "--workers", help="Worker processes (default: the config's; 0 = one per core)."
@@ -57,8 +60,8 @@ def campaign_command(
         CampaignLockedError,
         ExecutorError,
         WorkerStartError,
-        default_campaign,
         load_campaign_config,
+        named_campaign,
         run_campaign,
         smoke_campaign,
     )
@@ -69,19 +72,23 @@ def campaign_command(
 
         episode_fn = synthetic_episode
     try:
-        cfg = default_campaign() if config is None else load_campaign_config(config)
+        cfg = named_campaign(design) if config is None else load_campaign_config(config)
         if smoke:
             cfg = smoke_campaign(cfg)
-        result = run_campaign(
-            cfg,
-            out,
-            workers=workers,
-            progress=not no_progress,
-            episode_fn=episode_fn,
-            procedures=procedure or None,
-            executor=executor,
-            address=address,
-        )
+        kw = {"workers": workers, "progress": not no_progress, "episode_fn": episode_fn,
+              "executor": executor, "address": address}  # fmt: skip
+        if cfg.adaptive is not None:
+            if procedure:
+                raise CampaignConfigError(
+                    "--procedure: an adaptive campaign plans every procedure together"
+                )
+            from affordance.pipeline.adaptive import run_adaptive_campaign
+
+            adaptive = run_adaptive_campaign(cfg, out, **kw)
+            kw.pop("address")  # the dataset's summary (no episode runs now)
+            result = run_campaign(cfg, out, specs=[], **kw)
+        else:
+            result = run_campaign(cfg, out, procedures=procedure or None, **kw)
     except (CampaignConfigError, CampaignLockedError, WorkerStartError) as exc:
         _fail(str(exc))
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
@@ -89,6 +96,13 @@ def campaign_command(
     except KeyboardInterrupt:
         _fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
     if as_json:
-        typer.echo(json.dumps(result.to_dict(), indent=2))
+        doc = result.to_dict()
+        if cfg.adaptive is not None:
+            doc["adaptive"] = adaptive.to_dict()
+        typer.echo(json.dumps(doc, indent=2))
     else:
         typer.echo(result.summary())
+        if cfg.adaptive is not None:
+            typer.echo(f"adaptive: {adaptive.n_training} training episodes in "
+                       f"{len(adaptive.rounds)} rounds (stopped at the {adaptive.stopped}), "
+                       f"{len(adaptive.test_push_poses_m)} test pushes")  # fmt: skip

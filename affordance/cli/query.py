@@ -21,6 +21,7 @@ _FIELDS = (
     "max_rotation_torque_Nm",
     "min_grip_force_N",
     "extrapolating",
+    "model_adequate",
 )
 
 

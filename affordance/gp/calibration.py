@@ -156,6 +156,7 @@ def consistency_test(
     alpha: float = 0.01,
     k: float = 2.0,
     joint: bool = True,
+    test_var=None,
 ) -> ConsistencyResult:
     """Do new slip measurements follow the model? (seed 001 Fig. 12).
 
@@ -176,7 +177,10 @@ def consistency_test(
     ``flagged`` when the Bonferroni-combined p-value is below ``alpha``
     (default 0.01, the false-alarm rate when the data follow the model):
     "this action is not proceeding according to the model", the cue to
-    replan. ``normal_force_N`` is passed through to a
+    replan. ``test_var`` (default none): each test value's own variance beyond the
+    model's observation noise (another procedure's measurement error, the uncertainty of
+    how a combined load maps to the tested quantity), added to the diagonal.
+    ``normal_force_N`` is passed through to a
     :class:`~affordance.gp.PhysicsInformedSlipGP`.
     """
     alpha = float(as_in_range("alpha", alpha, 0.0, 1.0))
@@ -186,6 +190,9 @@ def consistency_test(
     mean, cov = gp.predict(X_test, *extra, return_cov=True, kind="observation")
     if mean.shape != y.shape:
         raise ValueError(f"y_test must have {mean.size} values to match X_test, got {y.size}")
+    if test_var is not None:
+        tv = np.broadcast_to(as_nonnegative("test_var", test_var).reshape(-1), y.shape)
+        cov = cov + np.diag(tv)
     if y.size == 0:
         raise ValueError("X_test and y_test must contain at least 1 point, got 0")
     r = y - mean

@@ -50,9 +50,12 @@ def arc_length_warp(profiles, kappa_m: float) -> tuple[tuple[float, ...], tuple[
     normalized by its mean ``|y|``).  Returns the union of their distinct poses and ``u``
     there (``u = x`` at the first pose).
 
+    The second segment falls by 5 over 0.02 m at a mean level of 8.33: ``s = 30 / m``, so
+    with ``kappa = 0.1 m`` it is ``sqrt(1 + 3^2) = 3.16`` times longer.
+
     >>> x, u = arc_length_warp([([0.0, 0.01, 0.03], [10.0, 10.0, 5.0])], 0.1)
     >>> [round(v, 4) for v in u]
-    [0.0, 0.01, 0.0481]
+    [0.0, 0.01, 0.0732]
     """
     kappa = float(as_nonnegative("kappa_m", kappa_m))
     curves = [_profile(x, y) for x, y in profiles]

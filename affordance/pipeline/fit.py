@@ -104,9 +104,9 @@ class FitConfig:
     min_noise_fraction: float = 1e-3
     pose: str = "onset"
     noise: str = "measured"
-    kernels: tuple[str, ...] = KERNELS
+    kernels: tuple[str, ...] = ("matern32", "matern12")
     kernel_criterion: str = "cv2"
-    warps: tuple[float, ...] = (0.0, 0.03, 0.1, 0.3)
+    warps: tuple[float, ...] = (0.0, 0.1, 0.3)
     systematic: bool = True
     sensor_gain_rel: float = 0.0
     misfit_alpha: float = 0.01

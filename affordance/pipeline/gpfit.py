@@ -20,7 +20,10 @@
 4. **adequacy** (the misfit flag): the model cannot vouch for its band when an ML-II fit
    with a free noise level puts ``sigma_n`` above the measured noise's interval (it would
    call structure noise), or when its leave-one-out residuals are too large for that noise
-   (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile).
+   (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile).  A model flagged for
+   the first reason keeps the free fit (its nugget widens the band everywhere, the
+   conservative reading of structure it cannot place), and the affordance model built
+   from it answers no query safe (:attr:`affordance.query.AffordanceModel.adequacy_notes`).
 """
 
 from __future__ import annotations
@@ -178,14 +181,17 @@ def fit_procedure(
     settings = _settings(config, y, noise)
     exact_xy = (np.asarray(X)[exact, 0], np.asarray(y)[exact])
     gp, table = _fit(X, y, censored, config, settings, caught, [exact_xy, *shared])
-    if not adequacy_check:
-        free_sigma = float(gp.sigma_n_)
-    elif config.noise == "measured":
-        free = SlipBoundGP(kernel=gp.kernel, **{**settings, "sigma_n_bounds": "auto"})
+    free = None
+    if adequacy_check and config.noise == "measured":
+        free = SlipBoundGP(**{**gp.get_params(), "sigma_n_bounds": "auto"})
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            free_sigma = float(free.fit(X, y, censored=censored).sigma_n_)
-    else:
-        free_sigma = float(gp.sigma_n_)
-    return ProcedureFit(procedure, gp, noise, adequacy(gp, free_sigma, noise, config.misfit_alpha),
-                        table, tuple(caught))  # fmt: skip
+            free.fit(X, y, censored=censored)
+    free_sigma = float(gp.sigma_n_ if free is None else free.sigma_n_)
+    ok = adequacy(gp, free_sigma, noise, config.misfit_alpha)
+    if free is not None and not ok.adequate and free_sigma > ok.noise_upper:
+        # the data hold structure the model cannot resolve: keep ML-II's own nugget, whose
+        # band spreads that misfit over every pose (conservative), and the flag
+        caught.append(f"{procedure}: not adequate, the free-noise fit's band is kept")
+        gp = free
+    return ProcedureFit(procedure, gp, noise, ok, table, tuple(caught))
