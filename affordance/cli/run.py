@@ -77,7 +77,10 @@ def run_command(
             workers=workers,
             config_path=config,
             progress=not quiet,
-            fit=FitConfig(surface=surface, backend=backend),
+            # seed 001's design comes with seed 001's fit (its figures); the default with ours
+            fit=(FitConfig.paper if design == "paper" and config is None else FitConfig)(
+                surface=surface, backend=backend
+            ),
             executor=executor,
             address=address,
             design=design,

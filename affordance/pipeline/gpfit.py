@@ -19,8 +19,10 @@
    added to every band (``systematic_rel``);
 4. **adequacy** (the misfit flag): the model cannot vouch for its band when an ML-II fit
    with a free noise level puts ``sigma_n`` above the measured noise's interval (it would
-   call structure noise), or when its leave-one-out residuals are too large for that noise
-   (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile).  A model flagged for
+   call structure noise), when its leave-one-out residuals are too large for that noise
+   (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile), or when one pose is
+   not predicted by its neighbours (``|z|`` beyond the Bonferroni ``misfit_alpha``
+   quantile over the poses: one pose inside a sticker).  A model flagged for
    the first reason keeps the free fit (its nugget widens the band everywhere, the
    conservative reading of structure it cannot place), and the affordance model built
    from it answers no query safe (:attr:`affordance.query.AffordanceModel.adequacy_notes`).
@@ -130,9 +132,11 @@ def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles):
 def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: float) -> Adequacy:
     """The misfit flag of ``gp`` (see the module doc)."""
     upper = noise.bounds(alpha)[1]
-    loo = gp.loo().summary
+    loo_all = gp.loo()
+    loo = loo_all.summary
     chi2 = float(loo.n * loo.rms_z**2)
     limit = float(stats.chi2.ppf(1.0 - alpha, max(loo.n, 1)))
+    z_crit = float(stats.norm.isf(alpha / (2.0 * max(loo.n, 1))))  # Bonferroni over the poses
     notes = []
     if free_sigma_n > upper:
         notes.append(
@@ -144,6 +148,14 @@ def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: 
         notes.append(
             f"leave-one-out residuals too large for the measured noise (rms z = "
             f"{loo.rms_z:.2f}, max |z| = {loo.max_abs_z:.1f}; sum z^2 = {chi2:.3g} > {limit:.3g})"
+        )
+    exact = loo_all.censored == 0
+    worst = int(np.argmax(np.where(exact, np.abs(loo_all.z), -np.inf)))
+    if exact.any() and abs(loo_all.z[worst]) > z_crit:
+        notes.append(
+            f"the pose x = {gp.X_train_[worst, 0]:.4g} m is not predicted by its neighbours "
+            f"(leave-one-out z = {loo_all.z[worst]:+.1f}, beyond {z_crit:.2f}): structure "
+            "between the poses that the model cannot place"
         )
     return Adequacy(not notes, tuple(notes), float(free_sigma_n), float(upper),
                     float(loo.rms_z), float(loo.max_abs_z), chi2, limit)  # fmt: skip
