@@ -1,7 +1,8 @@
 """The ``affordance`` command line (typer).
 
 Each subcommand lives in its own module of this package and registers itself
-on :data:`app` when imported; :data:`_COMMAND_MODULES` lists them.
+on :data:`app` when imported; :data:`_COMMAND_MODULES` lists them.  Errors reach the user
+as one line (:mod:`affordance.cli._errors`): exit code 2 for bad input, never a traceback.
 """
 
 from __future__ import annotations
@@ -11,9 +12,11 @@ import importlib
 import typer
 
 from affordance import __version__
+from affordance.cli._errors import OneLineErrorGroup
 
 app = typer.Typer(
     name="affordance",
+    cls=OneLineErrorGroup,
     help=(
         "Learn how hard a grasped object can be pushed, pulled or twisted before it "
         "slips, and query what a grasp affords."

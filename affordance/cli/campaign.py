@@ -8,16 +8,14 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
-
-
-def _fail(message: str, code: int = 2) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code)
+from affordance.cli._errors import check_output, fail, out_path
 
 
 @app.command("campaign")
 def campaign_command(
-    out: Path = typer.Option(..., "--out", help="Dataset folder (rerun on it to resume)."),
+    out: Path = typer.Option(
+        ..., "--out", parser=out_path, help="Dataset folder (rerun on it to resume)."
+    ),
     config: Path | None = typer.Option(
         None, "--config", help="Campaign YAML (default: the built-in default campaign)."
     ),
@@ -41,9 +39,6 @@ def campaign_command(
 ) -> None:
     """Run every episode of a campaign in parallel into a resumable slip-event dataset."""
     from affordance.campaign import (
-        CampaignConfigError,
-        CampaignLockedError,
-        WorkerStartError,
         default_campaign,
         load_campaign_config,
         run_campaign,
@@ -55,6 +50,7 @@ def campaign_command(
         from affordance.campaign.synthetic import synthetic_episode
 
         episode_fn = synthetic_episode
+    check_output("--out", out, kind="folder")
     try:
         cfg = default_campaign() if config is None else load_campaign_config(config)
         if smoke:
@@ -67,10 +63,8 @@ def campaign_command(
             episode_fn=episode_fn,
             procedures=procedure or None,
         )
-    except (CampaignConfigError, CampaignLockedError, WorkerStartError) as exc:
-        _fail(str(exc))
     except KeyboardInterrupt:
-        _fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
+        fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
     if as_json:
         typer.echo(json.dumps(result.to_dict(), indent=2))
     else:

@@ -15,14 +15,10 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
+from affordance.cli._errors import check_output, fail, out_path
 
 _PROCEDURE_ALIASES = {"slide": "sliding", "push": "pushing", "rotate": "rotating",
                       "test": "test_push", "test-push": "test_push"}  # fmt: skip
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 def _summary(out) -> dict:
@@ -81,7 +77,9 @@ def episode_command(
     seed: int = typer.Option(0, "--seed", help="Seed (sensor noise, test-push point)."),
     noise: bool = typer.Option(True, "--noise/--no-noise", help="F/T sensor noise."),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
-    html: Path | None = typer.Option(None, "--html", help="Write an offline Meshcat replay."),
+    html: Path | None = typer.Option(
+        None, "--html", parser=out_path, help="Write an offline Meshcat replay."
+    ),
 ) -> None:
     """Run one slip experiment and compare the F/T result with the ground truth."""
     from affordance.campaign.design import EpisodeSpec
@@ -89,9 +87,8 @@ def episode_command(
 
     proc = _PROCEDURE_ALIASES.get(procedure, procedure)
     if seed < 0:
-        _fail(f"--seed must be >= 0, got {seed}")
-    if html is not None and not html.parent.exists():
-        _fail(f"--html: folder {str(html.parent)!r} does not exist")
+        fail(f"--seed must be >= 0, got {seed}")
+    check_output("--html", html)
     spec = EpisodeSpec(
         episode_id=f"{proc}-cli",
         procedure=proc,
@@ -107,10 +104,7 @@ def episode_command(
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
-    try:
-        out = run_episode(spec, options=EpisodeOptions(noise=noise), meshcat=meshcat)
-    except ValueError as exc:
-        _fail(str(exc))
+    out = run_episode(spec, options=EpisodeOptions(noise=noise), meshcat=meshcat)
     if html is not None:
         from affordance.station.meshcat import export_html
 

@@ -7,17 +7,15 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
+from affordance.cli._errors import check_output, out_path
 
 
 @app.command("fit")
 def fit_command(
     data: Path = typer.Option(..., "--data", help="Slip-event dataset folder (affordance run)."),
-    out: Path = typer.Option(..., "--out", help="Where to write the affordance model file."),
+    out: Path = typer.Option(
+        ..., "--out", parser=out_path, help="Where to write the affordance model file."
+    ),
     surface: str = typer.Option(
         "linear", "--surface", help="Limit surface: linear, elliptic, virtual or fitted."
     ),
@@ -35,23 +33,20 @@ def fit_command(
     ),
 ) -> None:
     """Fit f_slip (sliding) and tau_slip (pushing) GPs and save the affordance model."""
-    from affordance.dataset import DatasetError
     from affordance.pipeline.fit import FitConfig, FitError, fit_dataset
 
-    try:
-        config = FitConfig(
-            surface=surface,
-            backend=backend,
-            tau_procedure=tau_procedure,
-            random_state=seed,
-            pose=pose,
-        )
-        if not data.is_dir():
-            raise FitError(f"--data {data}: no such dataset folder")
-        result = fit_dataset(data, config)
-        result.model.save(out)
-    except (FitError, DatasetError, ValueError, OSError) as exc:
-        _fail(str(exc))
+    check_output("--out", out, parents=True)
+    config = FitConfig(
+        surface=surface,
+        backend=backend,
+        tau_procedure=tau_procedure,
+        random_state=seed,
+        pose=pose,
+    )
+    if not data.is_dir():
+        raise FitError(f"--data {data}: no such dataset folder")
+    result = fit_dataset(data, config)
+    result.model.save(out)
     n, tau_proc = result.n_training, result.tau_procedure
     typer.echo(
         f"fitted f_slip on {n['sliding']} sliding and tau_slip on {n[tau_proc]} "

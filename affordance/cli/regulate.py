@@ -19,6 +19,7 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
+from affordance.cli._errors import check_output, fail, out_path
 
 _SCENARIOS = {
     "increasing_load": "increasing_load",
@@ -69,20 +70,15 @@ _PIVOT_COLUMNS = (
 )
 
 
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
-
-
 def _scenario(name: str) -> str:
     key = name.strip().lower()
     if key in _NOT_YET:
-        _fail(
+        fail(
             f"--scenario {name!r} is not implemented yet; available: increasing_load (load), "
             "pivoting (pivot), quick_lift (lift), pouring (pour)"
         )
     if key not in _SCENARIOS:
-        _fail(
+        fail(
             "--scenario must be increasing_load (load), pivoting (pivot), quick_lift (lift) or "
             f"pouring (pour), got {name!r}"
         )
@@ -139,11 +135,16 @@ def regulate_command(
     ),
     as_json: bool = typer.Option(False, "--json", help="Print JSON."),
     trace: Path | None = typer.Option(
-        None, "--trace", help="Write the 650 Hz trace of a single run as CSV."
+        None, "--trace", parser=out_path, help="Write the 650 Hz trace of a single run as CSV."
     ),
-    out: Path | None = typer.Option(None, "--out", help="Write the score table as CSV."),
+    out: Path | None = typer.Option(
+        None, "--out", parser=out_path, help="Write the score table as CSV."
+    ),
     html: Path | None = typer.Option(
-        None, "--html", help="Write a meshcat replay of a single run (offline HTML)."
+        None,
+        "--html",
+        parser=out_path,
+        help="Write a meshcat replay of a single run (offline HTML).",
     ),
 ) -> None:
     """Run a grip-regulation scenario and score it on ground truth."""
@@ -197,8 +198,10 @@ def regulate_command(
             raise ValueError("--model with --all on pivoting needs --object (the model's object)")
         if (trace is not None or html is not None) and run_all:
             raise ValueError("--trace and --html need a single run (drop --all)")
+        for option, path in (("--trace", trace), ("--out", out), ("--html", html)):
+            check_output(option, path)
     except ValueError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     echo = (
         None
         if as_json
@@ -243,7 +246,7 @@ def regulate_command(
             if trace is not None:
                 _write_csv(trace, run.trace)
     except (ValueError, RuntimeError) as exc:
-        _fail(str(exc))
+        fail(str(exc))
     if out is not None:
         _write_csv(out, table.to_pandas())
     if as_json:

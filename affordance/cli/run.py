@@ -8,11 +8,7 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
+from affordance.cli._errors import check_output, out_path
 
 
 def _fmt(v, pct: bool = True) -> str:
@@ -23,7 +19,7 @@ def _fmt(v, pct: bool = True) -> str:
 
 @app.command("run")
 def run_command(
-    out: Path = typer.Option(Path("report"), "--out", help="Report folder."),
+    out: Path = typer.Option(Path("report"), "--out", parser=out_path, help="Report folder."),
     seed: int | None = typer.Option(None, "--seed", help="Campaign seed (default: the config's)."),
     smoke: bool = typer.Option(
         False, "--smoke", help="A small campaign (also when the CI environment variable is set)."
@@ -44,31 +40,27 @@ def run_command(
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
-    from affordance.campaign.config import CampaignConfigError
-    from affordance.dataset import DatasetError
-    from affordance.pipeline.fit import FitConfig, FitError
+    from affordance.pipeline.fit import FitConfig
     from affordance.pipeline.run import RunConfig, run_pipeline
 
-    try:
-        if workers is not None and workers < 0:
-            raise ValueError(f"--workers must be >= 0, got {workers}")
-        if seed is not None and seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {seed}")
-        if config is not None and not config.is_file():
-            raise ValueError(f"--config {config}: no such campaign file")
-        run = RunConfig(
-            out_dir=out,
-            seed=seed,
-            smoke=smoke or "CI" in os.environ,
-            dry_run=dry_run,
-            workers=workers,
-            config_path=config,
-            progress=not quiet,
-            fit=FitConfig(surface=surface, backend=backend),
-        )
-        result = run_pipeline(run)
-    except (CampaignConfigError, DatasetError, FitError, ValueError, OSError) as exc:
-        _fail(str(exc))
+    if workers is not None and workers < 0:
+        raise ValueError(f"--workers must be >= 0, got {workers}")
+    if seed is not None and seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {seed}")
+    if config is not None and not config.is_file():
+        raise ValueError(f"--config {config}: no such campaign file")
+    check_output("--out", out, kind="folder")
+    run = RunConfig(
+        out_dir=out,
+        seed=seed,
+        smoke=smoke or "CI" in os.environ,
+        dry_run=dry_run,
+        workers=workers,
+        config_path=config,
+        progress=not quiet,
+        fit=FitConfig(surface=surface, backend=backend),
+    )
+    result = run_pipeline(run)
     s = result.summary
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
                       s["extraction_error"], s["episodes"])  # fmt: skip
