@@ -12,7 +12,7 @@ from affordance.gp import io as gp_io
 
 
 def physics_mean(X):
-    """Module-level, so importable by name and savable."""
+    """A custom prior mean (passed again at load time: a file holds no code)."""
     return 2.0 + 0.5 * np.asarray(X)[:, 0]
 
 
@@ -38,7 +38,8 @@ def test_round_trip_gives_identical_predictions(tmp_path, settings):
     gp = SlipBoundGP(n_restarts=1, **settings).fit(X, y)
     path = tmp_path / "f_slip.npz"
     gp.save(path)
-    back = SlipBoundGP.load(path)
+    custom = settings["mean"] if callable(settings.get("mean")) else None
+    back = SlipBoundGP.load(path, mean=custom)  # a custom mean is passed in code
     Xq = np.random.default_rng(1).uniform(-1.0, 4.0, (20, 2))
     for kind in ("latent", "observation"):
         a, b = (
@@ -109,11 +110,6 @@ def test_wrong_version_schema_or_kind_is_a_clear_error(tmp_path):
 
 
 def test_unsavable_models(tmp_path):
-    X, y = _data()
-    with pytest.raises(ValueError, match="only a module-level function"):
-        SlipBoundGP(backend="sklearn", mean=lambda X: 0.0 * X[:, 0], n_restarts=0).fit(X, y).save(
-            tmp_path / "m.npz"
-        )
     from sklearn.exceptions import NotFittedError
 
     with pytest.raises(NotFittedError):

@@ -421,8 +421,12 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         io.save_model(self, path)
 
     @classmethod
-    def load(cls, path) -> SlipBoundGP:
-        """Read a model written by :meth:`save` (raises ``GPFormatError`` on a wrong file)."""
+    def load(cls, path, *, mean=None) -> SlipBoundGP:
+        """Read a model written by :meth:`save` (raises ``GPFormatError`` on a wrong file).
+
+        ``mean``: the custom prior-mean function of a model fitted with one (a file holds no
+        code, only the function's name; see :mod:`affordance.gp.io`).
+        """
         from affordance.gp import io
 
-        return io.load_model(path, expected=cls)
+        return io.load_model(path, expected=cls, mean=mean)

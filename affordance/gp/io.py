@@ -1,47 +1,67 @@
-"""Save and load fitted GPs: one ``.npz`` file, JSON metadata plus numpy arrays, no pickle.
+"""Save and load fitted GPs: one ``.npz`` file, JSON metadata plus numpy arrays, inert data.
 
-File format (schema ``affordance.gp.model``, version 1): an uncompressed
-numpy ``.npz`` archive read with ``allow_pickle=False``, holding
+File format (schema ``affordance.gp.model``, version 2; :mod:`affordance._datafile`): an
+uncompressed numpy ``.npz`` archive read with ``allow_pickle=False``, holding
 
 * ``metadata``: a 0-d unicode array with a JSON object
-  ``{"schema": "affordance.gp.model", "version": 1, "kind": "SlipBoundGP" |
+  ``{"schema": "affordance.gp.model", "version": 2, "kind": "SlipBoundGP" |
   "PhysicsInformedSlipGP", "library_version": ..., "settings": {...},
   "hyperparameters": {...}, "fitted": {...}}`` (a physics model nests its
-  coefficient GP's metadata under ``"gp"``). ``settings`` are the
-  constructor arguments; a callable prior mean is stored as
-  ``{"callable": "module:qualname"}`` and re-imported on load (lambdas and
-  local functions cannot be saved). ``hyperparameters`` (original units) are
-  for reading; the model is rebuilt from the arrays below.
+  coefficient GP's metadata under ``"gp"``). ``settings`` are the constructor arguments.
+  The prior mean is ``"zero"`` or ``"constant"`` (:data:`BUILTIN_MEANS`, the project's
+  own means), or a custom function, stored as a *label* ``{"callable": "module:qualname"}``
+  with its values at the training inputs (array ``mean_at_train``): the file never holds
+  code, and loading never imports or calls anything the file names.  The function is
+  passed again at load time, ``SlipBoundGP.load(path, mean=fn)``, and checked against
+  ``mean_at_train``.  ``hyperparameters`` (original units) are for reading; the model is
+  rebuilt from the arrays below.
 * float64 arrays ``X_train``, ``y_train``, ``theta`` (normalized
   log-hyperparameters, see :mod:`affordance.gp.kernel`), ``z_offset``,
   ``z_scale`` and, with feature selection, ``input_matrix``,
   ``input_offset`` (and int ``selected_features`` for ARD).
+* ``sha256``: the SHA-256 of all the above (damage detection).
 
-Loading refits nothing: the cached factorization is recomputed from the same
-numbers, so predictions are identical to the saved model's. The write is
-atomic (temporary file in the same folder, then :func:`os.replace`).
-A file of another schema, version or kind raises :class:`GPFormatError`
-saying what was found and what was expected.
+Loading refits nothing: the cached factorization is recomputed from the same numbers, so
+predictions are identical to the saved model's.  Every field is checked (type, shape,
+finiteness, range) and the rebuilt model must predict finite values at its training
+inputs; anything wrong raises :class:`GPFormatError` in one line naming the file and the
+field.  Version 1 files (no checksum; a callable mean was re-imported by name) are still
+read, with the same checks and without the checksum.  The write is atomic (temporary file
+in the same folder, then :func:`os.replace`).
 """
 
 from __future__ import annotations
 
-import importlib
-import json
-import os
-import tempfile
-from pathlib import Path
+import inspect
 
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
 from affordance import __version__
+from affordance._datafile import Fields, read_archive, write_archive
 from affordance.gp.exceptions import GPFormatError
 
-__all__ = ["SCHEMA", "SCHEMA_VERSION", "load_model", "save_model"]
+__all__ = ["BUILTIN_MEANS", "SCHEMA", "SCHEMA_VERSION", "load_model", "save_model"]
 
 SCHEMA = "affordance.gp.model"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+BUILTIN_MEANS = ("zero", "constant")
+"""Prior means a file may select by name (the estimator's own); any other mean is code,
+which a file cannot carry: pass it at load time."""
+
+_GP_ARRAYS = (
+    "X_train",
+    "y_train",
+    "theta",
+    "z_offset",
+    "z_scale",
+    "input_matrix",
+    "input_offset",
+    "selected_features",
+    "mean_at_train",
+)
+_MAX_THETA = 1000
 
 
 def _jsonable(value):
@@ -55,31 +75,11 @@ def _jsonable(value):
 
 
 def _encode_mean(mean):
+    """A built-in mean's name, or a label naming a custom function (never imported)."""
     if not callable(mean):
         return mean
     name = f"{getattr(mean, '__module__', '?')}:{getattr(mean, '__qualname__', '?')}"
-    try:
-        resolved = _decode_mean({"callable": name})
-    except (ImportError, AttributeError, ValueError):
-        resolved = None
-    if resolved is not mean:
-        raise ValueError(
-            f"cannot save a model whose mean is {mean!r}: only a module-level function "
-            f"importable by name can be saved (got {name!r})"
-        )
     return {"callable": name}
-
-
-def _decode_mean(spec):
-    if not isinstance(spec, dict):
-        return spec
-    module, _, qualname = spec["callable"].partition(":")
-    obj = importlib.import_module(module)
-    for part in qualname.split("."):
-        if part == "<locals>":
-            raise ValueError(f"mean {spec['callable']!r} is a local function")
-        obj = getattr(obj, part)
-    return obj
 
 
 def _gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
@@ -115,6 +115,8 @@ def _gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
         arrays["input_offset"] = gp._input_offset
     if hasattr(gp, "selected_features_"):
         arrays["selected_features"] = np.asarray(gp.selected_features_, dtype=np.int64)
+    if callable(gp.mean):
+        arrays["mean_at_train"] = gp._mean_values(gp.X_train_)
     meta = {"settings": settings, "hyperparameters": hyper, "fitted": fitted}
     return meta, arrays
 
@@ -124,47 +126,189 @@ def _tuples(value):
     return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
 
 
-def _gp_from_payload(meta: dict, arrays, prefix: str = ""):
+def _mean_setting(f: Fields, field: str, value, mean, load_call: str):
+    """The prior mean of a loaded model: a built-in by name, or the caller's function."""
+    if isinstance(value, dict):
+        f.mapping(field, value, allowed=("callable",))
+        label = f.get(field, value, "callable")
+        if not isinstance(label, str):
+            f.fail(f"{field}.callable", f"expected a text label, got {label!r}")
+        if mean is None:
+            f.fail(
+                field,
+                f"the model was fitted with the custom prior mean {label[:80]!r}; a model file "
+                f"holds no code, so pass the function at load time: {load_call}",
+            )
+        if not callable(mean):
+            raise ValueError(f"mean must be a callable, got {mean!r}")
+        return mean
+    f.choice(field, value, BUILTIN_MEANS)
+    if mean is not None:
+        raise ValueError(
+            f"{f.path}: mean= was given, but the model's prior mean is the built-in {value!r}"
+        )
+    return value
+
+
+def _settings(f: Fields, field: str, raw, mean, load_call: str) -> dict:
     from affordance.gp.estimator import SlipBoundGP
 
-    settings = {k: _tuples(v) for k, v in meta["settings"].items()}
-    settings["mean"] = _decode_mean(settings["mean"])
-    gp = SlipBoundGP(**settings)
-    fitted = meta["fitted"]
-    gp.X_train_ = np.array(arrays[prefix + "X_train"], dtype=float)
-    gp.y_train_ = np.array(arrays[prefix + "y_train"], dtype=float)
-    gp.n_features_in_ = int(fitted["n_features_in"])
-    gp.log_marginal_likelihood_ = float(fitted["log_marginal_likelihood"])
-    gp.converged_ = bool(fitted["converged"])
-    gp.n_iter_ = int(fitted["n_iter"])
-    gp._theta = np.array(arrays[prefix + "theta"], dtype=float)
-    gp._z_offset = np.array(arrays[prefix + "z_offset"], dtype=float)
-    gp._z_scale = np.array(arrays[prefix + "z_scale"], dtype=float)
-    gp._y_offset = float(fitted["y_offset"])
-    gp._y_scale = float(fitted["y_scale"])
-    gp._c = float(fitted["mean_constant_normalized"])
-    has_map = prefix + "input_matrix" in arrays
-    gp._input_matrix = np.array(arrays[prefix + "input_matrix"]) if has_map else None
-    gp._input_offset = np.array(arrays[prefix + "input_offset"]) if has_map else None
+    allowed = tuple(inspect.signature(SlipBoundGP.__init__).parameters)[1:]
+    raw = f.mapping(field, raw, allowed=allowed)
+    settings = {k: _tuples(v) for k, v in raw.items()}
+    settings["mean"] = _mean_setting(f, f"{field}.mean", f.get(field, raw, "mean"), mean, load_call)
+    return settings
+
+
+def _fitted(f: Fields, field: str, raw) -> dict:
+    raw = f.mapping(field, raw)
+    num = {
+        k: f.number(f"{field}.{k}", f.get(field, raw, k))
+        for k in ("log_marginal_likelihood", "y_offset", "mean_constant_normalized")
+    }
+    return {
+        **num,
+        "n_features_in": f.number(
+            f"{field}.n_features_in",
+            f.get(field, raw, "n_features_in"),
+            low=1,
+            high=10_000,
+            integer=True,
+        ),
+        "converged": f.boolean(f"{field}.converged", f.get(field, raw, "converged")),
+        "n_iter": f.number(f"{field}.n_iter", f.get(field, raw, "n_iter"), low=0, integer=True),
+        "y_scale": f.number(
+            f"{field}.y_scale", f.get(field, raw, "y_scale"), low=0.0, low_open=True
+        ),
+        "jitter_normalized": f.number(
+            f"{field}.jitter_normalized", f.get(field, raw, "jitter_normalized"), low=0.0
+        ),
+    }
+
+
+def _gp_arrays(f: Fields, arrays, prefix: str, d: int) -> dict[str, np.ndarray]:
+    """The GP's arrays, checked: types, shapes, finiteness, and how they fit together."""
+    names = {k[len(prefix) :] for k in arrays if k.startswith(prefix)}
+    extra = sorted(names - set(_GP_ARRAYS))
+    if extra:
+        f.fail(f"{prefix}{extra[0]}", f"unknown array (expected some of {list(_GP_ARRAYS)})")
+    a = {}
+    a["X_train"] = f.array(prefix + "X_train", arrays, prefix + "X_train", shape=(None, d))
+    n = a["X_train"].shape[0]
+    if n < 1:
+        f.fail(prefix + "X_train", "expected at least one training point, got 0")
+    a["y_train"] = f.array(prefix + "y_train", arrays, prefix + "y_train", shape=(n,))
+    a["theta"] = f.array(prefix + "theta", arrays, prefix + "theta", shape=(None,))
+    if not 3 <= a["theta"].size <= _MAX_THETA:
+        f.fail(prefix + "theta", f"expected 3 to {_MAX_THETA} values, got {a['theta'].size}")
+    a["z_offset"] = f.array(prefix + "z_offset", arrays, prefix + "z_offset", shape=(None,))
+    k = a["z_offset"].size
+    a["z_scale"] = f.array(
+        prefix + "z_scale", arrays, prefix + "z_scale", shape=(k,), positive=True
+    )
+    has_map = (prefix + "input_matrix") in arrays or (prefix + "input_offset") in arrays
+    if has_map:
+        a["input_matrix"] = f.array(
+            prefix + "input_matrix", arrays, prefix + "input_matrix", shape=(d, k)
+        )
+        a["input_offset"] = f.array(
+            prefix + "input_offset", arrays, prefix + "input_offset", shape=(k,)
+        )
+    elif k != d:
+        f.fail(prefix + "z_offset", f"expected {d} values (one per feature), got {k}")
     if prefix + "selected_features" in arrays:
-        gp.selected_features_ = np.array(arrays[prefix + "selected_features"], dtype=int)
-    gp._build(jitter_n=float(fitted["jitter_normalized"]))
+        sel = f.array(
+            prefix + "selected_features",
+            arrays,
+            prefix + "selected_features",
+            shape=(None,),
+            kind="i",
+        )
+        if sel.size == 0 or np.unique(sel).size != sel.size or sel.min() < 0 or sel.max() >= d:
+            f.fail(prefix + "selected_features", f"expected distinct indices in [0, {d})")
+        a["selected_features"] = sel.astype(int)
+    if prefix + "mean_at_train" in arrays:
+        a["mean_at_train"] = f.array(
+            prefix + "mean_at_train", arrays, prefix + "mean_at_train", shape=(n,)
+        )
+    return a
+
+
+def _gp_from_payload(
+    meta: dict,
+    arrays,
+    prefix: str = "",
+    *,
+    fields: Fields | None = None,
+    field: str = "",
+    mean=None,
+    load_call: str = "SlipBoundGP.load(path, mean=<function>)",
+):
+    """A fitted ``SlipBoundGP`` from checked metadata and arrays (``fields`` names the file)."""
+    from affordance.gp.estimator import SlipBoundGP
+
+    f = fields if fields is not None else Fields("<model>", GPFormatError)
+    where = f"{field}." if field else ""
+    meta = f.mapping(field or "metadata", meta)
+    settings = _settings(f, where + "settings", f.get(field, meta, "settings"), mean, load_call)
+    fitted = _fitted(f, where + "fitted", f.get(field, meta, "fitted"))
+    a = _gp_arrays(f, arrays, prefix, fitted["n_features_in"])
+    try:
+        gp = SlipBoundGP(**settings)
+        from affordance.gp import _checks
+
+        _checks.check_settings(gp)
+    except (TypeError, ValueError) as exc:
+        f.fail(where + "settings", str(exc))
+    gp.X_train_, gp.y_train_ = a["X_train"], a["y_train"]
+    gp.n_features_in_ = fitted["n_features_in"]
+    gp.log_marginal_likelihood_ = float(fitted["log_marginal_likelihood"])
+    gp.converged_, gp.n_iter_ = fitted["converged"], fitted["n_iter"]
+    gp._theta, gp._z_offset, gp._z_scale = a["theta"], a["z_offset"], a["z_scale"]
+    gp._y_offset, gp._y_scale = float(fitted["y_offset"]), float(fitted["y_scale"])
+    gp._c = float(fitted["mean_constant_normalized"])
+    gp._input_matrix = a.get("input_matrix")
+    gp._input_offset = a.get("input_offset")
+    if "selected_features" in a:
+        gp.selected_features_ = a["selected_features"]
+    _check_mean(f, where, gp, a)
+    _rebuild(f, where, gp, float(fitted["jitter_normalized"]))
     return gp
 
 
-def _write_atomic(path: Path, metadata: dict, arrays: dict[str, np.ndarray]) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+def _check_mean(f: Fields, where: str, gp, a: dict) -> None:
+    """A caller's mean function must give the values the saved model was fitted with."""
+    if not callable(gp.mean) or "mean_at_train" not in a:
+        return
     try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, metadata=np.array(json.dumps(metadata, indent=1)), **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        got = gp._mean_values(gp.X_train_)
+    except ValueError as exc:
+        raise ValueError(f"{f.path}: the mean function passed at load time fails: {exc}") from None
+    want = a["mean_at_train"]
+    if not np.allclose(got, want, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(want).max()))):
+        i = int(np.argmax(np.abs(got - want)))
+        raise ValueError(
+            f"{f.path}: the mean function passed at load time is not the one the model was "
+            f"fitted with: it gives {got[i]!r} at training point {i}, the file says {want[i]!r}"
+        )
+
+
+def _rebuild(f: Fields, where: str, gp, jitter_n: float) -> None:
+    """Factorize and check that the model predicts finite values at its training inputs."""
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            gp._build(jitter_n=jitter_n)
+            mean, std = gp.predictor_.predict_batch(gp.X_train_, return_std=True)
+            hyper = np.concatenate([[gp.sigma_f_, gp.sigma_n_], np.ravel(gp.length_scale_)])
+    except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError) as exc:
+        f.fail(where + "arrays", f"the saved numbers do not make a model ({exc})")
+    if not (
+        np.all(np.isfinite(mean))
+        and np.all(np.isfinite(std))
+        and np.all(hyper > 0)
+        and np.all(np.isfinite(hyper))
+    ):
+        f.fail(where + "arrays", "the saved numbers give non-finite predictions")
 
 
 def save_model(model, path) -> None:
@@ -178,54 +322,55 @@ def save_model(model, path) -> None:
     }
     if kind == "SlipBoundGP":
         meta, arrays = _gp_payload(model)
-        _write_atomic(path, {**header, **meta}, arrays)
+        write_archive(path, {**header, **meta}, arrays)
     elif kind == "PhysicsInformedSlipGP":
         check_is_fitted(model, "coefficient_gp_")
         meta, arrays = _gp_payload(model.coefficient_gp_)
         settings = {k: _jsonable(v) for k, v in model.get_params(deep=False).items()}
         settings["mean"] = _encode_mean(model.mean)
-        _write_atomic(path, {**header, "settings": settings, "gp": meta}, arrays)
+        write_archive(path, {**header, "settings": settings, "gp": meta}, arrays)
     else:
         raise TypeError(f"cannot save a {kind}; expected SlipBoundGP or PhysicsInformedSlipGP")
 
 
-def load_model(path, expected):
-    """Load a model of class ``expected`` from ``path``; raises :class:`GPFormatError`."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except FileNotFoundError:
-        raise
-    except (ValueError, OSError) as exc:
-        raise GPFormatError(f"{path}: not a saved affordance GP model ({exc})") from exc
-    if "metadata" not in arrays:
-        raise GPFormatError(f"{path}: not a saved affordance GP model (no 'metadata' entry)")
-    try:
-        meta = json.loads(str(arrays.pop("metadata")))
-    except json.JSONDecodeError as exc:
-        raise GPFormatError(f"{path}: metadata is not valid JSON ({exc})") from exc
-    found = (meta.get("schema"), meta.get("version"))
-    if found != (SCHEMA, SCHEMA_VERSION):
+def load_model(path, expected, *, mean=None):
+    """Load a model of class ``expected`` from ``path``; raises :class:`GPFormatError`.
+
+    ``mean``: the custom prior-mean function of a model fitted with one (the file holds only
+    its name); ``None`` for the built-in means.
+    """
+    meta, arrays, _ = read_archive(
+        path,
+        error=GPFormatError,
+        what="a saved affordance GP model",
+        schema=SCHEMA,
+        versions=READABLE_VERSIONS,
+    )
+    f = Fields(path, GPFormatError)
+    kind = meta.get("kind")
+    if kind != expected.__name__:
         raise GPFormatError(
-            f"{path}: found schema {found[0]!r} version {found[1]!r}, "
-            f"expected schema {SCHEMA!r} version {SCHEMA_VERSION}"
+            f"{path}: found a saved {kind!r}, expected {expected.__name__!r} "
+            f"(load it with {kind}.load)"
         )
-    if meta.get("kind") != expected.__name__:
-        raise GPFormatError(
-            f"{path}: found a saved {meta.get('kind')!r}, expected {expected.__name__!r} "
-            f"(load it with {meta.get('kind')}.load)"
-        )
+    call = f"{expected.__name__}.load(path, mean=<function>)"
+    if expected.__name__ == "SlipBoundGP":
+        return _gp_from_payload(meta, arrays, fields=f, mean=mean, load_call=call)
+    allowed = tuple(inspect.signature(expected.__init__).parameters)[1:]
+    raw = f.mapping("settings", f.get("", meta, "settings"), allowed=allowed)
+    settings = dict(raw)
+    settings["mean"] = _mean_setting(f, "settings.mean", f.get("settings", raw, "mean"), mean, call)
+    f.number("settings.exponent", f.get("settings", raw, "exponent"), low=0.0, low_open=True)
+    if isinstance(settings.get("gp_params"), dict):
+        settings["gp_params"] = {k: _tuples(v) for k, v in settings["gp_params"].items()}
+    elif settings.get("gp_params") is not None:
+        f.fail("settings.gp_params", f"expected an object or null, got {settings['gp_params']!r}")
     try:
-        if expected.__name__ == "SlipBoundGP":
-            return _gp_from_payload(meta, arrays)
-        settings = dict(meta["settings"])
-        settings["mean"] = _decode_mean(settings["mean"])
-        if isinstance(settings.get("gp_params"), dict):
-            settings["gp_params"] = {k: _tuples(v) for k, v in settings["gp_params"].items()}
         model = expected(**settings)
-        model.coefficient_gp_ = _gp_from_payload(meta["gp"], arrays)
-        model.n_features_in_ = model.coefficient_gp_.n_features_in_
-        return model
-    except (KeyError, TypeError) as exc:
-        raise GPFormatError(f"{path}: incomplete or inconsistent model file ({exc!r})") from exc
+    except (TypeError, ValueError) as exc:
+        f.fail("settings", str(exc))
+    model.coefficient_gp_ = _gp_from_payload(
+        f.get("", meta, "gp"), arrays, fields=f, field="gp", mean=mean, load_call=call
+    )
+    model.n_features_in_ = model.coefficient_gp_.n_features_in_
+    return model

@@ -158,11 +158,12 @@ class PhysicsInformedSlipGP(BaseEstimator):
         io.save_model(self, path)
 
     @classmethod
-    def load(cls, path) -> PhysicsInformedSlipGP:
-        """Read a model written by :meth:`save`."""
+    def load(cls, path, *, mean=None) -> PhysicsInformedSlipGP:
+        """Read a model written by :meth:`save` (``mean``: its custom prior-mean function,
+        if it was fitted with one; see :meth:`SlipBoundGP.load`)."""
         from affordance.gp import io
 
-        return io.load_model(path, expected=cls)
+        return io.load_model(path, expected=cls, mean=mean)
 
 
 @dataclass(frozen=True)

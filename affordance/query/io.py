@@ -1,100 +1,146 @@
 """One versioned file for an :class:`~affordance.query.model.AffordanceModel`.
 
-Format (schema ``affordance.affordance_model``, version 1): an uncompressed numpy
-``.npz`` read with ``allow_pickle=False`` holding ``metadata`` (a JSON object:
-schema, version, library version, the model's settings, and each GP's metadata
-in the layout of :mod:`affordance.gp.io` under ``"f_slip_gp"`` / ``"tau_slip_gp"``)
-and the GPs' arrays prefixed ``f_slip.`` and ``tau_slip.``.  Written atomically
-(temporary file in the same folder, then :func:`os.replace`).  A file of another
-schema or version raises :class:`AffordanceModelFormatError` naming what was
-found and what was expected.
+Format (schema ``affordance.affordance_model``, version 2; :mod:`affordance._datafile`): an
+uncompressed numpy ``.npz`` read with ``allow_pickle=False`` holding ``metadata`` (a JSON
+object: schema, version, library version, the model's settings, and each GP's metadata in
+the layout of :mod:`affordance.gp.io` under ``"f_slip_gp"`` / ``"tau_slip_gp"``), the GPs'
+arrays prefixed ``f_slip.`` and ``tau_slip.``, and the SHA-256 of all of it.  Written
+atomically (temporary file in the same folder, then :func:`os.replace`).
+
+Reading is inert: nothing the file names is imported or called.  A GP fitted with a custom
+prior mean is loaded with that function passed in code
+(``AffordanceModel.load(path, means={"f_slip": fn})``).  Every setting, number and array is
+checked (types, shapes, finiteness, ranges; :data:`SETTINGS` for the model's own settings);
+anything wrong -- a truncated or bit-flipped file, a NaN, a missing or mistyped field,
+another schema or an unknown version -- raises :class:`AffordanceModelFormatError` in one
+line naming the file and the field.  Version 1 files (no checksum) are read with the same
+checks, without the checksum.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
+import inspect
 from pathlib import Path
 
-import numpy as np
-
 from affordance import __version__
-from affordance.gp.io import _gp_from_payload, _gp_payload
+from affordance._datafile import Fields, read_archive, write_archive
+from affordance.gp.io import _GP_ARRAYS, _gp_from_payload, _gp_payload
 
 __all__ = [
     "SCHEMA",
     "SCHEMA_VERSION",
+    "SETTINGS",
     "AffordanceModelFormatError",
     "load_affordance_model",
     "save_affordance_model",
 ]
 
 SCHEMA = "affordance.affordance_model"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 _PREFIXES = {"f_slip_gp": "f_slip.", "tau_slip_gp": "tau_slip."}
+
+#: Ranges of the model's numeric settings a file may hold: name -> (low, high, kind), kind
+#: "open" for ``(low, high]``, "closed" for ``[low, high]``, "int" for an integer in it.
+#: The grip force is the hand's (0, 40 N] widened to 1 kN for other hands; the exponents
+#: and widths are those a slip model can mean (a torsion exponent of 1-2: seed 001 Eq. 3).
+SETTINGS = {
+    "training_grip_force_N": (0.0, 1000.0, "open"),
+    "torsion_exponent": (0.5, 3.0, "closed"),
+    "k_sigma": (0.0, 10.0, "open"),
+    "max_std_ratio": (0.0, 10.0, "open"),
+    "pose_tolerance": (0.0, 10.0, "closed"),
+    "fitted_exponent": (0.5, 50.0, "closed"),
+    "n_nodes": (1, 1024, "int"),
+    "grip_trust_factor": (1.0, 1000.0, "closed"),
+}
 
 
 class AffordanceModelFormatError(ValueError):
-    """A file that is not an affordance model of the expected schema version."""
+    """A file that is not a valid affordance model (the message names the file and field)."""
 
 
 def save_affordance_model(model, path) -> None:
     """Write ``model`` to ``path`` atomically (see module doc)."""
-    path = Path(path)
     meta = {
         "schema": SCHEMA,
         "version": SCHEMA_VERSION,
         "library_version": __version__,
         "settings": model.settings(),
     }
-    arrays: dict[str, np.ndarray] = {}
+    arrays = {}
     for name, prefix in _PREFIXES.items():
         gp_meta, gp_arrays = _gp_payload(getattr(model, name))
         meta[name] = gp_meta
         arrays.update({prefix + k: v for k, v in gp_arrays.items()})
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, metadata=np.array(json.dumps(meta, indent=1)), **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_archive(Path(path), meta, arrays)
 
 
-def load_affordance_model(path):
-    """Read a model written by :func:`save_affordance_model`."""
+def _settings(f: Fields, raw) -> dict:
     from affordance.query.model import AffordanceModel
 
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such affordance model file")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-    except (ValueError, OSError, EOFError) as exc:
-        raise AffordanceModelFormatError(f"{path}: not an affordance model file ({exc})") from exc
-    if "metadata" not in arrays:
-        raise AffordanceModelFormatError(f"{path}: not an affordance model file (no metadata)")
-    try:
-        meta = json.loads(str(arrays.pop("metadata")))
-    except json.JSONDecodeError as exc:
-        raise AffordanceModelFormatError(f"{path}: metadata is not valid JSON ({exc})") from exc
-    found = (meta.get("schema"), meta.get("version"))
-    if found != (SCHEMA, SCHEMA_VERSION):
-        raise AffordanceModelFormatError(
-            f"{path}: found schema {found[0]!r} version {found[1]!r}, expected schema "
-            f"{SCHEMA!r} version {SCHEMA_VERSION}"
+    allowed = [
+        p
+        for p in inspect.signature(AffordanceModel.__init__).parameters
+        if p not in ("self", "f_slip_gp", "tau_slip_gp")
+    ]
+    raw = f.mapping("settings", raw, allowed=allowed)
+    out = dict(raw)
+    f.get("settings", raw, "training_grip_force_N")
+    for name, (low, high, kind) in SETTINGS.items():
+        if name in raw:
+            out[name] = f.number(
+                f"settings.{name}",
+                raw[name],
+                low=low,
+                high=high,
+                low_open=kind == "open",
+                integer=kind == "int",
+            )
+    for name in ("surface", "pressure"):
+        if name in raw and not isinstance(raw[name], str):
+            f.fail(f"settings.{name}", f"expected a name, got {raw[name]!r}")
+    return out
+
+
+def load_affordance_model(path, *, means: dict | None = None):
+    """Read a model written by :func:`save_affordance_model` (module doc).
+
+    ``means``: ``{"f_slip": fn, "tau_slip": fn}``, the custom prior-mean functions of GPs
+    fitted with one (a file holds no code); leave out the GPs with a built-in mean.
+    """
+    from affordance.query.model import AffordanceModel
+
+    means = dict(means or {})
+    unknown = sorted(set(means) - {"f_slip", "tau_slip"})
+    if unknown:
+        raise ValueError(f"means: unknown GP name(s) {unknown}, expected 'f_slip' or 'tau_slip'")
+    meta, arrays, _ = read_archive(
+        path,
+        error=AffordanceModelFormatError,
+        what="an affordance model",
+        schema=SCHEMA,
+        versions=READABLE_VERSIONS,
+    )
+    f = Fields(path, AffordanceModelFormatError)
+    known = {p + n for p in _PREFIXES.values() for n in _GP_ARRAYS}
+    extra = sorted(set(arrays) - known)
+    if extra:
+        f.fail(extra[0], "unknown array (expected f_slip.* and tau_slip.* GP arrays)")
+    settings = _settings(f, f.get("", meta, "settings"))
+    gps = {}
+    for name, prefix in _PREFIXES.items():
+        short = prefix[:-1]
+        gps[name] = _gp_from_payload(
+            f.get("", meta, name),
+            arrays,
+            prefix,
+            fields=f,
+            field=name,
+            mean=means.get(short),
+            load_call=f'AffordanceModel.load(path, means={{"{short}": <function>}})',
         )
     try:
-        gps = {}
-        for name, prefix in _PREFIXES.items():
-            sub = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
-            gps[name] = _gp_from_payload(meta[name], sub)
-        return AffordanceModel(gps["f_slip_gp"], gps["tau_slip_gp"], **meta["settings"])
-    except (KeyError, TypeError) as exc:
-        raise AffordanceModelFormatError(f"{path}: incomplete affordance model ({exc!r})") from exc
+        return AffordanceModel(gps["f_slip_gp"], gps["tau_slip_gp"], **settings)
+    except (TypeError, ValueError) as exc:
+        f.fail("settings", str(exc))
