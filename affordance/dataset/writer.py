@@ -75,6 +75,8 @@ def check_episode(directory: Path, row_path: Path) -> tuple[dict | None, str | N
                 return None, f"{row_path.name} holds episode {record.episode_id!r}"
             row["record_obj"] = record
             return row, None
+        if sig["path"] != f"{EPISODES}/{row_path.stem}.parquet":  # never a file elsewhere
+            return None, f"{row_path.name}: signals path {sig['path']!r} is not its own"
         sig_path = directory / sig["path"]
         expected, size = str(sig["sha256"]), int(sig["n_bytes"])
     except (KeyError, TypeError, ValueError) as exc:
@@ -137,7 +139,12 @@ class DatasetWriter:
         (self.path / EPISODES).mkdir(parents=True, exist_ok=True)
         camp = self.path / CAMPAIGN
         if camp.exists():
-            old = json.loads(camp.read_bytes())
+            try:
+                old = json.loads(camp.read_bytes())
+            except (OSError, ValueError) as exc:
+                raise DatasetError(f"{camp}: unreadable ({exc}); use another folder") from None
+            if not isinstance(old, dict) or not isinstance(old.get("campaign", {}), dict):
+                raise DatasetError(f"{camp}: not a campaign file; use another folder")
             for key in ("seed", "sample_rate_hz", "config"):
                 if old.get("campaign", {}).get(key) != self.campaign[key]:
                     raise ValueError(
