@@ -40,6 +40,7 @@ def _reference(model: AffordanceModel, poses, W, g, margin):
     extrap = (poses < model.pose_low_[0]) | (poses > model.pose_high_[0])
     extrap |= lf > model.max_std_ratio * model.f_slip_gp.sigma_f_
     extrap |= lt > model.max_std_ratio * model.tau_slip_gp.sigma_f_
+    extrap |= (g < G0 / 2.0) | (g > min(2.0 * G0, 40.0))  # the trusted grip range, factor 2
     s = g / G0
     sk = s**model.torsion_exponent
     mf, sf, mt, st = mf * s, sf * s, mt * sk, st * sk
@@ -48,6 +49,7 @@ def _reference(model: AffordanceModel, poses, W, g, margin):
     t_lo = np.maximum(mt - model.k_sigma * st, 0.0)
     shape = model.shape_
     held = (f_lo > 0) & (t_lo > 0)
+    extrap |= ~held  # a zero lower bound: the model vouches for no load
     x = np.where(held, f / np.where(held, f_lo, 1.0), 0.0)
     y = np.where(held, tau / np.where(held, t_lo, 1.0), 0.0)
     lam = np.where(held, shape.load_ratio(x, y), np.inf)

@@ -9,6 +9,7 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
+from affordance.cli._errors import fail
 
 _FIELDS = (
     "safe",
@@ -21,6 +22,7 @@ _FIELDS = (
     "max_rotation_torque_Nm",
     "min_grip_force_N",
     "extrapolating",
+    "extrapolation_reason",
 )
 
 
@@ -36,11 +38,6 @@ def _floats(name: str, text: str, n: int | None = None) -> list[float]:
     if bad:
         raise ValueError(f"{name} must be finite, got {bad[0]!r} in {text!r}")
     return values
-
-
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
 
 
 @app.command("query")
@@ -70,13 +67,13 @@ def query_command(
             )
         report = m.query(poses, w, grip_force_N=grip_force, margin=margin)
     except (ValueError, FileNotFoundError, AffordanceModelFormatError) as exc:
-        _fail(str(exc))
+        fail(exc)
     rows = [
         {"pose": p, **{k: r[k] for k in _FIELDS}}
         for p, r in zip(poses, report.records(), strict=True)
     ]
     if as_json:
-        typer.echo(json.dumps(rows if len(rows) > 1 else rows[0], indent=2))
+        typer.echo(json.dumps(rows if len(rows) > 1 else rows[0], indent=2, allow_nan=False))
         return
     from rich.console import Console
     from rich.table import Table

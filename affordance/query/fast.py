@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from affordance.query import trust
 from affordance.query.probability import _PRUNE_SIGMA, _quadrature
 
 __all__ = ["query_one"]
@@ -111,21 +112,34 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
     g = g0 if grip_force_N is None else float(grip_force_N)
     if not (g > 0 and math.isfinite(g)):
         raise ValueError(f"grip_force_N must be > 0, got {grip_force_N!r}")
+    if not (
+        abs(x_pose) <= trust.MAX_POSE
+        and max(abs(fy), abs(fz), abs(float(wrench_H[0]))) <= trust.MAX_FORCE_N
+        and max(abs(tx), abs(float(wrench_H[4])), abs(float(wrench_H[5]))) <= trust.MAX_TORQUE_NM
+        and trust.GRIP_FORCE_LIMITS_N[0] <= g <= trust.GRIP_FORCE_LIMITS_N[1]
+    ):  # the vectorized check names the bad value
+        trust.check_magnitudes(
+            np.array([x_pose]), np.array([float(v) for v in wrench_H]), np.array([g])
+        )
     f, tau = math.hypot(fy, fz), abs(tx)
     pf, pt = model.f_slip_gp.predictor_, model.tau_slip_gp.predictor_
     mf, sf = pf.predict_one(x_pose, "observation")
     mt, st = pt.predict_one(x_pose, "observation")
     lf = math.sqrt(max(sf * sf - pf.noise_var, 0.0))
     lt = math.sqrt(max(st * st - pt.noise_var, 0.0))
-    extrap = not (model.pose_low_[0] <= x_pose <= model.pose_high_[0])
-    extrap |= lf > model.max_std_ratio * model.f_slip_gp.sigma_f_
-    extrap |= lt > model.max_std_ratio * model.tau_slip_gp.sigma_f_
+    g_lo, g_hi = model.trusted_grip_range_N
+    code = trust.POSE if not (model.pose_low_[0] <= x_pose <= model.pose_high_[0]) else 0
+    code |= trust.STD_F if lf > model.max_std_ratio * model.f_slip_gp.sigma_f_ else 0
+    code |= trust.STD_TAU if lt > model.max_std_ratio * model.tau_slip_gp.sigma_f_ else 0
+    code |= trust.GRIP_LOW if g < g_lo else (trust.GRIP_HIGH if g > g_hi else 0)
     s = g / g0
     sk = s**model.torsion_exponent
     mf, sf, mt, st = mf * s, sf * s, mt * sk, st * sk
     kk = model.k_sigma
     f_lo, t_lo = max(mf - kk * sf, 0.0), max(mt - kk * st, 0.0)
     held = f_lo > 0 and t_lo > 0
+    code |= 0 if held else trust.NO_BOUND
+    extrap = code != 0
     if held:
         x, y = f / f_lo, tau / t_lo
         lam = lam_fn(x, y)
@@ -159,6 +173,7 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
         "max_rotation_torque_Nm": max_t,
         "min_grip_force_N": g_min,
         "extrapolating": bool(extrap),
+        "extrapolation_reason": trust.explain(code, model) if code else "",
         "tangential_force_N": f,
         "torsion_Nm": tau,
         "f_slip_mean_N": mf,

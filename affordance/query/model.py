@@ -30,6 +30,18 @@ from affordance.query.batch import margins, min_grip, shape_ops
 from affordance.query.probability import slip_probability_unchecked
 from affordance.query.report import QueryReport
 from affordance.query.shapes import SHAPES, normalized_boundary, unit_shape
+from affordance.query.trust import (
+    DEFAULT_GRIP_TRUST_FACTOR,
+    GRIP_HIGH,
+    GRIP_LOW,
+    NO_BOUND,
+    POSE,
+    STD_F,
+    STD_TAU,
+    check_magnitudes,
+    explain_all,
+    trusted_grip_range,
+)
 
 __all__ = ["AffordanceModel"]
 
@@ -67,6 +79,9 @@ class AffordanceModel:
         Exponent p of the fitted superellipse (1 = linear, 2 = ellipse).
     n_nodes : int
         Quadrature nodes of the slip probability.
+    grip_trust_factor : float
+        A grip force outside ``[g0 / c, min(g0 c, 40 N)]`` (``g0`` the training grip force,
+        ``c`` this factor, default 2) is extrapolating: :mod:`affordance.query.trust`.
     """
 
     def __init__(
@@ -83,6 +98,7 @@ class AffordanceModel:
         pressure: str = "uniform",
         fitted_exponent: float = 2.0,
         n_nodes: int = 32,
+        grip_trust_factor: float = DEFAULT_GRIP_TRUST_FACTOR,
     ):
         if surface not in SHAPES:
             raise ValueError(f"surface must be one of {SHAPES}, got {surface!r}")
@@ -107,6 +123,12 @@ class AffordanceModel:
         self.pressure = pressure
         self.fitted_exponent = float(fitted_exponent)
         self.n_nodes = int(n_nodes)
+        self.grip_trust_factor = float(as_positive("grip_trust_factor", grip_trust_factor))
+        if self.grip_trust_factor < 1.0:
+            raise ValueError(f"grip_trust_factor must be >= 1, got {grip_trust_factor!r}")
+        self.trusted_grip_range_N = trusted_grip_range(
+            self.training_grip_force_N, self.grip_trust_factor
+        )
         self.shape_ = unit_shape(surface, exponent=self.fitted_exponent, pressure=pressure)
         self._h = normalized_boundary(self.shape_)
         self._ops = shape_ops(surface, self.fitted_exponent, self.shape_, self._h)
@@ -132,6 +154,7 @@ class AffordanceModel:
                 f"grasp_pose must have {d} feature(s) per pose (shape (n, {d})), got shape "
                 f"{np.shape(grasp_pose)}"
             )
+        check_magnitudes(X, None, None)
         return X
 
     def _wrenches(self, wrench_H, n: int) -> np.ndarray:
@@ -144,6 +167,7 @@ class AffordanceModel:
         W = np.atleast_2d(W)
         if W.shape[0] not in (1, n) and n != 1:
             raise ValueError(f"wrench_H has {W.shape[0]} rows but {n} grasp poses were given")
+        check_magnitudes(np.zeros((0, 1)), W, None)
         return W
 
     # ------------------------------------------------------------------ limits
@@ -155,7 +179,8 @@ class AffordanceModel:
         """
         X = self._poses(grasp_pose)
         g = self._grip(grip_force_N, X.shape[0])
-        return self._limits(X, g)
+        mf, sf, mt, st, codes = self._limits(X, g)
+        return mf, sf, mt, st, codes != 0
 
     def _grip(self, grip_force_N, n: int) -> np.ndarray:
         if grip_force_N is None:
@@ -163,6 +188,7 @@ class AffordanceModel:
         g = np.atleast_1d(as_positive("grip_force_N", grip_force_N)).astype(float)
         if g.size not in (1, n):
             raise ValueError(f"grip_force_N has {g.size} values but {n} grasp poses were given")
+        check_magnitudes(np.zeros((0, 1)), None, g)
         return np.broadcast_to(g, (n,)).copy()
 
     def _limits(self, X: np.ndarray, g: np.ndarray):
@@ -171,12 +197,15 @@ class AffordanceModel:
         mt, st = pt.predict_batch(X, return_std=True, kind="observation")
         lf = np.sqrt(np.maximum(sf * sf - pf.noise_var, 0.0))  # latent std
         lt = np.sqrt(np.maximum(st * st - pt.noise_var, 0.0))
-        extrap = np.any((self.pose_low_ > X) | (self.pose_high_ < X), axis=1)
-        extrap |= lf > self.max_std_ratio * self.f_slip_gp.sigma_f_
-        extrap |= lt > self.max_std_ratio * self.tau_slip_gp.sigma_f_
+        # what the model was not trained on: bits of affordance.query.trust.FLAGS
+        g_lo, g_hi = self.trusted_grip_range_N
+        codes = np.where(np.any((self.pose_low_ > X) | (self.pose_high_ < X), axis=1), POSE, 0)
+        codes |= np.where(lf > self.max_std_ratio * self.f_slip_gp.sigma_f_, STD_F, 0)
+        codes |= np.where(lt > self.max_std_ratio * self.tau_slip_gp.sigma_f_, STD_TAU, 0)
+        codes |= np.where(g < g_lo, GRIP_LOW, 0) | np.where(g > g_hi, GRIP_HIGH, 0)
         s = g / self.training_grip_force_N
         sk = s**self.torsion_exponent
-        return mf * s, sf * s, mt * sk, st * sk, extrap
+        return mf * s, sf * s, mt * sk, st * sk, codes
 
     # ------------------------------------------------------------------ query
     def query(self, grasp_pose, wrench_H, grip_force_N=None, *, margin: float = 0.0) -> QueryReport:
@@ -207,12 +236,14 @@ class AffordanceModel:
         g = self._grip(grip_force_N, n)
         f = np.hypot(W[:, 1], W[:, 2])  # f_t = |(f_y, f_z)| (hand_loads, normal axis x_H)
         tau = np.abs(W[:, 3])  # tau_n = |t_x|
-        mf, sf, mt, st, extrap = self._limits(X, g)
+        mf, sf, mt, st, codes = self._limits(X, g)
         k = self.k_sigma
         f_lo = np.maximum(mf - k * sf, 0.0)
         t_lo = np.maximum(mt - k * st, 0.0)
         ops = self._ops
         held = (f_lo > 0) & (t_lo > 0)
+        codes = codes | np.where(held, 0, NO_BOUND)
+        extrap = codes != 0
         all_held = bool(held.all())
         with np.errstate(divide="ignore", invalid="ignore"):
             x_ok = f / f_lo if all_held else np.where(held, f / np.where(held, f_lo, 1.0), 0.0)
@@ -249,6 +280,7 @@ class AffordanceModel:
             max_rotation_torque_Nm=max_t,
             min_grip_force_N=g_min,
             extrapolating=extrap,
+            extrapolation_reason=explain_all(codes, self),
             tangential_force_N=f,
             torsion_Nm=tau,
             f_slip_mean_N=mf,
@@ -278,11 +310,15 @@ class AffordanceModel:
         save_affordance_model(self, path)
 
     @classmethod
-    def load(cls, path) -> AffordanceModel:
-        """Read a model written by :meth:`save`; another schema version raises a clear error."""
+    def load(cls, path, *, means: dict | None = None) -> AffordanceModel:
+        """Read a model written by :meth:`save`; a damaged or wrong file raises a clear error.
+
+        ``means``: ``{"f_slip": fn, "tau_slip": fn}`` for GPs fitted with a custom prior mean
+        (a file holds no code; :mod:`affordance.query.io`).
+        """
         from affordance.query.io import load_affordance_model
 
-        return load_affordance_model(path)
+        return load_affordance_model(path, means=means)
 
     def settings(self) -> dict:
         """The constructor settings (without the GPs), JSON-ready."""
@@ -296,4 +332,5 @@ class AffordanceModel:
             "pressure": self.pressure,
             "fitted_exponent": self.fitted_exponent,
             "n_nodes": self.n_nodes,
+            "grip_trust_factor": self.grip_trust_factor,
         }

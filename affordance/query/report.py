@@ -40,8 +40,12 @@ class QueryReport:
         Smallest grip force whose lower-bound surface holds the load with the requested
         margin (inf if none within the search range).
     extrapolating : bool
-        The pose is outside the training data's range or the GP's uncertainty is above the
-        threshold; such a query is never reported safe.
+        The query is outside what the model was trained on -- a pose outside the training
+        data's range, a GP's uncertainty above the threshold, a grip force outside the
+        trusted grip range, or a lower bound of 0 -- and is never reported safe
+        (:mod:`affordance.query.trust`).
+    extrapolation_reason : str
+        Why it is extrapolating (``""`` when it is not).
     tangential_force_N, torsion_Nm : float
         The load the query was evaluated at: f_t = |(f_y, f_z)| and tau_n = |t_x| in H.
     f_slip_mean_N, f_slip_std_N, tau_slip_mean_Nm, tau_slip_std_Nm : float
@@ -62,6 +66,7 @@ class QueryReport:
     max_rotation_torque_Nm: np.ndarray
     min_grip_force_N: np.ndarray
     extrapolating: np.ndarray
+    extrapolation_reason: np.ndarray
     tangential_force_N: np.ndarray
     torsion_Nm: np.ndarray
     f_slip_mean_N: np.ndarray
@@ -81,7 +86,9 @@ class QueryReport:
         for f in fields(self):
             value = np.asarray(getattr(self, f.name))
             value = value[index] if index is not None else value
-            out[f.name] = value.item() if value.ndim == 0 else value.tolist()
+            if isinstance(value, np.ndarray | np.generic):  # not a str of an object array
+                value = value.item() if value.ndim == 0 else value.tolist()
+            out[f.name] = value
         return out
 
     def records(self) -> list[dict]:
