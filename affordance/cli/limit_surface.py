@@ -18,6 +18,17 @@ from affordance.cli import app
 __all__ = ["limit_surface"]
 
 _SURFACES = ("linear", "elliptic", "virtual")
+#: Valid ranges of the numeric options (SI units).  Beyond them a grasp contact means
+#: nothing physically (friction coefficients of real pads are 0.05-2, a hand's grip is
+#: newtons to kilonewtons, a contact patch micrometres to centimetres) and the arithmetic
+#: degrades (``1e308`` overflows the JSON output, a ``1e-300`` m radius underflows).
+RANGES = {
+    "--mu": (1e-3, 10.0),
+    "--normal-force": (1e-3, 1e5),
+    "--radius": (1e-6, 1.0),
+    "--force": (0.0, 1e6),
+    "--torque": (-1e5, 1e5),
+}
 _TITLES = {
     "linear": "Linear limit surface (seed 001 Eq. 10)",
     "elliptic": "Elliptic limit surface (seed 000 Fig. 2)",
@@ -65,7 +76,7 @@ def _finite_or_none(x: float | None) -> float | None:
 
 
 def _evaluate(mu, normal_force, radius, pressure, radius_exponent, force, torque, surface):
-    from affordance._validation import as_finite, as_in_range, as_nonnegative, as_positive
+    from affordance._validation import as_in_range
     from affordance.limit_surface import (
         EllipticLimitSurface,
         LinearLimitSurface,
@@ -77,14 +88,20 @@ def _evaluate(mu, normal_force, radius, pressure, radius_exponent, force, torque
         raise ValueError(f"--surface must be one of {', '.join(_SURFACES)}, got {surface!r}")
     if pressure.strip().lower() not in ("uniform", "hertz"):
         raise ValueError(f"--pressure must be uniform or hertz, got {pressure!r}")
+
     # parse and validate under the option names, so that the message names what to fix
-    mu = float(as_positive("--mu", _number(mu), ndim=0))
-    normal_force = float(as_positive("--normal-force", _number(normal_force), ndim=0))
-    radius = float(as_positive("--radius", _number(radius), ndim=0))
+    def num(name: str, text) -> float:
+        lo, hi = RANGES[name]
+        return float(as_in_range(name, _number(text), lo, hi).reshape(()))
+
+    mu, normal_force, radius = (
+        num("--mu", mu),
+        num("--normal-force", normal_force),
+        num("--radius", radius),
+    )
     radius_exponent = _number(radius_exponent)
     radius_exponent = float(as_in_range("--radius-exponent", radius_exponent, 0.0, 1.0))
-    force = float(as_nonnegative("--force", _number(force), ndim=0))
-    torque = float(as_finite("--torque", _number(torque), ndim=0))
+    force, torque = num("--force", force), num("--torque", torque)
     vls = VirtualLimitSurface(mu, normal_force, radius, pressure, radius_exponent=radius_exponent)
     if kind == "virtual":
         ls = vls
@@ -161,11 +178,13 @@ def _opt(default, flag: str, help: str, metavar: str = "FLOAT"):
 
 @app.command("limit-surface", help=_HELP)
 def limit_surface(
-    mu: str = _opt(..., "--mu", "Friction coefficient (> 0)."),
-    normal_force: str = _opt(..., "--normal-force", "Grip force f_n in N (> 0)."),
-    radius: str = _opt(..., "--radius", "Contact radius at f_n in m (> 0)."),
-    force: str = _opt(..., "--force", "Tangential load f_t in N (>= 0)."),
-    torque: str = _opt(..., "--torque", "Torsional load tau_n in N m (sign ignored)."),
+    mu: str = _opt(..., "--mu", "Friction coefficient, 0.001 to 10."),
+    normal_force: str = _opt(..., "--normal-force", "Grip force f_n in N, 0.001 to 1e5."),
+    radius: str = _opt(..., "--radius", "Contact radius at f_n in m, 1e-6 to 1."),
+    force: str = _opt(..., "--force", "Tangential load f_t in N, 0 to 1e6."),
+    torque: str = _opt(
+        ..., "--torque", "Torsional load tau_n in N m, |tau_n| <= 1e5 (sign ignored)."
+    ),
     pressure: str = _opt("uniform", "--pressure", "Pressure shape: uniform or hertz.", "NAME"),
     radius_exponent: str = _opt(
         "0", "--radius-exponent", "gamma in a(f) = a0 (f/f0)^gamma: 0 fixed pad, 1/3 Hertz, 1/4."
