@@ -111,9 +111,53 @@ def test_nd_grid_and_random_designs():
     ("change", "match"),
     [
         ({"designs": [{"procedure": "wiggle"}]}, r"designs\[0\]\.procedure: unknown procedure"),
-        ({"grip_force_N": -1.0}, "grip_force_N: expected a positive"),
+        ({"grip_force_N": -1.0}, r"grip_force_N: expected grip forces in \(0, 40\] N"),
         ({"designs": [{"procedure": "sliding", "grip_force_N": [-2.0, 5.0]}]}, "grip_force_N"),
-        ({"designs": [{"procedure": "sliding", "count": 0}]}, r"count: expected a positive"),
+        ({"designs": [{"procedure": "sliding", "count": 0}]}, r"count: expected an integer in"),
+        # issue 16: caught up front, not at run time or by running out of memory
+        (
+            {
+                "designs": [
+                    {
+                        "procedure": "sliding",
+                        "layout": "list",
+                        "pose_x_m": [0.0, 0.01],
+                        "grip_force_N": [100, 200],
+                    }
+                ]
+            },
+            r"designs\[0\]\.grip_force_N: expected grip forces in \(0, 40\] N .* got 100",
+        ),
+        ({"grip_force_N": 41.0}, r"grip_force_N: expected grip forces in \(0, 40\] N"),
+        (
+            {"designs": [{"procedure": "sliding", "count": 100_000_000}]},
+            r"count: expected an integer in \[1, 10000\], got 100000000",
+        ),
+        (
+            {"designs": [{"procedure": "sliding", "count": 10_000}] * 11},
+            r"designs: 110000 episodes in all, more than 100000",
+        ),
+        (
+            {
+                "designs": [
+                    {"procedure": "sliding", "layout": "list", "count": 5, "pose_x_m": [0.0, 0.01]}
+                ]
+            },
+            r"count: a list layout runs one episode per listed value: 2 value\(s\), but count is 5",
+        ),
+        (
+            {
+                "designs": [
+                    {
+                        "procedure": "sliding",
+                        "layout": "list",
+                        "pose_x_m": [0.0, 0.01],
+                        "pose_y_m": [0.0, 0.01, 0.02],
+                    }
+                ]
+            },
+            r"a list layout needs lists of equal length, got \[2, 3\]",
+        ),
         ({"designs": [{"procedure": "sliding", "colour": 1}]}, r"colour: unknown field"),
         ({"speed": 3}, "speed: unknown field"),
         ({"designs": []}, "designs: expected a non-empty"),
@@ -149,3 +193,46 @@ def test_yaml_file_errors(tmp_path):
     good.write_text(yaml.safe_dump(_raw()))
     cfg = load_campaign_config(good)
     assert cfg.seed == 3 and len(cfg.designs) == 4 and cfg.source == str(good)
+
+
+def test_list_layout_counts_its_values():
+    raw = _raw(designs=[{"procedure": "sliding", "layout": "list", "pose_x_m": [0.0, 0.01]}])
+    assert campaign_from_dict(raw, source="c.yaml").designs[0].count == 2
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        (
+            "seed: 0\ndesigns:\n  - procedure: sliding\ndesigns:\n  - procedure: pushing\n",
+            r"c\.yaml: not valid YAML: duplicated key 'designs' \(first on line 2.*line 4, col",
+        ),
+        ("seed: 0\nseed: 1\ndesigns:\n  - procedure: sliding\n", "duplicated key 'seed'"),
+        (
+            "designs:\n  - procedure: sliding\n    count: 2\n    count: 3\n",
+            "duplicated key 'count'",
+        ),
+        ("designs: [procedure: sliding\n", r"not valid YAML: .* at line 2, column 1"),
+    ],
+)
+def test_yaml_duplicates_and_syntax_are_one_line_errors(tmp_path, text, match):
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    with pytest.raises(CampaignConfigError, match=match) as info:
+        load_campaign_config(path)
+    assert "\n" not in str(info.value)
+
+
+def test_yaml_12_floats_are_numbers(tmp_path):
+    """PyYAML (YAML 1.1) reads 1e1 as a string; the campaign loader reads YAML 1.2 floats."""
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "grip_force_N: 2.5e1\ndesigns:\n  - procedure: sliding\n    count: 2\n"
+        "    pose_x_m: [-1E-2, 1e-2]\n    grip_force_N: [1e1, 2.E1]\n"
+    )
+    cfg = load_campaign_config(path)
+    assert cfg.grip_force_N == 25.0
+    assert cfg.designs[0].pose_x_m == (-0.01, 0.01) and cfg.designs[0].grip_force_N == (10.0, 20.0)
+    path.write_text("seed: 10\nworkers: 1_0\ndesigns:\n  - procedure: sliding\n")
+    cfg = load_campaign_config(path)
+    assert (cfg.seed, cfg.workers) == (10, 10) and isinstance(cfg.seed, int)

@@ -19,15 +19,20 @@ A campaign is a YAML file (see ``procedures/campaign.yaml``)::
 
 Further pose dimensions (``pose_y_m`` across the face, ``pose_angle_rad`` about x_H) and
 ``grip_force_N`` may be given per design as a range (grid / random) or a list, making N-D
-designs.  Everything is validated before any simulation: an unknown procedure, a pose
-outside the object, a negative grip force or a missing object file raises
-:class:`CampaignConfigError` naming the field.
+designs; a ``list`` design runs one episode per listed value (``count``, if given, must
+equal the number of values).  Everything is validated before any simulation: an unknown
+procedure, a pose outside the object, a grip force outside the hand's range (0, 40 N]
+(``LEFT_HAND.max_force_N``), more than :data:`MAX_COUNT` episodes in a design or
+:data:`MAX_EPISODES` in all, a missing object file, and in the YAML a duplicated key raise
+:class:`CampaignConfigError` naming the field.  Numbers are read as YAML 1.2 writes them
+(``1e9`` and ``2.5E-3`` are numbers, not text).
 """
 
 from __future__ import annotations
 
 import dataclasses as dc
 import math
+import re
 from pathlib import Path
 
 import yaml
@@ -41,6 +46,10 @@ __all__ = [
 ]
 
 PROCEDURES = ("sliding", "pushing", "rotating", "test_push")
+MAX_COUNT = 10_000
+"""Most episodes one design may ask for (about 14 h of simulation at ~5 s per episode)."""
+MAX_EPISODES = 100_000
+"""Most episodes a whole campaign may ask for."""
 LAYOUTS = ("grid", "random", "list")
 POSE_FIELDS = ("pose_x_m", "pose_y_m", "pose_angle_rad")
 
@@ -99,6 +108,46 @@ def _number(source: str, field: str, value, *, minimum: float | None = None) -> 
     return x
 
 
+def hand_grip_range_N() -> tuple[float, float]:
+    """``(0, max)``: grip forces the left hand can apply (``LEFT_HAND.max_force_N``, N)."""
+    from affordance.station.hardware import LEFT_HAND  # imports pydrake: only when checking
+
+    return 0.0, float(LEFT_HAND.max_force_N)
+
+
+def _grip(source: str, field: str, values) -> None:
+    """Grip forces must lie in the hand's range (0, max] N."""
+    lo, hi = hand_grip_range_N()
+    bad = [v for v in values if not lo < v <= hi]
+    if bad:
+        _fail(
+            source,
+            field,
+            f"expected grip forces in ({lo:g}, {hi:g}] N (the left hand's range), got {bad[0]!r}",
+        )
+
+
+def _count(source: str, where: str, raw: dict, layout: str, kw: dict, grip) -> int:
+    """The design's episode count: bounded; a list layout runs one per listed value."""
+    lengths = {len(v) for v in (*kw.values(), grip) if v is not None and len(v) > 1}
+    if layout == "list" and len(lengths) > 1:
+        _fail(source, where, f"a list layout needs lists of equal length, got {sorted(lengths)}")
+    n_list = lengths.pop() if lengths else 1
+    if "count" not in raw:
+        return n_list if layout == "list" else 10
+    count = raw["count"]
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
+        _fail(source, f"{where}.count", f"expected an integer in [1, {MAX_COUNT}], got {count!r}")
+    if layout == "list" and count != n_list:
+        _fail(
+            source,
+            f"{where}.count",
+            f"a list layout runs one episode per listed value: "
+            f"{n_list} value(s), but count is {count}",
+        )
+    return count
+
+
 def _values(source: str, field: str, value, layout: str, *, minimum=None):
     if value is None:
         return None
@@ -131,16 +180,14 @@ def _design(source: str, where: str, raw) -> DesignConfig:
     layout = raw.get("layout", "grid")
     if layout not in LAYOUTS:
         _fail(source, f"{where}.layout", f"unknown layout {layout!r}, expected one of {LAYOUTS}")
-    count = raw.get("count", 10)
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        _fail(source, f"{where}.count", f"expected a positive integer, got {count!r}")
     kw = {
         name: _values(source, f"{where}.{name}", raw.get(name), layout)
         for name in ("pose_x_m", "pose_y_m", "pose_angle_rad")
     }
     grip = _values(source, f"{where}.grip_force_N", raw.get("grip_force_N"), layout, minimum=0.0)
-    if grip is not None and min(grip) <= 0:
-        _fail(source, f"{where}.grip_force_N", f"expected positive grip forces, got {list(grip)}")
+    if grip is not None:
+        _grip(source, f"{where}.grip_force_N", grip)
+    count = _count(source, where, raw, layout, kw, grip)
     avoid = raw.get("avoid_training", False)
     if not isinstance(avoid, bool):
         _fail(source, f"{where}.avoid_training", f"expected true or false, got {avoid!r}")
@@ -161,8 +208,7 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         _fail(source, "seed", f"expected a non-negative integer, got {seed!r}")
     grip = _number(source, "grip_force_N", raw.get("grip_force_N", 10.0))
-    if grip <= 0:
-        _fail(source, "grip_force_N", f"expected a positive grip force in N, got {grip!r}")
+    _grip(source, "grip_force_N", (grip,))
     workers = raw.get("workers", 0)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         _fail(source, "workers", f"expected a non-negative integer, got {workers!r}")
@@ -173,18 +219,66 @@ def campaign_from_dict(raw: dict, *, source: str = "<dict>") -> CampaignConfig:
     if not isinstance(designs_raw, list) or not designs_raw:
         _fail(source, "designs", "expected a non-empty list of procedure designs")
     designs = tuple(_design(source, f"designs[{i}]", d) for i, d in enumerate(designs_raw))
+    total = sum(d.count for d in designs)
+    if total > MAX_EPISODES:
+        _fail(source, "designs", f"{total} episodes in all, more than {MAX_EPISODES}")
     return CampaignConfig(
         object=obj, seed=seed, grip_force_N=grip, workers=workers, designs=designs, source=source
     )
 
 
+class StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats (``1e9``) and duplicated keys as errors.
+
+    PyYAML implements YAML 1.1, whose floats need a dot and a signed exponent (``1.0e+9``):
+    ``1e9`` would be the *string* "1e9".  A duplicated key would silently drop the first
+    value (a whole ``designs:`` block).
+    """
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if isinstance(key, list | dict):  # unhashable: let PyYAML's own check report it
+                    continue
+                if key in seen:
+                    mark = key_node.start_mark
+                    raise yaml.constructor.ConstructorError(
+                        None,
+                        None,
+                        f"duplicated key {key!r} (first on line {seen[key] + 1}; a "
+                        "duplicate would silently replace the first)",
+                        mark,
+                    )
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:\.[0-9]+|[0-9][0-9_]*(?:\.[0-9_]*)?)[eE][-+]?[0-9]+$"),
+    list("-+.0123456789"),
+)
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line: PyYAML's problem and where it is (line and column, 1-based)."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    return " ".join(f"{problem}{where}".split())
+
+
 def load_campaign_config(path) -> CampaignConfig:
-    """Read and validate a campaign YAML file."""
+    """Read and validate a campaign YAML file (:class:`StrictLoader`)."""
     path = Path(path)
     if not path.is_file():
         raise CampaignConfigError(f"{path}: no such campaign file")
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.load(path.read_text(), Loader=StrictLoader)
     except yaml.YAMLError as exc:
-        raise CampaignConfigError(f"{path}: not valid YAML: {exc}") from exc
+        raise CampaignConfigError(f"{path}: not valid YAML: {_yaml_problem(exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CampaignConfigError(f"{path}: unreadable ({exc})") from None
     return campaign_from_dict(raw, source=str(path))
