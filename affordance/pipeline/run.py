@@ -9,6 +9,12 @@ Report folder layout (default ``report/``)::
       dataset/          the campaign's slip-event dataset (affordance.dataset.load)
       figures/          fig10_f_slip.png, fig11_tau_slip_pushing.png,
                         fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
+      REPORT.json       the completion marker, written last (affordance.pipeline.generation)
+
+The model, GP, figures and summary are one generation: staged in ``report/.next/`` and
+renamed into place, the marker written last;
+:func:`affordance.pipeline.generation.report_status` tells a reader whether the folder
+holds a complete report (a killed run leaves it marked incomplete; rerun to finish it).
 
 The same seed gives the same ``summary.json`` except for the timings (``wall_time_s`` and
 ``timing``): the campaign is deterministic per episode seed and every fit is seeded.  A rerun
@@ -147,7 +153,10 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     try:
         fit = fit_dataset(dataset_dir, run.fit)
     except FitError as exc:
+        from affordance.pipeline.generation import mark_incomplete
+
         partial = _partial_summary(dataset_dir, config, str(exc), time.perf_counter() - t0)
+        mark_incomplete(out)  # a summary without a model: never a complete report
         path = report.write_summary(partial, out / "summary.json")
         raise FitError(f"{exc} (campaign summary without a model: {path})") from None
     campaign = {"object": config.object, "seed": config.seed, "smoke": bool(run.smoke),
@@ -162,11 +171,13 @@ def _save_and_report(
     from affordance.dataset import load
     from affordance.pipeline import figures as figs
     from affordance.pipeline import report
+    from affordance.pipeline.generation import ReportGeneration
 
-    model_path = out / "model"
-    fit.model.save(model_path)
+    gen = ReportGeneration(out)  # staged, then committed as one generation
+    model_path = gen.final("model")
+    fit.model.save(gen.path("model"))
     if fit.tau_slip_gp_rotating is not None:
-        fit.tau_slip_gp_rotating.save(out / "tau_slip_rotating_gp")
+        fit.tau_slip_gp_rotating.save(gen.path("tau_slip_rotating_gp"))
     t2 = time.perf_counter()
     _say(run.progress, f"fit done in {t2 - t1:.1f} s; writing the report")
     ds = load(dataset_dir)
@@ -180,7 +191,8 @@ def _save_and_report(
                 patch = report.truth_patch(fit, spec, ds.manifest)
             except (RuntimeError, ValueError):  # build_summary records why
                 patch = None
-        paths = tuple(figs.write_figures(fit, events, out / "figures", spec=spec, patch=patch))
+        staged = figs.write_figures(fit, events, gen.path("figures"), spec=spec, patch=patch)
+        paths = tuple(gen.final(str(p.relative_to(gen.stage))) for p in staged)
     t3 = time.perf_counter()
     extra = {
         "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
@@ -197,7 +209,10 @@ def _save_and_report(
     )
     summary["timing"]["summary_s"] = time.perf_counter() - t3  # includes the truth's patch
     summary["wall_time_s"] = time.perf_counter() - t0
-    summary_path = report.write_summary(summary, out / "summary.json")
+    report.write_summary(summary, gen.path("summary.json"))
+    gen.record_dataset(dataset_dir, ds.manifest)
+    gen.commit()
+    summary_path = gen.final("summary.json")
     _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
     return RunResult(
         out_dir=out,
