@@ -309,3 +309,114 @@ def test_empty_campaign_finalizes(tmp_path):
     assert len(ds) == 0 and ds.events == []
     assert ds.manifest["counts"] == {"completed": 0, "failed": 0}
     assert "episode_id" in ds.to_pandas().columns
+
+
+# ------------------------------------------------- issue 16: a dataset is data, checked on load
+def _edit_manifest(path: Path, edit) -> Path:
+    mf = path / "manifest.json"
+    m = json.loads(mf.read_text())
+    edit(m)
+    mf.write_text(json.dumps(m))
+    return mf
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda m: m.pop("event_table"), r"field 'event_table': missing"),
+        (lambda m: m.pop("episodes"), r"field 'episodes': missing"),
+        (lambda m: m.__setitem__("episodes", 5), r"field 'episodes': expected a list"),
+        (lambda m: m["episodes"].__setitem__(0, 5), r"field 'episodes\[0\]': expected an object"),
+        (lambda m: m["episodes"][1].pop("sha256"), r"'episodes\[1\].sha256': missing"),
+        (lambda m: m["episodes"][1].__setitem__("n_bytes", -3), r"'episodes\[1\].n_bytes'"),
+        (lambda m: m["episodes"][2].__setitem__("episode_id", m["episodes"][1]["episode_id"]),
+         r"'episodes\[2\].episode_id': expected a new episode id"),
+        (lambda m: m["event_table"].__setitem__("path", "../../etc/passwd"),
+         r"'event_table.path': expected a path inside the dataset folder"),
+        (lambda m: m["event_table"].__setitem__("path", "/etc/passwd"), "inside the dataset"),
+        (lambda m: m["event_table"].__setitem__("sha256", "xyz"), "expected 64 hex digits"),
+        (lambda m: m.__setitem__("counts", [1]), r"field 'counts': expected an object"),
+        (lambda m: m.__setitem__("schema", 5), "unreadable manifest: TypeError"),
+    ],
+)  # fmt: skip
+def test_a_bad_manifest_names_the_field(tmp_path, edit, match):
+    _write(tmp_path, _records())
+    mf = _edit_manifest(tmp_path, edit)
+    with pytest.raises(DatasetError, match=match) as info:
+        load(tmp_path)
+    assert str(mf) in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("text", [b"", b"{", b"NaN", b"[1, 2]", b"\xff\xfe", b'{"schema": NaN}'])
+def test_an_unreadable_manifest_is_one_line(tmp_path, text):
+    _write(tmp_path, _records()[:2])
+    (tmp_path / "manifest.json").write_bytes(text)
+    with pytest.raises(DatasetError) as info:
+        load(tmp_path)
+    assert "manifest.json" in str(info.value) and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("column", "value", "match"),
+    [
+        ("pose_x_m", float("nan"), "pose_x_m must be finite"),
+        ("grip_force_N", -1.0, "grip_force_N must be >= 0"),
+        ("f_slip_N", None, "f_slip_N must be finite for a completed 'sliding' episode"),
+        ("procedure", "juggling", "procedure must be one of"),
+    ],
+)
+def test_a_bad_event_row_is_caught_even_with_valid_checksums(tmp_path, column, value, match):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from affordance.dataset._io import read_parquet_bytes, sha256_bytes
+
+    _write(tmp_path, _records())
+    ev = tmp_path / "events.parquet"
+    table = read_parquet_bytes(ev.read_bytes())
+    i = table.column_names.index(column)
+    col = table.column(column).to_pylist()
+    row = table.column("episode_id").to_pylist().index("sliding-000")  # completed, sliding
+    col[row] = value
+    table = table.set_column(i, table.field(i), pa.array(col, type=table.field(i).type))
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink)
+    data = sink.getvalue().to_pybytes()
+    ev.write_bytes(data)
+    _edit_manifest(tmp_path, lambda m: m["event_table"].update(sha256=sha256_bytes(data),
+                                                               n_bytes=len(data)))  # fmt: skip
+    with pytest.raises(DatasetError, match=rf"events\.parquet: row {row} .*{match}"):
+        load(tmp_path)
+
+
+def test_a_row_file_cannot_point_at_another_file(tmp_path, rng):
+    w = DatasetWriter(tmp_path, campaign_seed=42, config=CONFIG)
+    rec = _records()[0]
+    w.write_episode(rec, _signals(rng))
+    row_path = tmp_path / "episodes" / f"{rec.episode_id}.json"
+    row = json.loads(row_path.read_text())
+    row["signals"]["path"] = "../outside.parquet"
+    row_path.write_text(json.dumps(row))
+    with pytest.warns(DatasetWarning, match="signals path '../outside.parquet' is not its own"):
+        assert w.completed_episode_ids(repair=False) == []
+
+
+def test_parquet_is_read_from_arrow_owned_memory():
+    """Issue 16 class 8: Arrow never holds the Python bytes (it could release them on a worker
+    thread during interpreter exit, which aborts the process: 'terminate called without an
+    active exception', exit -6)."""
+    import sys
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from affordance.dataset._io import read_parquet_bytes
+
+    sink = pa.BufferOutputStream()
+    pq.write_table(pa.table({"a": np.arange(5000.0)}), sink)
+    data = sink.getvalue().to_pybytes()
+    before = sys.getrefcount(data)
+    for _ in range(20):
+        table = read_parquet_bytes(data)
+        assert sys.getrefcount(data) == before
+    assert table.num_rows == 5000

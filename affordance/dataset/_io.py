@@ -108,4 +108,16 @@ def parquet_bytes(table: pa.Table, metadata: dict[str, str]) -> bytes:
 
 
 def read_parquet_bytes(data: bytes) -> pa.Table:
-    return pq.read_table(pa.BufferReader(data))
+    """Parquet bytes -> table, read from a copy in Arrow-owned memory.
+
+    Not from ``pa.BufferReader(data)`` on the Python bytes: such a buffer must take the GIL
+    when it is released, and Arrow's reader may drop its last reference on one of its worker
+    threads after the read returns.  At interpreter exit that thread is then ended by
+    Python inside a C++ destructor: ``terminate called without an active exception`` and
+    exit code -6, about 1 run in 30 of a script that reads Parquet bytes and exits
+    (pyarrow 26, measured; apache/arrow#34314).  An Arrow-owned copy is released without
+    Python.
+    """
+    sink = pa.BufferOutputStream()
+    sink.write(data)
+    return pq.read_table(pa.BufferReader(sink.getvalue()))
