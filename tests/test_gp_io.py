@@ -130,3 +130,153 @@ def test_physics_model_round_trip(tmp_path):
     assert back.exponent == gp.exponent
     with pytest.raises(GPFormatError, match="expected 'SlipBoundGP'"):
         SlipBoundGP.load(tmp_path / "mu.npz")
+
+
+# ----------------------------------------------------------------- issue 16: files are only data
+def _resave(path, meta, arrays, *, checksum=True):
+    """Write ``meta`` and ``arrays`` as a model file, with a valid SHA-256 by default."""
+    from affordance._datafile import content_sha256
+
+    text = json.dumps(meta)
+    extra = {"sha256": np.array(content_sha256(text, arrays))} if checksum else {}
+    with open(path, "wb") as fh:
+        np.savez(fh, metadata=np.array(text), **arrays, **extra)
+
+
+def _contents(path):
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays.pop("sha256", None)
+    return json.loads(str(arrays.pop("metadata"))), arrays
+
+
+@pytest.mark.parametrize(
+    "target", ["os:system", "builtins:exec", "this:s", "test_gp_io:physics_mean"]
+)
+def test_a_file_naming_a_callable_imports_and_calls_nothing(tmp_path, monkeypatch, target):
+    X, y = _data()
+    path = tmp_path / "m.npz"
+    SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y).save(path)
+    meta, arrays = _contents(path)
+    meta["settings"]["mean"] = {"callable": target}
+    _resave(path, meta, arrays)
+    import importlib
+
+    def no_import(name, *args, **kwargs):
+        raise AssertionError(f"loading a model imported {name!r}")
+
+    monkeypatch.setattr(importlib, "import_module", no_import)
+    with pytest.raises(GPFormatError, match=r"custom prior mean .* pass the function at load"):
+        SlipBoundGP.load(path)
+
+
+def test_a_custom_mean_is_passed_in_code_and_checked(tmp_path):
+    X, y = _data()
+    path = tmp_path / "m.npz"
+    gp = SlipBoundGP(backend="sklearn", mean=lambda Z: 2.0 + 0.5 * Z[:, 0], n_restarts=0)
+    gp.fit(X, y).save(path)  # a lambda saves: the file keeps a label and mean(X_train)
+    meta, arrays = _contents(path)
+    assert meta["settings"]["mean"] == {"callable": "test_gp_io:test_a_custom_mean_is_passed_"
+                                        "in_code_and_checked.<locals>.<lambda>"}  # fmt: skip
+    assert "mean_at_train" in arrays
+    with pytest.raises(GPFormatError, match=r"SlipBoundGP\.load\(path, mean=<function>\)"):
+        SlipBoundGP.load(path)
+    back = SlipBoundGP.load(path, mean=physics_mean)  # the same function, another name
+    np.testing.assert_array_equal(back.predict(X), gp.predict(X))
+    with pytest.raises(ValueError, match="not the one the model was fitted with"):
+        SlipBoundGP.load(path, mean=lambda Z: 0.0 * Z[:, 0])
+    plain = tmp_path / "plain.npz"
+    SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y).save(plain)
+    with pytest.raises(ValueError, match="prior mean is the built-in 'zero'"):
+        SlipBoundGP.load(plain, mean=physics_mean)
+
+
+def test_damaged_files_are_one_line_errors(tmp_path):
+    X, y = _data()
+    path = tmp_path / "m.npz"
+    SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y).save(path)
+    raw = path.read_bytes()
+    cases = {"trunc_half": raw[: len(raw) // 2], "trunc_tail": raw[:-10], "empty": b""}
+    for off in (0, 30, len(raw) // 3, len(raw) // 2, len(raw) - 30):
+        b = bytearray(raw)
+        b[off] ^= 0x10
+        cases[f"flip_{off}"] = bytes(b)
+    for name, data in cases.items():
+        bad = tmp_path / name
+        bad.write_bytes(data)
+        with pytest.raises(GPFormatError) as info:
+            SlipBoundGP.load(bad)
+        assert str(bad) in str(info.value) and "\n" not in str(info.value), name
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda m, a: a["y_train"].__setitem__(0, np.nan), r"'y_train': expected finite"),
+        (lambda m, a: a["theta"].__setitem__(0, np.inf), r"'theta': expected finite"),
+        (lambda m, a: a["z_scale"].__setitem__(0, -1.0), r"'z_scale': expected values > 0"),
+        (lambda m, a: a.__setitem__("X_train", a["X_train"][:, :1]), r"'X_train': expected shape"),
+        (lambda m, a: a.__setitem__("y_train", a["y_train"][:-1]), r"'y_train': expected shape"),
+        (lambda m, a: a.__setitem__("extra", np.zeros(2)), r"'extra': unknown array"),
+        (lambda m, a: a.__setitem__("y_train", a["y_train"].astype(np.int64)), "float array"),
+        (lambda m, a: m["fitted"].__setitem__("y_scale", 0.0), r"'fitted.y_scale': expected"),
+        (lambda m, a: m["fitted"].pop("n_iter"), r"'fitted.n_iter': missing"),
+        (lambda m, a: m["fitted"].__setitem__("n_features_in", "2"), "expected an integer"),
+        (lambda m, a: m["settings"].__setitem__("mean", "linear"), r"'settings.mean': expected"),
+        (lambda m, a: m["settings"].__setitem__("kernel_code", "x"), r"unknown key\(s\)"),
+        (lambda m, a: m["settings"].__setitem__("backend", "jax"), r"'settings': backend must"),
+        (lambda m, a: m.__setitem__("settings", [1]), r"'settings': expected an object"),
+        (lambda m, a: a["theta"].__setitem__(0, 1e4), r"'arrays': the saved numbers"),
+    ],
+)
+def test_bad_content_names_the_field(tmp_path, edit, match):
+    X, y = _data()
+    path = tmp_path / "m.npz"
+    SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y).save(path)
+    meta, arrays = _contents(path)
+    edit(meta, arrays)
+    _resave(path, meta, arrays)  # a consistent checksum: only the field checks can tell
+    with pytest.raises(GPFormatError, match=match) as info:
+        SlipBoundGP.load(path)
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_checksum_and_versions(tmp_path):
+    X, y = _data()
+    path = tmp_path / "m.npz"
+    gp = SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y)
+    gp.save(path)
+    meta, arrays = _contents(path)
+    arrays["y_train"] = arrays["y_train"] + 1e-9  # a change the zip cannot see
+    _resave(path, meta, arrays, checksum=False)
+    with pytest.raises(GPFormatError, match="no 'sha256' checksum entry"):
+        SlipBoundGP.load(path)
+    with open(path, "wb") as fh:
+        np.savez(fh, metadata=np.array(json.dumps(meta)), sha256=np.array("0" * 64), **arrays)
+    with pytest.raises(GPFormatError, match="checksum mismatch"):
+        SlipBoundGP.load(path)
+    _resave(path, {**meta, "version": 3}, arrays)
+    with pytest.raises(GPFormatError, match="written by a newer affordance"):
+        SlipBoundGP.load(path)
+    # a version-1 file (no checksum; this is what affordance wrote before) still loads
+    gp.save(path)
+    meta, arrays = _contents(path)
+    _resave(path, {**meta, "version": 1}, arrays, checksum=False)
+    np.testing.assert_array_equal(SlipBoundGP.load(path).predict(X), gp.predict(X))
+    # not a stored numpy archive: refused before numpy parses anything
+    np.savez_compressed(tmp_path / "z.npz", metadata=np.array(json.dumps(meta)), **arrays)
+    with pytest.raises(GPFormatError, match=r"is not a stored \.npy array"):
+        SlipBoundGP.load(tmp_path / "z.npz")
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as zf:  # a header that claims more data than it holds
+        for name, a in {"metadata": np.array(json.dumps(meta)), **arrays}.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asarray(a))
+            data = buf.getvalue()
+            if name == "y_train":
+                data = data.replace(b"'shape': (16,)", b"'shape': (99,)")
+            zf.writestr(name + ".npy", data)
+    with pytest.raises(GPFormatError, match=r"'y_train.npy' declares 792 bytes of data but"):
+        SlipBoundGP.load(path)

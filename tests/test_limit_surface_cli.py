@@ -123,3 +123,30 @@ def test_help_lists_the_command():
     result = CliRunner().invoke(app, ["--help"])
     assert result.exit_code == 0 and "limit-surface" in result.stdout
     assert math.isfinite(_json("--force", "1", "--torque", "1e-300")["cor_normalized"])
+
+
+# ------------------------------------------------------------- issue 16: numeric extremes
+@pytest.mark.parametrize("option", ["--mu", "--normal-force", "--radius", "--force", "--torque"])
+@pytest.mark.parametrize("value", ["1e308", "-1e308", "1e-300", "inf"])
+@pytest.mark.parametrize("surface", ["virtual", "linear"])
+def test_extreme_magnitudes_name_the_valid_range(option, value, surface):
+    from affordance.cli.limit_surface import RANGES
+
+    args = {"--mu": "0.5", "--normal-force": "10", "--radius": "0.005", "--force": "2",
+            "--torque": "0.01"}  # fmt: skip
+    args[option] = value
+    flat = [x for kv in args.items() for x in kv]
+    res = CliRunner().invoke(app, ["limit-surface", *flat, "--surface", surface, "--json"])
+    lo, hi = RANGES[option]
+    inside = value != "inf" and lo <= float(value) <= hi
+    if inside:  # 1e-300 N of load is a (tiny) load: a finite answer, strict JSON
+        assert res.exit_code == 0, res.output
+        out = json.loads(res.stdout, parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
+        assert all(v is None or not isinstance(v, float) or math.isfinite(v) for v in out.values())
+        return
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    line = res.stderr.strip()
+    assert "\n" not in line and not res.stdout
+    assert line.startswith(f"error: {option} must be") and (
+        f"must be in [{lo}, {hi}]" in line or "must be finite" in line
+    )

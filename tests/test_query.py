@@ -336,3 +336,131 @@ def test_fast_path_bad_input(gps):
         model.query_one(float("inf"), [0, 1, 0, 0, 0, 0])
     with pytest.raises(ValueError, match="grip_force_N"):
         model.query_one(0.0, [0, 1, 0, 0, 0, 0], -3.0)
+
+
+# ------------------------------------------------- issue 16: answers inside what was learned
+def test_grip_outside_the_trusted_range_is_flagged_and_never_safe(gps):
+    from affordance.query.trust import trusted_grip_range
+
+    model = AffordanceModel(*gps, training_grip_force_N=G0)  # trained at 10 N: trust 5-20 N
+    assert model.trusted_grip_range_N == trusted_grip_range(G0, 2.0) == (5.0, 20.0)
+    grips = np.array([2.0, 5.0, 10.0, 20.0, 35.0, 100.0])
+    rep = model.query(np.zeros(6), _wrench(0.5, 0.001), grip_force_N=grips)
+    assert rep.extrapolating.tolist() == [True, False, False, False, True, True]
+    assert not rep.safe[[0, 4, 5]].any() and rep.safe[[1, 2, 3]].all()
+    assert "below the trusted range [5, 20] N (training 10 N" in rep.extrapolation_reason[0]
+    assert "above the trusted range" in rep.extrapolation_reason[5]
+    assert rep.extrapolation_reason[2] == ""
+    for g, reason in zip(grips, rep.extrapolation_reason, strict=True):
+        one = model.query_one(0.0, _wrench(0.5, 0.001).tolist(), float(g))
+        assert one["extrapolation_reason"] == reason
+    wide = AffordanceModel(*gps, training_grip_force_N=G0, grip_trust_factor=4.0)
+    assert wide.trusted_grip_range_N == (2.5, 40.0)  # capped at the hand's 40 N
+
+
+@pytest.mark.parametrize("grip", [1e6, 1e300, 1e-300, 5e-4, 2e4])
+def test_meaningless_grip_forces_are_refused_with_the_range(gps, grip):
+    model = AffordanceModel(*gps, training_grip_force_N=G0)
+    with pytest.raises(ValueError, match=r"grip_force_N must be in \[0.001, 10000\] N"):
+        model.query(0.0, _wrench(1.0, 0.01), grip_force_N=grip)
+    with pytest.raises(ValueError, match=r"grip_force_N must be in \[0.001, 10000\] N"):
+        model.query_one(0.0, _wrench(1.0, 0.01).tolist(), grip)
+
+
+@pytest.mark.parametrize(
+    ("pose", "wrench", "match"),
+    [
+        (1e300, [0, 1, 0, 0, 0, 0], r"grasp_pose must be within \+-1000"),
+        (0.0, [0, 1e300, 0, 0, 0, 0], r"wrench_H forces must be within \+-10000 N"),
+        (0.0, [0, 1, 0, -1e300, 0, 0], r"wrench_H torques must be within \+-1000 N m"),
+    ],
+)
+def test_meaningless_poses_and_wrenches_are_refused(gps, pose, wrench, match):
+    model = AffordanceModel(*gps, training_grip_force_N=G0)
+    with pytest.raises(ValueError, match=match):
+        model.query(pose, wrench)
+    with pytest.raises(ValueError, match=match):
+        model.query_one(pose, wrench)
+
+
+@pytest.mark.filterwarnings("ignore::affordance.gp.HyperparameterBoundWarning")
+def test_unbounded_answers_are_flagged():
+    """Far outside the poses a zero-mean GP's lower bound is 0: null only with the reason."""
+    x = np.linspace(-0.1, 0.1, 10)[:, None]
+    kw = dict(backend="sklearn", mean="zero", n_restarts=0)
+    f_gp = SlipBoundGP(**kw).fit(x, _f_true(x[:, 0]))
+    t_gp = SlipBoundGP(**kw).fit(x, _t_true(x[:, 0]))
+    model = AffordanceModel(f_gp, t_gp, training_grip_force_N=G0)
+    rec = model.query([5.0], _wrench(1.0, 0.01)).records()[0]
+    assert rec["extrapolating"] and not rec["safe"]
+    assert rec["min_grip_force_N"] is None and "vouches for no load" in rec["extrapolation_reason"]
+    assert "pose outside the training poses [-0.1, 0.1] m" in rec["extrapolation_reason"]
+
+
+def test_cli_query_extremes(model_file):
+    import json
+
+    for grip in ("1e6", "1e300", "1e-300"):
+        res = _cli("--model", model_file, "--pose", "0", "--wrench", "0,3,0,0.01,0,0",
+                   "--grip-force", grip, "--json")  # fmt: skip
+        assert res.exit_code == 2 and res.stderr.count("\n") == 1
+        assert "must be in [0.001, 10000] N" in res.stderr
+    res = _cli("--model", model_file, "--pose", "0", "--wrench", "0,3,0,0.01,0,0",
+               "--grip-force", "30", "--json")  # fmt: skip
+    row = json.loads(res.stdout)
+    assert res.exit_code == 0 and row["extrapolating"] and row["safe"] is False
+    assert "above the trusted range [5, 20] N" in row["extrapolation_reason"]
+
+
+@pytest.mark.filterwarnings("ignore::affordance.gp.HyperparameterBoundWarning")
+def test_model_file_with_a_custom_mean_loads_with_it_in_code(tmp_path):
+    rng = np.random.default_rng(7)
+    x = np.linspace(-0.1, 0.1, 12)[:, None]
+    mean = lambda X: 8.0 + 10.0 * X[:, 0]  # noqa: E731 - a user's own prior mean
+    f_gp = SlipBoundGP(backend="sklearn", mean=mean, n_restarts=0).fit(
+        x, _f_true(x[:, 0]) + 0.1 * rng.standard_normal(12)
+    )
+    t_gp = SlipBoundGP(backend="sklearn", n_restarts=0).fit(x, _t_true(x[:, 0]))
+    model = AffordanceModel(f_gp, t_gp, training_grip_force_N=G0)
+    path = tmp_path / "m"
+    model.save(path)
+    with pytest.raises(AffordanceModelFormatError, match=r"means=\{\"f_slip\": <function>\}"):
+        AffordanceModel.load(path)
+    back = AffordanceModel.load(path, means={"f_slip": mean})
+    W = _wrench(1.0, 0.01)
+    assert back.query([0.0, 0.05], W).to_dict() == model.query([0.0, 0.05], W).to_dict()
+    with pytest.raises(ValueError, match="unknown GP name"):
+        AffordanceModel.load(path, means={"f": mean})
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (lambda m, a: m["settings"].__setitem__("training_grip_force_N", float("1e300")),
+         r"'settings.training_grip_force_N': expected a value in \(0, 1000\]"),
+        (lambda m, a: m["settings"].__setitem__("n_nodes", 1.5), "expected an integer"),
+        (lambda m, a: m["settings"].__setitem__("surface", "round"), "surface must be one of"),
+        (lambda m, a: m["settings"].pop("training_grip_force_N"), "missing"),
+        (lambda m, a: m.pop("tau_slip_gp"), r"'tau_slip_gp': missing"),
+        (lambda m, a: a["f_slip.y_train"].__setitem__(0, np.nan), r"'f_slip.y_train': expected"),
+        (lambda m, a: m["f_slip_gp"]["fitted"].__setitem__("y_scale", -1.0), "y_scale"),
+        (lambda m, a: a.__setitem__("other.x", np.zeros(1)), r"'other.x': unknown array"),
+    ],
+)  # fmt: skip
+def test_bad_model_file_content_names_the_field(model_file, edit, match):
+    import json
+
+    from affordance._datafile import content_sha256
+
+    with np.load(model_file) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays.pop("metadata")))
+    arrays.pop("sha256")
+    edit(meta, arrays)
+    text = json.dumps(meta)
+    with open(model_file, "wb") as fh:
+        np.savez(fh, metadata=np.array(text), sha256=np.array(content_sha256(text, arrays)),
+                 **arrays)  # fmt: skip
+    with pytest.raises(AffordanceModelFormatError, match=match) as info:
+        AffordanceModel.load(model_file)
+    assert str(model_file) in str(info.value) and "\n" not in str(info.value)
