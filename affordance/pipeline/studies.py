@@ -1,8 +1,9 @@
 """What the study notebooks (``studies/``) compute, kept here so that they stay thin.
 
 * :func:`study_data`: the data a notebook works on -- the main job's report (``report/``,
-  made by ``affordance run`` and run if missing), or in smoke mode (CI) the default campaign
-  as a dry run (:func:`affordance.campaign.synthetic.synthetic_episode`) in a temporary folder.
+  made by ``affordance run`` and run if missing or incomplete), or in smoke mode (CI) the
+  default campaign as a dry run (:func:`affordance.campaign.synthetic.synthetic_episode`) in
+  a temporary folder.
 * :func:`limit_surface_errors`: linear, elliptic, virtual and fitted limit surfaces on the
   combined-load test pushes, with the error figures of seed 000 App. A.
 * :func:`pouring_affordance`: seed 001 Fig. 6 -- which grasp poses let a box pivot against a
@@ -62,9 +63,11 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
         source = "dry run of the default campaign (smoke mode)"
         fit = FitConfig(backend="sklearn") if fit is None else fit
     else:
+        from affordance.pipeline.generation import report_status
+
         path = Path(report_dir) / "dataset"
-        if not (path / "manifest.json").is_file():
-            from affordance.pipeline.run import RunConfig, run_pipeline
+        if not (path / "manifest.json").is_file() or not report_status(report_dir).complete:
+            from affordance.pipeline.run import RunConfig, run_pipeline  # resumes, then refits
 
             run_pipeline(RunConfig(out_dir=Path(report_dir)))
         source = f"simulated campaign in {path}"
