@@ -289,9 +289,11 @@ class Fields:
             bad = ~np.isfinite(a)
             if bad.any():
                 i = int(np.flatnonzero(bad.ravel())[0])
-                self.fail(field, f"expected finite numbers, got {a.ravel()[i]!r} at flat index {i}")
+                self.fail(
+                    field, f"expected finite numbers, got {float(a.ravel()[i])!r} at index {i}"
+                )
             if positive and (a <= 0).any():
-                self.fail(field, f"expected values > 0, got {a[a <= 0].ravel()[0]!r}")
+                self.fail(field, f"expected values > 0, got {float(a[a <= 0].ravel()[0])!r}")
         return a
 
 

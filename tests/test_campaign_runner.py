@@ -299,7 +299,7 @@ BAD_CONFIGS = {
     ),
     "negative grip force": (
         "grip_force_N: -5\ndesigns: [{procedure: sliding}]",
-        "grip_force_N: expected a positive",
+        "grip_force_N: expected grip forces in (0, 40] N",
     ),
     "negative design grip force": (
         "designs: [{procedure: sliding, grip_force_N: [-1, 5]}]",

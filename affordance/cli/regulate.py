@@ -161,6 +161,8 @@ def regulate_command(
             run_pivoting,
         )
 
+        if seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {seed}")
         gsm = {}
         if set_point is not None:
             if controller != "gsm_pi":
