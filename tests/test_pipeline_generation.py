@@ -174,10 +174,14 @@ def test_kill_9_at_random_moments_then_rerun_equals_an_uninterrupted_run(tmp_pat
     out = tmp_path / "killed"
     rnd = random.Random(16)
     phases = ("campaign: object", "campaign done", "fit done", "fit done")
+    incomplete = 0
     for phase in phases:
         _run_until(out, phase, rnd.uniform(0.0, 1.5))
         if report_status(out).complete:  # only once a whole generation is in place
             assert _strip(json.loads((out / "summary.json").read_text())) == want
+        else:
+            incomplete += 1
+    assert incomplete >= 2  # the kills did land inside runs (campaign, fit, report)
     assert subprocess.run(_cmd(out), capture_output=True, cwd=ROOT).returncode == 0
     assert report_status(out).complete
     assert _strip(json.loads((out / "summary.json").read_text())) == want
