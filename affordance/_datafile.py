@@ -93,10 +93,12 @@ def _entries(path: Path, error: type[ValueError], what: str) -> None:
                 raise error(f"{path}: not {what} ({len(infos)} entries, duplicated or too many)")
             for info in infos:
                 _entry(zf, info, path, error, what)
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError) as exc:
-        if isinstance(exc, error):
-            raise
-        raise error(f"{path}: not {what} (damaged or truncated: {exc})") from None
+    except error:
+        raise
+    except Exception as exc:  # untrusted bytes: zipfile, numpy's header parser (tokenize, ast)
+        raise error(
+            f"{path}: not {what} (damaged or truncated: {type(exc).__name__}: {exc})"
+        ) from None
 
 
 def _entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, error, what: str) -> None:

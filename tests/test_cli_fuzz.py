@@ -35,7 +35,7 @@ from affordance.query import AffordanceModel, AffordanceModelFormatError
 
 runner = CliRunner()
 FUZZ = settings(
-    max_examples=40,
+    max_examples=80,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
@@ -330,7 +330,7 @@ def _damage_dataset(folder: Path, damage) -> None:
     mf.write_text(json.dumps(manifest))
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=40)
 @given(damage=_DATASET_DAMAGE)
 def test_damaged_datasets(dataset, tmp_path, damage):
     bad = tmp_path / "dataset"

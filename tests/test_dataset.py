@@ -363,6 +363,8 @@ def test_an_unreadable_manifest_is_one_line(tmp_path, text):
         ("grip_force_N", -1.0, "grip_force_N must be >= 0"),
         ("f_slip_N", None, "f_slip_N must be finite for a completed 'sliding' episode"),
         ("procedure", "juggling", "procedure must be one of"),
+        ("f_slip_N", 1e308, r"f_slip_N must be within \+-1e\+06, got 1e\+308"),
+        ("grip_force_N", 1e5, r"grip_force_N must be within \+-10000"),
     ],
 )
 def test_a_bad_event_row_is_caught_even_with_valid_checksums(tmp_path, column, value, match):

@@ -371,8 +371,9 @@ def test_meaningless_grip_forces_are_refused_with_the_range(gps, grip):
     ("pose", "wrench", "match"),
     [
         (1e300, [0, 1, 0, 0, 0, 0], r"grasp_pose must be within \+-1000"),
-        (0.0, [0, 1e300, 0, 0, 0, 0], r"wrench_H forces must be within \+-10000 N"),
-        (0.0, [0, 1, 0, -1e300, 0, 0], r"wrench_H torques must be within \+-1000 N m"),
+        (0.0, [0, 1e300, 0, 0, 0, 0], r"wrench_H forces must be 0 or within 1e-100 .. 10000 N"),
+        (0.0, [0, 1, 0, -1e300, 0, 0], r"wrench_H torques must be 0 or within .* 1000 N m"),
+        (0.0, [0, 2.2e-313, 0, 0, 0, 0], r"wrench_H forces must be 0 or within 1e-100"),
     ],
 )
 def test_meaningless_poses_and_wrenches_are_refused(gps, pose, wrench, match):

@@ -14,6 +14,7 @@ import re
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 
@@ -101,8 +102,41 @@ def _check_manifest(mf: Path, manifest) -> None:
         _bad(mf, "counts", f"expected an object, got {counts!r:.60}")
 
 
+#: Largest magnitudes an event-table column may hold (SI; a row beyond is no measurement of
+#: a hand with a 40 N grip): poses 1 km (or rad), forces 1 MN, torques 100 kN m, times 1e6 s.
+RANGES = {
+    "pose_": 1e3,
+    "grip_force_N": 1e4,
+    "f_slip_N": 1e6,
+    "f_t_star_N": 1e6,
+    "gt_f_slip_N": 1e6,
+    "tau_slip_Nm": 1e5,
+    "tau_n_star_Nm": 1e5,
+    "gt_tau_slip_Nm": 1e5,
+    "onset_time_s": 1e6,
+    "gt_mu_static": 1e3,
+}
+
+
+def _check_ranges(table: pa.Table, where: Path) -> None:
+    for name in table.column_names:
+        limit = RANGES.get(name) or (RANGES["pose_"] if name.startswith("pose_") else None)
+        if limit is None or not pa.types.is_floating(table.schema.field(name).type):
+            continue
+        values = table.column(name).to_numpy(zero_copy_only=False).astype(float)
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(np.abs(values) > limit)
+        if bad.size:
+            i = int(bad[0])
+            eid = table.column("episode_id")[i].as_py()
+            raise DatasetError(
+                f"{where}: row {i} (episode {eid!r}): {name} must be within +-{limit:g}, "
+                f"got {float(values[i])!r}"
+            )
+
+
 def _check_rows(table: pa.Table, where: Path) -> None:
-    """Every row of the event table must be a valid :class:`EpisodeRecord`."""
+    """Every row of the event table must be a valid :class:`EpisodeRecord` in :data:`RANGES`."""
     try:
         rows = table.to_pylist()
     except (pa.ArrowException, ValueError, TypeError) as exc:
@@ -113,6 +147,7 @@ def _check_rows(table: pa.Table, where: Path) -> None:
         except (ValueError, TypeError) as exc:
             eid = row.get("episode_id") if isinstance(row, dict) else None
             raise DatasetError(f"{where}: row {i} (episode {eid!r}): {exc}") from None
+    _check_ranges(table, where)
 
 
 def _check_table_meta(table: pa.Table, where: Path) -> None:

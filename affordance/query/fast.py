@@ -112,10 +112,13 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
     g = g0 if grip_force_N is None else float(grip_force_N)
     if not (g > 0 and math.isfinite(g)):
         raise ValueError(f"grip_force_N must be > 0, got {grip_force_N!r}")
+    forces = (abs(float(wrench_H[0])), abs(fy), abs(fz))
+    torques = (abs(tx), abs(float(wrench_H[4])), abs(float(wrench_H[5])))
     if not (
         abs(x_pose) <= trust.MAX_POSE
-        and max(abs(fy), abs(fz), abs(float(wrench_H[0]))) <= trust.MAX_FORCE_N
-        and max(abs(tx), abs(float(wrench_H[4])), abs(float(wrench_H[5]))) <= trust.MAX_TORQUE_NM
+        and max(forces) <= trust.MAX_FORCE_N
+        and max(torques) <= trust.MAX_TORQUE_NM
+        and all(v == 0.0 or v >= trust.MIN_LOAD for v in (*forces, *torques))
         and trust.GRIP_FORCE_LIMITS_N[0] <= g <= trust.GRIP_FORCE_LIMITS_N[1]
     ):  # the vectorized check names the bad value
         trust.check_magnitudes(

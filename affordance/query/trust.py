@@ -35,6 +35,7 @@ __all__ = [
     "MAX_FORCE_N",
     "MAX_POSE",
     "MAX_TORQUE_NM",
+    "MIN_LOAD",
     "check_magnitudes",
     "explain",
     "trusted_grip_range",
@@ -46,6 +47,9 @@ MAX_FORCE_N = 1e4
 """Largest |force component| of a queried wrench, N."""
 MAX_TORQUE_NM = 1e3
 """Largest |torque component| of a queried wrench, N m."""
+MIN_LOAD = 1e-100
+"""Smallest nonzero |wrench component| (N or N m): far below any sensor's resolution, and
+below ~1e-250 the minimum-grip solve underflows (``g^k`` of a 1e-313 N load is 0)."""
 MAX_POSE = 1e3
 """Largest |pose feature| (m, or rad for angles) a query accepts."""
 HAND_MAX_GRIP_N = 40.0
@@ -82,12 +86,13 @@ def check_magnitudes(X: np.ndarray, W: np.ndarray | None, g: np.ndarray | None) 
         raise ValueError(f"grasp_pose must be within +-{MAX_POSE:g} (m or rad), got {bad!r}")
     if W is not None:
         for cols, limit, what in (((0, 1, 2), MAX_FORCE_N, "N"), ((3, 4, 5), MAX_TORQUE_NM, "N m")):
-            part = W[..., list(cols)]
-            if np.any(np.abs(part) > limit):
-                bad = float(part[np.abs(part) > limit].ravel()[0])
+            part = np.abs(W[..., list(cols)])
+            out = (part > limit) | ((part > 0) & (part < MIN_LOAD))
+            if np.any(out):
+                bad = float(W[..., list(cols)][out].ravel()[0])
                 raise ValueError(
-                    f"wrench_H {'forces' if what == 'N' else 'torques'} must be within "
-                    f"+-{limit:g} {what}, got {bad!r}"
+                    f"wrench_H {'forces' if what == 'N' else 'torques'} must be 0 or within "
+                    f"{MIN_LOAD:g} .. {limit:g} {what} in magnitude, got {bad!r}"
                 )
     if g is not None:
         lo, hi = GRIP_FORCE_LIMITS_N
