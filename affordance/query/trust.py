@@ -127,6 +127,8 @@ def explain(code: int, model) -> str:
 def explain_all(codes: np.ndarray, model) -> np.ndarray:
     """:func:`explain` of every code (an object array of text; ``""`` where none)."""
     codes = np.asarray(codes, dtype=np.int64)
+    if not codes.any():  # the common case: nothing flagged
+        return np.full(codes.shape, "", dtype=object)
     uniq, inv = np.unique(codes, return_inverse=True)
     texts = np.array([explain(int(c), model) for c in uniq], dtype=object)
     return texts[inv.reshape(codes.shape)]
