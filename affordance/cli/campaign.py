@@ -8,16 +8,14 @@ from pathlib import Path
 import typer
 
 from affordance.cli import app
-
-
-def _fail(message: str, code: int = 2) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code)
+from affordance.cli._errors import check_output, fail, out_path
 
 
 @app.command("campaign")
 def campaign_command(
-    out: Path = typer.Option(..., "--out", help="Dataset folder (rerun on it to resume)."),
+    out: Path = typer.Option(
+        ..., "--out", parser=out_path, help="Dataset folder (rerun on it to resume)."
+    ),
     config: Path | None = typer.Option(
         None, "--config", help="Campaign YAML (default: the packaged campaign of --design)."
     ),
@@ -57,9 +55,7 @@ def campaign_command(
     """Run every episode of a campaign in parallel into a resumable slip-event dataset."""
     from affordance.campaign import (
         CampaignConfigError,
-        CampaignLockedError,
         ExecutorError,
-        WorkerStartError,
         load_campaign_config,
         named_campaign,
         run_campaign,
@@ -71,6 +67,7 @@ def campaign_command(
         from affordance.campaign.synthetic import synthetic_episode
 
         episode_fn = synthetic_episode
+    check_output("--out", out, kind="folder")
     try:
         cfg = named_campaign(design) if config is None else load_campaign_config(config)
         if smoke:
@@ -89,12 +86,10 @@ def campaign_command(
             result = run_campaign(cfg, out, specs=[], **kw)
         else:
             result = run_campaign(cfg, out, procedures=procedure or None, **kw)
-    except (CampaignConfigError, CampaignLockedError, WorkerStartError) as exc:
-        _fail(str(exc))
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
-        _fail(str(exc), 1)
+        fail(str(exc), 1)
     except KeyboardInterrupt:
-        _fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
+        fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
     if as_json:
         doc = result.to_dict()
         if cfg.adaptive is not None:

@@ -330,7 +330,7 @@ def state_arrays(gp) -> dict[str, np.ndarray]:
         "censored": np.asarray(gp._censored, dtype=np.int64),
         "site_mean_n": np.asarray(sites[1], dtype=float),
         "site_var_n": np.asarray(sites[2], dtype=float),
-        "ep_converged": np.asarray(bool(gp.ep_converged_)),
+        "ep_converged": np.asarray(int(bool(gp.ep_converged_)), dtype=np.int64),
     }
 
 
