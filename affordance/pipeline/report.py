@@ -493,9 +493,10 @@ def consistency(
 #: The limit-surface shapes a test push's implied slip torque is projected with to measure
 #: how much the (unknown) shape matters (seed 001 Eq. 10, seed 000 Fig. 2, seed 002).
 SHAPE_SPREAD = ("linear", "elliptic", "virtual")
-#: Random relative error of a test push's onset torque (torque pushes on the uniform box,
-#: benchmarks/calibrate_extraction.py, docs/experiments/extraction_noise.md).
-TEST_PUSH_RANDOM_REL = 0.05
+#: Relative error (RMS, random and bias) of a test push's onset torque against the
+#: simulator's: torque pushes on the uniform box at 25 N (benchmarks/calibrate_extraction.py,
+#: docs/experiments/extraction_noise.md).
+TEST_PUSH_RANDOM_REL = 0.021
 
 
 def _implied_variance(result: FitResult, f, t, mf, T_imp) -> np.ndarray:
