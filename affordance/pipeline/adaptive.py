@@ -17,7 +17,8 @@ instead runs
    (``"budget"``);
 3. **test pushes**: ``uncertain_share`` of them at the poses where the two bounds are least
    sure (largest of the two relative bands, away from the training poses) and the rest at
-   seeded random poses, so the self-check looks where the model could be wrong.
+   seeded random poses, so the self-check looks where the model could be wrong; both only
+   where the grasp is predicted to hold the object's weight through the hand-over.
 
 Every round is a pure function of the dataset so far and the config, the episodes' seeds
 derive from the campaign seed and their ids (``<procedure>-<k>``, numbered in the order
@@ -178,14 +179,34 @@ def _plan_round(index: int, gps: dict, events, planner: _Planner, lo, hi) -> tup
     return Round(index, planner.n_training(), bands, tuple(picks)), specs
 
 
-def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x) -> tuple[list, list]:
-    """``(uncertain, random)`` test-push poses (see the module doc)."""
+#: A test push needs the grasp to hold the object's own weight through the hand-over: its
+#: poses keep the weight's torque about x_H below this share of the tau_slip GP's mean.
+WEIGHT_TORQUE_SHARE = 0.8
+
+
+def _holds_weight(gps: dict, x: np.ndarray, mass_kg: float) -> np.ndarray:
+    """Where the object's weight (at its frame's origin, the box's centre) twists the grasp
+    by less than :data:`WEIGHT_TORQUE_SHARE` of the predicted slip torque."""
+    if "pushing" not in gps:
+        return np.ones(x.size, bool)
+    tau = gps["pushing"].predict(x.reshape(-1, 1))
+    return mass_kg * 9.81 * np.abs(x) <= WEIGHT_TORQUE_SHARE * tau
+
+
+def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x,
+                     mass_kg: float) -> tuple[list, list]:  # fmt: skip
+    """``(uncertain, random)`` test-push poses (see the module doc), where the grasp holds
+    the object's weight (a push is a load on top of it; the robot knows the mass it holds)."""
     cfg = config.adaptive
     n = cfg.test_pushes
     n_unsure = round(n * cfg.uncertain_share)
     xs = np.unique(np.round(np.asarray(training_x, float), 9))
     gap = 0.25 * float(np.median(np.diff(xs))) if xs.size > 1 else 0.0
     x = _candidates(lo, hi)
+    ok = _holds_weight(gps, x, mass_kg)
+    if not ok.any():
+        ok[:] = True  # nowhere holds: test where it is least bad rather than nowhere
+    x = x[ok]
     bands = [band_state(p, gps, x).band() for p in ("sliding", "pushing") if p in gps]
     band = np.max(bands, axis=0) if bands else np.zeros_like(x)
     unsure = uncertain_poses(x, band, n_unsure, xs, gap)
@@ -194,7 +215,7 @@ def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x) -> t
     for _ in range(1000 * max(n, 1)):
         if len(out) >= n - len(unsure):
             break
-        v = float(rng.uniform(lo, hi))
+        v = float(x[rng.integers(x.size)])
         if all(abs(v - t) >= gap for t in taken):
             out.append(v)
             taken.append(v)
@@ -264,7 +285,7 @@ def run_adaptive_campaign(
                 break
             run(specs)
         training_x = events.loc[events["procedure"].isin(TRAINING_PROCEDURES), "pose_x_m"]
-        unsure, rand = _test_push_poses(gps, config, lo, hi, training_x)
+        unsure, rand = _test_push_poses(gps, config, lo, hi, training_x, ref.spec.mass_kg)
         run([planner.spec("test_push", x) for x in [*unsure, *rand]])
     return AdaptiveResult(
         dataset_path=str(out_dir), pose_range_m=(float(lo), float(hi)), rounds=tuple(rounds),
