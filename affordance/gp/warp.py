@@ -43,12 +43,17 @@ def _profile(x, y) -> tuple[np.ndarray, np.ndarray]:
     return xs, np.array([float(np.mean(y[x == v])) for v in xs])
 
 
-def arc_length_warp(profiles, kappa_m: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def arc_length_warp(
+    profiles, kappa_m: float, dilate_m: float = 0.0
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The knots ``(x, u)`` of the arc-length warp of ``profiles`` (see the module doc).
 
     ``profiles``: a list of ``(x, y)`` arrays (poses in m, slip values in any unit; each is
-    normalized by its mean ``|y|``).  Returns the union of their distinct poses and ``u``
-    there (``u = x`` at the first pose).
+    normalized by its mean ``|y|``).  ``dilate_m``: every interval takes the largest slope
+    of the intervals within this distance of it (its neighbours always; default 0: none),
+    so a flat-looking interval beside an edge, where a shoulder or two tapes' gap can hide
+    between the poses, is stretched like the edge.
+    Returns the union of their distinct poses and ``u`` there (``u = x`` at the first pose).
 
     The second segment falls by 5 over 0.02 m at a mean level of 8.33: ``s = 30 / m``, so
     with ``kappa = 0.1 m`` it is ``sqrt(1 + 3^2) = 3.16`` times longer.
@@ -72,6 +77,10 @@ def arc_length_warp(profiles, kappa_m: float) -> tuple[tuple[float, ...], tuple[
         s = np.abs(np.diff(ys) / np.diff(xs)) / level
         inside = (mids > xs[0]) & (mids < xs[-1])
         slope = np.maximum(slope, np.where(inside, s[seg], 0.0))
+    if dilate_m > 0.0:  # an edge's neighbourhood is stretched too: structure clusters
+        lo, hi = knots[:-1], knots[1:]
+        gap = np.maximum(lo[:, None] - hi[None, :], lo[None, :] - hi[:, None])
+        slope = np.max(np.where(gap <= float(dilate_m), slope[None, :], 0.0), axis=1)
     du = np.diff(knots) * np.sqrt(1.0 + (kappa * slope) ** 2)
     u = knots[0] + np.concatenate([[0.0], np.cumsum(du)])
     return tuple(float(v) for v in knots), tuple(float(v) for v in u)

@@ -155,7 +155,8 @@ def _edges(gps: dict, states, events) -> tuple[dict, dict]:
     level = {s.procedure: s.level for s in states}
     own, posed = {}, {}
     for p in gps:
-        rows = events[(events["procedure"] == p) & (events["status"] == "completed")]
+        # a censored bound is a value the slip limit exceeds: an edge up to it is an edge
+        rows = events[(events["procedure"] == p) & events["status"].isin(("completed", "censored"))]
         x = rows["pose_x_m"].to_numpy(float)
         y = rows[_VALUE[p]].to_numpy(float)
         ok = np.isfinite(x) & np.isfinite(y)
@@ -228,8 +229,10 @@ def _fit(dataset, fit_config):
 
     events = load(dataset).to_pandas()
     # the rounds fit with scikit-learn: the same ML-II objective as gpytorch (they agree to
-    # ~1e-6), in a third of the time on these small problems
-    cfg = dc.replace(fit_config, backend="sklearn")
+    # ~1e-6), in a third of the time on these small problems; and from two starts (the
+    # deterministic one and the design's sampling scale) instead of four: a round's GPs
+    # only steer the next poses, the final fit searches as usual
+    cfg = dc.replace(fit_config, backend="sklearn", n_restarts=min(fit_config.n_restarts, 1))
     return fit_procedure_gps(events, cfg, adequacy_check=False), events
 
 

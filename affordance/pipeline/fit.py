@@ -342,9 +342,7 @@ def _fit_gp(proc: str, sets: dict, rows: dict, config: FitConfig, caught: list[s
     means and the record of the choice."""
     X, y = sets[proc]
     codes = censored_codes(rows[proc])
-    shared = [(sets[q][0][codes_q == 0, 0], sets[q][1][codes_q == 0])
-              for q in COUPLING.get(proc, ()) if sets[q][1].size
-              for codes_q in (censored_codes(rows[q]),)]  # fmt: skip
+    shared = [(sets[q][0][:, 0], sets[q][1]) for q in COUPLING.get(proc, ()) if sets[q][1].size]
     kw = {"grip_N": g0, "shared": shared, "adequacy_check": adequacy_check,
           "censored": codes if codes.any() else None}  # fmt: skip
     if config.mean != "auto":

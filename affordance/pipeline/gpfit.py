@@ -12,7 +12,9 @@
    the Matérn family, which can follow a label's edge) on the pose itself and on the
    pose warped by the arc length of the measured profiles for each ``warps`` strength
    (:mod:`affordance.gp.warp`: a length scale that is short at the edges and long on a
-   plain face), fitted by ML-II and chosen by the interleaved two-fold predictive density
+   plain face; an edge stretches the axis over the pads' patch radius around it, the width
+   over which one friction edge shapes the slip limit), fitted by ML-II and chosen by the
+   interleaved two-fold predictive density
    (:func:`affordance.gp.select_kernel`, ``criterion="cv2"``: predictions between poses,
    where a kernel too smooth for an edge is overconfident);
 3. **systematic floor**: the procedure's calibrated bias and the sensor's gain accuracy
@@ -104,12 +106,23 @@ def _settings(config, y: np.ndarray, noise: NoiseEstimate) -> dict:
 _SCORE = {"loo": "loo_log_predictive", "cv2": "cv2_log_predictive", "bic": "bic"}
 
 
-def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles):
+def contact_radius_m(grip_N: float) -> float:
+    """The left pads' contact patch radius at ``grip_N`` (m): the width over which one
+    friction edge shapes the slip limit (6.0 mm at 10 N, 7.5 mm at 25 N;
+    :func:`affordance.friction.hydroelastic_sphere_contact_radius`)."""
+    from affordance.friction import hydroelastic_sphere_contact_radius
+    from affordance.station.hardware import LEFT_HAND
+
+    pad = LEFT_HAND.sphere_pad
+    return float(hydroelastic_sphere_contact_radius(grip_N, pad.radius_m, pad.modulus_Pa))
+
+
+def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles, dilate_m):
     """Every (warp, kernel) candidate; the best by ``config.kernel_criterion`` (ties, within
     0.1 nats, to the weaker warp and the smoother kernel)."""
     best, tables = None, []
     for kappa in config.warps:
-        warp = arc_length_warp(profiles, kappa) if kappa > 0 else None
+        warp = arc_length_warp(profiles, kappa, dilate_m) if kappa > 0 else None
         with warnings.catch_warnings(record=True) as ws:
             warnings.simplefilter("always")
             gp, sel = select_kernel(X, y, candidates=config.kernels, censored=censored,
@@ -191,8 +204,9 @@ def fit_procedure(
     noise = estimate_noise(procedure, rows[exact], y[exact], grip_N=grip_N, budget=budget)
     caught: list[str] = []
     settings = _settings(config, y, noise)
-    exact_xy = (np.asarray(X)[exact, 0], np.asarray(y)[exact])
-    gp, table = _fit(X, y, censored, config, settings, caught, [exact_xy, *shared])
+    # the warp follows every value, a censored bound too: the rise to it is an edge
+    gp, table = _fit(X, y, censored, config, settings, caught, [(X[:, 0], y), *shared],
+                     contact_radius_m(grip_N))  # fmt: skip
     free = None
     if adequacy_check and config.noise == "measured":
         free = SlipBoundGP(**{**gp.get_params(), "sigma_n_bounds": "auto"})
