@@ -76,7 +76,7 @@ def _row(obj: str, s: dict, wall: float) -> dict:
         row[f"{key}_band"] = (d.get(key) or {}).get("relative_band_width_to_mean")
     kernels = s.get("model", {}).get("hyperparameters", {})
     row["kernels"] = "/".join(
-        f"{v.get('kernel', 'se')}{'~' if 'input_warp' in str(v) else ''}" for v in kernels.values()
+        f"{v.get('kernel', 'se')}{' warped' if v.get('warped') else ''}" for v in kernels.values()
     )
     return row
 

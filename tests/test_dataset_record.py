@@ -138,3 +138,34 @@ def test_from_failed_slip_event():
     r = EpisodeRecord.from_slip_event(ev, procedure="sliding", **fields)
     assert r.status == "failed" and r.failure_reason.startswith("no slip")
     assert math.isnan(r.f_slip_N)
+
+
+def test_a_censored_record_holds_its_bound_and_why():
+    """No slip up to the load ceiling: the value column is the bound (the slip force is
+    above it), the reason says so; without the bound it is refused."""
+    from affordance.dataset import EpisodeRecord
+
+    base = {"episode_id": "sliding-000", "object": "b", "procedure": "sliding",
+            "pose_x_m": 0.0, "grip_force_N": 25.0, "seed": 1}  # fmt: skip
+    r = EpisodeRecord(**base, status="censored", failure_reason="no slip up to 60 N",
+                      f_slip_N=60.2)  # fmt: skip
+    assert r.status == "censored" and r.f_slip_N == 60.2
+    assert EpisodeRecord.from_dict(r.to_dict()) == r
+    with pytest.raises(ValueError, match="censored 'sliding' episode needs its bound"):
+        EpisodeRecord(**base, status="censored", failure_reason="no slip")
+    with pytest.raises(ValueError, match="failure_reason must be a non-empty string"):
+        EpisodeRecord(**base, status="censored", f_slip_N=60.0)
+
+
+def test_the_dry_run_censors_a_slip_force_above_the_ceiling():
+    from affordance.campaign.design import EpisodeSpec
+    from affordance.campaign.synthetic import SyntheticOptions, synthetic_episode
+
+    spec = EpisodeSpec("sliding-000", "sliding", "rubber_tape_box", 0.03, 0.0, 0.0, 25.0, 3)
+    out = synthetic_episode(spec)
+    r = out.record
+    assert r.status == "censored" and r.gt_f_slip_N == pytest.approx(65.0)
+    assert 59.8 < r.f_slip_N < 60.3  # the measured plateau at the 60 N ceiling
+    # with a higher ceiling the slip is measured
+    free = synthetic_episode(spec, options=SyntheticOptions(slide_max_force_N=80.0)).record
+    assert free.status == "completed" and free.f_slip_N == pytest.approx(65.0, rel=0.01)

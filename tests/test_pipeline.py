@@ -465,3 +465,24 @@ def test_missing_ground_truth_says_which_paths_it_tried(dataset, tmp_path):
     assert spec is None
     assert str(tmp_path / "gone.yaml") in why and "gone.sdf" in why
     assert "somebody_elses_box" in why
+
+
+def test_unsafe_answers_count_loads_beyond_the_truth_called_safe(fitted, events):
+    """The metric is zero for a model that is conservative everywhere and grows when the
+    model's bound is moved above the truth (a model 30 % too confident about f_slip)."""
+    import copy
+
+    spec = report.object_spec_for(events)
+    base = report.unsafe_answers(fitted, spec)
+    assert base["n_loads"] == 41 * 7 * 6 and 0.0 <= base["fraction"] <= 0.025
+    bold = copy.copy(fitted)
+    model = copy.copy(fitted.model)
+    gp = copy.deepcopy(fitted.f_slip_gp)
+    gp.predictor_._m0 += 0.3 * float(np.mean(gp.y_train_))  # every f_slip mean 30 % higher
+    gp.predictor_._w = gp.predictor_._w.copy()
+    model.f_slip_gp = gp
+    model.adequacy_notes = ()
+    object.__setattr__(bold, "model", model)
+    worse = report.unsafe_answers(bold, spec)
+    assert worse["fraction"] > base["fraction"] + 0.05
+    assert worse["worst"]["direction_deg"] < 45.0  # the force-dominated loads

@@ -287,3 +287,14 @@ def test_force_push_line_of_action_balances_the_weight(x, seed) -> None:
     inward = -np.sign(p[0]) * d[0] if on_end else -np.sign(p[2]) * d[2]
     assert inward > 0  # it pushes into the object
     assert np.sign(d[0]) == (1.0 if x >= 0 else -1.0)  # from the far end towards the hand
+
+
+@pytest.mark.slow
+def test_sliding_on_rubber_stops_at_the_ceiling_and_is_censored() -> None:
+    """mu 1.3 at 25 N: f_slip = 65 N, beyond the 60 N ceiling; the grasp holds, the record
+    says f_slip > the largest load the wrist measured."""
+    spec = EpisodeSpec("sliding-000", "sliding", "rubber_tape_box", 0.03, 0.0, 0.0, 25.0, 7)
+    r = run_episode(spec).record
+    assert r.status == "censored", r.failure_reason
+    assert 59.5 < r.f_slip_N < 61.5 < r.gt_extra["gt_expected_f_slip_N"]
+    assert "load ceiling" in r.failure_reason

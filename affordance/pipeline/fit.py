@@ -217,6 +217,7 @@ class FitResult:
                 "log_marginal_likelihood": float(gp.log_marginal_likelihood_),
                 "n_train": int(gp.X_train_.shape[0]),
                 "kernel": gp.kernel,
+                "warped": gp.input_warp is not None,
                 "systematic_rel": float(gp.systematic_rel),
             }
             if name in self.mean_selection:

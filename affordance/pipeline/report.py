@@ -31,6 +31,10 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   same against the object's analytic limits
   (:meth:`affordance.station.objects.ObjectSpec.ground_truth_f_slip_N`).  A dry run
   (synthetic episodes made from the analytic limits) is compared with the analytic limits.
+  Where censored episodes trained a GP (no slip up to the procedure's load ceiling),
+  ``below_ceiling`` repeats the latent coverage on the poses whose truth is below the
+  smallest censored bound (what the procedure could measure) and gives the share above it
+  that lies above the lower bound (all a censored bound can vouch for there).
   Also ``rms_z_*`` / ``max_abs_z_*``: the RMS and largest standardized error
   ``(truth - mean) / sd`` per band (about 1 and 2-3 for a calibrated band; below 1 too wide,
   above too narrow), and the GP's ``sigma_n``.
@@ -346,7 +350,27 @@ def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, 
             "rmse_of_mean": float(np.sqrt(np.mean((ml - gt) ** 2))),
             "max_abs_error_of_mean": float(np.max(np.abs(ml - gt))),
         }
+        ceiling = _ceiling(gp)
+        if ceiling is not None:  # the procedure could not load beyond: a bound, not a value
+            seen = gt < ceiling
+            detail[key]["below_ceiling"] = {
+                "ceiling": ceiling,
+                "share_of_grid": float(np.mean(seen)),
+                "latent_band": float(np.mean(np.abs(gt - ml)[seen] <= k * sl[seen]))
+                if seen.any() else None,
+                "above_lower_bound_beyond": float(np.mean(gt[~seen] >= (ml - k * sl)[~seen]))
+                if (~seen).any() else None,
+            }  # fmt: skip
     return cover, detail
+
+
+def _ceiling(gp) -> float | None:
+    """The smallest censored bound a GP was trained with (None without): no episode could
+    load the grasp beyond it, so above it the truth is known only as 'more'."""
+    codes = np.asarray(getattr(gp, "censored_", np.zeros(0)), int)
+    if not (codes > 0).any():
+        return None
+    return float(np.min(gp.y_train_[codes > 0]))
 
 
 def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=None) -> dict:
