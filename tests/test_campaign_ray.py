@@ -346,3 +346,29 @@ def test_a_node_killed_mid_episode_costs_only_that_episode_s_retry(
     assert _rows(out) == _rows(reference)  # each episode committed once
     assert _sha(out / "events.parquet") == _sha(reference / "events.parquet")
     assert _episodes(out) == _episodes(reference)  # the same signal files, byte for byte
+
+
+def test_an_adaptive_campaign_spreads_each_round_over_the_cluster(
+    cluster: LocalRayCluster, tmp_path: Path
+) -> None:
+    """Each round's batch runs on both nodes; the dataset is the local pool's."""
+    from affordance.pipeline.adaptive import run_adaptive_campaign
+    from affordance.pipeline.fit import FitConfig
+
+    cfg = dc.replace(named_adaptive(), object="strip_box")
+    fit = FitConfig(backend="sklearn")
+    local = run_adaptive_campaign(cfg, tmp_path / "local", fit=fit, workers=2, progress=False,
+                                  episode_fn=synthetic_episode)  # fmt: skip
+    with RayExecutor(synthetic_episode, None, address=cluster.address) as ex:
+        remote = run_adaptive_campaign(cfg, tmp_path / "ray", fit=fit, progress=False,
+                                       executor=ex)  # fmt: skip
+        assert len(ex.node_counts) == 2, ex.node_counts
+    assert len(remote.rounds) == len(local.rounds) >= 2
+    assert _sha(tmp_path / "ray" / "events.parquet") == _sha(tmp_path / "local" / "events.parquet")
+
+
+def named_adaptive():
+    """The adaptive smoke campaign (12 training episodes, 2 test pushes)."""
+    from affordance.campaign import default_campaign
+
+    return default_campaign(smoke=True)

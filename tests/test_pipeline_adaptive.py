@@ -153,3 +153,31 @@ def test_kill_9_between_rounds_resumes_to_the_same_dataset(tmp_path):
     subprocess.run([sys.executable, str(script), str(killed), "0"], check=True, env=env)
     a, b = load(clean).manifest, load(killed).manifest
     assert a["event_table"]["sha256"] == b["event_table"]["sha256"]
+
+
+@pytest.mark.slow
+@pytest.mark.drake
+@pytest.mark.parametrize("obj", SUITE)
+def test_every_object_runs_through_the_station(obj, tmp_path):
+    """The adaptive smoke campaign (12 training episodes) on the simulated station, object
+    by object: the whole job runs, the world's truth is found, no answer is wildly unsafe
+    (the full campaign's figures: benchmarks/bench_object_suite.py)."""
+    from affordance.pipeline.run import RunConfig, run_pipeline
+
+    pytest.importorskip("affordance.procedures")
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        f"seed: 0\nobject: {obj}\ngrip_force_N: 25.0\nadaptive:\n"
+        "  initial: {sliding: 3, pushing: 3, rotating: 2}\n"
+        "  replicates: {sliding: 1, pushing: 1}\n"
+        "  batch_size: 2\n  max_training_episodes: 12\n  test_pushes: 2\n"
+    )  # the adaptive smoke campaign (affordance.campaign.SMOKE_ADAPTIVE)
+    res = run_pipeline(RunConfig(out_dir=tmp_path / "r", config_path=cfg, progress=False,
+                                 workers=2, fit=FIT, figures=False))  # fmt: skip
+    s = res.summary
+    ep = s["episodes"]
+    assert ep["failed"] <= 2, ep["failures"]
+    assert s["ground_truth_detail"]["truth"] in ("simulated", "analytic")
+    assert s["campaign"]["adaptive"]["n_training"] <= 12
+    assert s["unsafe_answers"]["fraction"] <= 0.05
+    assert s["model_adequacy"]["adequate"] in (True, False)
