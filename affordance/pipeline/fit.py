@@ -383,6 +383,26 @@ def fit_procedure_gps(
     return out
 
 
+def _tau_procedure(sets: dict, config: FitConfig) -> str:
+    """Which procedure trains the model's tau_slip GP; :class:`FitError` if none can."""
+    if sets["sliding"][1].size == 0:
+        raise FitError(
+            "no completed sliding episodes: f_slip cannot be learned (the dataset needs "
+            "procedure 'sliding' episodes with status 'completed')"
+        )
+    tau_proc = config.tau_procedure
+    if tau_proc == "auto":
+        tau_proc = "pushing" if sets["pushing"][1].size else "rotating"
+        if not sets["rotating"][1].size and tau_proc == "rotating":
+            raise FitError("no completed pushing or rotating episodes: tau_slip cannot be learned")
+    if sets[tau_proc][1].size == 0:
+        raise FitError(
+            f"no completed {tau_proc} episodes: tau_slip cannot be learned (choose "
+            f"the other tau procedure or add {tau_proc!r} episodes)"
+        )
+    return tau_proc
+
+
 def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResult:
     """Fit the GPs on an event table (the ``Dataset.to_pandas()`` layout).
 
@@ -405,21 +425,7 @@ def fit_events(events: pd.DataFrame, config: FitConfig | None = None) -> FitResu
                 f"{n_fallback} completed {proc} episode(s) without pose_onset_x_m (a dataset "
                 "recorded before the onset pose): trained at the commanded pose_x_m"
             )
-    if sets["sliding"][1].size == 0:
-        raise FitError(
-            "no completed sliding episodes: f_slip cannot be learned (the dataset needs "
-            "procedure 'sliding' episodes with status 'completed')"
-        )
-    tau_proc = config.tau_procedure
-    if tau_proc == "auto":
-        tau_proc = "pushing" if sets["pushing"][1].size else "rotating"
-        if not sets["rotating"][1].size and tau_proc == "rotating":
-            raise FitError("no completed pushing or rotating episodes: tau_slip cannot be learned")
-    if sets[tau_proc][1].size == 0:
-        raise FitError(
-            f"no completed {tau_proc} episodes: tau_slip cannot be learned (choose "
-            f"the other tau procedure or add {tau_proc!r} episodes)"
-        )
+    tau_proc = _tau_procedure(sets, config)
     selection: dict[str, dict] = {}
     fits: dict[str, ProcedureFit] = {}
     for proc, name in (("sliding", "f_slip"), *((p, f"tau_slip_{p}") for p in TAU_PROCEDURES)):

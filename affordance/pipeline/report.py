@@ -73,9 +73,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from affordance.gp import consistency_test
+from affordance.pipeline.consistency import consistency
 from affordance.pipeline.fit import FitResult, training_poses
-from affordance.query.shapes import unit_shape
+from affordance.pipeline.unsafe import unsafe_answers
 
 __all__ = [
     "build_summary",
@@ -399,49 +399,6 @@ def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=N
     return out
 
 
-# ------------------------------------------------------------------------------ unsafe answers
-#: Load directions of :func:`unsafe_answers` in the normalized load plane (degrees from pure
-#: force) and magnitudes along each ray as multiples of the true limit.
-UNSAFE_DIRECTIONS_DEG = (0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0)
-UNSAFE_MAGNITUDES = (1.02, 1.05, 1.1, 1.2, 1.35, 1.5)
-
-
-def unsafe_answers(result: FitResult, spec, *, patch=None, n_poses: int = 41) -> dict:
-    """How often the model calls a load safe that the simulated world does not hold.
-
-    Over ``n_poses`` poses spanning the training poses x every direction of
-    :data:`UNSAFE_DIRECTIONS_DEG` x every magnitude of :data:`UNSAFE_MAGNITUDES`: a load
-    ``m`` times beyond the true limit surface along its ray (the pads' integrated-pressure
-    surface, seed 002 Sec. II-A, through the true ``f_slip`` and ``tau_slip`` of
-    :func:`ground_truth_curves`), applied as ``f_y`` and ``t_x`` in H at the training grip
-    force.  ``fraction``: the share of these loads the model's :meth:`query
-    <affordance.query.AffordanceModel.query>` calls ``safe``; ``worst``: the pose, direction
-    and magnitude of the largest unsafe load it accepted.
-    """
-    x, f_gt, t_gt = ground_truth_curves(result, spec, n_poses, patch=patch)
-    true = unit_shape("virtual", pressure="hertz")
-    th = np.deg2rad(np.asarray(UNSAFE_DIRECTIONS_DEG))
-    u, v = np.cos(th), np.sin(th)
-    on = np.asarray(true.load_ratio(u, v), float)  # boundary point along the ray: (u, v)/on
-    X, T, M = np.meshgrid(np.arange(x.size), np.arange(th.size), UNSAFE_MAGNITUDES,
-                          indexing="ij")  # fmt: skip
-    X, T, M = X.ravel(), T.ravel(), M.ravel()
-    f = M * f_gt[X] * u[T] / on[T]
-    tau = M * t_gt[X] * v[T] / on[T]
-    W = np.column_stack([np.zeros_like(f), f, np.zeros_like(f), tau, np.zeros((f.size, 2))])
-    rep = result.model.query(x[X].reshape(-1, 1), W)
-    safe = np.asarray(rep.safe, bool)
-    out = {"fraction": float(np.mean(safe)), "n_loads": int(safe.size), "n_safe": int(safe.sum()),
-           "n_poses": int(x.size), "directions_deg": list(UNSAFE_DIRECTIONS_DEG),
-           "magnitudes": list(UNSAFE_MAGNITUDES), "truth": "analytic" if patch is None
-           else "simulated", "worst": None}  # fmt: skip
-    if safe.any():
-        k = int(np.argmax(np.where(safe, M, -np.inf)))
-        out["worst"] = {"pose_x_m": float(x[X[k]]), "direction_deg": float(np.rad2deg(th[T[k]])),
-                        "magnitude": float(M[k])}  # fmt: skip
-    return out
-
-
 # ------------------------------------------------------------------------------ extraction
 def extraction_error(events: pd.DataFrame) -> dict:
     """Relative error of the extracted slip values against the ``gt_`` columns."""
@@ -471,72 +428,6 @@ def extraction_error(events: pd.DataFrame) -> dict:
         "n": int(rel.size),
         "per_procedure": per,
     }
-
-
-# ------------------------------------------------------------------------------ consistency
-def consistency(
-    result: FitResult,
-    events: pd.DataFrame,
-    *,
-    projection: str = "virtual",
-    max_force_ratio: float = 0.5,
-    alpha: float = 0.01,
-) -> dict:
-    """Fig. 12: are the test pushes consistent with each tau_slip GP? (see the module doc)."""
-    x, f, t = result.push_loads(events)
-    shape = unit_shape(projection, pressure=result.model.pressure)
-    out: dict = {"projection_surface": projection, "max_force_ratio": max_force_ratio,
-                 "alpha": alpha, "shapes_for_uncertainty": list(SHAPE_SPREAD),
-                 "test_push_random_rel": TEST_PUSH_RANDOM_REL}  # fmt: skip
-    X = x.reshape(-1, 1)
-    mf = result.f_slip_gp.predict(X) if x.size else np.empty(0)
-    keep = (f / np.where(mf > 0, mf, np.inf)) <= max_force_ratio if x.size else np.zeros(0, bool)
-    _, T_imp = implied_limits(shape, f, t, mf, np.ones_like(mf)) if x.size else (None, np.empty(0))
-    keep &= np.isfinite(T_imp)
-    test_var = _implied_variance(result, f, t, mf, T_imp) if x.size else np.empty(0)
-    for proc in ("pushing", "rotating"):
-        gp = result.tau_gp(proc)
-        if gp is None or not keep.any():
-            why = "no GP (no completed episodes)" if gp is None else "no torque-dominated pushes"
-            out[proc] = {"statistic": None, "flagged": None, "n": int(keep.sum()), "reason": why}
-            continue
-        r = consistency_test(gp, X[keep], T_imp[keep], alpha=alpha, test_var=test_var[keep])
-        out[proc] = {
-            "statistic": r.chi2_statistic,
-            "dof": r.chi2_dof,
-            "pvalue": r.pvalue,
-            "mean_shift_z": r.mean_shift_z,
-            "fraction_outside": r.fraction_outside,
-            "flagged": bool(r.flagged),
-            "n": r.n,
-            "message": r.message,
-        }
-    return out
-
-
-#: The limit-surface shapes a test push's implied slip torque is projected with to measure
-#: how much the (unknown) shape matters (seed 001 Eq. 10, seed 000 Fig. 2, seed 002).
-SHAPE_SPREAD = ("linear", "elliptic", "virtual")
-#: Relative error (RMS, random and bias) of a test push's onset torque against the
-#: simulator's: torque pushes on the uniform box at 25 N (benchmarks/calibrate_extraction.py,
-#: docs/experiments/extraction_noise.md).
-TEST_PUSH_RANDOM_REL = 0.021
-
-
-def _implied_variance(result: FitResult, f, t, mf, T_imp) -> np.ndarray:
-    """Each implied slip torque's own variance: the test push's reading error
-    (:data:`TEST_PUSH_RANDOM_REL`) and the spread of ``T_imp`` over the plausible limit
-    surfaces (:data:`SHAPE_SPREAD`: half the range, as a std), so the test sees the
-    surface's uncertainty, not only the GP's."""
-    vals = []
-    for name in SHAPE_SPREAD:
-        sh = unit_shape(name, pressure=result.model.pressure)
-        vals.append(implied_limits(sh, f, t, mf, np.ones_like(mf))[1])
-    V = np.vstack(vals)
-    with np.errstate(invalid="ignore"):
-        spread = 0.5 * (np.nanmax(V, axis=0) - np.nanmin(V, axis=0))
-    spread = np.where(np.isfinite(spread), spread, 0.0)
-    return spread**2 + (TEST_PUSH_RANDOM_REL * np.where(np.isfinite(T_imp), T_imp, 0.0)) ** 2
 
 
 # ------------------------------------------------------------------------------ summary
