@@ -150,7 +150,7 @@ EDGE_COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",)}
 def _edges(gps: dict, states, events) -> tuple[dict, dict]:
     """``(edges, posed)`` of every procedure (see :func:`~affordance.pipeline.acquisition.
     next_batch`) from the committed training events."""
-    from affordance.pipeline.fit import _VALUE
+    from affordance.pipeline.fit import VALUE_COLUMNS
 
     level = {s.procedure: s.level for s in states}
     own, posed = {}, {}
@@ -158,7 +158,7 @@ def _edges(gps: dict, states, events) -> tuple[dict, dict]:
         # a censored bound is a value the slip limit exceeds: an edge up to it is an edge
         rows = events[(events["procedure"] == p) & events["status"].isin(("completed", "censored"))]
         x = rows["pose_x_m"].to_numpy(float)
-        y = rows[_VALUE[p]].to_numpy(float)
+        y = rows[VALUE_COLUMNS[p]].to_numpy(float)
         ok = np.isfinite(x) & np.isfinite(y)
         own[p] = jumps(p, x[ok], y[ok], level[p], MIN_SPACING_M) if p in EDGE_COUPLING else []
         posed[p] = events.loc[events["procedure"] == p, "pose_x_m"].to_numpy(float).tolist()

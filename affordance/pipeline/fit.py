@@ -44,7 +44,8 @@ NOISES = ("measured", "free")
 TAU_PROCEDURES = ("pushing", "rotating")
 MEANS = ("auto", "zero", "constant")
 POSES = ("onset", "nominal")
-_VALUE = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
+#: The slip-value column of each training procedure.
+VALUE_COLUMNS = {"sliding": "f_slip_N", "pushing": "tau_slip_Nm", "rotating": "tau_slip_Nm"}
 
 
 class FitError(ValueError):
@@ -279,7 +280,7 @@ def training_sets(
     _check_columns(events)
     ok = events["status"].isin(("completed", "censored"))  # a censored value is a bound
     out = {}
-    for proc, col in _VALUE.items():
+    for proc, col in VALUE_COLUMNS.items():
         rows = events[ok & (events["procedure"] == proc)]
         k = 1.0 if proc == "sliding" else torsion_exponent
         y = rows[col].to_numpy(dtype=float) * _grip_scale(rows, reference_grip_N, k)
@@ -302,7 +303,7 @@ def _check_columns(events: pd.DataFrame) -> None:
 
 def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
     """The reference grip force: the median over completed training episodes."""
-    ok = (events["status"] == "completed") & events["procedure"].isin(list(_VALUE))
+    ok = (events["status"] == "completed") & events["procedure"].isin(list(VALUE_COLUMNS))
     g = events.loc[ok, "grip_force_N"].to_numpy(dtype=float)
     if g.size == 0:
         raise FitError("no completed training episodes (sliding, pushing or rotating)")
