@@ -28,6 +28,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# The test clusters are loopback-only and run without token authentication, whatever
+# ~/.ray/auth_token holds (Ray >= 2.61 fixes a client's mode when ray is imported).
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
 ray = pytest.importorskip("ray")
 
 from typer.testing import CliRunner  # noqa: E402
