@@ -161,6 +161,11 @@ class RayExecutor:
         max_retries: int = 3,
         init_kwargs: dict | None = None,
     ) -> None:
+        for name, value in (("workers", workers), ("max_retries", max_retries)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise CampaignConfigError(f"{name}: expected a non-negative integer, got {value!r}")
+        if address is not None and (not isinstance(address, str) or not address):
+            raise CampaignConfigError(f"address: expected a Ray address, got {address!r}")
         self.episode_fn, self.options = episode_fn, options
         self.address, self.workers, self.max_retries = address, workers, max_retries
         self.init_kwargs = dict(init_kwargs or {})
