@@ -240,15 +240,18 @@ def _ray_table(summary: dict, command: str) -> str:
         f"{summary['cpu_count']} cores, load average {summary['load']:.1f} at the start.",
         "",
         "| configuration | campaign wall time (s) | vs local pool | campaign process CPU "
-        "per episode (ms) | cluster start (s) |",
-        "| --- | --- | --- | --- | --- |",
+        "per episode (ms) | cluster start (s) | load average before -> after each run |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
     base = med["local pool, 2 workers"]
     for name in RAY_CONFIGS:
         start = summary["median_cluster_start_s"][name]
         cpu = 1e3 * summary["median_campaign_process_cpu_s"][name] / summary["episodes"]
+        loads = ", ".join(f"{r['load_before']:.1f} -> {r['load_after']:.1f}"
+                          for r in summary["runs"] if r["config"] == name)  # fmt: skip
+        start = f"{start:.1f}" if RAY_CONFIGS[name] else "-"
         lines.append(f"| {name} | {med[name]:.1f} | {med[name] / base:.3f}x | {cpu:.0f} | "
-                     + (f"{start:.1f} |" if RAY_CONFIGS[name] else "- |"))  # fmt: skip
+                     f"{start} | {loads} |")  # fmt: skip
     o, b = summary["overhead"], summary["result_bytes"]
     lines += [
         "",

@@ -9,7 +9,7 @@ a process (drake#17363, #20889: pydrake's simulations are not safe to run in thr
 one process); like the local pool's workers, a process is reused for the next episode.
 
 **How signals travel**: through Ray's object store (the task's return value, about
-0.25 MB per dry-run episode of 3 s, ``benchmarks/bench_campaign.py`` measures it), to
+0.4 MB per simulated episode, ``benchmarks/bench_campaign.py --ray`` measures it), to
 the campaign process, which alone writes the dataset with the same atomic, verified
 writer as the local executor.  No shared file system is needed and a worker never writes
 a file: a task that dies or is retried cannot leave a partial or duplicated episode.
