@@ -161,3 +161,14 @@ def test_report_uses_the_analytic_truth_only_for_a_dry_run(episode_fn, dry):
     assert report.is_dry_run(manifest) is dry
     if dry:  # synthetic episodes are made from the analytic limits: no patch measured
         assert report.truth_patch(None, get_object("label_box"), manifest) is None
+
+
+def test_report_truth_of_a_tapered_object_is_the_analytic_one():
+    """A varying thickness makes the patch pose-dependent: no single patch is the truth, so
+    ``truth_patch`` refuses (before any simulation) and the report's callers fall back."""
+    from affordance.pipeline import report
+
+    manifest = {"campaign": {"config": {"episode_fn": "affordance.procedures.episode:"
+                                        "run_episode", "options": None}}}  # fmt: skip
+    with pytest.raises(ValueError, match="taper_box.*varying thickness"):
+        report.truth_patch(None, get_object("taper_box"), manifest)

@@ -276,9 +276,19 @@ def is_dry_run(manifest: dict | None) -> bool:
 
 def truth_patch(result: FitResult, spec, manifest: dict | None):
     """The station's contact patch at the training grip force for the simulated-world truth,
-    with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run."""
+    with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run.
+
+    Raises ``ValueError`` for an object of varying thickness (its patch, hence its
+    simulated limits, depend on the pose; callers fall back to the analytic truth and
+    say so).
+    """
     if is_dry_run(manifest):
         return None
+    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
+        raise ValueError(
+            f"object {spec.name!r} has a varying thickness; its contact patch depends on the"
+            " pose, so only its analytic limits serve as the truth"
+        )
     from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
     from affordance.station.truth import measure_contact_patch
 
