@@ -74,6 +74,8 @@ def _row(obj: str, s: dict, wall: float) -> dict:
         row[f"{key}_coverage"] = s["ground_truth_coverage"][key]
         row[f"{key}_rms_z"] = (d.get(key) or {}).get("rms_z_latent")
         row[f"{key}_band"] = (d.get(key) or {}).get("relative_band_width_to_mean")
+        row[f"{key}_above_lower"] = (d.get(key) or {}).get("above_lower_bound")
+    row["truth"] = s.get("ground_truth_detail", {}).get("truth")
     kernels = s.get("model", {}).get("hyperparameters", {})
     row["kernels"] = "/".join(
         f"{v.get('kernel', 'se')}{' warped' if v.get('warped') else ''}" for v in kernels.values()
@@ -103,13 +105,17 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         "  Coverage: the share of a 201-pose grid over the training poses where the simulated "
         "world's slip limit lies inside the latent 2-sigma band (the issue's goal: 95-99.5 %); "
         "`rms z`: RMS of (truth - mean) / sd there (1 for a calibrated band); `band`: the "
-        "band's mean full width over the mean signal; `unsafe`: loads 2-50 % beyond the true "
+        "band's mean full width over the mean signal; `>= lower`: the share where the truth is at "
+        "or above the band's lower bound (a miss above the band is a conservative one); "
+        "`truth`: the simulated world's limits, or the analytic ones where the patch depends "
+        "on the pose (a varying thickness); `unsafe`: loads 2-50 % beyond the true "
         "limit surface called safe (goal <= 2.5 %); `adequate`: the misfit flag's verdict; "
         "`consistency`: flagged procedures (pushing / rotating).",
         "",
-        "| object | training | test pushes | stopped | f_slip cov | rms z | band | "
-        "tau_slip cov | rms z | band | unsafe | adequate | consistency | kernels | wall s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| object | training | test pushes | stopped | f_slip cov | >= lower | rms z | band | "
+        "tau_slip cov | >= lower | rms z | band | unsafe | adequate | consistency | truth | "
+        "kernels | wall s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         cons = f"{_fmt(r['consistency_pushing'])} / {_fmt(r['consistency_rotating'])}"
@@ -117,10 +123,13 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         lines.append(
             f"| {r['object']} | {r['training_episodes']}{censored} | "
             f"{r['test_pushes']} | {r['stopped']} | {_fmt(r['f_slip_coverage'], True)} | "
+            f"{_fmt(r['f_slip_above_lower'], True)} | "
             f"{_fmt(r['f_slip_rms_z'])} | {_fmt(r['f_slip_band'], True)} | "
-            f"{_fmt(r['tau_slip_coverage'], True)} | {_fmt(r['tau_slip_rms_z'])} | "
+            f"{_fmt(r['tau_slip_coverage'], True)} | {_fmt(r['tau_slip_above_lower'], True)} | "
+            f"{_fmt(r['tau_slip_rms_z'])} | "
             f"{_fmt(r['tau_slip_band'], True)} | {_fmt(r['unsafe'], True)} | "
-            f"{_fmt(r['adequate'])} | {cons} | {r['kernels']} | {r['wall_time_s']:.0f} |"
+            f"{_fmt(r['adequate'])} | {cons} | {r['truth']} | {r['kernels']} | "
+            f"{r['wall_time_s']:.0f} |"
         )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
