@@ -162,8 +162,8 @@ def test_the_cli_runs_a_campaign_on_the_cluster(
 ) -> None:
     out = tmp_path / "cli"
     result = CliRunner().invoke(app, [
-        "campaign", "--out", str(out), "--smoke", "--dry-run", "--no-progress", "--json",
-        "--executor", "ray", "--address", cluster.address,
+        "campaign", "--out", str(out), "--design", "paper", "--smoke", "--dry-run",
+        "--no-progress", "--json", "--executor", "ray", "--address", cluster.address,
     ])  # fmt: skip
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
@@ -314,6 +314,31 @@ def test_real_simulated_episodes_over_ray_match_this_process(
     assert np.array_equal(signals.to_numpy(), here.signals.to_numpy(), equal_nan=True)
 
 
+def test_an_adaptive_campaign_spreads_each_round_over_the_cluster(
+    cluster: LocalRayCluster, tmp_path: Path
+) -> None:
+    """Each round's batch runs on both nodes; the dataset is the local pool's.
+
+    The episodes last 0.2 s each: instant ones could all finish on the first node before the
+    second one's worker has started."""
+    from affordance.pipeline.adaptive import run_adaptive_campaign
+    from affordance.pipeline.fit import FitConfig
+
+    cfg = dc.replace(named_adaptive(), object="strip_box")
+    fit, opts = FitConfig(backend="sklearn"), SyntheticOptions(min_wall_time_s=0.2)
+    local = run_adaptive_campaign(cfg, tmp_path / "local", fit=fit, workers=2, progress=False,
+                                  episode_fn=synthetic_episode, options=opts)  # fmt: skip
+    with RayExecutor(synthetic_episode, opts, address=cluster.address) as ex:
+        remote = run_adaptive_campaign(cfg, tmp_path / "ray", fit=fit, progress=False,
+                                       executor=ex)  # fmt: skip
+        assert len(ex.node_counts) == 2, ex.node_counts
+    assert len(remote.rounds) == len(local.rounds) >= 2
+    ran = remote.campaign
+    assert (ran.executor, ran.workers, ran.n_run) == ("ray", 2, local.campaign.n_run)
+    assert ran.n_run == ran.n_completed + ran.n_failed == local.n_training + 2
+    assert _sha(tmp_path / "ray" / "events.parquet") == _sha(tmp_path / "local" / "events.parquet")
+
+
 # ------------------------------------------------------------------ node failure (last)
 def test_a_node_killed_mid_episode_costs_only_that_episode_s_retry(
     cluster: LocalRayCluster, reference: Path, tmp_path: Path
@@ -349,25 +374,6 @@ def test_a_node_killed_mid_episode_costs_only_that_episode_s_retry(
     assert _rows(out) == _rows(reference)  # each episode committed once
     assert _sha(out / "events.parquet") == _sha(reference / "events.parquet")
     assert _episodes(out) == _episodes(reference)  # the same signal files, byte for byte
-
-
-def test_an_adaptive_campaign_spreads_each_round_over_the_cluster(
-    cluster: LocalRayCluster, tmp_path: Path
-) -> None:
-    """Each round's batch runs on both nodes; the dataset is the local pool's."""
-    from affordance.pipeline.adaptive import run_adaptive_campaign
-    from affordance.pipeline.fit import FitConfig
-
-    cfg = dc.replace(named_adaptive(), object="strip_box")
-    fit = FitConfig(backend="sklearn")
-    local = run_adaptive_campaign(cfg, tmp_path / "local", fit=fit, workers=2, progress=False,
-                                  episode_fn=synthetic_episode)  # fmt: skip
-    with RayExecutor(synthetic_episode, None, address=cluster.address) as ex:
-        remote = run_adaptive_campaign(cfg, tmp_path / "ray", fit=fit, progress=False,
-                                       executor=ex)  # fmt: skip
-        assert len(ex.node_counts) == 2, ex.node_counts
-    assert len(remote.rounds) == len(local.rounds) >= 2
-    assert _sha(tmp_path / "ray" / "events.parquet") == _sha(tmp_path / "local" / "events.parquet")
 
 
 def named_adaptive():

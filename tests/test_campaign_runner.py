@@ -224,6 +224,22 @@ def test_a_folder_of_another_campaign_is_refused(reference: Path, tmp_path: Path
         run_campaign(dc_replace_seed(SMOKE, 1), out, progress=False, episode_fn=synthetic_episode)
 
 
+def test_a_resume_at_another_pace_is_the_same_campaign(reference: Path, tmp_path: Path) -> None:
+    """A pacing (``min_wall_time_s``) changes no signal: the folder is resumed; a noise level
+    does change them: the folder is refused."""
+    out = tmp_path / "paced"
+    first = run_campaign(SMOKE, out, progress=False, episode_fn=synthetic_episode,
+                         options=SyntheticOptions(min_wall_time_s=0.02))  # fmt: skip
+    assert first.n_run == 8
+    assert _sha(out / "events.parquet") == _sha(reference / "events.parquet")
+    result = run_campaign(SMOKE, out, progress=False, episode_fn=synthetic_episode,
+                          options=SyntheticOptions(min_wall_time_s=0.01))  # fmt: skip
+    assert (result.n_run, result.n_skipped) == (0, 8)
+    with pytest.raises(CampaignConfigError, match=r"different campaign .*noise_factor"):
+        run_campaign(SMOKE, out, progress=False, episode_fn=synthetic_episode,
+                     options=SyntheticOptions(noise_factor=2.0))  # fmt: skip
+
+
 def test_a_running_campaign_locks_its_folder(tmp_path: Path) -> None:
     with _locked(tmp_path), pytest.raises(CampaignLockedError, match="another campaign"):
         run_campaign(SMOKE, tmp_path, progress=False, episode_fn=synthetic_episode)

@@ -412,7 +412,9 @@ def test_run_smoke_on_the_simulated_station(tmp_path):
     res = runner.invoke(app, ["run", "--out", str(tmp_path), "--smoke", "--quiet"])
     assert res.exit_code == 0, res.output
     s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["episodes"]["completed"] + s["episodes"]["failed"] == 8
+    adaptive = s["campaign"]["adaptive"]  # the smoke design: round 0 of 10, <= 12, 2 tests
+    assert 10 <= adaptive["n_training"] <= 12 and len(adaptive["test_push_poses_m"]) == 2
+    assert s["episodes"]["completed"] + s["episodes"]["failed"] == adaptive["n_training"] + 2
     for key in ("test_push_coverage", "ground_truth_coverage", "extraction_error",
                 "consistency", "episodes", "wall_time_s"):  # fmt: skip
         assert key in s

@@ -170,5 +170,5 @@ def test_report_truth_of_a_tapered_object_is_the_analytic_one():
 
     manifest = {"campaign": {"config": {"episode_fn": "affordance.procedures.episode:"
                                         "run_episode", "options": None}}}  # fmt: skip
-    with pytest.raises(ValueError, match="taper_box.*varying thickness"):
+    with pytest.raises(ValueError, match=r"taper_box.*varying thickness"):
         report.truth_patch(None, get_object("taper_box"), manifest)

@@ -196,10 +196,14 @@ def _qualname(fn) -> str:
 
 
 def _options_dict(options) -> dict | None:
+    """The options' part of the dataset identity (fields marked ``identity: False``, such as
+    a pacing, change no signal and are left out)."""
     if options is None:
         return None
     if dc.is_dataclass(options) and not isinstance(options, type):
-        return {"type": type(options).__qualname__, **dc.asdict(options)}
+        kept = {f.name for f in dc.fields(options) if f.metadata.get("identity", True)}
+        values = {k: v for k, v in dc.asdict(options).items() if k in kept}
+        return {"type": type(options).__qualname__, **values}
     raise CampaignConfigError(f"options must be a dataclass or None, got {type(options).__name__}")
 
 

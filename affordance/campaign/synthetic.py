@@ -49,7 +49,9 @@ class SyntheticOptions:
     """Settings of a dry-run episode.
 
     ``min_wall_time_s`` makes an episode last at least that long (it sleeps the rest):
-    it emulates a simulation's cost when testing or benchmarking the runner's machinery.
+    it emulates a simulation's cost when testing or benchmarking the runner's machinery
+    (it changes no signal, so it is not part of the dataset's identity: a campaign resumes
+    at another pace).
     ``slide_max_force_N``: the sliding load ceiling, as the station's procedure
     (:class:`affordance.procedures.EpisodeOptions`): a slip force above it gives a
     censored record at the ceiling (the ramp stops there, nothing slips).
@@ -58,7 +60,7 @@ class SyntheticOptions:
     duration_s: float = 3.0
     act_start_s: float = 0.5
     noise_factor: float = 1.0
-    min_wall_time_s: float = 0.0
+    min_wall_time_s: float = dc.field(default=0.0, metadata={"identity": False})
     slide_max_force_N: float = 60.0
 
     def __post_init__(self) -> None:

@@ -82,8 +82,7 @@ def campaign_command(
             from affordance.pipeline.adaptive import run_adaptive_campaign
 
             adaptive = run_adaptive_campaign(cfg, out, **kw)
-            kw.pop("address")  # the dataset's summary (no episode runs now)
-            result = run_campaign(cfg, out, specs=[], **kw)
+            result = adaptive.campaign  # every round's episodes, on the executor they ran on
         else:
             result = run_campaign(cfg, out, procedures=procedure or None, **kw)
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed

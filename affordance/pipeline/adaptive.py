@@ -35,6 +35,7 @@ import contextlib
 import dataclasses as dc
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
@@ -48,6 +49,9 @@ from affordance.pipeline.acquisition import (
     next_batch,
     uncertain_poses,
 )
+
+if TYPE_CHECKING:
+    from affordance.campaign.runner import CampaignResult
 
 __all__ = ["AdaptiveResult", "Round", "plan_initial", "run_adaptive_campaign"]
 
@@ -71,7 +75,11 @@ class Round:
 
 @dc.dataclass(frozen=True)
 class AdaptiveResult:
-    """What an adaptive campaign did: its rounds, why it stopped, what it ran."""
+    """What an adaptive campaign did: its rounds, why it stopped, what it ran.
+
+    ``campaign``: the dataset's :class:`~affordance.campaign.runner.CampaignResult` over
+    every round (episodes run, times and failures summed; the executor and its workers).
+    """
 
     dataset_path: str
     pose_range_m: tuple[float, float]
@@ -80,10 +88,13 @@ class AdaptiveResult:
     n_training: int
     test_push_poses_m: tuple[float, ...]
     uncertain_test_push_poses_m: tuple[float, ...]
+    campaign: CampaignResult | None = None
 
     def to_dict(self) -> dict:
-        d = dc.asdict(self)
+        """Plain JSON types (``campaign`` as its own ``to_dict()``)."""
+        d = {f.name: getattr(self, f.name) for f in dc.fields(self)}
         d["rounds"] = [r.to_dict() for r in self.rounds]
+        d["campaign"] = None if self.campaign is None else self.campaign.to_dict()
         return d
 
     def to_pandas(self) -> pd.DataFrame:
@@ -93,16 +104,18 @@ class AdaptiveResult:
 
 
 class _Planner:
-    """Numbers the episodes of each procedure in planning order."""
+    """Numbers the episodes of each procedure in planning order (``issued``: their ids)."""
 
     def __init__(self, config: CampaignConfig, object_ref: str) -> None:
         self.config, self.object_ref = config, object_ref
         self.counts: dict[str, int] = {}
+        self.issued: set[str] = set()
 
     def spec(self, procedure: str, pose_x_m: float) -> EpisodeSpec:
         k = self.counts.get(procedure, 0)
         self.counts[procedure] = k + 1
         eid = f"{procedure}-{k:03d}"
+        self.issued.add(eid)
         return EpisodeSpec(
             episode_id=eid, procedure=procedure, object=self.object_ref,
             pose_x_m=float(pose_x_m), pose_y_m=0.0, pose_angle_rad=0.0,
@@ -223,11 +236,14 @@ def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x,
     return unsure, out
 
 
-def _fit(dataset, fit_config):
+def _fit(dataset, fit_config, issued: set[str]):
+    """The round's GPs from the episodes planned so far (``issued``): a resumed campaign
+    finds later rounds' episodes committed too, and must plan as the uninterrupted run did."""
     from affordance.dataset import load
     from affordance.pipeline.fit import fit_procedure_gps
 
     events = load(dataset).to_pandas()
+    events = events[events["episode_id"].isin(issued)].reset_index(drop=True)
     # the rounds fit with scikit-learn: the same ML-II objective as gpytorch (they agree to
     # ~1e-6), in a third of the time on these small problems; and from two starts (the
     # deterministic one and the design's sampling scale) instead of four: a round's GPs
@@ -269,15 +285,16 @@ def run_adaptive_campaign(
     planner = _Planner(config, ref.name if ref.sidecar is None else str(ref.sidecar))
     kw = {"workers": workers, "progress": progress, "episode_fn": episode_fn,
           "options": options, "address": address}  # fmt: skip
+    results = []
     with _executor(config, executor, kw) as ex:
 
         def run(specs):
-            return run_campaign(config, out_dir, specs=specs, executor=ex, **kw)
+            results.append(run_campaign(config, out_dir, specs=specs, executor=ex, **kw))
 
         run(plan_initial(planner, lo, hi))
         rounds, stopped = [], "target"
         for index in range(1, 10_000):
-            gps, events = _fit(out_dir, fit)
+            gps, events = _fit(out_dir, fit, planner.issued)
             r, specs = _plan_round(index, gps, events, planner, lo, hi)
             rounds.append(r)
             if not specs:
@@ -295,7 +312,18 @@ def run_adaptive_campaign(
         stopped=stopped, n_training=planner.n_training(),
         test_push_poses_m=tuple(float(v) for v in [*unsure, *rand]),
         uncertain_test_push_poses_m=tuple(float(v) for v in unsure),
+        campaign=_summed(results, ex),
     )  # fmt: skip
+
+
+def _summed(results: list, ex) -> CampaignResult:
+    """The last run's dataset summary with every run's episodes and times summed."""
+    last = results[-1]
+    summed = ("n_run", "n_skipped", "wall_time_s", "episode_wall_time_s", "episode_cpu_time_s")
+    total = {k: sum(getattr(r, k) for r in results) for k in summed}
+    repaired = tuple(x for r in results for x in r.repaired)
+    return dc.replace(last, **total, repaired=repaired,
+                      workers=ex.slots, executor=ex.kind)  # fmt: skip
 
 
 def _check_range(config: CampaignConfig, spec, lo: float, hi: float) -> None:

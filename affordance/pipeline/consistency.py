@@ -83,7 +83,8 @@ def _implied_variance(result, f, t, mf, T_imp) -> np.ndarray:
         sh = unit_shape(name, pressure=result.model.pressure)
         vals.append(implied_limits(sh, f, t, mf, np.ones_like(mf))[1])
     V = np.vstack(vals)
-    with np.errstate(invalid="ignore"):
-        spread = 0.5 * (np.nanmax(V, axis=0) - np.nanmin(V, axis=0))
-    spread = np.where(np.isfinite(spread), spread, 0.0)
+    ok = np.isfinite(V)  # a shape may imply no torque limit for a push (NaN): skip it
+    hi = np.where(ok, V, -np.inf).max(axis=0)
+    lo = np.where(ok, V, np.inf).min(axis=0)
+    spread = np.where(ok.any(axis=0), 0.5 * (hi - lo), 0.0)
     return spread**2 + (TEST_PUSH_RANDOM_REL * np.where(np.isfinite(T_imp), T_imp, 0.0)) ** 2

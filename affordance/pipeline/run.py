@@ -180,7 +180,8 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
                 "dry_run": bool(run.dry_run),
                 "design": "adaptive" if config.adaptive is not None else "fixed"}  # fmt: skip
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
-        campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items() if k != "dataset_path"}
+        campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
+                              if k not in ("dataset_path", "campaign")}  # fmt: skip
     return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1)
 
 
