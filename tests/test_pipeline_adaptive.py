@@ -96,7 +96,9 @@ def test_the_rubber_patch_is_censored_and_bounds_the_fit(suite):
 def test_same_seed_same_dataset(suite, tmp_path):
     result, path = suite["label_box"]
     again = _run("label_box", tmp_path / "again")
-    assert again.to_dict() | {"dataset_path": None} == result.to_dict() | {"dataset_path": None}
+    plan = lambda r: r.to_dict() | {"dataset_path": None, "campaign": None}  # noqa: E731
+    assert plan(again) == plan(result)  # the rounds, picks and test pushes (not the timings)
+    assert again.campaign.n_run == result.campaign.n_run == result.n_training + 8
     sha = lambda p: load(p).manifest["event_table"]["sha256"]  # noqa: E731
     assert sha(tmp_path / "again") == sha(path)
 
