@@ -10,8 +10,9 @@ the push ramps at ``test_push_rate_N_s`` per 10 N of grip (an
 world, a force push's in the object, see below).  The load
 on the grasp is the object's weight plus the push: where the weight alone twists the grasp
 past its torsional limit (off-centre poses at low grip force) the object slips during the
-hand-over and the episode is marked failed with that reason (decided from the simulated
-world, standing in for the robot seeing the object turn in its hand).  The slip
+hand-over (decided from the simulated world, standing in for the robot seeing the object
+turn in its hand): that slip is the episode's event, a combined load like a push's
+(:func:`_handover_event`); only a hand-over slip the wrist does not show fails.  The slip
 extraction searches for the onset from the push's start, with the load history from
 the hand-over's start (:func:`affordance.signals.extract_push_event`).
 
