@@ -107,8 +107,9 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         "`rms z`: RMS of (truth - mean) / sd there (1 for a calibrated band); `band`: the "
         "band's mean full width over the mean signal; `>= lower`: the share where the truth is at "
         "or above the band's lower bound (a miss above the band is a conservative one); "
-        "`truth`: the simulated world's limits, or the analytic ones where the patch depends "
-        "on the pose (a varying thickness); `unsafe`: loads 2-50 % beyond the true "
+        "`truth`: the simulated world's limits (from the pads' patch, measured every 20 mm "
+        "where it depends on the pose: a varying thickness), or the analytic ones where no "
+        "patch could be measured; `unsafe`: loads 2-50 % beyond the true "
         "limit surface called safe (goal <= 2.5 %); `adequate`: the misfit flag's verdict; "
         "`consistency`: flagged procedures (pushing / rotating).",
         "",

@@ -27,6 +27,6 @@ adaptive:
   replicates: {sliding: 2, pushing: 2, rotating: 1}  # repeats of grid poses (noise)
   batch_size: 4              # episodes per round (spread over the workers)
   max_training_episodes: 50  # budget (seed 001's fixed design uses 34)
-  target_band: 0.03          # resolved: 2 sigma / signal below this at every pose
+  target_band: 0.03          # resolved: 2 sigma / signal below this at every pose (floor aside)
   test_pushes: 8
   uncertain_share: 0.5       # test pushes where the model is least sure; the rest random

@@ -13,7 +13,12 @@ from affordance.procedures import run_episode
 from affordance.procedures.options import EpisodeOptions
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import get_object
-from affordance.station.truth import measure_contact_patch, simulated_slip_limits
+from affordance.station.truth import (
+    PatchesAlong,
+    measure_contact_patch,
+    measure_contact_patches,
+    simulated_slip_limits,
+)
 
 pytestmark = pytest.mark.drake
 
@@ -92,7 +97,9 @@ def test_clipping_at_friction_edges_conserves_the_linear_pressure(box_patch):
     same = dc.replace(spec, patches=[dc.replace(p, mu_static=0.7) for p in spec.patches])
     x = np.linspace(-0.045, 0.12, 34)
     f, tau = simulated_slip_limits(same, x, GRIP_N, box_patch)
-    np.testing.assert_allclose(f, 0.7 * box_patch.normal_force_N.sum(), rtol=1e-6)
+    limit = 0.7 * box_patch.normal_force_N.sum()  # and the faces' residual push (< 1e-3 N)
+    expected = np.hypot(limit + box_patch.wedge_along_N, box_patch.wedge_across_N)
+    np.testing.assert_allclose(f, expected, rtol=1e-6)
     _, tau_box = simulated_slip_limits(get_object("uniform_box"), 0.0, GRIP_N, box_patch)
     # the pieces move the quadrature points of the torque: measured < 0.7 % (14 edges)
     np.testing.assert_allclose(tau, tau_box * 0.7 / 0.8, rtol=8e-3)
@@ -163,12 +170,57 @@ def test_report_uses_the_analytic_truth_only_for_a_dry_run(episode_fn, dry):
         assert report.truth_patch(None, get_object("label_box"), manifest) is None
 
 
-def test_report_truth_of_a_tapered_object_is_the_analytic_one():
-    """A varying thickness makes the patch pose-dependent: no single patch is the truth, so
-    ``truth_patch`` refuses (before any simulation) and the report's callers fall back."""
+def test_parallel_faces_do_not_squeeze(box_patch):
+    """Between parallel faces the pads' normal forces cancel in the slip plane."""
+    assert abs(box_patch.wedge_along_N) < 1e-3 and abs(box_patch.wedge_across_N) < 1e-3
+
+
+@pytest.mark.parametrize("x", [-0.04, 0.06])
+def test_a_taper_squeezes_the_object_towards_its_thick_end(x):
+    """Each face of the taper is tilted by ``t'/2`` (t' = dt/dx_O): the pads' normal forces,
+    ``f_n`` each, push the object by ``2 f_n |t'| / 2 = f_n |t'|`` towards the thick end
+    (-x_O, against the slide along ``y_H``), so the slide's load at slip is the friction
+    limit ``sum mu p A`` less that push (0.5 N of 35 N at 25 N; the analytic limit,
+    ``2 mu f_n``, has no such term)."""
+    spec = get_object("taper_box")
+    slope = np.diff(spec.thickness_m)[0] / np.diff(spec.thickness_x_m)[0]
+    patch = measure_contact_patch("taper_box", GRIP_N, pose_x_m=x)
+    assert patch.wedge_along_N == pytest.approx(GRIP_N * slope, rel=0.02)  # slope < 0
+    assert abs(patch.wedge_across_N) < 0.02 * abs(patch.wedge_along_N)
+    with pytest.raises(ValueError, match="varying thickness"):
+        simulated_slip_limits(spec, x, GRIP_N, patch)
+    f, _ = simulated_slip_limits(spec, x, GRIP_N, PatchesAlong((patch,)))
+    friction = spec.mu_static * patch.normal_force_N.sum()
+    assert f == pytest.approx(friction + patch.wedge_along_N, rel=1e-3)
+    assert f < 2 * spec.mu_static * GRIP_N * (1 - 0.012)  # below the analytic by > 1.2 %
+
+
+def test_patches_along_interpolate_between_knots():
+    """Between two knots the limits are the linear blend of the knots' own limits."""
+    spec = get_object("taper_box")
+    along = measure_contact_patches("taper_box", GRIP_N, [-0.04, 0.0])
+    at = [simulated_slip_limits(spec, k, GRIP_N, PatchesAlong((p,)))
+          for k, p in zip((-0.04, 0.0), along.patches, strict=True)]  # fmt: skip
+    f_mid, t_mid = simulated_slip_limits(spec, -0.01, GRIP_N, along)
+    f_lo = simulated_slip_limits(spec, -0.01, GRIP_N, PatchesAlong(along.patches[:1]))[0]
+    f_hi = simulated_slip_limits(spec, -0.01, GRIP_N, PatchesAlong(along.patches[1:]))[0]
+    assert f_mid == pytest.approx(0.25 * f_lo + 0.75 * f_hi, rel=1e-12)
+    assert min(at[0][1], at[1][1]) - 1e-6 <= t_mid <= max(at[0][1], at[1][1]) + 1e-6
+    with pytest.raises(ValueError, match="increasing"):
+        measure_contact_patches("taper_box", GRIP_N, [0.0, -0.04])
+
+
+def test_report_truth_of_a_tapered_object_is_measured_along_the_poses():
+    """A varying thickness makes the patch pose-dependent: the report's truth is a set of
+    patches at most 20 mm apart over the training poses."""
+    from types import SimpleNamespace
+
     from affordance.pipeline import report
 
     manifest = {"campaign": {"config": {"episode_fn": "affordance.procedures.episode:"
                                         "run_episode", "options": None}}}  # fmt: skip
-    with pytest.raises(ValueError, match=r"taper_box.*varying thickness"):
-        report.truth_patch(None, get_object("taper_box"), manifest)
+    gp = SimpleNamespace(X_train_=np.array([[-0.03], [0.02]]))
+    result = SimpleNamespace(f_slip_gp=gp, tau_slip_gp=gp, training_grip_force_N=GRIP_N)
+    along = report.truth_patch(result, get_object("taper_box"), manifest)
+    assert isinstance(along, PatchesAlong)
+    np.testing.assert_allclose(along.knots_x_m, np.linspace(-0.03, 0.02, 4))

@@ -98,7 +98,8 @@ class AdaptiveConfig:
     of grid poses (they measure the extraction noise, :mod:`affordance.pipeline.noise`).
     Every later round fits the GPs and runs the ``batch_size`` poses where the latent band
     is widest relative to the signal (:mod:`affordance.pipeline.acquisition`), until no
-    pose's ``2 sigma / mean`` exceeds ``target_band`` or the training episodes reach
+    pose's ``2 sigma / mean`` exceeds ``target_band`` (the band more episodes can narrow:
+    without the GP's systematic floor) or the training episodes reach
     ``max_training_episodes``.  Then ``test_pushes`` test pushes, ``uncertain_share`` of
     them where the model is least sure and the rest at seeded random poses.
     """

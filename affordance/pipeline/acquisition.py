@@ -10,6 +10,9 @@ pointwise bound, so its worst pose is what limits every query there; with the no
 bounded by what the sensor explains (:mod:`affordance.pipeline.noise`) an unresolved edge
 cannot be called noise, ML-II shortens the length scale and the band between the poses
 widens exactly where the edge is, so the std already carries the LOO residuals' message.
+The band here is the part more episodes can narrow: the GP's systematic floor (the
+procedure's calibrated bias and the sensor's gain error, common to every pose,
+:mod:`affordance.pipeline.noise`) is left out of both the picks and the stopping target.
 
 Batches are greedy and exact: a GP's posterior covariance does not depend on the values
 still to be measured, so after each pick the candidates' covariance is updated by the
@@ -110,7 +113,9 @@ def _relative(gp, x: np.ndarray) -> tuple[np.ndarray, float, float]:
     level = float(np.mean(np.abs(mean)))
     if not np.isfinite(level) or level <= 0.0:
         raise ValueError(f"a GP's mean level must be positive, got {level!r}")
-    return np.array(cov) / level**2, level, float(gp.sigma_n_) ** 2 / level**2
+    r = float(getattr(gp, "systematic_rel", 0.0))  # the floor: no episode narrows it
+    cov = np.array(cov) - r * r * np.outer(mean, mean)
+    return cov / level**2, level, float(gp.sigma_n_) ** 2 / level**2
 
 
 def band_state(procedure: str, gps: dict, x_candidates) -> BandState:

@@ -13,14 +13,17 @@ both (issue 15; seed 001 Sec. III-B takes ``sigma_n`` from ML-II alone):
   ``(r s^2 + r0 s0^2) / (r + r0)``).  Its ``alpha``-confidence interval bounds ML-II's
   ``sigma_n`` (:meth:`NoiseEstimate.bounds`), and a free ML-II ``sigma_n`` above the
   interval flags a misfit: the model calls structure noise;
-* **a systematic floor**: the procedure's known bias on the reference object and the
+* **a systematic floor**: the procedure's known bias on the reference objects and the
   sensor's calibration (gain) accuracy, relative to the value, common to every pose (a
-  miscalibrated sensor scales every reading alike).  It widens the latent band
+  miscalibrated sensor scales every reading alike).  The bias is measured where the
+  friction changes under the pads too: there the extraction errs by up to 1.4 %, against
+  0.1-0.4 % on a uniform face, so a floor from a uniform reference alone would claim too
+  much on a textured object.  It widens the latent band
   (:class:`~affordance.gp.SlipBoundGP` ``systematic_rel``), so a uniform object is not
   claimed to 0.1 %.
 
 The calibration (:data:`CALIBRATION`) is the lab's once-off characterization of each
-procedure on the reference object, ``benchmarks/calibrate_extraction.py`` (its table:
+procedure on reference objects of known friction, ``benchmarks/calibrate_extraction.py`` (its table:
 ``docs/experiments/extraction_noise.md``); a real station would put its own replicate
 study and its sensor's datasheet accuracy here (ATI specifies a Mini45's to 1-2 % of full
 scale; the simulated sensor has no gain error, so ``sensor_gain_rel`` is 0 by default).
@@ -56,8 +59,8 @@ class ErrorBudget:
 
     ``grip_N``: the grip forces it was measured at (increasing); ``random_std``: the std
     of a replicate at each (N or N m: the sensor's noise through the extraction, nearly
-    the same at any signal level); ``bias_rel``: the RMS over poses of the replicates'
-    mean relative error on the reference object (the procedure's systematic error);
+    the same at any signal level); ``bias_rel``: the RMS over the reference objects' poses
+    of the replicates' mean relative error (the procedure's systematic error);
     ``sensor_gain_rel``: the F/T sensor's calibration (gain) accuracy (0: the simulated
     sensor; a real one's datasheet value otherwise).  Between and beyond the grip forces
     the numbers are interpolated linearly and held constant.
@@ -78,12 +81,13 @@ class ErrorBudget:
                                 self.sensor_gain_rel))  # fmt: skip
 
 
-#: The lab calibration per procedure: uniform box, 5 poses x 3 replicates at 10 and 25 N
+#: The lab calibration per procedure: the uniform box and two textured reference boxes
+#: (not in the object suite), 5-7 poses x 2 replicates at 10 and 25 N
 #: (``benchmarks/calibrate_extraction.py``; ``docs/experiments/extraction_noise.md``).
 CALIBRATION: dict[str, ErrorBudget] = {
-    "sliding": ErrorBudget((10.0, 25.0), (0.0311, 0.0310), (0.00095, 0.00101)),
-    "pushing": ErrorBudget((10.0, 25.0), (0.000524, 0.000373), (0.00381, 0.00325)),
-    "rotating": ErrorBudget((10.0, 25.0), (0.000366, 0.000346), (0.00688, 0.00385)),
+    "sliding": ErrorBudget((10.0, 25.0), (0.0291, 0.0222), (0.00396, 0.00487)),
+    "pushing": ErrorBudget((10.0, 25.0), (0.000645, 0.000446), (0.00894, 0.00516)),
+    "rotating": ErrorBudget((10.0, 25.0), (0.000897, 0.000423), (0.01129, 0.00351)),
 }
 
 

@@ -274,30 +274,34 @@ def is_dry_run(manifest: dict | None) -> bool:
     return "synthetic" in str(config.get("episode_fn") or "")
 
 
+#: Knot spacing of the patches measured along an object of varying thickness (m).
+TRUTH_KNOT_SPACING_M = 0.02
+
+
 def truth_patch(result: FitResult, spec, manifest: dict | None):
     """The station's contact patch at the training grip force for the simulated-world truth,
     with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run.
 
-    Raises ``ValueError`` for an object of varying thickness (its patch, hence its
-    simulated limits, depend on the pose; callers fall back to the analytic truth and
-    say so).
+    An object of varying thickness has a patch (and a squeeze) that depends on the pose:
+    then patches at knots at most :data:`TRUTH_KNOT_SPACING_M` apart over the training
+    poses (:class:`affordance.station.truth.PatchesAlong`; ~1 s each).
     """
     if is_dry_run(manifest):
         return None
-    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
-        raise ValueError(
-            f"object {spec.name!r} has a varying thickness; its contact patch depends on the"
-            " pose, so only its analytic limits serve as the truth"
-        )
     from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
-    from affordance.station.truth import measure_contact_patch
+    from affordance.station.truth import measure_contact_patch, measure_contact_patches
 
     config = ((manifest or {}).get("campaign") or {}).get("config") or {}
     options = config.get("options") or {}
     hand = LEFT_HAND_FAST if options.get("fast_pad_mesh") else LEFT_HAND
     found = ((manifest or {}).get("campaign") or {}).get("object") or {}
     ref = found.get("sidecar") or spec.name  # your model by its resolved path
-    return measure_contact_patch(ref, result.training_grip_force_N, pad=hand.sphere_pad)
+    g = result.training_grip_force_N
+    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
+        lo, hi = _pose_range(result)
+        n = max(2, int(np.ceil((hi - lo) / TRUTH_KNOT_SPACING_M - 1e-9)) + 1)
+        return measure_contact_patches(ref, g, np.linspace(lo, hi, n), pad=hand.sphere_pad)
+    return measure_contact_patch(ref, g, pad=hand.sphere_pad)
 
 
 def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
@@ -501,7 +505,7 @@ def build_summary(
         try:
             patch = truth_patch(result, spec, manifest) if manifest is not None else None
             gt = ground_truth_coverage(result, spec, patch=patch)
-        except (RuntimeError, ValueError) as exc:  # e.g. a tapered object: pose-dependent patch
+        except (RuntimeError, ValueError) as exc:  # e.g. pads that do not both touch
             note = f"simulated truth unavailable: {exc}"
             gt = ground_truth_coverage(result, spec)
         if note is not None:
@@ -549,7 +553,7 @@ def build_summary(
 def _patch_or_none(result: FitResult, spec, manifest):
     try:
         return truth_patch(result, spec, manifest) if manifest is not None else None
-    except (RuntimeError, ValueError):  # e.g. a tapered object: the analytic truth
+    except (RuntimeError, ValueError):  # e.g. pads that do not both touch: analytic
         return None
 
 

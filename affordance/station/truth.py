@@ -46,7 +46,13 @@ import pandas as pd
 from affordance._validation import as_finite, as_positive
 from affordance.sim.pads import SpherePad
 
-__all__ = ["ContactPatch", "measure_contact_patch", "simulated_slip_limits"]
+__all__ = [
+    "ContactPatch",
+    "PatchesAlong",
+    "measure_contact_patch",
+    "measure_contact_patches",
+    "simulated_slip_limits",
+]
 
 _SETTLE_S = 0.3  # the grip settles (sum p A = f_n within 0.05 %) by 0.3 s after the tare
 
@@ -86,6 +92,12 @@ class ContactPatch:
         Polygon ``i``'s vertices are ``vertices_m[vertex_offsets[i]:vertex_offsets[i + 1]]``.
     vertices_m : ndarray, shape (m, 2)
         Polygon vertices ``(u, v)`` in the patch plane (u along ``x_O``, from the axis).
+    wedge_along_N, wedge_across_N : float
+        The pads' net *normal* force on the object (``sum p A n``) along the sliding
+        direction ``y_H`` and across it in the slip plane (``z_H``), N: zero between
+        parallel faces; on a tapered object the tilted faces squeeze it towards its thick
+        end, and a slide's load is the friction limit plus that push
+        (:func:`simulated_slip_limits`).
     """
 
     object_name: str
@@ -103,6 +115,8 @@ class ContactPatch:
     pressure_gradient_Pa_m: np.ndarray
     vertex_offsets: np.ndarray
     vertices_m: np.ndarray
+    wedge_along_N: float = 0.0
+    wedge_across_N: float = 0.0
 
     @property
     def normal_force_N(self) -> np.ndarray:
@@ -231,7 +245,7 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
     e_v = np.cross(x_H, e_u)
     R_OW = X_OW.rotation().matrix()
     x_H_W = st.X_WH(world.root, "left").rotation().matrix()[:, 0]
-    rows, solver, verts, grads = [], [0.0, 0.0], [], []
+    rows, solver, verts, grads, push = [], [0.0, 0.0], [], [], np.zeros(3)
     for k in range(results.num_hydroelastic_contacts()):
         info = results.hydroelastic_contact_info(k)
         s = info.contact_surface()
@@ -246,6 +260,11 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
         for face in range(mesh.num_faces()):
             c_W = mesh.element_centroid(face)
             r = X_OW.multiply(c_W) - p_OH
+            n_O = R_OW @ np.asarray(mesh.face_normal(face), float).reshape(
+                3
+            )  # the pad pushes towards the grasp centre
+            n_O *= -math.copysign(1.0, float(n_O @ x_H)) * math.copysign(1.0, float(r @ x_H))
+            push += mesh.area(face) * field.EvaluateCartesian(face, c_W) * n_O
             u, v = float(r @ e_u), float(r @ e_v)
             poly = mesh.element(face)
             uv = [X_OW.multiply(mesh.vertex(poly.vertex(j))) - p_OH
@@ -277,20 +296,55 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
         pressure_gradient_Pa_m=np.array(grads, dtype=float),
         vertex_offsets=np.cumsum([0, *(len(q) for q in verts)]),
         vertices_m=np.vstack(verts),
+        wedge_along_N=float(push @ X_OH.rotation().matrix()[:, 1]),
+        wedge_across_N=float(push @ X_OH.rotation().matrix()[:, 2]),
     )
 
 
-def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *,
-                          twist: str = "free"):  # fmt: skip
+@dc.dataclass(frozen=True)
+class PatchesAlong:
+    """Contact patches measured at knot poses along ``x_O``, for an object whose patch
+    depends on the pose (a varying thickness tilts the faces and changes the squeeze).
+
+    ``patches``: one :class:`ContactPatch` per knot, in increasing ``pose_x_m``, all at
+    one grip force and pad.  :func:`simulated_slip_limits` evaluates a pose with the two
+    knots around it and interpolates linearly (beyond the knots: the nearest one).
+    """
+
+    patches: tuple[ContactPatch, ...]
+
+    @property
+    def knots_x_m(self) -> np.ndarray:
+        return np.array([p.pose_x_m for p in self.patches])
+
+    @property
+    def grip_force_N(self) -> float:
+        return self.patches[0].grip_force_N
+
+
+def measure_contact_patches(object_name: str, grip_force_N: float, knots_x_m, *,
+                            pad: SpherePad | None = None) -> PatchesAlong:  # fmt: skip
+    """:func:`measure_contact_patch` at each of ``knots_x_m`` (m, increasing; ~1 s each)."""
+    knots = np.atleast_1d(as_finite("knots_x_m", knots_x_m)).astype(float)
+    if knots.size < 1 or np.any(np.diff(knots) <= 0.0):
+        raise ValueError(f"knots_x_m must be increasing, got {knots!r}")
+    return PatchesAlong(tuple(measure_contact_patch(object_name, grip_force_N, pad=pad,
+                                                    pose_x_m=float(k)) for k in knots))  # fmt: skip
+
+
+def simulated_slip_limits(spec, x_m, grip_force_N: float, patch, *, twist: str = "free"):
     """Slip limits of the simulated world at the grasp poses ``x_m`` (GROUND TRUTH).
 
-    ``f_slip(x) = sum_i w_i`` with ``w_i = mu_s(x + r_x,i) p_i A_i`` over both pads'
-    polygons (see the module docstring) and ``tau_slip(x) = min_c sum_i w_i |r_i - c|``,
-    the limit of a pure twist (no net force; :func:`_twist_limit`), which is
-    ``sum_i w_i |r_i|`` about H on a face of one coefficient; ``twist="H"``: that sum about
-    H on any face (a twist about H held by a stiff arm, an upper bound).  ``mu_s`` from
-    ``spec`` (:meth:`ObjectSpec.mu_static_at`), evaluated at the polygon centroid's
-    ``x_O`` (clipped to the object's length).
+    ``f_slip(x) = |L + P_y, P_z|`` with the friction limit ``L = sum_i w_i``,
+    ``w_i = mu_s(x + r_x,i) p_i A_i`` over both pads' polygons (see the module docstring),
+    and ``P`` the pads' net normal push in the slip plane (``wedge_along_N``,
+    ``wedge_across_N``: zero between parallel faces; a slide along ``y_H`` towards a
+    taper's thin end carries ``L`` less the squeeze towards the thick end).
+    ``tau_slip(x) = min_c sum_i w_i |r_i - c|``, the limit of a pure twist (no net force;
+    :func:`_twist_limit`), which is ``sum_i w_i |r_i|`` about H on a face of one
+    coefficient; ``twist="H"``: that sum about H on any face (a twist about H held by a
+    stiff arm, an upper bound).  ``mu_s`` from ``spec`` (:meth:`ObjectSpec.mu_static_at`),
+    evaluated at the polygon centroid's ``x_O`` (clipped to the object's length).
 
     Parameters
     ----------
@@ -300,8 +354,9 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *
         Grasp positions ``^O x_H``, m.
     grip_force_N : float
         Must equal ``patch.grip_force_N`` (the patch depends on it).
-    patch : ContactPatch
-        From :func:`measure_contact_patch` for this object (uniform thickness) and grip.
+    patch : ContactPatch or PatchesAlong
+        From :func:`measure_contact_patch` for this object and grip (uniform thickness),
+        or :func:`measure_contact_patches` (any object; required for a varying thickness).
 
     Returns
     -------
@@ -316,25 +371,53 @@ def simulated_slip_limits(spec, x_m, grip_force_N: float, patch: ContactPatch, *
             f"grip_force_N {g!r} differs from the patch's {patch.grip_force_N!r} N; measure "
             "the patch at this grip force (measure_contact_patch)"
         )
-    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
+    if isinstance(patch, ContactPatch) and spec.thickness_m and np.ptp(spec.thickness_m) > 0:
         raise ValueError(
-            f"object {spec.name!r} has a varying thickness; its patch depends on the pose"
+            f"object {spec.name!r} has a varying thickness; its patch depends on the pose "
+            "(measure it along the poses: measure_contact_patches)"
         )
     half = spec.length_m / 2
     if np.any(np.abs(x) > half + 1e-12):
         raise ValueError(f"x_m must be within +-{half!r} m (the object's length), got {x!r}")
     xs = np.atleast_1d(x).astype(float)
+    if isinstance(patch, ContactPatch):
+        f, tau = _limits(spec, xs, patch, twist)
+    else:
+        f, tau = _interpolated(spec, xs, patch, twist)
+    if x.ndim == 0:
+        return float(f[0]), float(tau[0])
+    return f.reshape(x.shape), tau.reshape(x.shape)
+
+
+def _interpolated(spec, xs: np.ndarray, along: PatchesAlong, twist: str):
+    """Each pose from the two knots' patches around it, linearly (the nearest beyond)."""
+    knots = along.knots_x_m
+    if knots.size == 1:
+        return _limits(spec, xs, along.patches[0], twist)
+    hi = np.clip(np.searchsorted(knots, xs), 1, knots.size - 1)
+    t = np.clip((xs - knots[hi - 1]) / (knots[hi] - knots[hi - 1]), 0.0, 1.0)
+    f, tau = np.zeros(xs.size), np.zeros(xs.size)
+    for k, patch in enumerate(along.patches):
+        weight = np.where(hi - 1 == k, 1.0 - t, 0.0) + np.where(hi == k, t, 0.0)
+        use = weight > 0.0
+        if use.any():
+            fk, tk = _limits(spec, xs[use], patch, twist)
+            f[use] += weight[use] * fk
+            tau[use] += weight[use] * tk
+    return f, tau
+
+
+def _limits(spec, xs: np.ndarray, patch: ContactPatch, twist: str):
+    half = spec.length_m / 2
     edges, mus = spec._segments(kinetic=False)
     f, tau = np.empty(xs.size), np.empty(xs.size)
     u_range = _u_range(patch)  # pose-independent: once
     for j, xj in enumerate(xs):
         u_mu = np.clip(xj + patch.r_x_m, -half, half) - xj
         r, w = _quadrature(patch, edges[1:-1] - xj, mus, u_mu, u_range)
-        f[j] = float(w.sum())
+        f[j] = math.hypot(float(w.sum()) + patch.wedge_along_N, patch.wedge_across_N)
         tau[j] = _twist_limit(r, w) if twist == "free" else float(w @ np.hypot(r[:, 0], r[:, 1]))
-    if x.ndim == 0:
-        return float(f[0]), float(tau[0])
-    return f.reshape(x.shape), tau.reshape(x.shape)
+    return f, tau
 
 
 def _quadrature(patch: ContactPatch, cut: np.ndarray, mus: np.ndarray, u_mu: np.ndarray,
