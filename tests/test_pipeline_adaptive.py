@@ -158,11 +158,11 @@ def test_kill_9_between_rounds_resumes_to_the_same_dataset(tmp_path):
 
 
 #: Measured on the station with the smoke campaign's 12 training episodes: loads 2-50 %
-#: beyond the true limit called safe, 10.0 % (sticker_ramp_box), 6.4 % (stair_box), 7.5 %
+#: beyond the true limit called safe, 10.0 % (sticker_ramp_box), 6.3 % (stair_box), 7.4 %
 #: (rubber_tape_box). Its sparse poses miss the narrow features while the bands already read
 #: below the target (it stops at "target", not "budget"); the full campaign's figures are 0 %
 #: (docs/experiments/object_suite.md). Open: the model has to say it cannot vouch there.
-SMOKE_UNSAFE = {"sticker_ramp_box": 0.100, "stair_box": 0.064, "rubber_tape_box": 0.075}
+SMOKE_UNSAFE = {"sticker_ramp_box": 0.100, "stair_box": 0.063, "rubber_tape_box": 0.074}
 
 
 def _station_params():

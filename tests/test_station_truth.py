@@ -208,6 +208,8 @@ def test_patches_along_interpolate_between_knots():
     assert min(at[0][1], at[1][1]) - 1e-6 <= t_mid <= max(at[0][1], at[1][1]) + 1e-6
     with pytest.raises(ValueError, match="increasing"):
         measure_contact_patches("taper_box", GRIP_N, [0.0, -0.04])
+    summary = along.summary()
+    assert summary["pose_x_m"] == [-0.04, 0.0] and len(summary["wedge_along_N"]) == 2
 
 
 def test_report_truth_of_a_tapered_object_is_measured_along_the_poses():

@@ -406,9 +406,7 @@ def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=N
                               "simulated_vs_analytic_median": {
                                   "f_slip": float(np.median(f_gt / fa - 1.0)),
                                   "tau_slip": float(np.median(t_gt / ta - 1.0))}}  # fmt: skip
-        detail["patch"] = {"pose_x_m": patch.pose_x_m, "n_polygons": int(patch.area_m2.size),
-                           "normal_force_N": patch.normal_force_N.tolist(),
-                           "pad_resolution_hint_m": patch.pad.resolution_hint_m}  # fmt: skip
+        detail["patch"] = patch.summary()
     out["detail"] = detail
     return out
 

@@ -124,6 +124,13 @@ class ContactPatch:
         w = self.pressure_Pa * self.area_m2
         return np.array([w[self.pad_index == k].sum() for k in (0, 1)])
 
+    def summary(self) -> dict:
+        """Where it was measured and what it holds (for a report), JSON-ready."""
+        return {"pose_x_m": self.pose_x_m, "n_polygons": int(self.area_m2.size),
+                "normal_force_N": self.normal_force_N.tolist(),
+                "wedge_along_N": self.wedge_along_N,
+                "pad_resolution_hint_m": self.pad.resolution_hint_m}  # fmt: skip
+
     @property
     def contact_radius_m(self) -> float:
         """Largest polygon-centroid lever (a lower bound of the patch radius)."""
@@ -320,6 +327,11 @@ class PatchesAlong:
     @property
     def grip_force_N(self) -> float:
         return self.patches[0].grip_force_N
+
+    def summary(self) -> dict:
+        """Each knot's :meth:`ContactPatch.summary`, as lists, JSON-ready."""
+        rows = [p.summary() for p in self.patches]
+        return {k: [r[k] for r in rows] for k in rows[0]}
 
 
 def measure_contact_patches(object_name: str, grip_force_N: float, knots_x_m, *,
