@@ -71,3 +71,32 @@ def test_bad_arguments():
     s = BandState("sliding", np.zeros(2), [np.eye(2)], [1e-4], 1.0)
     with pytest.raises(ValueError, match="target_band"):
         next_batch([s], 2, 0.0)
+
+
+def test_gaps_go_first_and_close_with_the_fewest_equally_spaced_poses():
+    """A 60 mm gap under a 25 mm limit needs two poses (20 mm apart), before any edge."""
+    from affordance.pipeline.acquisition import Jump
+
+    cand = np.linspace(0.0, 0.1, 101)
+    state = band_state("sliding", {"sliding": _gp([0.0, 0.06, 0.1], [20.0, 20.0, 10.0])}, cand)
+    edge = Jump("sliding", 0.06, 0.1, 0.5)
+    picks = next_batch([state], 3, 0.01, edges={"sliding": [edge]}, gaps={"sliding": [(0.0, 0.06)]},
+                       gap_limit_m=0.025)  # fmt: skip
+    assert [round(p.pose_x_m, 9) for p in picks] == [0.02, 0.04, 0.08]
+    assert [round(p.band_before, 9) for p in picks[:2]] == [2.4, 1.6]  # width over the limit
+    none = next_batch([state], 2, 0.01, gaps={"sliding": [(0.0, 0.02)]}, gap_limit_m=0.025)
+    assert none[0].band_before == pytest.approx(state.band().max())  # a band pick: no gap
+
+
+def test_the_systematic_floor_does_not_steer_the_acquisition():
+    """No episode narrows the floor: the bands the picks compare leave it out."""
+    cand = np.linspace(-0.06, 0.06, 61)
+    x, y = np.linspace(-0.06, 0.06, 5), np.full(5, 20.0)
+    plain = band_state("sliding", {"sliding": _gp(x, y)}, cand)
+    floored = SlipBoundGP.from_hyperparameters(
+        x.reshape(-1, 1), y, sigma_f=5.0, length_scale=0.02, sigma_n=0.05, backend="sklearn",
+        systematic_rel=0.01,
+    )  # fmt: skip
+    with_floor = band_state("sliding", {"sliding": floored}, cand)
+    np.testing.assert_allclose(with_floor.band(), plain.band(), rtol=1e-9, atol=1e-12)
+    assert floored.predict(cand[:1, None], return_std=True)[1][0] > 0.19  # the band keeps it

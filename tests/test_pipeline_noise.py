@@ -140,3 +140,31 @@ def test_a_flagged_model_answers_nothing_safe():
     assert not bad.query_one(0.05, load)["safe"]
     with pytest.raises(ValueError, match="adequacy_notes"):
         AffordanceModel(f, t, training_grip_force_N=25.0, adequacy_notes="bad")
+
+
+@pytest.mark.parametrize("grip", [10.0, 25.0])
+def test_poses_far_apart_cannot_vouch_for_a_narrow_feature(grip):
+    """Six poses over 0.18 m (36 mm apart) leave room for a 10 mm tape no patch touched;
+    the coupled procedure's poses in between close the gaps (the same friction map)."""
+    from affordance.pipeline.gpfit import contact_radius_m, max_pose_gap_m
+
+    limit = max_pose_gap_m(grip, 0.01)
+    assert limit == pytest.approx(0.01 + 2 * contact_radius_m(grip))
+    assert 0.02 < limit < 0.026  # 22 mm at 10 N, 25 mm at 25 N
+    rng = np.random.default_rng(5)
+    x = np.linspace(-0.06, 0.12, 6)
+    y = 40.0 + 0.03 * rng.standard_normal(6)
+    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), FitConfig(backend="sklearn"),
+                        grip_N=grip)  # fmt: skip
+    assert any("could lie between them unseen" in n for n in fit.adequacy.notes)
+    shared = [(x[:-1] + 0.018, 0.15 + 0.0 * x[:-1])]
+    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), FitConfig(backend="sklearn"),
+                        grip_N=grip, shared=shared)  # fmt: skip
+    assert not any("could lie between them" in n for n in fit.adequacy.notes)
+    from affordance.pipeline.fit import FitError
+
+    with pytest.raises(FitError, match="min_feature_m"):
+        FitConfig(min_feature_m=-0.01)
+    off = FitConfig(backend="sklearn", min_feature_m=None)
+    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), off, grip_N=grip)
+    assert not any("could lie between them" in n for n in fit.adequacy.notes)

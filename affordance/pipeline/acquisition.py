@@ -32,6 +32,15 @@ min_spacing_m`` apart (the pads' patch, radius 5-7 mm at 10-25 N, averages the f
 over that scale, so finer poses tell little more).  Evidence in the data goes before the
 model's own doubt: bands are picked once no edge is left.
 
+Before edges and bands come *gaps* (a blind spot goes before what the data show): an
+interval between neighbouring poses wider than ``min_feature + 2 a``
+(:func:`affordance.pipeline.gpfit.max_pose_gap_m`) could hold a tape or a label's strip
+that no pose's patch touched, which neither the data nor the band can show (on a plain face
+the band is narrow everywhere); the widest such gap gets a pose, the first of the fewest
+equally spaced ones that close it, until none is left.  The gaps are those of sliding's and
+pushing's poses together: both integrate the same friction map, and a feature one of them
+brushes is an edge the other's acquisition follows.
+
 Procedures whose slip limits integrate the same friction map follow
 each other's bands (:data:`COUPLING`): a sticker that the pushing grid hit and the sliding
 grid missed draws sliding episodes too, and each such pick conditions both bands.
@@ -42,6 +51,7 @@ procedure first in ``TRAINING_PROCEDURES``.
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 
 import numpy as np
 import pandas as pd
@@ -202,6 +212,15 @@ def _best_jump(states, pending: dict, posed: dict, min_spacing_m: float, target_
     return best
 
 
+def _widest_gap(gaps: dict, limit_m: float):
+    best = None
+    for p, intervals in gaps.items():
+        for a, b in intervals:
+            if b - a > limit_m and (best is None or b - a > best[2] + 1e-12):
+                best = (p, (a, b), b - a)
+    return best
+
+
 def next_batch(
     states: list[BandState],
     batch: int,
@@ -210,29 +229,46 @@ def next_batch(
     edges: dict | None = None,
     posed: dict | None = None,
     min_spacing_m: float = 0.004,
+    gaps: dict | None = None,
+    gap_limit_m: float = np.inf,
 ) -> list[Pick]:
-    """Up to ``batch`` picks, greedily where the band or an edge is largest (see the module
-    doc); only scores above ``target_band`` are picked (an empty list: all resolved).
+    """Up to ``batch`` picks, greedily: gaps first, then edges, then the widest band (see
+    the module doc); only scores above ``target_band`` are picked (an empty list: all
+    resolved).
 
     ``edges``: ``procedure -> list of Jump`` each procedure should bisect (its own and its
     coupled procedures', :func:`jumps`); ``posed``: ``procedure -> sampled poses``, so an
-    edge is not bisected where the procedure already has a pose within ``min_spacing_m``.
+    edge is not bisected where the procedure already has a pose within ``min_spacing_m``;
+    ``gaps``: ``procedure -> list of (lo, hi)`` intervals between poses (m) that procedure
+    is to close: each pick is the first of the fewest equally spaced poses that leave no
+    interval wider than ``gap_limit_m`` (a gap pick's score is its width over the limit).
     """
     if batch < 0 or not target_band > 0.0:
         raise ValueError(f"need batch >= 0 and target_band > 0, got {batch!r}, {target_band!r}")
     states = [s.copy() for s in states]
     pending = {p: list(v) for p, v in (edges or {}).items()}
     posed = {s.procedure: list((posed or {}).get(s.procedure, ())) for s in states}
+    open_gaps = {s.procedure: list((gaps or {}).get(s.procedure, ())) for s in states}
+    index = {s.procedure: k for k, s in enumerate(states)}
     picks: list[Pick] = []
     for _ in range(int(batch)):
-        edge = _best_jump(states, pending, posed, min_spacing_m, target_band)
-        band = _best_band(states, target_band) if edge is None else None
-        if band is None and edge is None:
+        gap = _widest_gap(open_gaps, gap_limit_m)
+        edge = None if gap is not None else _best_jump(states, pending, posed, min_spacing_m,
+                                                        target_band)  # fmt: skip
+        band = _best_band(states, target_band) if edge is None and gap is None else None
+        if band is None and edge is None and gap is None:
             break
         if edge is not None:
             k, jmp, score = edge
             pending[states[k].procedure].remove(jmp)
             x = jmp.midpoint
+            j = int(np.argmin(np.abs(states[k].x - x)))
+        elif gap is not None:  # the first of the fewest equally spaced poses that close it
+            p, (a, b), width = gap
+            n = math.ceil(width / gap_limit_m - 1e-9) - 1
+            k, x, score = index[p], a + width / (n + 1), width / gap_limit_m
+            open_gaps[p].remove((a, b))
+            open_gaps[p].append((x, b))
             j = int(np.argmin(np.abs(states[k].x - x)))
         else:
             k, j, score = band

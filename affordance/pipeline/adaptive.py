@@ -11,8 +11,9 @@ instead runs
    a few of its poses, which measure the extraction noise (:mod:`affordance.pipeline.noise`);
 2. **rounds 1, 2, ...**: fit the procedures' GPs exactly as the final fit does
    (:func:`affordance.pipeline.fit.fit_procedure_gps`) and run the batch of poses where the
-   latent band is widest relative to its signal (:func:`affordance.pipeline.acquisition.
-   next_batch`), until no candidate pose's ``2 sigma / mean`` exceeds ``target_band``
+   latent band is widest relative to its signal, after unresolved edges and gaps wide
+   enough to hide a narrow feature (:func:`affordance.pipeline.acquisition.next_batch`),
+   until no candidate pose's ``2 sigma / mean`` exceeds ``target_band`` and no gap is left
    (stopping rule: ``"target"``) or the training episodes reach ``max_training_episodes``
    (``"budget"``);
 3. **test pushes**: ``uncertain_share`` of them at the poses where the two bounds are least
@@ -49,6 +50,7 @@ from affordance.pipeline.acquisition import (
     next_batch,
     uncertain_poses,
 )
+from affordance.pipeline.gpfit import max_pose_gap_m, pose_gaps
 
 if TYPE_CHECKING:
     from affordance.campaign.runner import CampaignResult
@@ -67,9 +69,11 @@ class Round:
     n_training: int
     max_band: dict
     picks: tuple[Pick, ...]
+    max_gap_m: dict = dc.field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {"index": self.index, "n_training": self.n_training, "max_band": self.max_band,
+                "max_gap_m": self.max_gap_m,
                 "picks": [p.to_dict() for p in self.picks]}  # fmt: skip
 
 
@@ -180,17 +184,42 @@ def _edges(gps: dict, states, events) -> tuple[dict, dict]:
     return edges, posed
 
 
-def _plan_round(index: int, gps: dict, events, planner: _Planner, lo, hi) -> tuple[Round, list]:
+def _gaps(gps: dict, limit_m: float | None) -> dict:
+    """The gaps wider than ``limit_m`` between sliding's and pushing's poses together
+    (:func:`affordance.pipeline.gpfit.pose_gaps`; they see one friction map), each given to
+    the one of the two whose own poses leave the wider gap there (sliding on a tie)."""
+    procs = [p for p in EDGE_COUPLING if p in gps]
+    if limit_m is None or not procs:
+        return {}
+    own = {p: np.unique(np.round(gps[p].X_train_[:, 0], 9)) for p in procs}
+    out: dict = {p: [] for p in procs}
+    for a, b in pose_gaps(np.concatenate(list(own.values())), limit_m):
+        mid = 0.5 * (a + b)
+
+        def width(p, mid=mid):
+            x = own[p]
+            lo, hi = x[x <= mid], x[x >= mid]
+            return (hi.min() if hi.size else np.inf) - (lo.max() if lo.size else -np.inf)
+
+        out[max(procs, key=lambda p: (width(p), p == "sliding"))].append((a, b))
+    return out
+
+
+def _plan_round(index: int, gps: dict, events, planner: _Planner, lo, hi,
+                gap_limit_m: float | None) -> tuple[Round, list]:  # fmt: skip
     cfg = planner.config.adaptive
     x = _candidates(lo, hi)
     states = [band_state(p, gps, x) for p in TRAINING_PROCEDURES if p in gps]
     left = cfg.max_training_episodes - planner.n_training()
     edges, posed = _edges(gps, states, events)
+    gaps = _gaps(gps, gap_limit_m)
     picks = next_batch(states, max(0, min(cfg.batch_size, left)), cfg.target_band,
-                       edges=edges, posed=posed, min_spacing_m=MIN_SPACING_M)  # fmt: skip
+                       edges=edges, posed=posed, min_spacing_m=MIN_SPACING_M, gaps=gaps,
+                       gap_limit_m=np.inf if gap_limit_m is None else gap_limit_m)  # fmt: skip
     specs = [planner.spec(p.procedure, p.pose_x_m) for p in picks]
     bands = {s.procedure: float(np.max(s.band())) for s in states}
-    return Round(index, planner.n_training(), bands, tuple(picks)), specs
+    widest = {p: max((b - a for a, b in g), default=0.0) for p, g in gaps.items()}
+    return Round(index, planner.n_training(), bands, tuple(picks), widest), specs
 
 
 #: A test push needs the grasp to hold the object's own weight through the hand-over: its
@@ -283,6 +312,8 @@ def run_adaptive_campaign(
     lo, hi = config.adaptive.pose_x_m or reachable_pose_range(ref.spec)
     _check_range(config, ref.spec, lo, hi)
     planner = _Planner(config, ref.name if ref.sidecar is None else str(ref.sidecar))
+    gap_limit = None if fit.min_feature_m is None else max_pose_gap_m(
+        config.grip_force_N, fit.min_feature_m)  # fmt: skip
     kw = {"workers": workers, "progress": progress, "episode_fn": episode_fn,
           "options": options, "address": address}  # fmt: skip
     results = []
@@ -295,13 +326,13 @@ def run_adaptive_campaign(
         rounds, stopped = [], "target"
         for index in range(1, 10_000):
             gps, events = _fit(out_dir, fit, planner.issued)
-            r, specs = _plan_round(index, gps, events, planner, lo, hi)
+            r, specs = _plan_round(index, gps, events, planner, lo, hi, gap_limit)
             rounds.append(r)
             if not specs:
                 left = config.adaptive.max_training_episodes - planner.n_training()
-                stopped = "budget" if left <= 0 and any(
-                    b > config.adaptive.target_band for b in r.max_band.values()
-                ) else "target"  # fmt: skip
+                unresolved = any(b > config.adaptive.target_band for b in r.max_band.values())
+                unresolved |= any(g > 0.0 for g in r.max_gap_m.values())
+                stopped = "budget" if left <= 0 and unresolved else "target"
                 break
             run(specs)
         training_x = events.loc[events["procedure"].isin(TRAINING_PROCEDURES), "pose_x_m"]

@@ -90,6 +90,11 @@ class FitConfig:
     back to ``pose_x_m``, with a fit warning.  ``"nominal"``: the commanded ``pose_x_m``
     (seed 001's ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
     of ``f_slip``, twice the f GP's band.
+    ``min_feature_m``: the narrowest friction feature (a tape, a label's strip; 10 mm by
+    default, the issue's narrow strip) the model vouches not to have missed: neighbouring
+    training poses more than ``min_feature_m + 2 a`` apart (``a``: the pads' contact radius)
+    could hold one that no pose brushed, and the misfit flag says so
+    (:func:`affordance.pipeline.gpfit.max_pose_gap_m`); ``None``: no such check.
     """
 
     surface: str = "linear"
@@ -111,6 +116,7 @@ class FitConfig:
     systematic: bool = True
     sensor_gain_rel: float = 0.0
     misfit_alpha: float = 0.01
+    min_feature_m: float | None = 0.01
 
     @classmethod
     def paper(cls, **kw) -> FitConfig:
@@ -135,6 +141,10 @@ class FitConfig:
             raise FitError(f"warps must be kappas in [0, 10] m, got {self.warps!r}")
         if not 0.0 < self.misfit_alpha < 0.5:
             raise FitError(f"misfit_alpha must be in (0, 0.5), got {self.misfit_alpha!r}")
+        if self.min_feature_m is not None and not (
+            isinstance(self.min_feature_m, (int, float)) and 0.0 <= self.min_feature_m <= 1.0
+        ):
+            raise FitError(f"min_feature_m must be in [0, 1] m or None, got {self.min_feature_m!r}")
         if self.pose not in POSES:
             raise FitError(f"pose must be one of {POSES}, got {self.pose!r}")
         if not (math.isfinite(self.min_noise_fraction) and 0.0 <= self.min_noise_fraction < 1.0):

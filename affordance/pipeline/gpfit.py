@@ -24,7 +24,9 @@
    call structure noise), when its leave-one-out residuals are too large for that noise
    (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile), or when one pose is
    not predicted by its neighbours (``|z|`` beyond the Bonferroni ``misfit_alpha``
-   quantile over the poses: one pose inside a sticker).  A model flagged for
+   quantile over the poses: one pose inside a sticker), or when two neighbouring poses
+   are so far apart that a friction feature ``config.min_feature_m`` wide could lie
+   between them untouched (:func:`max_pose_gap_m`).  A model flagged for
    the first reason keeps the free fit (its nugget widens the band everywhere, the
    conservative reading of structure it cannot place), and the affordance model built
    from it answers no query safe (:attr:`affordance.query.AffordanceModel.adequacy_notes`).
@@ -33,6 +35,7 @@
 from __future__ import annotations
 
 import dataclasses as dc
+import itertools
 import warnings
 
 import numpy as np
@@ -43,7 +46,7 @@ from affordance.gp import SlipBoundGP, select_kernel
 from affordance.gp.warp import arc_length_warp
 from affordance.pipeline.noise import CALIBRATION, ErrorBudget, NoiseEstimate, estimate_noise
 
-__all__ = ["Adequacy", "ProcedureFit", "fit_procedure"]
+__all__ = ["Adequacy", "ProcedureFit", "fit_procedure", "max_pose_gap_m", "pose_gaps"]
 
 
 @dc.dataclass(frozen=True)
@@ -117,6 +120,24 @@ def contact_radius_m(grip_N: float) -> float:
     return float(hydroelastic_sphere_contact_radius(grip_N, pad.radius_m, pad.modulus_Pa))
 
 
+def max_pose_gap_m(grip_N: float, min_feature_m: float) -> float:
+    """The widest spacing of neighbouring poses at which every friction feature at least
+    ``min_feature_m`` wide is brushed by some pose's patch (m): ``min_feature_m + 2 a``, the
+    pads' contact radius ``a`` on either side (25 mm for 10 mm at 25 N).  Why: the edge
+    search and the misfit flag only see what some pose's patch touched."""
+    return float(min_feature_m) + 2.0 * contact_radius_m(grip_N)
+
+
+def pose_gaps(x, limit_m: float) -> list[tuple[float, float]]:
+    """The intervals between neighbouring distinct poses ``x`` (m) wider than ``limit_m``.
+
+    >>> pose_gaps([0.0, 0.01, 0.05, 0.05, 0.06], 0.025)
+    [(0.01, 0.05)]
+    """
+    xs = np.unique(np.round(np.asarray(x, dtype=float).reshape(-1), 9))
+    return [(float(a), float(b)) for a, b in itertools.pairwise(xs) if b - a > limit_m]
+
+
 def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles, dilate_m):
     """Every (warp, kernel) candidate; the best by ``config.kernel_criterion`` (ties, within
     0.1 nats, to the weaker warp and the smoother kernel)."""
@@ -142,8 +163,12 @@ def _fit(X, y, censored, config, settings: dict, caught: list[str], profiles, di
     return gp, table
 
 
-def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: float) -> Adequacy:
-    """The misfit flag of ``gp`` (see the module doc)."""
+def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: float,
+             gap_limit_m: float | None = None, poses=None) -> Adequacy:  # fmt: skip
+    """The misfit flag of ``gp`` (see the module doc); ``gap_limit_m``: the widest spacing
+    of ``poses`` (default its training poses; with those of the procedures that see the same
+    friction map, whose edges its acquisition follows) that vouches for every feature
+    (:func:`max_pose_gap_m`; None: unchecked)."""
     upper = noise.bounds(alpha)[1]
     loo_all = gp.loo()
     loo = loo_all.summary
@@ -169,6 +194,15 @@ def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: 
             f"the pose x = {gp.X_train_[worst, 0]:.4g} m is not predicted by its neighbours "
             f"(leave-one-out z = {loo_all.z[worst]:+.1f}, beyond {z_crit:.2f}): structure "
             "between the poses that the model cannot place"
+        )
+    poses = gp.X_train_[:, 0] if poses is None else poses
+    gaps = [] if gap_limit_m is None else pose_gaps(poses, gap_limit_m)
+    if gaps:
+        a, b = max(gaps, key=lambda g: g[1] - g[0])
+        notes.append(
+            f"poses up to {1e3 * (b - a):.0f} mm apart (between x = {a:.4g} and {b:.4g} m): "
+            f"a friction feature (a tape, a label) could lie between them unseen; poses at "
+            f"most {1e3 * gap_limit_m:.0f} mm apart vouch for the band there"
         )
     return Adequacy(not notes, tuple(notes), float(free_sigma_n), float(upper),
                     float(loo.rms_z), float(loo.max_abs_z), chi2, limit)  # fmt: skip
@@ -214,7 +248,9 @@ def fit_procedure(
             warnings.simplefilter("ignore")
             free.fit(X, y, censored=censored)
     free_sigma = float(gp.sigma_n_ if free is None else free.sigma_n_)
-    ok = adequacy(gp, free_sigma, noise, config.misfit_alpha)
+    limit = None if config.min_feature_m is None else max_pose_gap_m(grip_N, config.min_feature_m)
+    poses = np.concatenate([X[:, 0], *(np.asarray(x, float) for x, _ in shared)])
+    ok = adequacy(gp, free_sigma, noise, config.misfit_alpha, limit, poses)
     if free is not None and not ok.adequate and free_sigma > ok.noise_upper:
         # the data hold structure the model cannot resolve: keep ML-II's own nugget, whose
         # band spreads that misfit over every pose (conservative), and the flag
