@@ -146,11 +146,14 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--backend", default="gpytorch")
     ap.add_argument("--keep", type=Path, default=None, help="keep the reports in this folder")
+    ap.add_argument("--min-feature", type=float, default=None,
+                    help="FitConfig.min_feature_m (m), the pose-gap check")  # fmt: skip
     args = ap.parse_args(argv)
-    fit = (FitConfig.paper if args.design == "paper" else FitConfig)(backend=args.backend)
+    fit = (FitConfig.paper if args.design == "paper" else FitConfig)(
+        backend=args.backend, min_feature_m=args.min_feature)  # fmt: skip
     rows = []
     suffix = ("" if args.design == "adaptive" else f"_{args.design}") + (
-        "_dry" if args.dry_run else "")  # fmt: skip
+        "_dry" if args.dry_run else "") + ("" if args.min_feature is None else "_gaps")  # fmt: skip
     out_md = DOCS / f"object_suite{suffix}.md"
     command = "python benchmarks/bench_object_suite.py " + shlex.join(sys.argv[1:] if argv is None
                                                                       else argv)  # fmt: skip

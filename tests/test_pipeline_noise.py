@@ -154,17 +154,16 @@ def test_poses_far_apart_cannot_vouch_for_a_narrow_feature(grip):
     rng = np.random.default_rng(5)
     x = np.linspace(-0.06, 0.12, 6)
     y = 40.0 + 0.03 * rng.standard_normal(6)
-    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), FitConfig(backend="sklearn"),
-                        grip_N=grip)  # fmt: skip
+    on = FitConfig(backend="sklearn", min_feature_m=0.01)
+    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), on, grip_N=grip)
     assert any("could lie between them unseen" in n for n in fit.adequacy.notes)
     shared = [(x[:-1] + 0.018, 0.15 + 0.0 * x[:-1])]
-    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), FitConfig(backend="sklearn"),
-                        grip_N=grip, shared=shared)  # fmt: skip
+    fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), on, grip_N=grip, shared=shared)
     assert not any("could lie between them" in n for n in fit.adequacy.notes)
     from affordance.pipeline.fit import FitError
 
     with pytest.raises(FitError, match="min_feature_m"):
         FitConfig(min_feature_m=-0.01)
-    off = FitConfig(backend="sklearn", min_feature_m=None)
+    off = FitConfig(backend="sklearn")  # the default: unchecked
     fit = fit_procedure("sliding", x[:, None], y, _rows(x, grip), off, grip_N=grip)
     assert not any("could lie between them" in n for n in fit.adequacy.notes)

@@ -32,14 +32,14 @@ min_spacing_m`` apart (the pads' patch, radius 5-7 mm at 10-25 N, averages the f
 over that scale, so finer poses tell little more).  Evidence in the data goes before the
 model's own doubt: bands are picked once no edge is left.
 
-Before edges and bands come *gaps* (a blind spot goes before what the data show): an
-interval between neighbouring poses wider than ``min_feature + 2 a``
-(:func:`affordance.pipeline.gpfit.max_pose_gap_m`) could hold a tape or a label's strip
-that no pose's patch touched, which neither the data nor the band can show (on a plain face
-the band is narrow everywhere); the widest such gap gets a pose, the first of the fewest
-equally spaced ones that close it, until none is left.  The gaps are those of sliding's and
-pushing's poses together: both integrate the same friction map, and a feature one of them
-brushes is an edge the other's acquisition follows.
+With the fit's ``min_feature_m`` set, *gaps* come before edges and bands (a blind spot goes
+before what the data show): an interval between neighbouring poses wider than
+``min_feature + 2 a`` (:func:`affordance.pipeline.gpfit.max_pose_gap_m`) could hold a tape
+or a label's strip that no pose's patch touched, which neither the data nor the band can
+show (on a plain face the band is narrow everywhere); the widest such gap gets a pose, the
+first of the fewest equally spaced ones that close it, until none is left.  The gaps are
+those of sliding's and pushing's poses together: both integrate the same friction map, and
+a feature one of them brushes is an edge the other's acquisition follows.
 
 Procedures whose slip limits integrate the same friction map follow
 each other's bands (:data:`COUPLING`): a sticker that the pushing grid hit and the sliding

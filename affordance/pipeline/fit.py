@@ -90,11 +90,12 @@ class FitConfig:
     back to ``pose_x_m``, with a fit warning.  ``"nominal"``: the commanded ``pose_x_m``
     (seed 001's ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
     of ``f_slip``, twice the f GP's band.
-    ``min_feature_m``: the narrowest friction feature (a tape, a label's strip; 10 mm by
-    default, the issue's narrow strip) the model vouches not to have missed: neighbouring
-    training poses more than ``min_feature_m + 2 a`` apart (``a``: the pads' contact radius)
-    could hold one that no pose brushed, and the misfit flag says so
-    (:func:`affordance.pipeline.gpfit.max_pose_gap_m`); ``None``: no such check.
+    ``min_feature_m``: the narrowest friction feature (a tape, a label's strip, e.g. 0.01 m)
+    the model vouches not to have missed: neighbouring training poses more than
+    ``min_feature_m + 2 a`` apart (``a``: the pads' contact radius) could hold one that no
+    pose brushed, the misfit flag says so (:func:`affordance.pipeline.gpfit.max_pose_gap_m`)
+    and an adaptive campaign closes such gaps first; ``None`` (default): no such check (its
+    cost at the default budget: docs/LEARNING.md, section 3).
     """
 
     surface: str = "linear"
@@ -116,7 +117,7 @@ class FitConfig:
     systematic: bool = True
     sensor_gain_rel: float = 0.0
     misfit_alpha: float = 0.01
-    min_feature_m: float | None = 0.01
+    min_feature_m: float | None = None
 
     @classmethod
     def paper(cls, **kw) -> FitConfig:

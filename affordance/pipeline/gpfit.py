@@ -24,9 +24,9 @@
    call structure noise), when its leave-one-out residuals are too large for that noise
    (``sum z^2`` beyond the chi-square ``1 - misfit_alpha`` quantile), or when one pose is
    not predicted by its neighbours (``|z|`` beyond the Bonferroni ``misfit_alpha``
-   quantile over the poses: one pose inside a sticker), or when two neighbouring poses
-   are so far apart that a friction feature ``config.min_feature_m`` wide could lie
-   between them untouched (:func:`max_pose_gap_m`).  A model flagged for
+   quantile over the poses: one pose inside a sticker), or (with ``config.min_feature_m``
+   set) when two neighbouring poses are so far apart that a friction feature that wide
+   could lie between them untouched (:func:`max_pose_gap_m`).  A model flagged for
    the first reason keeps the free fit (its nugget widens the band everywhere, the
    conservative reading of structure it cannot place), and the affordance model built
    from it answers no query safe (:attr:`affordance.query.AffordanceModel.adequacy_notes`).
