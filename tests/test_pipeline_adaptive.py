@@ -161,7 +161,8 @@ def test_kill_9_between_rounds_resumes_to_the_same_dataset(tmp_path):
 #: beyond the true limit called safe, 10.0 % (sticker_ramp_box), 6.3 % (stair_box), 7.4 %
 #: (rubber_tape_box). Its sparse poses miss the narrow features while the bands already read
 #: below the target (it stops at "target", not "budget"); the full campaign's figures are 0 %
-#: (docs/experiments/object_suite.md). Open: the model has to say it cannot vouch there.
+#: (docs/experiments/object_suite.md). The opt-in pose-gap check makes the model say it
+#: cannot vouch there (test below); by default it does not yet (docs/LEARNING.md, sec. 3).
 SMOKE_UNSAFE = {"sticker_ramp_box": 0.100, "stair_box": 0.063, "rubber_tape_box": 0.074}
 
 
