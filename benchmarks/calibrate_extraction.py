@@ -30,7 +30,7 @@ import numpy as np
 from affordance.campaign import CampaignConfig, DesignConfig, run_campaign
 from affordance.dataset import load
 from affordance.station.hardware import LEFT_HAND
-from affordance.station.objects import load_object_spec
+from affordance.station.objects import object_spec_for
 from affordance.station.profiles import load_profile, write_object
 from affordance.station.truth import measure_contact_patch, simulated_slip_limits
 
@@ -56,7 +56,7 @@ def object_ref(name: str, tmp: Path) -> str:
 
 
 def per_pose(obj: str, poses, replicates: int, grip_N: float, workers: int, seed: int):
-    """Per procedure: a list of (pose, relative errors of its replicates) and the failures."""
+    """Per procedure: ``([(pose, replicate values, their truths), ...], failed count)``."""
     designs = tuple(
         DesignConfig(procedure=p, count=len(poses) * replicates, layout="list",
                      pose_x_m=tuple(x for x in poses for _ in range(replicates)))
@@ -69,11 +69,7 @@ def per_pose(obj: str, poses, replicates: int, grip_N: float, workers: int, seed
                              source="<cal>")  # fmt: skip
         run_campaign(cfg, Path(tmp) / "d", workers=workers, progress=False)
         events = load(Path(tmp) / "d").to_pandas()
-        spec = load_object_spec(ref) if ref.endswith(".yaml") else None
-        if spec is None:
-            from affordance.station.objects import get_object
-
-            spec = get_object(ref)
+        spec = object_spec_for(ref)
         patch = measure_contact_patch(ref, grip_N, pad=LEFT_HAND.sphere_pad)
         for proc, col in PROCEDURES.items():
             sel = events["procedure"] == proc
