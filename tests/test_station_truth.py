@@ -18,6 +18,7 @@ from affordance.station.truth import (
     measure_contact_patch,
     measure_contact_patches,
     simulated_slip_limits,
+    sweep_contact_patch,
 )
 
 pytestmark = pytest.mark.drake
@@ -226,3 +227,48 @@ def test_report_truth_of_a_tapered_object_is_measured_along_the_poses():
     along = report.truth_patch(result, get_object("taper_box"), manifest)
     assert isinstance(along, PatchesAlong)
     np.testing.assert_allclose(along.knots_x_m, np.linspace(-0.03, 0.02, 4))
+
+
+@pytest.mark.slow
+def test_a_swept_patch_is_the_patch_measured_at_each_pose():
+    """Sliding the settled grasp along x_O gives the polygons Drake forms at each pose: on
+    the striped ramp the same limits as a grasp simulated there (a second implementation:
+    the whole grasp re-simulated), where the single moved patch is off by its quadrature."""
+    spec = get_object("ramp_box")
+    poses = np.array([0.1335, 0.1350, 0.1370])  # a trough, a mid-point, a peak of the ripple
+    swept = sweep_contact_patch("ramp_box", GRIP_N, poses)
+    assert isinstance(swept, PatchesAlong)
+    np.testing.assert_allclose(swept.knots_x_m, poses)
+    assert len({int(p.area_m2.size) for p in swept.patches}) > 1  # the cut changes with the pose
+    f_s, t_s = simulated_slip_limits(spec, poses, GRIP_N, swept)
+    exact = [simulated_slip_limits(spec, x, GRIP_N, measure_contact_patch(
+        "ramp_box", GRIP_N, pose_x_m=float(x))) for x in poses]  # fmt: skip
+    np.testing.assert_allclose(f_s, [e[0] for e in exact], rtol=2e-4)
+    np.testing.assert_allclose(t_s, [e[1] for e in exact], rtol=5e-4)
+    moved = measure_contact_patch("ramp_box", GRIP_N)
+    _, t_moved = simulated_slip_limits(spec, poses, GRIP_N, moved)
+    assert np.max(np.abs(t_moved / np.array([e[1] for e in exact]) - 1.0)) > 2e-3
+
+
+def test_a_swept_patch_on_a_plain_face_is_the_same_everywhere(box_patch):
+    """No friction edge, no change: the swept limits equal the single patch's."""
+    spec = get_object("uniform_box")
+    poses = np.array([-0.02, 0.0, 0.03])
+    swept = sweep_contact_patch("uniform_box", GRIP_N, poses)
+    f_s, t_s = simulated_slip_limits(spec, poses, GRIP_N, swept)
+    f_1, t_1 = simulated_slip_limits(spec, poses, GRIP_N, box_patch)
+    np.testing.assert_allclose(f_s, f_1, rtol=1e-4)
+    np.testing.assert_allclose(t_s, t_1, rtol=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("obj", "poses", "match"),
+    [
+        ("uniform_box", [0.02, 0.01], "increasing"),
+        ("uniform_box", [float("nan")], "poses_x_m"),
+        ("taper_box", [0.0, 0.01], "varying thickness"),
+    ],
+)
+def test_sweep_bad_input_is_named(obj, poses, match):
+    with pytest.raises(ValueError, match=match):
+        sweep_contact_patch(obj, GRIP_N, poses)

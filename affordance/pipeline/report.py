@@ -244,12 +244,18 @@ def find_object_spec(events: pd.DataFrame, manifest: dict | None = None):
     return None, "object ground truth not found: " + "; ".join(tried or ["no object recorded"])
 
 
+#: Knot spacing of the patches measured along an object of varying thickness (m).
+TRUTH_KNOT_SPACING_M = 0.02
+#: Poses of the dense truth grid (that of :func:`ground_truth_curves`).
+TRUTH_GRID = 201
+
+
 def _pose_range(result: FitResult) -> tuple[float, float]:
     X = np.vstack([gp.X_train_ for gp in (result.f_slip_gp, result.tau_slip_gp)])
     return float(X[:, 0].min()), float(X[:, 0].max())
 
 
-def ground_truth_curves(result: FitResult, spec, n_grid: int = 201, *, patch=None):
+def ground_truth_curves(result: FitResult, spec, n_grid: int = TRUTH_GRID, *, patch=None):
     """``(x, f_gt, tau_gt)`` on a dense grid over the training poses at the training grip.
 
     ``patch``: a :class:`affordance.station.truth.ContactPatch` for the simulated world's
@@ -274,22 +280,21 @@ def is_dry_run(manifest: dict | None) -> bool:
     return "synthetic" in str(config.get("episode_fn") or "")
 
 
-#: Knot spacing of the patches measured along an object of varying thickness (m).
-TRUTH_KNOT_SPACING_M = 0.02
-
-
 def truth_patch(result: FitResult, spec, manifest: dict | None):
     """The station's contact patch at the training grip force for the simulated-world truth,
     with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run.
 
-    An object of varying thickness has a patch (and a squeeze) that depends on the pose:
-    then patches at knots at most :data:`TRUTH_KNOT_SPACING_M` apart over the training
-    poses (:class:`affordance.station.truth.PatchesAlong`; ~1 s each).
+    A face of uniform thickness: the settled grasp slid to each of the :data:`TRUTH_GRID`
+    grid poses (:func:`affordance.station.truth.sweep_contact_patch`, Drake's own polygons
+    at each; ~10 s in all).  An object of varying thickness has a patch (and a squeeze)
+    that depends on the pose: then patches at knots at most :data:`TRUTH_KNOT_SPACING_M`
+    apart over the training poses (:class:`affordance.station.truth.PatchesAlong`; ~1 s
+    each).
     """
     if is_dry_run(manifest):
         return None
     from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
-    from affordance.station.truth import measure_contact_patch, measure_contact_patches
+    from affordance.station.truth import measure_contact_patches, sweep_contact_patch
 
     config = ((manifest or {}).get("campaign") or {}).get("config") or {}
     options = config.get("options") or {}
@@ -297,11 +302,13 @@ def truth_patch(result: FitResult, spec, manifest: dict | None):
     found = ((manifest or {}).get("campaign") or {}).get("object") or {}
     ref = found.get("sidecar") or spec.name  # your model by its resolved path
     g = result.training_grip_force_N
+    lo, hi = _pose_range(result)
     if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
-        lo, hi = _pose_range(result)
         n = max(2, int(np.ceil((hi - lo) / TRUTH_KNOT_SPACING_M - 1e-9)) + 1)
         return measure_contact_patches(ref, g, np.linspace(lo, hi, n), pad=hand.sphere_pad)
-    return measure_contact_patch(ref, g, pad=hand.sphere_pad)
+    # Drake's own polygons at every grid pose: one patch moved along would keep those of
+    # the pose it was measured at (docs/experiments/truth_ripple.md)
+    return sweep_contact_patch(ref, g, np.linspace(lo, hi, TRUTH_GRID), pad=hand.sphere_pad)
 
 
 def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
@@ -387,7 +394,8 @@ def _ceiling(gp) -> float | None:
     return float(np.min(gp.y_train_[codes > 0]))
 
 
-def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = 201, patch=None) -> dict:
+def ground_truth_coverage(result: FitResult, spec, *, n_grid: int = TRUTH_GRID,
+                          patch=None) -> dict:  # fmt: skip
     """Coverage of the ground truth by the 2-sigma bands (see the module doc).
 
     ``patch`` (:func:`truth_patch`): the truth is the simulated world's, and

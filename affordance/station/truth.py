@@ -52,6 +52,7 @@ __all__ = [
     "measure_contact_patch",
     "measure_contact_patches",
     "simulated_slip_limits",
+    "sweep_contact_patch",
 ]
 
 _SETTLE_S = 0.3  # the grip settles (sum p A = f_n within 0.05 %) by 0.3 s after the tare
@@ -217,9 +218,15 @@ def measure_contact_patch(
 
 @lru_cache(maxsize=32)
 def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s) -> ContactPatch:
+    world, x0 = _settled(name, grip_force_N, pad, pose_x_m, settle_s)
+    return _read_patch(world, name, grip_force_N, pad, x0, settle_s)
+
+
+@lru_cache(maxsize=2)
+def _settled(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s):
+    """The static grasp's world, ``settle_s`` after the left hand closed, and its pose."""
     from affordance.procedures._common import EpisodeWorld, grip_sequence, make_scenario
     from affordance.procedures.options import EpisodeOptions
-    from affordance.sim.contact_truth import geometry_body_map
     from affordance.station.hardware import LEFT_HAND
     from affordance.station.objects import object_spec_for
 
@@ -238,9 +245,35 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
         world.law.update(world.root)
         for cb in callbacks:
             cb(world.root, k * h)
+    return world, float(x0)
+
+
+def _read_patch(world, name: str, grip_force_N: float, pad: SpherePad, x0: float,
+                settle_s: float, solver_N=None) -> ContactPatch:  # fmt: skip
+    """Both left pads' polygons in ``world``'s current configuration (GROUND TRUTH).
+
+    ``solver_N``: None reads the contact results of the last step (its polygons and the
+    solver's pad forces); a pair of pad forces reads the polygons of the current
+    configuration from SceneGraph instead (the plant's contact results are sampled at the
+    last step, blind to a pose set since) and reports those forces.
+    """
+    from affordance.sim.contact_truth import geometry_body_map
+
     st = world.station
     pc = st.plant_context(world.root)
-    results = st.plant.get_contact_results_output_port().Eval(pc)
+    if solver_N is None:
+        results = st.plant.get_contact_results_output_port().Eval(pc)
+        found = [(results.hydroelastic_contact_info(k).contact_surface(),
+                  results.hydroelastic_contact_info(k).F_Ac_W().translational())
+                 for k in range(results.num_hydroelastic_contacts())]  # fmt: skip
+    else:
+        from pydrake.geometry import HydroelasticContactRepresentation
+
+        query = st.plant.get_geometry_query_input_port().Eval(pc)
+        surfaces, _ = query.ComputeContactSurfacesWithFallback(
+            HydroelasticContactRepresentation.kPolygon
+        )  # point contacts: not the pads'
+        found = [(surface, None) for surface in surfaces]
     pads = [int(b.index()) for b in world.pads]
     body = geometry_body_map(st.plant, [st.object_body, *world.pads])
     o = int(st.object_body.index())
@@ -253,9 +286,7 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
     R_OW = X_OW.rotation().matrix()
     x_H_W = st.X_WH(world.root, "left").rotation().matrix()[:, 0]
     rows, solver, verts, grads, push = [], [0.0, 0.0], [], [], np.zeros(3)
-    for k in range(results.num_hydroelastic_contacts()):
-        info = results.hydroelastic_contact_info(k)
-        s = info.contact_surface()
+    for s, F_W in found:
         pair = {body.get(s.id_M()), body.get(s.id_N())}
         if o not in pair or not pair & set(pads):
             continue
@@ -263,7 +294,7 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
             raise RuntimeError("expected a polygonal contact surface (discrete plant)")
         i = pads.index(next(iter(pair & set(pads))))
         mesh, field = s.poly_mesh_W(), s.poly_e_MN()
-        solver[i] += abs(float(info.F_Ac_W().translational() @ x_H_W))
+        solver[i] += 0.0 if F_W is None else abs(float(F_W @ x_H_W))
         for face in range(mesh.num_faces()):
             c_W = mesh.element_centroid(face)
             r = X_OW.multiply(c_W) - p_OH
@@ -298,7 +329,7 @@ def _measure(name: str, grip_force_N: float, pad: SpherePad, pose_x_m, settle_s)
         lever_m=a[:, 2],
         area_m2=a[:, 3],
         pressure_Pa=a[:, 4],
-        solver_normal_force_N=(solver[0], solver[1]),
+        solver_normal_force_N=(solver[0], solver[1]) if solver_N is None else tuple(solver_N),
         v_m=a[:, 5],
         pressure_gradient_Pa_m=np.array(grads, dtype=float),
         vertex_offsets=np.cumsum([0, *(len(q) for q in verts)]),
@@ -342,6 +373,57 @@ def measure_contact_patches(object_name: str, grip_force_N: float, knots_x_m, *,
         raise ValueError(f"knots_x_m must be increasing, got {knots!r}")
     return PatchesAlong(tuple(measure_contact_patch(object_name, grip_force_N, pad=pad,
                                                     pose_x_m=float(k)) for k in knots))  # fmt: skip
+
+
+def sweep_contact_patch(
+    object_name: str,
+    grip_force_N: float,
+    poses_x_m,
+    *,
+    pad: SpherePad | None = None,
+    settle_s: float = _SETTLE_S,
+) -> PatchesAlong:
+    """The patch of one settled static grasp at each of ``poses_x_m``, slid along ``x_O``.
+
+    :func:`measure_contact_patch`'s grasp, settled once; then the object is moved along its
+    own ``x_O`` (kinematically, the grip untouched) so that ``^O x_H`` is each pose, and
+    Drake's contact surface is read there: the polygons Drake itself forms at that pose
+    (the pad's tetrahedra cut by the face triangles and the strip geometries), where a
+    single moved patch keeps those of the pose it was measured at and misses the
+    single-point quadrature's change with the pose (up to 0.6 % on ``tau_slip`` on a
+    striped ramp; ``docs/experiments/truth_ripple.md``).  Uniform thickness only (a
+    varying one changes the squeeze: :func:`measure_contact_patches`); a few ms per pose.
+    """
+    from pydrake.math import RigidTransform
+
+    from affordance.procedures._common import resolve_object
+    from affordance.station.hardware import LEFT_HAND
+    from affordance.station.objects import object_spec_for
+
+    name = resolve_object(object_name)
+    poses = np.atleast_1d(as_finite("poses_x_m", poses_x_m)).astype(float)
+    if poses.size < 1 or np.any(np.diff(poses) <= 0.0):
+        raise ValueError(f"poses_x_m must be increasing, got {poses!r}")
+    spec = object_spec_for(name)
+    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
+        raise ValueError(f"object {name!r} has a varying thickness: measure_contact_patches")
+    f = float(as_positive("grip_force_N", grip_force_N))
+    pad = LEFT_HAND.sphere_pad if pad is None else pad
+    settled = measure_contact_patch(name, f, pad=pad, settle_s=settle_s)  # validates pad
+    world, x0 = _settled(name, f, pad, None, float(settle_s))
+    st = world.station
+    pc = st.plant_context(world.root)
+    q0, X_WO = st.plant.GetPositions(pc).copy(), st.object_body.EvalPoseInWorld(pc)
+    try:
+        patches = []
+        for x in poses:
+            st.plant.SetFreeBodyPose(pc, st.object_body,
+                                     X_WO @ RigidTransform([-(x - x0), 0.0, 0.0]))  # fmt: skip
+            patches.append(_read_patch(world, name, f, pad, float(x), float(settle_s),
+                                       settled.solver_normal_force_N))  # fmt: skip
+    finally:
+        st.plant.SetPositions(pc, q0)
+    return PatchesAlong(tuple(patches))
 
 
 def simulated_slip_limits(spec, x_m, grip_force_N: float, patch, *, twist: str = "free"):
