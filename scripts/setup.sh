@@ -16,3 +16,11 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install --quiet -e ".[dev]"
   touch "$stamp"
 fi
+# Headless Chromium for the report page's browser tests (tests/test_report_browser.py):
+# Debian's package, only as root with apt-get and when missing; never fails the setup
+# (without it those tests skip and say why).
+if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 \
+   && [ "$(id -u)" = 0 ]; then
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } \
+    >/dev/null 2>&1 || echo "setup: could not install chromium (browser tests will skip)" >&2
+fi

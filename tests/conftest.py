@@ -30,3 +30,29 @@ def _seed_everything(seed: int) -> None:
     except ImportError:  # pragma: no cover
         return
     torch.manual_seed(seed)
+
+
+@pytest.fixture(scope="session")
+def dry_report(tmp_path_factory):
+    """A complete report folder of the dry-run smoke campaign (``affordance run --dry-run
+    --smoke``, scikit-learn fit; ~20 s): summary, figures, dataset and ``index.html``."""
+    from affordance.pipeline.fit import FitConfig
+    from affordance.pipeline.run import RunConfig, run_pipeline
+
+    out = tmp_path_factory.mktemp("dry_report") / "report"
+    run = RunConfig(out_dir=out, smoke=True, dry_run=True, workers=1, progress=False,
+                    fit=FitConfig(backend="sklearn"))  # fmt: skip
+    run_pipeline(run)
+    return out
+
+
+@pytest.fixture(scope="session")
+def flagged_report(dry_report, tmp_path_factory):
+    """The same dataset refitted with the pose-gap check on (``min_feature_m`` = 10 mm): its
+    12 smoke poses are too far apart for a 10 mm tape, so the model is flagged."""
+    from affordance.pipeline.fit import FitConfig
+    from affordance.pipeline.run import refit_report
+
+    out = tmp_path_factory.mktemp("flagged_report") / "report"
+    refit_report(dry_report / "dataset", out, FitConfig(backend="sklearn", min_feature_m=0.01))
+    return out

@@ -52,6 +52,7 @@ _COMMAND_MODULES: tuple[str, ...] = (
     "regulate",
     "episode",
     "object",
+    "report",
 )
 
 for _name in _COMMAND_MODULES:

@@ -87,6 +87,7 @@ def run_command(
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
                       s["extraction_error"], s["episodes"])  # fmt: skip
     typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
+    typer.echo(f"report page: {result.out_dir / 'index.html'}")
     gtd = s.get("ground_truth_detail") or {}
     truth = gtd.get("truth") or gtd.get("reason", "none")
     typer.echo(f"object: {s.get('object') or 'unknown'} (ground truth: {truth})")

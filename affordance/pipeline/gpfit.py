@@ -55,7 +55,11 @@ class Adequacy:
 
     ``free_sigma_n``: ML-II's ``sigma_n`` with the noise level free; ``noise_upper``: the
     measured noise's 99 % upper bound; ``loo_chi2`` / ``loo_chi2_limit``: ``sum z_i^2`` of
-    the standardized leave-one-out residuals and its chi-square limit.
+    the standardized leave-one-out residuals and its chi-square limit.  ``suspect_pose_m``:
+    the pose its neighbours do not predict (None when every pose is predicted);
+    ``gaps_m``: the pairs of neighbouring poses too far apart to vouch for a feature between
+    them (empty: none, or unchecked).  Both are where the report says the
+    model is not trustworthy.
     """
 
     adequate: bool
@@ -66,10 +70,13 @@ class Adequacy:
     loo_max_abs_z: float
     loo_chi2: float
     loo_chi2_limit: float
+    suspect_pose_m: float | None = None
+    gaps_m: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict:
         d = dc.asdict(self)
         d["notes"] = list(self.notes)
+        d["gaps_m"] = [list(g) for g in self.gaps_m]
         return d
 
 
@@ -175,7 +182,7 @@ def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: 
     chi2 = float(loo.n * loo.rms_z**2)
     limit = float(stats.chi2.ppf(1.0 - alpha, max(loo.n, 1)))
     z_crit = float(stats.norm.isf(alpha / (2.0 * max(loo.n, 1))))  # Bonferroni over the poses
-    notes = []
+    notes, suspect = [], None
     if free_sigma_n > upper:
         notes.append(
             f"ML-II explains part of the data as noise: sigma_n = {free_sigma_n:.3g} with the "
@@ -190,6 +197,7 @@ def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: 
     exact = loo_all.censored == 0
     worst = int(np.argmax(np.where(exact, np.abs(loo_all.z), -np.inf)))
     if exact.any() and abs(loo_all.z[worst]) > z_crit:
+        suspect = float(gp.X_train_[worst, 0])
         notes.append(
             f"the pose x = {gp.X_train_[worst, 0]:.4g} m is not predicted by its neighbours "
             f"(leave-one-out z = {loo_all.z[worst]:+.1f}, beyond {z_crit:.2f}): structure "
@@ -205,7 +213,8 @@ def adequacy(gp: SlipBoundGP, free_sigma_n: float, noise: NoiseEstimate, alpha: 
             f"most {1e3 * gap_limit_m:.0f} mm apart vouch for the band there"
         )
     return Adequacy(not notes, tuple(notes), float(free_sigma_n), float(upper),
-                    float(loo.rms_z), float(loo.max_abs_z), chi2, limit)  # fmt: skip
+                    float(loo.rms_z), float(loo.max_abs_z), chi2, limit, suspect,
+                    tuple(gaps))  # fmt: skip
 
 
 def fit_procedure(

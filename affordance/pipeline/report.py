@@ -75,6 +75,7 @@ import pandas as pd
 
 from affordance.pipeline.consistency import consistency
 from affordance.pipeline.fit import FitResult, training_poses
+from affordance.pipeline.trust import intervals, trust_region
 from affordance.pipeline.unsafe import unsafe_answers
 
 __all__ = [
@@ -363,6 +364,8 @@ def _band_coverage(result: FitResult, x: np.ndarray, f_gt, t_gt) -> tuple[dict, 
             "relative_band_width_to_mean_observation": width_obs / level,
             "rmse_of_mean": float(np.sqrt(np.mean((ml - gt) ** 2))),
             "max_abs_error_of_mean": float(np.max(np.abs(ml - gt))),
+            # where the report says the model is wrong: the truth outside the latent band
+            "outside_band_m": intervals(x, np.abs(gt - ml) > k * sl),
         }
         ceiling = _ceiling(gp)
         if ceiling is not None:  # the procedure could not load beyond: a bound, not a value
@@ -539,6 +542,7 @@ def build_summary(
             "adequate": result.model_adequate,
             "notes": list(result.model.adequacy_notes),
         },
+        "trust": trust_region(result),
         "object": None if spec is None else spec.name,
         "versions": versions(),
         "wall_time_s": wall_time_s,

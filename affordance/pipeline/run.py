@@ -10,6 +10,8 @@ Report folder layout (default ``report/``)::
       figures/          fig10_f_slip.png, fig11_tau_slip_pushing.png,
                         fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
       REPORT.json       the completion marker, written last (affordance.pipeline.generation)
+      index.html        the report page (affordance.pipeline.page), written after the marker;
+                        ``affordance report DIR`` rebuilds it
 
 The model, GP, figures and summary are one generation: staged in ``report/.next/`` and
 renamed into place, the marker written last;
@@ -234,6 +236,9 @@ def _save_and_report(
     gen.record_dataset(dataset_dir, ds.manifest)
     gen.commit()
     summary_path = gen.final("summary.json")
+    from affordance.pipeline.page import write_index  # a view of the generation, after it
+
+    write_index(out, summary)
     _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
     return RunResult(
         out_dir=out,
