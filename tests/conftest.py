@@ -56,3 +56,23 @@ def flagged_report(dry_report, tmp_path_factory):
     out = tmp_path_factory.mktemp("flagged_report") / "report"
     refit_report(dry_report / "dataset", out, FitConfig(backend="sklearn", min_feature_m=0.01))
     return out
+
+
+@pytest.fixture(scope="session")
+def sim_replays(tmp_path_factory):
+    """A three-episode simulated campaign (one sliding, pushing, rotating episode at x = 0 on
+    the label box, fast pad mesh; ~20 s) and its Meshcat replays (another ~20 s):
+    ``(report_dir, replays.json content)``."""
+    from affordance.campaign import run_campaign
+    from affordance.campaign.config import campaign_from_dict
+    from affordance.pipeline.replays import record_replays
+    from affordance.procedures.options import EpisodeOptions
+
+    designs = [{"procedure": p, "count": 1, "layout": "grid", "pose_x_m": [0.0, 0.0]}
+               for p in ("sliding", "pushing", "rotating")]  # fmt: skip
+    config = campaign_from_dict({"seed": 0, "object": "label_box", "grip_force_N": 25.0,
+                                 "designs": designs})  # fmt: skip
+    out = tmp_path_factory.mktemp("sim_replays")
+    run_campaign(config, out / "dataset", workers=1, progress=False,
+                 options=EpisodeOptions(fast_pad_mesh=True))  # fmt: skip
+    return out, record_replays(out / "dataset", out)

@@ -105,3 +105,68 @@ def test_a_flagged_model_shows_where_not_to_trust_it(browser, flagged_report):
     finally:
         page.close()
     assert problems == []
+
+
+#: Chromium's software WebGL says when it reads pixels back: a performance note, not an error.
+_GL_NOTE = "GL Driver Message"
+
+
+def _screenshot(page, path: Path):
+    """The page's pixels (``(h, w, 3)`` uint8) after its first frames have rendered."""
+    import numpy as np
+    from PIL import Image
+
+    page.screenshot(path=str(path))
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB"))
+
+
+def _distinct_colors(pixels) -> int:
+    import numpy as np
+
+    return int(np.unique(pixels.reshape(-1, 3), axis=0).shape[0])
+
+
+def _render(browser, path: Path, shot: Path):
+    page, problems = open_page(browser, path)
+    try:
+        page.wait_for_selector("canvas", timeout=30_000)
+        page.wait_for_timeout(2500)  # the viewer's first frames (software WebGL)
+        return _screenshot(page, shot), [p for p in problems if _GL_NOTE not in p]
+    finally:
+        page.close()
+
+
+@pytest.mark.drake
+def test_a_replay_renders_the_recorded_scene(browser, sim_replays, dry_report, tmp_path):
+    import numpy as np
+    from pydrake.geometry import Meshcat
+
+    from affordance.pipeline.page import write_index
+    from affordance.station.meshcat import export_html
+
+    sim, index = sim_replays
+    report = tmp_path / "report"  # a report page listing the replays
+    shutil.copytree(dry_report, report)
+    shutil.copytree(sim / "replays", report / "replays")
+    write_index(report)
+    page, problems = open_page(browser, report / "index.html")
+    try:
+        links = page.eval_on_selector_all("a[href*='replays/']", "els => els.map(e => e.href)")
+    finally:
+        page.close()
+    assert problems == [] and len(links) == len(index["replays"]) == 3
+    blank = tmp_path / "blank.html"
+    blank.write_text("<!DOCTYPE html><html><body></body></html>")
+    page, _ = open_page(browser, blank)
+    blank_px = _screenshot(page, tmp_path / "blank.png")
+    page.close()
+    empty_px, _ = _render(browser, export_html(Meshcat(), tmp_path / "empty.html"),
+                          tmp_path / "empty.png")  # fmt: skip
+    for url in links:
+        px, errors = _render(browser, _local(url), tmp_path / (_local(url).stem + ".png"))
+        assert errors == [], url
+        assert _distinct_colors(px) > 50 * _distinct_colors(blank_px), url  # not a blank page
+        # and not the empty viewer: the station (arms, table, object) is drawn
+        changed = np.any(np.abs(px.astype(int) - empty_px.astype(int)) > 30, axis=2).mean()
+        assert changed > 0.02, (url, changed)

@@ -49,6 +49,12 @@ def run_command(
         help="Packaged campaign without --config: adaptive (the robot chooses its grasp "
         "poses) or paper (seed 001's fixed 14/10/10/10 design).",
     ),
+    replays: bool | None = typer.Option(
+        None,
+        "--replays/--no-replays",
+        help="Record one episode per procedure as an offline Meshcat page in replays/ "
+        "(default: on for the full run, off with --smoke; a dry run has no scene).",
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
@@ -63,10 +69,13 @@ def run_command(
     if config is not None and not config.is_file():
         raise ValueError(f"--config {config}: no such campaign file")
     check_output("--out", out, kind="folder")
+    smoke = smoke or "CI" in os.environ
+    if replays and dry_run:
+        raise ValueError("--replays needs the simulation: a dry run has no Drake scene to record")
     run = RunConfig(
         out_dir=out,
         seed=seed,
-        smoke=smoke or "CI" in os.environ,
+        smoke=smoke,
         dry_run=dry_run,
         workers=workers,
         config_path=config,
@@ -78,6 +87,7 @@ def run_command(
         executor=executor,
         address=address,
         design=design,
+        replays=(not smoke and not dry_run) if replays is None else replays,
     )
     try:
         result = run_pipeline(run)
@@ -124,4 +134,7 @@ def run_command(
     if un.get("fraction") is not None:
         typer.echo(f"unsafe answers (loads 2-50 % beyond the true limit called safe): "
                    f"{_fmt(un['fraction'])}")  # fmt: skip
+    rep_s = (s.get("timing") or {}).get("replays_s")
+    if rep_s is not None:
+        typer.echo(f"replays: {result.out_dir / 'replays'} ({rep_s:.1f} s of the wall time)")
     typer.echo(f"wall time: {s['wall_time_s']:.1f} s")

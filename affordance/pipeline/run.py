@@ -9,6 +9,8 @@ Report folder layout (default ``report/``)::
       dataset/          the campaign's slip-event dataset (affordance.dataset.load)
       figures/          fig10_f_slip.png, fig11_tau_slip_pushing.png,
                         fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
+      replays/          with --replays: one offline Meshcat page per procedure and replays.json
+                        (affordance.pipeline.replays; made from the dataset, kept by a refit)
       REPORT.json       the completion marker, written last (affordance.pipeline.generation)
       index.html        the report page (affordance.pipeline.page), written after the marker;
                         ``affordance report DIR`` rebuilds it
@@ -49,7 +51,10 @@ class RunConfig:
     and the Ray cluster, :func:`~affordance.campaign.runner.run_campaign`; default: the
     campaign config's ``executor:`` section).  ``design``: the packaged campaign without
     ``config_path``: ``"adaptive"`` (default, :mod:`affordance.pipeline.adaptive`) or
-    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).
+    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).  ``replays``: record one
+    episode per procedure as an offline Meshcat page into ``replays/``
+    (:mod:`affordance.pipeline.replays`; one more simulation each); refused for a dry run,
+    which has no Drake scene.
     """
 
     out_dir: Path = Path("report")
@@ -64,6 +69,7 @@ class RunConfig:
     executor: str | None = None
     address: str | None = None
     design: str = "adaptive"
+    replays: bool = False
 
 
 @dc.dataclass(frozen=True)
@@ -142,6 +148,8 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     from affordance.pipeline import report
 
     run = RunConfig() if run is None else run
+    if run.replays and run.dry_run:
+        raise ValueError("replays need the simulation: a dry run has no Drake scene to record")
     t0 = time.perf_counter()
     config = campaign_config(run)
     out = Path(run.out_dir)
@@ -167,6 +175,13 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         kw["episode_fn"] = synthetic_episode
     kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
     outcome = campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
+    replays_s = None
+    if run.replays:
+        from affordance.pipeline.replays import record_replays
+
+        t_rep = time.perf_counter()
+        record_replays(dataset_dir, out, progress=lambda m: _say(run.progress, m))
+        replays_s = time.perf_counter() - t_rep
     t1 = time.perf_counter()
     _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
     try:
@@ -184,11 +199,19 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
         campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
                               if k not in ("dataset_path", "campaign")}  # fmt: skip
-    return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1)
+    timing = {} if replays_s is None else {"replays_s": replays_s}
+    return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
 
 
 def _save_and_report(
-    fit: FitResult, run: RunConfig, out: Path, dataset_dir: Path, campaign: dict, t0, t1
+    fit: FitResult,
+    run: RunConfig,
+    out: Path,
+    dataset_dir: Path,
+    campaign: dict,
+    t0,
+    t1,
+    timing: dict | None = None,
 ) -> RunResult:
     """Model files, figures and ``summary.json`` of a fit (the second half of the job)."""
     from affordance.dataset import load
@@ -219,7 +242,7 @@ def _save_and_report(
     t3 = time.perf_counter()
     extra = {
         "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
-        "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2},
+        "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2, **(timing or {})},
     }
     summary = report.build_summary(
         fit,
