@@ -26,9 +26,14 @@ __all__ = ["affordance_map", "gp_figure", "limit_surface_figure", "write_figures
 
 
 def _plt():
+    """pyplot; Agg (files, no display) unless pyplot was set up before, e.g. by a notebook's
+    inline backend (whose figures must stay in the notebook)."""
+    import sys
+
     import matplotlib
 
-    matplotlib.use("Agg", force=False)
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     return plt

@@ -175,15 +175,16 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         kw["episode_fn"] = synthetic_episode
     kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
     outcome = campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
-    replays_s = None
-    if run.replays:
+    _say(run.progress, f"campaign done in {time.perf_counter() - t0:.1f} s")
+    timing = {}
+    if run.replays:  # before the page, which links them (timing.replays_s)
         from affordance.pipeline.replays import record_replays
 
         t_rep = time.perf_counter()
         record_replays(dataset_dir, out, progress=lambda m: _say(run.progress, m))
-        replays_s = time.perf_counter() - t_rep
+        timing["replays_s"] = time.perf_counter() - t_rep
     t1 = time.perf_counter()
-    _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
+    _say(run.progress, "fitting the GPs")
     try:
         fit = fit_dataset(dataset_dir, run.fit)
     except FitError as exc:
@@ -199,7 +200,6 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
         campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
                               if k not in ("dataset_path", "campaign")}  # fmt: skip
-    timing = {} if replays_s is None else {"replays_s": replays_s}
     return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
 
 
@@ -242,7 +242,12 @@ def _save_and_report(
     t3 = time.perf_counter()
     extra = {
         "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
-        "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2, **(timing or {})},
+        "timing": {
+            "campaign_s": t1 - t0 - (timing or {}).get("replays_s", 0.0),
+            "fit_s": t2 - t1,
+            "report_s": t3 - t2,
+            **(timing or {}),
+        },
     }
     summary = report.build_summary(
         fit,

@@ -1,5 +1,9 @@
 """What the study notebooks (``studies/``) compute, kept here so that they stay thin.
 
+* :func:`setup`: the one setup cell of every notebook -- smoke mode from ``CI``, the report
+  folder from ``AFFORDANCE_REPORT_DIR`` (default ``../report``, the main job's beside
+  ``studies/``), the figures folder from ``AFFORDANCE_FIGURES_DIR``, matplotlib's inline
+  backend in Jupyter (figures show in the notebook and are saved too), and the data;
 * :func:`study_data`: the data a notebook works on -- the main job's report (``report/``,
   made by ``affordance run`` and run if missing or incomplete), or in smoke mode (CI) the
   default campaign as a dry run (:func:`affordance.campaign.synthetic.synthetic_episode`) in
@@ -25,7 +29,19 @@ from affordance.pipeline.fit import FitConfig, FitResult, fit_dataset
 from affordance.pipeline.report import object_spec_for, truth_patch
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
 
-__all__ = ["StudyData", "limit_surface_errors", "pouring_affordance", "study_data"]
+__all__ = [
+    "StudyData",
+    "StudySetup",
+    "limit_surface_errors",
+    "pouring_affordance",
+    "setup",
+    "study_data",
+]
+
+REPORT_DIR_ENV = "AFFORDANCE_REPORT_DIR"
+"""Environment variable naming the report folder a notebook reads (default ``../report``)."""
+FIGURES_DIR_ENV = "AFFORDANCE_FIGURES_DIR"
+"""Environment variable naming where a notebook saves its figures (default ``figures``)."""
 
 
 @dc.dataclass(frozen=True)
@@ -39,6 +55,47 @@ class StudyData:
     source: str
     patch: object = None
     """The station's contact patch (simulated-world ground truth); ``None``: analytic."""
+
+
+@dc.dataclass(frozen=True)
+class StudySetup:
+    """What :func:`setup` gives a notebook: its data, where to save figures, smoke mode."""
+
+    data: StudyData
+    figures_dir: Path
+    smoke: bool
+
+
+def _inline_figures() -> None:
+    """In a Jupyter kernel: matplotlib's inline backend (each cell shows its figures), even
+    where ``MPLBACKEND=Agg`` is set; elsewhere Agg (files only)."""
+    import matplotlib
+
+    try:
+        from IPython import get_ipython
+    except ImportError:  # pragma: no cover - nbclient needs IPython
+        get_ipython = None
+    shell = get_ipython() if get_ipython is not None else None
+    if shell is not None and hasattr(shell, "kernel"):
+        shell.run_line_magic("matplotlib", "inline")
+    else:
+        matplotlib.use("Agg")
+
+
+def setup(*, fit: FitConfig | None = None) -> StudySetup:
+    """The shared setup of the study notebooks (see the module doc); prints the data's
+    source, its number of episodes and the object."""
+    import os
+
+    smoke = "CI" in os.environ
+    _inline_figures()
+    figures_dir = Path(os.environ.get(FIGURES_DIR_ENV, "figures"))
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    report_dir = os.environ.get(REPORT_DIR_ENV, "../report")
+    data = study_data(smoke, report_dir=report_dir, fit=fit)
+    name = data.spec.name if data.spec is not None else "unknown (no ground truth)"
+    print(data.source, "|", len(data.events), "episodes | object", name)
+    return StudySetup(data, figures_dir, smoke)
 
 
 def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None) -> StudyData:

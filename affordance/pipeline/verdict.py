@@ -224,6 +224,7 @@ def _pushes(s: dict) -> list[Statement]:
 
 def _consistency(s: dict) -> list[Statement]:
     out = []
+    used = (s.get("model") or {}).get("tau_procedure")
     for proc, c in sorted((s.get("consistency") or {}).items()):
         if not isinstance(c, dict) or "flagged" not in c:
             continue
@@ -235,7 +236,10 @@ def _consistency(s: dict) -> list[Statement]:
             out.append(Statement("warn", "consistency", f"The test pushes disagree with the "
                                  f"torque limit learned by {proc} (chi-square "
                                  f"{c['statistic']:.3g}, p = {c.get('pvalue') or 0:.2g}): "
-                                 f"{c.get('message', '')}"))  # fmt: skip
+                                 f"{c.get('message', '')}" + (
+                                     f" The model's own torque limit is the {used}-trained "
+                                     "one; this one only checks it." if used and used != proc
+                                     else "")))  # fmt: skip
         else:
             out.append(Statement("ok", "consistency", f"The test pushes agree with the torque "
                                  f"limit learned by {proc} (chi-square {c['statistic']:.3g}, "
