@@ -55,6 +55,12 @@ def run_command(
         help="Record one episode per procedure as an offline Meshcat page in replays/ "
         "(default: on for the full run, off with --smoke; a dry run has no scene).",
     ),
+    studies: bool = typer.Option(
+        False,
+        "--studies",
+        help="Then run the study notebooks on the report into DIR/studies/*.html (smoke "
+        "mode with --smoke; needs the studies extra).",
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
@@ -88,11 +94,16 @@ def run_command(
         address=address,
         design=design,
         replays=(not smoke and not dry_run) if replays is None else replays,
+        studies=studies,
     )
     try:
         result = run_pipeline(run)
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
         fail(str(exc))
+    except RuntimeError as exc:  # a study notebook failed: the report itself is complete
+        if not str(exc).startswith("study notebooks failed"):
+            raise
+        fail(str(exc), code=1)
     s = result.summary
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
                       s["extraction_error"], s["episodes"])  # fmt: skip
@@ -137,4 +148,6 @@ def run_command(
     rep_s = (s.get("timing") or {}).get("replays_s")
     if rep_s is not None:
         typer.echo(f"replays: {result.out_dir / 'replays'} ({rep_s:.1f} s of the wall time)")
+    if studies:
+        typer.echo(f"studies: {result.out_dir / 'studies'}")
     typer.echo(f"wall time: {s['wall_time_s']:.1f} s")

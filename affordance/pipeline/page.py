@@ -266,6 +266,16 @@ def _replays(report_dir: Path, s: dict) -> str:
     return "".join(parts)
 
 
+def _studies(report_dir: Path) -> str:
+    pages = sorted((report_dir / "studies").glob("*.html"))
+    if not pages:
+        return ('<h2 id="studies">Studies</h2><p>Not run for this report (<code>affordance '
+                "run --studies</code> runs the study notebooks on it).</p>")  # fmt: skip
+    items = "".join(f'<li><a href="studies/{_e(p.name)}">{_e(p.stem)}</a></li>' for p in pages)
+    head = '<h2 id="studies">Studies</h2><p>The study notebooks, run on this report:</p>'
+    return f"{head}<ul>{items}</ul>"
+
+
 def _model(s: dict) -> str:
     m = s.get("model") or {}
     hp_rows = [[_e(name), _e(h.get("kernel")), _num(h.get("sigma_f")),
@@ -326,10 +336,12 @@ def render_index(report_dir, summary: dict | None = None, *, events=None) -> str
     obj = s.get("object") or (s.get("campaign") or {}).get("object") or "report"
     nav = " · ".join(f'<a href="#{a}">{t}</a>' for a, t in (
         ("trust", "trust"), ("figures", "figures"), ("calibration", "calibration"),
-        ("episodes", "episodes"), ("replays", "replays"), ("model", "model")))  # fmt: skip
+        ("episodes", "episodes"), ("replays", "replays"), ("studies", "studies"),
+        ("model", "model")))  # fmt: skip
     body = "".join([
         _header(s, status), f"<p>{nav}</p>", _verdict(found), _figures(report_dir),
-        _calibration(s), _episodes(s, events), _replays(report_dir, s), _model(s),
+        _calibration(s), _episodes(s, events), _replays(report_dir, s), _studies(report_dir),
+        _model(s),
         f'<p class="muted">Made from summary.json (SHA-256 <code>{_e(digest)}</code>). '
         "Rebuild with <code>affordance report DIR</code>.</p>",
     ])  # fmt: skip

@@ -11,6 +11,8 @@ Report folder layout (default ``report/``)::
                         fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
       replays/          with --replays: one offline Meshcat page per procedure and replays.json
                         (affordance.pipeline.replays; made from the dataset, kept by a refit)
+      studies/          with --studies: the study notebooks run on this report, as offline
+                        pages (affordance.pipeline.notebooks)
       REPORT.json       the completion marker, written last (affordance.pipeline.generation)
       index.html        the report page (affordance.pipeline.page), written after the marker;
                         ``affordance report DIR`` rebuilds it
@@ -54,7 +56,8 @@ class RunConfig:
     ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).  ``replays``: record one
     episode per procedure as an offline Meshcat page into ``replays/``
     (:mod:`affordance.pipeline.replays`; one more simulation each); refused for a dry run,
-    which has no Drake scene.
+    which has no Drake scene.  ``studies``: then execute the study notebooks on the report
+    into ``studies/*.html`` (:mod:`affordance.pipeline.notebooks`; smoke mode with ``smoke``).
     """
 
     out_dir: Path = Path("report")
@@ -70,6 +73,7 @@ class RunConfig:
     address: str | None = None
     design: str = "adaptive"
     replays: bool = False
+    studies: bool = False
 
 
 @dc.dataclass(frozen=True)
@@ -200,7 +204,14 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
         campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
                               if k not in ("dataset_path", "campaign")}  # fmt: skip
-    return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
+    result = _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
+    if run.studies:  # on the committed report; then the page again, linking them
+        from affordance.pipeline.notebooks import run_studies
+        from affordance.pipeline.page import write_index
+
+        run_studies(out, smoke=run.smoke, progress=lambda m: _say(run.progress, m))
+        write_index(out, result.summary)
+    return result
 
 
 def _save_and_report(
