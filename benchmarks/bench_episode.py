@@ -1,6 +1,8 @@
 """Speed and accuracy of one training episode in the dual-arm station.
 
-Run: ``.venv/bin/python benchmarks/bench_episode.py`` (speed table and profile), add
+Run: ``.venv/bin/python benchmarks/bench_episode.py`` (speed table and profile, written into
+docs/PERFORMANCE.md between its table markers, stamped with the command and the commit;
+``--docs PATH`` for another copy, ``--no-docs`` to print only), add
 ``--accuracy`` for the per-procedure accuracy table (several seeds and poses), ``--fast``
 to include the level-1 pad mesh, ``--floor`` for the engine's ceiling (Drake stepping the
 minimal rig with no Python per step).
@@ -22,10 +24,13 @@ import os
 import pstats
 import statistics
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "PERFORMANCE.md"
 
 
 def _spec(procedure="sliding", obj="box", x=0.0, f=10.0, seed=0):
@@ -81,7 +86,7 @@ def rig_slide(sim_s: float) -> dict:
     }
 
 
-def floor_table(repeats: int) -> None:
+def floor_table(repeats: int) -> list[list]:
     """The engine's ceiling: the minimal two-pad rig stepped by Drake alone (one
     ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per step), at the
     level-2 (default) and level-1 pad mesh.  No station episode can beat these RTFs."""
@@ -91,6 +96,7 @@ def floor_table(repeats: int) -> None:
     k = 2 * 10.0 / (0.02 * 0.3)
     print(f"\nEngine ceiling: minimal rig, Drake stepping only, 10 N slide; medians of {repeats}")
     print(f"{'pad mesh':24s} {'RTF wall':>9s} {'RTF cpu':>8s} {'ms/step':>8s}")
+    table = []
     for name, pad in (("level 2 (default)", SpherePad()), ("level 1 (fast)", SpherePad.fast())):
         runs = []
         for _ in range(repeats):
@@ -105,9 +111,12 @@ def floor_table(repeats: int) -> None:
         rtf = statistics.median(x[0] for x in runs)
         cpu = statistics.median(x[1] for x in runs)
         print(f"{name:24s} {rtf:9.3f} {cpu:8.3f} {1e3 / (650 * cpu):8.3f}")
+        table.append([name, f"{rtf:.2f}", f"{cpu:.2f}", f"{1e3 / (650 * cpu):.2f}"])
+    return table
 
 
-def speed_table(repeats: int, fast: bool) -> None:
+def speed_table(repeats: int, fast: bool) -> tuple[list[list], str]:
+    """The speed table's rows (medians) and its one-line conclusion; printed too."""
     station_slide()  # warm the caches (object catalog, noise blocks, imports)
     kinds = [("station (level-2 pads)", False)]
     if fast:
@@ -122,18 +131,26 @@ def speed_table(repeats: int, fast: bool) -> None:
     print(f"\nSliding episode, 10 N, 15 mm/s, {sim_s:.2f} s simulated; medians of {repeats} runs")
     cols = ("RTF loop", "wall episode s", "cpu episode s", "RTF cpu")
     print(f"{'':24s} {cols[0]:>9s} {cols[1]:>15s} {cols[2]:>14s} {cols[3]:>8s}")
+    table = []
     for name, runs in rows.items():
         rtf = statistics.median(r["rtf"] for r in runs)
         wall = statistics.median(r["wall_episode_s"] for r in runs)
         cpu = statistics.median(r["cpu_episode_s"] for r in runs)
         sim = statistics.median(r["sim_s"] for r in runs)
         print(f"{name:24s} {rtf:9.3f} {wall:15.2f} {cpu:14.2f} {sim / cpu:8.3f}")
+        table.append([name, f"{rtf:.2f}", f"{wall:.2f}", f"{cpu:.2f}", f"{sim / cpu:.2f}"])
     st = statistics.median(r["cpu_episode_s"] for r in rows["station (level-2 pads)"])
     rig = statistics.median(r["cpu_episode_s"] for r in rows["minimal rig"])
     print(f"station / rig CPU time per episode: {st / rig:.2f}x")
+    note = (
+        f"Sliding episode, 10 N, 15 mm/s, {sim_s:.2f} s simulated; medians of {repeats} "
+        f"runs. The whole station costs {st / rig:.2f}x the rig's CPU time per episode."
+    )
+    return table, note
 
 
-def profile() -> None:
+def profile() -> list[list]:
+    """The profile's rows (group, own time, share); printed too."""
     from affordance.procedures import run_episode
 
     run_episode(_spec())
@@ -169,6 +186,13 @@ def profile() -> None:
         print(f"    {name[:60]:60s} {t:6.3f} s")
     steps = round(out.sim_time_s * 650)
     print(f"  plant stepping per step: {1e3 * sums[next(iter(groups))] / steps:.2f} ms")
+    rows = [[g, f"{s:.2f}", f"{100 * s / total:.0f} %"] for g, s in sums.items()]
+    rows[0][0] += f" ({1e3 * sums[next(iter(groups))] / steps:.2f} ms per step)"
+    rest = total - sum(sums.values())
+    return [
+        *rows,
+        ["other Python (pydrake ports, glue)", f"{rest:.2f}", f"{100 * rest / total:.0f} %"],
+    ]
 
 
 ACCURACY_CASES = [
@@ -222,7 +246,43 @@ def accuracy(seeds: int) -> None:
                   f"{n_ok}/{seeds if noise else 1}  max|F/T-GT| {spread:.2f}{extra}")  # fmt: skip
 
 
-def main() -> None:
+#: The tables of docs/PERFORMANCE.md this benchmark writes (between their markers).
+DOC_TABLES = ("episode-speed", "episode-profile", "engine-floor")
+
+
+def write_docs(path, speed, profile_rows, floor, *, command: str):
+    """Write the measured tables into ``path`` (docs/PERFORMANCE.md or a copy; the blocks of
+    :data:`DOC_TABLES` that were measured), stamped with ``command`` and the commit."""
+    from affordance._doctable import markdown_table, write_tables
+
+    tables = {}
+    if speed is not None:
+        rows, note = speed
+        tables["episode-speed"] = (
+            note
+            + "\n\n"
+            + markdown_table(
+                [
+                    "",
+                    "RTF of the stepping loop",
+                    "whole episode, s",
+                    "CPU per episode, s",
+                    "RTF (CPU)",
+                ],
+                rows,
+            )
+        )
+    if profile_rows is not None:
+        tables["episode-profile"] = markdown_table(["group", "own time, s", "share"], profile_rows)
+    if floor is not None:
+        tables["engine-floor"] = markdown_table(["pad mesh", "RTF", "RTF (CPU)", "ms per step"],
+                                                floor)  # fmt: skip
+    return write_tables(path, tables, command=command)
+
+
+def main(argv=None) -> None:
+    import sys
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--fast", action="store_true", help="also the level-1 pad mesh")
@@ -230,14 +290,26 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3, help="seeds per noisy accuracy case")
     parser.add_argument("--no-speed", action="store_true")
     parser.add_argument("--floor", action="store_true", help="the engine's RTF ceiling")
-    args = parser.parse_args()
+    parser.add_argument(
+        "--docs",
+        type=Path,
+        default=DOCS,
+        help="document whose tables to rewrite (default docs/PERFORMANCE.md)",
+    )
+    parser.add_argument("--no-docs", action="store_true", help="print only")
+    args = parser.parse_args(argv)
+    speed = prof = floor = None
     if not args.no_speed:
-        speed_table(args.repeats, args.fast)
-        profile()
+        speed = speed_table(args.repeats, args.fast)
+        prof = profile()
     if args.floor:
-        floor_table(args.repeats)
+        floor = floor_table(args.repeats)
     if args.accuracy:
         accuracy(args.seeds)
+    if not args.no_docs and (speed or floor):
+        args_text = " ".join(sys.argv[1:] if argv is None else argv)
+        command = f"python benchmarks/bench_episode.py {args_text}".strip()
+        print(f"wrote {write_docs(args.docs, speed, prof, floor, command=command)}")
 
 
 if __name__ == "__main__":

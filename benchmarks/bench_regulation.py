@@ -12,7 +12,9 @@ slipping avoidance: every liftable object x {slow, fast} x seeds 0-2), ``pour.cs
 (scenario (d): every controller, controlled sliding also at seed 002's published margin),
 ``summary.md`` and PNG plots of grip force (the pads' ground truth and the servo's
 estimate), ground-truth minimum grip, load, predicted R_y and slip over time.  About 6 to 12
-minutes on one core.  ``--quick`` runs one controller/object per scenario.
+minutes on one core.  ``--quick`` runs one controller/object per scenario.  The full matrix
+rewrites docs/REGULATION.md's tables between their markers, stamped with the command and the
+commit (``--docs PATH`` for another copy, also with ``--quick``; ``--no-docs``).
 """
 
 from __future__ import annotations
@@ -84,10 +86,94 @@ def _save(table: ScoreTable, path: Path) -> None:
     atomic_write(path, table.to_pandas().to_csv(index=False).encode())
 
 
+#: docs/REGULATION.md's matrix, table by table (between their markers).
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "REGULATION.md"
+DOC_TABLES = ("regulation-load", "regulation-lift", "regulation-lift-objects",
+              "regulation-pivot", "regulation-pour")  # fmt: skip
+
+
+def _cell(r) -> str:
+    """A matrix cell: mean grip over the minimum, the rotation where it shows, a drop."""
+    if r.dropped:
+        return "drops"
+    out = f"{r.mean_grip_force_ratio:.2f}x"
+    if r.max_rotation_rad >= 0.005:
+        out += f", {r.max_rotation_rad:.3f} rad"
+    if r.max_slip_m >= 1e-3:
+        out += f", slip {1e3 * r.max_slip_m:.1f} mm"
+    return out
+
+
+def _grid(df, columns) -> list[list]:
+    names = list(dict.fromkeys(df["controller"]))
+    rows = []
+    for name in names:
+        row = [name]
+        for col in columns:
+            hit = df[(df["controller"] == name) & (df["variant"] == col)]
+            row.append(_cell(hit.iloc[0]) if len(hit) else "")
+        rows.append(row)
+    return rows
+
+
+def _span(values, fmt: str) -> str:
+    lo, hi = min(values), max(values)
+    return format(lo, fmt) if format(lo, fmt) == format(hi, fmt) else f"{lo:{fmt}}-{hi:{fmt}}"
+
+
+def matrix_tables(load, lift, objects_lift, pivot, pour) -> dict[str, str]:
+    """The matrix's markdown tables from the five score tables (pandas; an empty one gives
+    no table)."""
+    from affordance._doctable import markdown_table
+
+    out = {}
+    if len(load):
+        out["regulation-load"] = markdown_table(["controller", "mass", "torque"],
+                                                _grid(load, ("mass", "torque")))  # fmt: skip
+    if len(lift):
+        out["regulation-lift"] = markdown_table(["controller", "slow", "fast"],
+                                                _grid(lift, ("slow", "fast")))  # fmt: skip
+    if len(objects_lift):
+        rows = []
+        for obj, g in objects_lift.groupby("object", sort=False):
+            row = [obj]
+            for speed in ("slow", "fast"):
+                h = g[g["variant"] == speed]
+                drops = int(h["dropped"].sum())
+                cell = f"{_span(h['mean_grip_force_ratio'], '.2f')}x"
+                if h["max_rotation_rad"].max() >= 0.005:
+                    cell += f", up to {h['max_rotation_rad'].max():.3f} rad"
+                row.append(cell + (f", {drops} drop(s)" if drops else ""))
+            rows.append(row)
+        out["regulation-lift-objects"] = markdown_table(["object", "slow", "fast"], rows)
+    if len(pivot):
+        rows = [[obj, rel, _span(g["R_y_at_pivot_onset"], "+.3f"),
+                 _span(g["gt_R_y_at_pivot_onset"], "+.3f")]
+                for (obj, rel), g in pivot.groupby(["object", "variant"], sort=False)]  # fmt: skip
+        out["regulation-pivot"] = markdown_table(
+            ["object", "release", "R_y at onset (seeds)", "R_y truth"], rows)  # fmt: skip
+    if len(pour):
+        rows = [[r.controller, "yes" if r.dropped else "no", f"{1e3 * r.max_slip_m:.2f}",
+                 f"{r.final_rotation_x_rad:.3f}", r.on_rim_at_end]
+                for r in pour.itertuples(index=False)]  # fmt: skip
+        out["regulation-pour"] = markdown_table(
+            ["controller", "dropped", "max slip, mm", "final rotation, rad", "on rim at end"], rows
+        )  # fmt: skip
+    return out
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("bench_out/regulation"))
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument(
+        "--docs",
+        type=Path,
+        default=None,
+        help="document whose matrix tables to rewrite (default: "
+        "docs/REGULATION.md for the full matrix, none with --quick)",
+    )
+    parser.add_argument("--no-docs", action="store_true", help="do not write the tables")
     args = parser.parse_args(argv)
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -155,6 +241,7 @@ def main(argv=None) -> None:
         run = run_pouring(cfg, spec)
         pour.append(run.result)
         tag = f"{spec.name}_m{spec.sliding_margin:g}" if spec.sliding_margin else spec.name
+        pour.results[-1] = replace(run.result, controller=tag)  # the margin tells them apart
         _plot(run, out / f"pour_{tag}.png", f"(d) pour: {tag}", cfg.lift_start_s)
         print(f"(d) pour {tag:22s} rot={run.result.final_rotation_x_rad:.3f}", flush=True)
     _save(pour, out / "pour.csv")
@@ -180,6 +267,16 @@ def main(argv=None) -> None:
         lines += [f"## {name}", "", "```", text, "```", ""]
     atomic_write(out / "summary.md", "\n".join(lines).encode())
     print(f"wrote {out}")
+    docs = args.docs if args.docs is not None else (None if args.quick else DOCS)
+    if docs is not None and not args.no_docs:
+        import sys
+
+        from affordance._doctable import write_tables
+
+        tables = matrix_tables(*(t.to_pandas() for t in (load, lift, objects_lift, pivot, pour)))
+        argv_text = " ".join(sys.argv[1:] if argv is None else argv)
+        command = f"python benchmarks/bench_regulation.py {argv_text}".strip()
+        print(f"wrote {write_tables(docs, tables, command=command)}")
 
 
 if __name__ == "__main__":
