@@ -249,14 +249,16 @@ def _replays(report_dir: Path, s: dict) -> str:
     rows = [[f'<a href="replays/{_e(r["file"])}">{_e(r.get("procedure"))}</a>',
              _e(r.get("episode_id")), _e(r.get("status")),
              _num(r.get("pose_x_m") and 1e3 * r["pose_x_m"], ".1f"),
-             _num(r.get("wall_time_s"), ".1f")]
+             _num(r.get("wall_time_s"), ".1f"),
+             {True: "yes", False: "<b>no</b>"}.get(r.get("reproduced"), "n/a")]
             for r in listed if isinstance(r, dict) and (report_dir / "replays" /
                                                         str(r.get("file"))).is_file()]  # fmt: skip
     if rows:
         parts.append("<p>Meshcat recordings of one episode per procedure: each link is a "
                      "standalone page (drag to orbit, the animation panel replays).</p>"
                      + _table(["procedure", "episode", "status", "pose x [mm]",
-                               "recording time [s]"], rows, num_cols=(3, 4)))  # fmt: skip
+                               "recording time [s]", "same slip value as the dataset"], rows,
+                              num_cols=(3, 4)))  # fmt: skip
     elif (s.get("campaign") or {}).get("dry_run"):
         parts.append("<p>No replays: a dry run has no Drake scene (its episodes are "
                      "synthetic signals).</p>")  # fmt: skip

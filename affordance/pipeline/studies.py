@@ -26,7 +26,7 @@ import pandas as pd
 
 from affordance.limit_surface import fit_errors
 from affordance.pipeline.fit import FitConfig, FitResult, fit_dataset
-from affordance.pipeline.report import object_spec_for, truth_patch
+from affordance.pipeline.report import is_dry_run, object_spec_for, truth_patch
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
 
 __all__ = [
@@ -129,6 +129,8 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
             run_pipeline(RunConfig(out_dir=Path(report_dir)))
         source = f"simulated campaign in {path}"
     ds = load(path)
+    if not smoke and is_dry_run(ds.manifest):
+        source = f"dry-run campaign (synthetic signals) in {path}"
     events = ds.to_pandas()
     result = fit_dataset(path, fit)
     spec = object_spec_for(events, ds.manifest)
