@@ -49,6 +49,18 @@ def run_command(
         help="Packaged campaign without --config: adaptive (the robot chooses its grasp "
         "poses) or paper (seed 001's fixed 14/10/10/10 design).",
     ),
+    replays: bool | None = typer.Option(
+        None,
+        "--replays/--no-replays",
+        help="Record one episode per procedure as an offline Meshcat page in replays/ "
+        "(default: on for the full run, off with --smoke; a dry run has no scene).",
+    ),
+    studies: bool = typer.Option(
+        False,
+        "--studies",
+        help="Then run the study notebooks on the report into DIR/studies/*.html (smoke "
+        "mode with --smoke; needs the studies extra).",
+    ),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Run the default campaign, fit the GPs, build the affordance model, write the report."""
@@ -63,10 +75,13 @@ def run_command(
     if config is not None and not config.is_file():
         raise ValueError(f"--config {config}: no such campaign file")
     check_output("--out", out, kind="folder")
+    smoke = smoke or "CI" in os.environ
+    if replays and dry_run:
+        raise ValueError("--replays needs the simulation: a dry run has no Drake scene to record")
     run = RunConfig(
         out_dir=out,
         seed=seed,
-        smoke=smoke or "CI" in os.environ,
+        smoke=smoke,
         dry_run=dry_run,
         workers=workers,
         config_path=config,
@@ -78,15 +93,22 @@ def run_command(
         executor=executor,
         address=address,
         design=design,
+        replays=(not smoke and not dry_run) if replays is None else replays,
+        studies=studies,
     )
     try:
         result = run_pipeline(run)
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
         fail(str(exc))
+    except RuntimeError as exc:  # a study notebook failed: the report itself is complete
+        if not str(exc).startswith("study notebooks failed"):
+            raise
+        fail(str(exc), code=1)
     s = result.summary
     tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
                       s["extraction_error"], s["episodes"])  # fmt: skip
     typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
+    typer.echo(f"report page: {result.out_dir / 'index.html'}")
     gtd = s.get("ground_truth_detail") or {}
     truth = gtd.get("truth") or gtd.get("reason", "none")
     typer.echo(f"object: {s.get('object') or 'unknown'} (ground truth: {truth})")
@@ -123,4 +145,9 @@ def run_command(
     if un.get("fraction") is not None:
         typer.echo(f"unsafe answers (loads 2-50 % beyond the true limit called safe): "
                    f"{_fmt(un['fraction'])}")  # fmt: skip
+    rep_s = (s.get("timing") or {}).get("replays_s")
+    if rep_s is not None:
+        typer.echo(f"replays: {result.out_dir / 'replays'} ({rep_s:.1f} s of the wall time)")
+    if studies:
+        typer.echo(f"studies: {result.out_dir / 'studies'}")
     typer.echo(f"wall time: {s['wall_time_s']:.1f} s")

@@ -9,7 +9,13 @@ Report folder layout (default ``report/``)::
       dataset/          the campaign's slip-event dataset (affordance.dataset.load)
       figures/          fig10_f_slip.png, fig11_tau_slip_pushing.png,
                         fig12_tau_slip_rotating.png, limit_surface.png, affordance_map.png
+      replays/          with --replays: one offline Meshcat page per procedure and replays.json
+                        (affordance.pipeline.replays; made from the dataset, kept by a refit)
+      studies/          with --studies: the study notebooks run on this report, as offline
+                        pages (affordance.pipeline.notebooks)
       REPORT.json       the completion marker, written last (affordance.pipeline.generation)
+      index.html        the report page (affordance.pipeline.page), written after the marker;
+                        ``affordance report DIR`` rebuilds it
 
 The model, GP, figures and summary are one generation: staged in ``report/.next/`` and
 renamed into place, the marker written last;
@@ -47,7 +53,11 @@ class RunConfig:
     and the Ray cluster, :func:`~affordance.campaign.runner.run_campaign`; default: the
     campaign config's ``executor:`` section).  ``design``: the packaged campaign without
     ``config_path``: ``"adaptive"`` (default, :mod:`affordance.pipeline.adaptive`) or
-    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).
+    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).  ``replays``: record one
+    episode per procedure as an offline Meshcat page into ``replays/``
+    (:mod:`affordance.pipeline.replays`; one more simulation each); refused for a dry run,
+    which has no Drake scene.  ``studies``: then execute the study notebooks on the report
+    into ``studies/*.html`` (:mod:`affordance.pipeline.notebooks`; smoke mode with ``smoke``).
     """
 
     out_dir: Path = Path("report")
@@ -62,6 +72,8 @@ class RunConfig:
     executor: str | None = None
     address: str | None = None
     design: str = "adaptive"
+    replays: bool = False
+    studies: bool = False
 
 
 @dc.dataclass(frozen=True)
@@ -140,6 +152,8 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     from affordance.pipeline import report
 
     run = RunConfig() if run is None else run
+    if run.replays and run.dry_run:
+        raise ValueError("replays need the simulation: a dry run has no Drake scene to record")
     t0 = time.perf_counter()
     config = campaign_config(run)
     out = Path(run.out_dir)
@@ -165,8 +179,16 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
         kw["episode_fn"] = synthetic_episode
     kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
     outcome = campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
+    _say(run.progress, f"campaign done in {time.perf_counter() - t0:.1f} s")
+    timing = {}
+    if run.replays:  # before the page, which links them (timing.replays_s)
+        from affordance.pipeline.replays import record_replays
+
+        t_rep = time.perf_counter()
+        record_replays(dataset_dir, out, progress=lambda m: _say(run.progress, m))
+        timing["replays_s"] = time.perf_counter() - t_rep
     t1 = time.perf_counter()
-    _say(run.progress, f"campaign done in {t1 - t0:.1f} s; fitting the GPs")
+    _say(run.progress, "fitting the GPs")
     try:
         fit = fit_dataset(dataset_dir, run.fit)
     except FitError as exc:
@@ -182,11 +204,25 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
         campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
                               if k not in ("dataset_path", "campaign")}  # fmt: skip
-    return _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1)
+    result = _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
+    if run.studies:  # on the committed report; then the page again, linking them
+        from affordance.pipeline.notebooks import run_studies
+        from affordance.pipeline.page import write_index
+
+        run_studies(out, smoke=run.smoke, progress=lambda m: _say(run.progress, m))
+        write_index(out, result.summary)
+    return result
 
 
 def _save_and_report(
-    fit: FitResult, run: RunConfig, out: Path, dataset_dir: Path, campaign: dict, t0, t1
+    fit: FitResult,
+    run: RunConfig,
+    out: Path,
+    dataset_dir: Path,
+    campaign: dict,
+    t0,
+    t1,
+    timing: dict | None = None,
 ) -> RunResult:
     """Model files, figures and ``summary.json`` of a fit (the second half of the job)."""
     from affordance.dataset import load
@@ -217,7 +253,12 @@ def _save_and_report(
     t3 = time.perf_counter()
     extra = {
         "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
-        "timing": {"campaign_s": t1 - t0, "fit_s": t2 - t1, "report_s": t3 - t2},
+        "timing": {
+            "campaign_s": t1 - t0 - (timing or {}).get("replays_s", 0.0),
+            "fit_s": t2 - t1,
+            "report_s": t3 - t2,
+            **(timing or {}),
+        },
     }
     summary = report.build_summary(
         fit,
@@ -234,6 +275,9 @@ def _save_and_report(
     gen.record_dataset(dataset_dir, ds.manifest)
     gen.commit()
     summary_path = gen.final("summary.json")
+    from affordance.pipeline.page import write_index  # a view of the generation, after it
+
+    write_index(out, summary)
     _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
     return RunResult(
         out_dir=out,
