@@ -107,11 +107,11 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         "`rms z`: RMS of (truth - mean) / sd there (1 for a calibrated band); `band`: the "
         "band's mean full width over the mean signal; `>= lower`: the share where the truth is at "
         "or above the band's lower bound (a miss above the band is a conservative one); "
-        "`truth`: the simulated world's limits (from the pads' patch, measured every 20 mm "
-        "where it depends on the pose: a varying thickness), or the analytic ones where no "
-        "patch could be measured; `unsafe`: loads 2-50 % beyond the true "
-        "limit surface called safe (goal <= 2.5 %); `adequate`: the misfit flag's verdict; "
-        "`consistency`: flagged procedures (pushing / rotating).",
+        "`truth`: the simulated world's limits (the pads' patch as Drake cuts it at each grid "
+        "pose: `station.truth.sweep_contact_patch`; measured every 20 mm where the thickness "
+        "varies), or the analytic ones where no patch could be measured; `unsafe`: loads "
+        "2-50 % beyond the true limit surface called safe (goal <= 2.5 %); `adequate`: the "
+        "misfit flag's verdict; `consistency`: flagged procedures (pushing / rotating).",
         "",
         "| object | training | test pushes | stopped | f_slip cov | >= lower | rms z | band | "
         "tau_slip cov | >= lower | rms z | band | unsafe | adequate | consistency | truth | "

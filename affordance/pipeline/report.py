@@ -20,9 +20,12 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   The surface is the model's.
 * **Ground-truth coverage.**  The *simulated world's* slip limits on a dense grid over the
   training poses, at the training grip force: the pads' hydroelastic contact polygons of one
-  static station grasp (:func:`affordance.station.truth.measure_contact_patch`) integrated
-  against the object's ``mu_s(x_O)`` (:func:`affordance.station.truth.simulated_slip_limits`)
-  -- the truth of the tetrahedral pad meshes, whose slip torques are 1-2 % below the
+  settled static station grasp slid to each grid pose, as Drake cuts them there
+  (:func:`affordance.station.truth.sweep_contact_patch`; a varying thickness: grasps
+  measured along the poses), integrated against the object's ``mu_s(x_O)``
+  (:func:`affordance.station.truth.simulated_slip_limits`) -- the truth of the tetrahedral
+  pad meshes, which on a striped object ripples from pose to pose (~0.3 % RMS on tau_slip:
+  ``docs/experiments/truth_ripple.md``), whose slip torques are 1-2 % below the
   continuous finite-depth sphere (and ~6 % below its small-depth formula).  Reported: the
   fraction inside the model's two-sided ``k``-sigma *latent* band (the headline), the
   observation band's and the lower bound's coverage (the stability boundary ``mean - k
