@@ -8,7 +8,7 @@ minimal rig with no Python per step).
 Speed: the real-time factor (simulated s / wall s of the stepping loop) of a sliding
 episode in the full dual-arm station (:func:`affordance.procedures.run_episode`) and of
 the same slide (grip 10 N, 15 mm/s, the same simulated time, stick/slip law, 650 Hz F/T)
-in the minimal two-pad rig (:mod:`affordance.sim.rig`), side by side, medians of
+in the minimal two-pad rig (:mod:`affordance.world.rig`), side by side, medians of
 ``--repeats`` runs; CPU-time RTFs too (steadier when other jobs share the cores), and the
 whole episode's wall time (build + simulate + extract).  The profile splits one station
 episode into building, plant stepping, Python systems and post-processing.
@@ -54,7 +54,7 @@ def station_slide(fast: bool = False) -> dict:
 def rig_slide(sim_s: float) -> dict:
     """The same slide in the minimal two-pad rig (same grip, speed, simulated time)."""
     from affordance.sim.pads import SpherePad
-    from affordance.sim.rig import RigConfig, run_rig
+    from affordance.world.rig import RigConfig, run_rig
 
     k = 2 * 10.0 / (0.02 * 0.3)
     config = RigConfig(
@@ -86,7 +86,7 @@ def floor_table(repeats: int) -> None:
     ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per step), at the
     level-2 (default) and level-1 pad mesh.  No station episode can beat these RTFs."""
     from affordance.sim.pads import SpherePad
-    from affordance.sim.rig import RigConfig, run_rig
+    from affordance.world.rig import RigConfig, run_rig
 
     k = 2 * 10.0 / (0.02 * 0.3)
     print(f"\nEngine ceiling: minimal rig, Drake stepping only, 10 N slide; medians of {repeats}")

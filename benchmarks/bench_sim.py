@@ -27,7 +27,7 @@ SLIDE_S = 1.0  # the sliding episode: 1 s of motion (plus 0.12 s of grasping bef
 
 def _slide_config(time_step_s, stick_slip=True, pad=None, log_truth=False, grip_force_N=10.0):
     from affordance.sim.pads import SpherePad
-    from affordance.sim.rig import RigConfig
+    from affordance.world.rig import RigConfig
 
     k = 2 * grip_force_N / (0.02 * 0.3)
     return RigConfig(
@@ -46,7 +46,7 @@ def _slide_config(time_step_s, stick_slip=True, pad=None, log_truth=False, grip_
 
 def rtf(config, repeats: int = 2) -> dict:
     """Best-of-``repeats`` real-time factors (wall and CPU) of one episode."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     best = None
     for _ in range(repeats):
@@ -74,7 +74,7 @@ def slide_accuracy(result) -> dict:
 def torsion_accuracy(pad, time_step_s, forces=(2.0, 4.0, 8.0, 14.0, 20.0), mu=0.7) -> dict:
     """Fit tau_slip = beta f_n^k (ground truth, Coulomb only) and compare with the theory."""
     from affordance.sim.pads import sphere_pad_torsion_prefactor, sphere_pad_torsional_limit
-    from affordance.sim.rig import RigConfig, run_rig
+    from affordance.world.rig import RigConfig, run_rig
 
     taus, theory = [], []
     for fn in forces:
@@ -111,7 +111,7 @@ def profile_episode(config) -> dict:
     from pydrake.geometry import HydroelasticContactRepresentation
     from pydrake.systems.analysis import Simulator
 
-    from affordance.sim.rig import build_rig, run_rig
+    from affordance.world.rig import build_rig, run_rig
 
     rig = build_rig(config)
     prof = cProfile.Profile()
@@ -161,7 +161,7 @@ def profile_episode(config) -> dict:
 @pytest.mark.parametrize("stick_slip", [True, False], ids=["stick_slip", "plain"])
 @pytest.mark.parametrize("steps_per_s", [650, 1300])
 def test_rtf_sliding_episode(benchmark, steps_per_s, stick_slip):
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     cfg = _slide_config(1.0 / steps_per_s, stick_slip=stick_slip)
     result = benchmark.pedantic(run_rig, args=(cfg,), rounds=2, iterations=1)

@@ -369,23 +369,23 @@ def test_stiffer_arm_keeps_the_fast_lift_on_its_line() -> None:
     """The fast lift is a straight vertical line.  Holding the label box with a firm 30 N,
     the hand wanders 1.65 mm sideways with the station's default joint impedance and 0.58 mm
     with the lift's stiffness (x4 kp, x2 kd: natural frequencies x2, damping ratios kept);
-    in the quick lift itself, 3.6 and 1.2 mm (:data:`ARM_STIFFNESS_SCALE`).  ``stiffen_arm``
-    by hand."""
+    in the quick lift itself, 3.6 and 1.2 mm (:data:`ARM_STIFFNESS_SCALE`).
+    ``scale_arm_gains`` by hand."""
     from affordance.regulation.lift import (
         LIFT_SPEEDS,
         LiftScenarioConfig,
         build_lift_loop,
-        stiffen_arm,
     )
     from affordance.regulation.scenarios import _models, grasp_scenario
+    from affordance.world import scale_arm_gains
 
     base = grasp_scenario("label_box", 0.03, 1.2, noise=False, seed=0)
     kp0, kd0 = list(base.sides["left"].arm_driver.kp), list(base.sides["left"].arm_driver.kd)
-    stiffen_arm(base, "left", 4.0)
+    scale_arm_gains(base, 4.0, ["left"])
     assert base.sides["left"].arm_driver.kp == [4.0 * k for k in kp0]
     assert base.sides["left"].arm_driver.kd == [2.0 * k for k in kd0]
     with pytest.raises(ValueError, match="scale"):
-        stiffen_arm(base, "left", 0.0)
+        scale_arm_gains(base, 0.0, ["left"])
 
     wander = {}
     for scale in (1.0, 4.0):
@@ -397,7 +397,7 @@ def test_stiffer_arm_keeps_the_fast_lift_on_its_line() -> None:
             arm_stiffness_scale=scale,
         )
         scenario = grasp_scenario("label_box", config.grasp_x_m, 1.2, noise=False, seed=0)
-        stiffen_arm(scenario, "left", scale)
+        scale_arm_gains(scenario, scale, ["left"])
         model, _ = _models(get_object("label_box"), config.grasp_x_m, None)
         loop = build_lift_loop(
             scenario, ControllerSpec("constant", constant_force_N=30.0), model, config,
@@ -407,10 +407,10 @@ def test_stiffer_arm_keeps_the_fast_lift_on_its_line() -> None:
         p0 = loop.station.X_WH(loop.root_context, "left").translation().copy()
         path: list[np.ndarray] = []
 
-        def log(root, loop=loop, path=path) -> None:
-            path.append(loop.station.X_WH(root, "left").translation())
+        def log(step, loop=loop, path=path) -> None:
+            path.append(loop.station.X_WH(step.root, "left").translation())
 
-        loop.advance(config.duration_s, callbacks=[log])
+        loop.advance(config.duration_s, [log])
         p = np.array(path)
         wander[scale] = float(np.hypot(p[:, 0] - p0[0], p[:, 1] - p0[1]).max())
         rise = float(np.ptp(p[:, 2]))  # it did lift

@@ -23,7 +23,7 @@ def test_names_match_the_layout():
 
 @pytest.fixture(scope="module", params=["hydroelastic_with_fallback", "point"])
 def sliding(request):
-    from affordance.sim.rig import RigConfig, run_rig
+    from affordance.world.rig import RigConfig, run_rig
 
     cfg = RigConfig(
         motion="slide",
@@ -92,7 +92,7 @@ def test_exact_and_cheap_normals_agree_for_sphere_pads():
     from pydrake.systems.analysis import Simulator
 
     from affordance.sim.contact_truth import compute_pad_contact_truth, geometry_body_map
-    from affordance.sim.rig import RigConfig, build_rig
+    from affordance.world.rig import RigConfig, build_rig
 
     rig = build_rig(RigConfig(motion="twist", stick_slip=False, duration_s=0.1))
     sim = Simulator(rig.diagram)

@@ -20,7 +20,7 @@ G = 9.81
 
 
 def _config(**kw):
-    from affordance.sim.rig import RigConfig
+    from affordance.world.rig import RigConfig
 
     return RigConfig(**kw)
 
@@ -31,7 +31,7 @@ def test_statics_reads_the_held_mass(wrist_angle_rad):
     within 0.1 %, as R_WS^T m g (rotated wrist), and its moment about the sensor origin."""
     from pydrake.math import RotationMatrix
 
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     mass = 0.25
     cfg = _config(
@@ -86,7 +86,7 @@ def test_torsional_slip_threshold_power_law():
     """Seed 001 Eq. 3: tau_slip = beta f_n^k over 2-20 N.  Sphere pads: k = 5/4 (within 0.03)
     and beta within 3 % of 2 (8/15) mu sqrt(2R) (pi E)^(-1/4); from the ground truth and from
     the wrist F/T (hand weight compensated, moved to the grasp centre)."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     mu = 0.7
     forces = np.array([2.0, 4.0, 8.0, 14.0, 20.0])
@@ -122,7 +122,7 @@ def test_torsional_slip_threshold_power_law():
 def test_torsional_stick_slip_peak_and_drop():
     """Twisting with stick/slip: the torsional peak is the mu_s limit and the torque drops
     towards the mu_d one once the grasp slips (seed 001 Fig. 9)."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     fn, mu_s, mu_d = 10.0, 1.0, 0.7
     r = run_rig(_twist_config(fn, mu_s, mu_d, log_truth=False))
@@ -139,7 +139,7 @@ def test_torsional_stick_slip_peak_and_drop():
 
 def test_determinism_bit_identical(seed):
     """Same config and seed: the noisy 650 Hz F/T log and the state are bit-identical."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     cfg = _config(motion="slide", duration_s=0.35, seed=seed, log_truth=False)
     a, b = run_rig(cfg), run_rig(cfg)
@@ -156,7 +156,7 @@ def test_determinism_bit_identical(seed):
 
 
 def test_result_to_pandas_and_rtf():
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     cfg = _config(motion="hold", duration_s=0.05)
     r = run_rig(cfg)

@@ -58,7 +58,7 @@ MU_S, MU_D = 1.0, 0.7
 def _slide_config(grip_force_N, **kw):
     """Sliding at 20 mm/s; the holding arm's stiffness scaled so the static peak comes after
     about 0.25 s of travel (overdamped, so the kinetic plateau is clean)."""
-    from affordance.sim.rig import RigConfig
+    from affordance.world.rig import RigConfig
 
     k = 2 * MU_S * grip_force_N / (0.02 * 0.25)
     c = 2.8 * np.sqrt(k * 0.1)
@@ -81,7 +81,7 @@ def _slide_config(grip_force_N, **kw):
 def test_sliding_peak_is_static_and_plateau_kinetic(grip_force_N):
     """Seed 001 Fig. 3: the F/T tangential force peaks at f_slip = mu_s (2 f_n) and drops to
     the kinetic plateau mu_d (2 f_n), both within 1 % (noiseless sensor port, tared)."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     cfg = _slide_config(grip_force_N)
     r = run_rig(cfg)
@@ -104,8 +104,8 @@ def test_combined_coefficient_in_scenegraph_follows_the_state():
     mu_s in stick and mu_d in slip; only the object's geometry is re-assigned."""
     from pydrake.systems.analysis import Simulator
 
-    from affordance.sim.rig import build_rig
-    from affordance.sim.stick_slip import simulate_with_stick_slip
+    from affordance.world import advance
+    from affordance.world.rig import build_rig
 
     cfg = _slide_config(6.0, duration_s=0.4)
     rig = build_rig(cfg)
@@ -117,12 +117,11 @@ def test_combined_coefficient_in_scenegraph_follows_the_state():
     assert law.state == "stick"
     assert law.combined_coefficient(root) == pytest.approx(MU_S, rel=1e-12)
     seen = set()
-    stats = simulate_with_stick_slip(
+    stats = advance(
         sim,
         law,
         cfg.end_s,
-        reset=False,
-        callbacks=[lambda ctx: seen.add((law.state, round(law.combined_coefficient(ctx), 12)))],
+        [lambda step: seen.add((law.state, round(law.combined_coefficient(step.root), 12)))],
     )
     assert ("slip", MU_D) in seen and ("stick", MU_S) in seen
     assert {mu for state, mu in seen if state == "slip"} == {MU_D}
@@ -144,7 +143,7 @@ def test_caller_supplied_truth_switches_at_the_same_steps():
     length is refused."""
     from pydrake.systems.analysis import Simulator
 
-    from affordance.sim.rig import build_rig
+    from affordance.world.rig import build_rig
 
     cfg = _slide_config(6.0, duration_s=0.45)
     runs = []
@@ -170,7 +169,7 @@ def test_position_dependent_friction_sets_the_plateau():
     """A 'varying object': mu(p_O) evaluated at the contact centroid in O.  The pads slide
     along +x over the object (the object moves -x relative to them), so the kinetic plateau
     follows mu_d at the current contact point."""
-    from affordance.sim.rig import run_rig
+    from affordance.world.rig import run_rig
 
     grip = 5.0
     cfg = _slide_config(grip, duration_s=0.8)
@@ -196,8 +195,9 @@ def test_per_geometry_friction_and_input_checks():
     from pydrake.systems.analysis import Simulator
 
     from affordance.sim.ft_sensor import Tare
-    from affordance.sim.rig import build_rig
-    from affordance.sim.stick_slip import StickSlipFriction, simulate_with_stick_slip
+    from affordance.sim.stick_slip import StickSlipFriction
+    from affordance.world import advance
+    from affordance.world.rig import build_rig
 
     grip = 5.0
     cfg = _slide_config(grip, duration_s=0.5)
@@ -207,7 +207,7 @@ def test_per_geometry_friction_and_input_checks():
     law = StickSlipFriction(*args, geometry_friction={g: (0.9, 0.5)})
     sim = Simulator(rig.diagram)
     sim.Initialize()
-    simulate_with_stick_slip(sim, law, cfg.end_s)
+    advance(sim, law, cfg.end_s, reset=True)
     log = rig.loggers["wrench_S_true"].FindLog(sim.get_context())
     t, w = log.sample_times(), log.data().T
     w = Tare(cfg.tare_start_s, cfg.close_s).fit_transform(t, w)
@@ -224,7 +224,7 @@ def test_per_geometry_friction_and_input_checks():
         (pad_geometry,) = rig.plant.GetCollisionGeometriesForBody(rig.pad_bodies[0])
         StickSlipFriction(*args, geometry_friction={pad_geometry: (0.9, 0.5)})
     with pytest.raises(ValueError, match="dt is required"):
-        simulate_with_stick_slip(sim, None, 1.0)
+        advance(sim, None, 1.0)
 
 
 def _pad(normal_force_N, slip_speed_m_s):
@@ -254,8 +254,8 @@ def test_partial_slip_mixes_the_pads_coefficients(partial_slip):
     (on 2 mm/s, off 0.5 mm/s), and the state read back from SceneGraph follows."""
     from pydrake.systems.analysis import Simulator
 
-    from affordance.sim.rig import build_rig
     from affordance.sim.stick_slip import StickSlipFriction
+    from affordance.world.rig import build_rig
 
     rig = build_rig(_slide_config(5.0, duration_s=0.5))
     law = StickSlipFriction(

@@ -234,7 +234,8 @@ def test_sliding_on_the_label_reaches_the_ground_truth_slip_force() -> None:
     y_H at 10 mm/s; with the stick/slip law the wrist force peaks at f_slip(^O x_H)."""
     from pydrake.systems.primitives import LogVectorOutput
 
-    from affordance.sim.stick_slip import StickSlipFriction, simulate_with_stick_slip
+    from affordance.sim.stick_slip import StickSlipFriction
+    from affordance.world import advance
 
     station, _, probe = _station("label_box")
     y_H = station.X_WH(probe, "left").rotation().matrix()[:, 1].copy()
@@ -259,7 +260,7 @@ def test_sliding_on_the_label_reaches_the_ground_truth_slip_force() -> None:
         geometry_friction=station.geometry_friction(),
     )
     x_OH = station.X_OH(root, "left").translation()[0]
-    simulate_with_stick_slip(simulator, law, 1.0)
+    advance(simulator, law, 1.0, reset=True)
     data = log.FindLog(root)
     t, f_y = data.sample_times(), data.data()[1]
     f_y = f_y - f_y[t < 0.19][-1]  # tare before the motion

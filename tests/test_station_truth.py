@@ -10,15 +10,11 @@ pytest.importorskip("pydrake")
 from affordance.campaign.design import EpisodeSpec
 from affordance.friction import hydroelastic_sphere_slip_torque
 from affordance.procedures import run_episode
+from affordance.procedures.contact_patch import measure_contact_patch, measure_contact_patches
 from affordance.procedures.options import EpisodeOptions
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import get_object
-from affordance.station.truth import (
-    PatchesAlong,
-    measure_contact_patch,
-    measure_contact_patches,
-    simulated_slip_limits,
-)
+from affordance.station.truth import PatchesAlong, simulated_slip_limits
 
 pytestmark = pytest.mark.drake
 

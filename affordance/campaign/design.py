@@ -8,7 +8,6 @@ gives the same dataset.
 
 from __future__ import annotations
 
-import dataclasses as dc
 import hashlib
 import itertools
 import math
@@ -22,6 +21,7 @@ from affordance.campaign.config import (
     CampaignConfigError,
     DesignConfig,
 )
+from affordance.procedures.spec import EpisodeSpec
 from affordance.station.layout import EDGE_MARGIN_M, left_pose_range
 
 __all__ = [
@@ -32,27 +32,6 @@ __all__ = [
     "grasp_limits",
     "reachable_pose_range",
 ]
-
-
-@dc.dataclass(frozen=True)
-class EpisodeSpec:
-    """One episode: a procedure at one grasp pose and grip force.
-
-    ``pose_x_m`` is ^O x_H (seed 001 Eq. 7), ``pose_y_m`` the offset across the grasp face
-    (along z_O), ``pose_angle_rad`` the hand's rotation about its grasp axis x_H.
-    """
-
-    episode_id: str
-    procedure: str
-    object: str
-    pose_x_m: float
-    pose_y_m: float
-    pose_angle_rad: float
-    grip_force_N: float
-    seed: int
-
-    def to_dict(self) -> dict:
-        return dc.asdict(self)
 
 
 def derive_seed(campaign_seed: int, episode_id: str) -> int:

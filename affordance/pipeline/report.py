@@ -20,8 +20,9 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
   The surface is the model's.
 * **Ground-truth coverage.**  The *simulated world's* slip limits on a dense grid over the
   training poses, at the training grip force: the pads' hydroelastic contact polygons of one
-  static station grasp (:func:`affordance.station.truth.measure_contact_patch`) integrated
-  against the object's ``mu_s(x_O)`` (:func:`affordance.station.truth.simulated_slip_limits`)
+  static station grasp (:func:`affordance.procedures.contact_patch.measure_contact_patch`)
+  integrated against the object's ``mu_s(x_O)``
+  (:func:`affordance.station.truth.simulated_slip_limits`)
   -- the truth of the tetrahedral pad meshes, whose slip torques are 1-2 % below the
   continuous finite-depth sphere (and ~6 % below its small-depth formula).  Reported: the
   fraction inside the model's two-sided ``k``-sigma *latent* band (the headline), the
@@ -288,8 +289,8 @@ def truth_patch(result: FitResult, spec, manifest: dict | None):
     """
     if is_dry_run(manifest):
         return None
+    from affordance.procedures.contact_patch import measure_contact_patch, measure_contact_patches
     from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
-    from affordance.station.truth import measure_contact_patch, measure_contact_patches
 
     config = ((manifest or {}).get("campaign") or {}).get("config") or {}
     options = config.get("options") or {}

@@ -1,6 +1,6 @@
 """Autonomous training procedures of seed 001 Sec. V-A/B as single episodes in the station.
 
-* :func:`run_episode` -- one episode of an :class:`~affordance.campaign.design.EpisodeSpec`
+* :func:`run_episode` -- one episode of an :class:`EpisodeSpec`
   -> :class:`EpisodeOutcome` (dataset row + 650 Hz signals + timing)
 * :class:`EpisodeOptions` -- speeds, durations, noise, pad mesh
 * procedures: :mod:`~affordance.procedures.sliding` (Fig. 7),
@@ -11,11 +11,13 @@
 from affordance.procedures._common import OBJECT_ALIASES, resolve_object
 from affordance.procedures.episode import EpisodeOutcome, run_episode, validate_spec
 from affordance.procedures.options import EpisodeOptions
+from affordance.procedures.spec import EpisodeSpec
 
 __all__ = [
     "OBJECT_ALIASES",
     "EpisodeOptions",
     "EpisodeOutcome",
+    "EpisodeSpec",
     "resolve_object",
     "run_episode",
     "validate_spec",

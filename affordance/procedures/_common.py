@@ -15,33 +15,35 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
-from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from affordance.grasp import transform_wrench
-from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
 from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S, hand_momentum_W
-from affordance.sim.stick_slip import StickSlipFriction
-from affordance.station import build_station
-from affordance.station.control import connect_plan
+from affordance.station.control import actuators_of, connect_plan
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.layout import grasp_heights, right_grasp_x
 from affordance.station.objects import (
     OBJECT_ALIASES,
     list_objects,
+    object_spec_for,
     resolve_object_ref,
 )
-from affordance.station.scenario import object_scenario
+from affordance.world import (
+    GraspTruth,
+    GraspWorld,
+    SimulationFailed,
+    Step,
+    Trace,
+    grasp_scenario,
+)
 
 __all__ = [
     "OBJECT_ALIASES",
+    "TRUTH_COLUMNS",
     "EpisodeFailure",
     "EpisodeWorld",
     "Outcome",
@@ -93,12 +95,14 @@ def _graspable() -> tuple[str, ...]:
 def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, *,
                   noise: bool, seed: int, fast_pad_mesh: bool,
                   arm_gain_scale: float = 1.0):  # fmt: skip
-    """The object's station scenario with the left grasp at the episode's pose.
+    """The object's station scenario with the left grasp at the episode's pose and the right
+    hand holding the object beside it (:func:`~affordance.world.scene.grasp_scenario`).
 
     ``pose_y_m`` moves H along ``z_O`` from the standard depth (2 cm below the top edge);
-    ``angle_rad`` turns the hand about its grasp axis ``x_H``.
+    ``angle_rad`` turns the hand about its grasp axis ``x_H``.  The sensors' seeds are
+    ``2 seed`` (left) and ``2 seed + 1`` (right).
     """
-    scenario, spec = object_scenario(obj, fast_pad_mesh=fast_pad_mesh)
+    spec = object_spec_for(obj)
     width = LEFT_HAND.max_width_m - 2 * _MIN_OPENING_M
     xs = np.linspace(-spec.length_m / 2, spec.length_m / 2, 9)
     if float(np.max(spec.thickness_at(xs))) > width:
@@ -106,8 +110,6 @@ def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, 
             f"object {spec.name!r} is too thick for the hands (grasp faces up to "
             f"{width:.3f} m apart fit), got thickness {spec.size_m[1]!r} m"
         )
-    left, right = scenario.sides["left"], scenario.sides["right"]
-    X_OH0 = left.grasp.X_OH.GetDeterministicValue()
     z0 = float(spec.size_m[2]) / 2 - _GRASP_DEPTH_M  # H 2 cm below the top edge
     z = z0 + pose_y_m
     lo, hi = grasp_heights(spec)
@@ -116,43 +118,21 @@ def make_scenario(obj: str, pose_x_m: float, pose_y_m: float, angle_rad: float, 
             f"pose_y_m {pose_y_m!r} puts the pads off the grasp face (H at z_O = {z:.4f} m, "
             f"allowed [{lo:.4f}, {hi:.4f}] m)"
         )
-    R = X_OH0.rotation() @ RotationMatrix.MakeXRotation(angle_rad)
-    left.grasp.X_OH = Transform(RigidTransform(R, [pose_x_m, 0.0, z]))
-    X_OR = right.grasp.X_OH.GetDeterministicValue()
-    p = X_OR.translation().copy()
-    p[0] = right_grasp_x(spec, pose_x_m)
-    p[2] = z0
-    right.grasp.X_OH = Transform(RigidTransform(X_OR.rotation(), p))
-    for i, side in enumerate(scenario.sides.values()):
-        side.arm_driver.kp = [k * arm_gain_scale for k in side.arm_driver.kp]
-        side.arm_driver.kd = [k * math.sqrt(arm_gain_scale) for k in side.arm_driver.kd]
-        side.ft_sensor.noise = bool(noise)
-        side.ft_sensor.seed = int((seed * 2 + i) % 2**63)
-    return scenario, spec
+    return grasp_scenario(
+        obj, pose_x_m, left_z_m=z, left_angle_rad=angle_rad,
+        right_x_m=right_grasp_x(spec, pose_x_m), right_z_m=z0,
+        noise=noise, sensor_seeds=[(seed * 2 + i) % 2**63 for i in range(2)],
+        arm_gain_scale=arm_gain_scale, fast_pad_mesh=fast_pad_mesh,
+    )  # fmt: skip
 
 
-@dataclass
-class Truth:
-    """Ground truth of the left pads per step (hand frame H, F/T sign convention)."""
-
-    t: list = field(default_factory=list)
-    rows: list = field(default_factory=list)
-
-    NAMES = (
-        "gt_f_t_N",
-        "gt_f_y_N",
-        "gt_f_z_N",
-        "gt_tau_n_Nm",
-        "gt_normal_force_a_N",
-        "gt_normal_force_b_N",
-        "gt_max_slip_speed_m_s",
-        "gt_slipping",
-        "gt_pose_x_m",  # ^O x_H of the left hand in the object frame
-    )
+#: The ground-truth signal columns (:class:`~affordance.world.GraspTruth` fields, ``gt_``).
+TRUTH_COLUMNS = tuple(f"gt_{f.name}" for f in fields(GraspTruth))
 
 
 class EpisodeWorld:
-    """The station of one episode, its simulator, the stick/slip law and the loggers.
+    """The grasp world of one episode (:class:`~affordance.world.GraspWorld`) with the
+    procedure's arm plans, the 650 Hz loggers and the ground-truth record.
 
     Parameters
     ----------
@@ -168,47 +148,23 @@ class EpisodeWorld:
     def __init__(self, scenario, spec, plans: Callable | None, *, options, meshcat=None):
         self.options = options
         self.spec = spec
+        self.plans: dict = {}
+        self.loggers: dict = {}
         try:
-            self.station = st = build_station(scenario, meshcat=meshcat)
+            self.world = GraspWorld(scenario, self._wire(plans), spec=spec,
+                                    thresholds=options.thresholds, meshcat=meshcat)  # fmt: skip
         except ValueError as exc:  # IK of the initial grasp (ScenarioError)
             raise EpisodeFailure(f"cannot place the arms at the grasp: {exc}") from None
-        probe = st.diagram.CreateDefaultContext()
-        try:
-            self.plans = plans(st, probe) if plans is not None else {}
-        except (RuntimeError, ValueError) as exc:
-            raise EpisodeFailure(f"cannot plan the motion: {exc}") from None
-        builder = DiagramBuilder()
-        system = builder.AddSystem(st.diagram)
-        for side, plan in self.plans.items():
-            connect_plan(builder, system, st, side, plan)
-        period = 1.0 / 650.0
-        self.loggers = {
-            f"ft_{s}": LogVectorOutput(system.GetOutputPort(f"ft_{s}.wrench_S"), builder, period)
-            for s in st.sides
-        }
-        self.loggers["state"] = LogVectorOutput(system.GetOutputPort("state"), builder, period)
-        self.diagram = builder.Build()
-        self.simulator = Simulator(self.diagram)
-        self.root = self.simulator.get_mutable_context()
+        w = self.world
+        self.station = st = w.station
+        self.diagram, self.simulator, self.root = w.diagram, w.simulator, w.root
         st.hold(self.root, sides=[s for s in st.sides if s not in self.plans])
         for s in st.sides:  # hands open where they are until the procedure closes them
             st.set_gripper_command(
                 self.root, s, width_m=st.hand_width_m(self.root, s), force_N=10.0
             )
-        self.plant = st.plant
-        self.pads = st.side("left").pad_bodies
-        self.law = StickSlipFriction(
-            st.plant,
-            st.scene_graph,
-            st.object_body,
-            self.pads,
-            spec.mu_static,
-            spec.mu_kinetic,
-            thresholds=options.thresholds,
-            geometry_friction=st.geometry_friction(),
-        )
-        self._gbody = geometry_body_map(st.plant, [st.object_body, *self.pads])
-        self.truth = Truth()
+        self.plant, self.pads, self.law = st.plant, w.pads, w.law
+        self.truth: Trace[GraspTruth] = Trace(GraspTruth)
         pc = st.plant_context(self.root)
         self.X_HS = st.side("left").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("left"))
         self.X_HS_right = (
@@ -218,49 +174,50 @@ class EpisodeWorld:
         # the right grasp as designed (X_OR), for the kinematic grasp pose
         self.X_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue()
         self.wall_sim_s = 0.0
+        self.load_capped = False
+
+    def _wire(self, plans: Callable | None) -> Callable:
+        """The :class:`GraspWorld` hook: the arm plans and the 650 Hz loggers."""
+
+        def wire(builder, system, st):
+            probe = st.diagram.CreateDefaultContext()
+            try:
+                self.plans = plans(st, probe) if plans is not None else {}
+            except (RuntimeError, ValueError) as exc:
+                raise EpisodeFailure(f"cannot plan the motion: {exc}") from None
+            for side, plan in self.plans.items():
+                connect_plan(builder, system, st, side, plan)
+            period = 1.0 / 650.0
+            self.loggers = {
+                f"ft_{s}": LogVectorOutput(
+                    system.GetOutputPort(f"ft_{s}.wrench_S"), builder, period
+                )
+                for s in st.sides
+            }
+            self.loggers["state"] = LogVectorOutput(system.GetOutputPort("state"), builder, period)
+
+        return wire
 
     # ------------------------------------------------------------------ per step
-    def record_truth(self, *, update_law: bool = False) -> None:
-        """Append the ground truth now; ``update_law``: first advance the stick/slip law
-        with the same pad truth (one contact evaluation per step for both)."""
-        st, pc = self.station, self.station.plant_context(self.root)
-        plant = st.plant
-        truth = compute_pad_contact_truth(
-            plant.get_contact_results_output_port().Eval(pc),
-            plant.get_body_poses_output_port().Eval(pc),
-            plant.get_body_spatial_velocities_output_port().Eval(pc),
-            int(st.object_body.index()),
-            [int(b.index()) for b in self.pads],
-            self._gbody,
-            need_normals=False,
-        )
-        if update_law:
-            self.law.update(self.root, truth)
-        X_WH = st.X_WH(self.root, "left")
-        p_WH = X_WH.translation()
-        f = np.zeros(3)
-        m = np.zeros(3)
-        for tr in truth:
-            if tr.in_contact:
-                f += tr.force_W
-                m += tr.moment_C_W + _cross(tr.p_WC - p_WH, tr.force_W)
-        R_HW = X_WH.rotation().inverse()
-        f_H = -R_HW.multiply(f)  # the load on the hand, as the F/T sensor reads it
-        m_H = -R_HW.multiply(m)
-        slip = max((tr.max_slip_speed_m_s for tr in truth if tr.in_contact), default=0.0)
-        self.truth.t.append(self.root.get_time())
-        self.truth.rows.append(
-            (
+    def record_truth(self, step: Step) -> None:
+        """Observer: append the ground truth of the left pads at this step (the pad truth
+        the law used, :attr:`Step.pad_truth`)."""
+        st, root = self.station, step.root
+        load = self.world.grasp_load(step.pad_truth, root)
+        f_H, m_H = load.f_H, load.m_H
+        self.truth.append(
+            root.get_time(),
+            GraspTruth(
                 math.hypot(f_H[1], f_H[2]),
                 f_H[1],
                 f_H[2],
                 m_H[0],
-                truth[0].normal_force_N,
-                truth[1].normal_force_N,
-                slip,
+                load.normal_force_N[0],
+                load.normal_force_N[1],
+                load.max_slip_speed_m_s,
                 1.0 if self.law.state == "slip" else 0.0,
-                st.X_OH(self.root, "left").translation()[0],
-            )
+                st.X_OH(root, "left").translation()[0],
+            ),
         )
 
     def object_moved_m(self) -> float:
@@ -294,49 +251,21 @@ class EpisodeWorld:
         but at least until the slip extraction's window from ``window_start_s`` (default
         ``act_start_s``) is long enough).  ``load_ceiling_N``: also stop, without a slip,
         once the pads' tangential load reaches it (the robot stops loading at its hardware
-        limit; its F/T reads that load within its noise, checked every 0.1 s)."""
-        w0 = act_start_s if window_start_s is None else window_start_s
-        min_end = w0 + _MIN_WINDOW_S
+        limit; its F/T reads that load within its noise, checked every 0.1 s).
+        ``callbacks``: observers (``callback(step)``) run after the truth is recorded."""
         h = self.plant.time_step()
-        o = self.options
         start = time.perf_counter()
         self.law.reset(self.root)
-        self.record_truth()
+        self.record_truth(Step(self.root, self.root.get_time(), 0, self.law))
         self.load_capped = False
+        stop = _EpisodeStop(self, act_start_s, window_start_s, load_ceiling_N)
         n_end = math.floor(t_end / h + 1e-9)
-        t_slip = None
-        stop = n_end
-        for k in range(1, n_end + 1):
-            t = k * h
-            try:
-                self.simulator.AdvanceTo(t)
-            except RuntimeError as exc:
-                raise EpisodeFailure(f"the simulation failed at t = {t:.4f} s: {exc}") from None
-            self.record_truth(update_law=True)
-            for cb in callbacks:
-                cb(self.root, t)
-            if t_slip is None and t >= act_start_s:
-                slips = [x for x in self.law.transitions
-                         if x.state == "slip" and x.time_s >= act_start_s]  # fmt: skip
-                if slips:
-                    t_slip = slips[0].time_s
-                    stop = min(n_end, k + round(o.post_slip_s / h))
-            if k % 65 == 0:
-                capped = load_ceiling_N is not None and t_slip is None and t >= min_end
-                if capped and abs(self.truth.rows[-1][0]) >= load_ceiling_N:  # gt_f_t_N
-                    self.load_capped = True
-                    break
-                moved = self.object_moved_m()
-                # After the first slip the object may fall out of the hand: only a
-                # non-finite state counts as divergence then.
-                if not math.isfinite(moved) or (t_slip is None and moved > o.divergence_m):
-                    raise EpisodeFailure(
-                        f"the simulation diverged: the object moved {moved:.3g} m by t = {t:.3f} s"
-                    )
-            if k >= stop and (t >= min_end or t_slip < w0):  # t_slip is set when k < n_end
-                break
+        try:
+            self.world.run(n_end * h, [self.record_truth, *callbacks, stop], feed_truth=True)
+        except SimulationFailed as exc:
+            raise EpisodeFailure(str(exc)) from None
         self.wall_sim_s = time.perf_counter() - start
-        return self._collect(t_slip)
+        return self._collect(stop.t_slip)
 
     # ------------------------------------------------------------------ signals
     def _hand_gravity(self):
@@ -376,8 +305,8 @@ class EpisodeWorld:
         tt = np.asarray(self.truth.t)
         idx = np.searchsorted(tt, t - 1e-9)
         ok = (idx < tt.size) & (np.abs(tt[np.minimum(idx, tt.size - 1)] - t) < 1e-7)
-        truth = np.full((n, len(Truth.NAMES)), np.nan)
-        rows = np.asarray(self.truth.rows)
+        truth = np.full((n, len(TRUTH_COLUMNS)), np.nan)
+        rows = self.truth.array()
         truth[ok] = rows[idx[ok]]
         cols = {"t": t}
         for side, arr in (("left", left_H), ("right", right_H)):
@@ -397,7 +326,7 @@ class EpisodeWorld:
             cols[f"gripper_{side}_width_m"] = (
                 state[:, fa.position_start()] + state[:, fb.position_start()]
             )
-        for i, name in enumerate(Truth.NAMES):
+        for i, name in enumerate(TRUTH_COLUMNS):
             cols[name] = truth[:, i]
         df = pd.DataFrame(cols)
         return Run(
@@ -443,9 +372,49 @@ class EpisodeWorld:
         return R_WS, np.concatenate([f_S, m_S], axis=1)
 
 
-def _joints(plant, arm) -> list:
-    from affordance.station.control import actuators_of
+class _EpisodeStop:
+    """Observer: when an episode's stepping ends (see :meth:`EpisodeWorld.run`), and the
+    divergence check every 0.1 s (65 steps); ``t_slip`` is the first slip after the act's
+    start, s (None until then)."""
 
+    def __init__(self, world: EpisodeWorld, act_start_s: float, window_start_s, load_ceiling_N):
+        self.world = world
+        self.act_start_s = act_start_s
+        self.w0 = act_start_s if window_start_s is None else window_start_s
+        self.min_end = self.w0 + _MIN_WINDOW_S
+        self.ceiling = load_ceiling_N
+        self.post_slip_steps = round(world.options.post_slip_s / world.plant.time_step())
+        self.t_slip: float | None = None
+        self.stop_k: int | None = None
+
+    def __call__(self, step: Step) -> bool:
+        k, t, w = step.k, step.t, self.world
+        if self.t_slip is None and t >= self.act_start_s:
+            slips = [x for x in w.law.transitions
+                     if x.state == "slip" and x.time_s >= self.act_start_s]  # fmt: skip
+            if slips:
+                self.t_slip = slips[0].time_s
+                self.stop_k = k + self.post_slip_steps
+        if k % 65 == 0:
+            capped = self.ceiling is not None and self.t_slip is None and t >= self.min_end
+            if capped and abs(w.truth.last().f_t_N) >= self.ceiling:
+                w.load_capped = True
+                return True
+            moved = w.object_moved_m()
+            # After the first slip the object may fall out of the hand: only a
+            # non-finite state counts as divergence then.
+            if not math.isfinite(moved) or (self.t_slip is None and moved > w.options.divergence_m):
+                raise EpisodeFailure(
+                    f"the simulation diverged: the object moved {moved:.3g} m by t = {t:.3f} s"
+                )
+        return (
+            self.stop_k is not None
+            and k >= self.stop_k
+            and (t >= self.min_end or self.t_slip < self.w0)
+        )
+
+
+def _joints(plant, arm) -> list:
     return [a.joint() for a in actuators_of(plant, arm)]
 
 
@@ -457,14 +426,14 @@ class Run:
     t: np.ndarray
     left_S: np.ndarray  # tared, hand weight compensated, sensor frame S
     left_H: np.ndarray  # the same in H
-    truth: np.ndarray  # Truth.NAMES columns, NaN where not sampled
+    truth: np.ndarray  # TRUTH_COLUMNS, NaN where not sampled
     t_slip: float | None
     sim_time_s: float
     wall_sim_s: float
     transitions: list
 
     def truth_column(self, name: str) -> np.ndarray:
-        return self.truth[:, Truth.NAMES.index(name)]
+        return self.truth[:, TRUTH_COLUMNS.index(name)]
 
     def gt_peak(self, name: str, act_start_s: float, *, absolute: bool = True) -> float:
         """Ground-truth load at slip onset: the peak of ``name`` from the action's start to
@@ -509,15 +478,15 @@ def load_bound(run_: Run, act_start_s: float, channel: str = "f_t", window: int 
 def grip_sequence(world: EpisodeWorld, grip_force_N: float) -> list:
     """Close the right gripper now (firm hold) and the left hand after the tare.
 
-    Returns the step callbacks to pass to :meth:`EpisodeWorld.run`.
+    Returns the step observers to pass to :meth:`EpisodeWorld.run`.
     """
     st, o = world.station, world.options
     st.grip(world.root, "right", o.right_grip_force_N)
     done = {"left": False}
 
-    def close_left(root, t):
-        if not done["left"] and t >= o.tare_end_s - 1e-12:
-            st.grip(root, "left", grip_force_N)
+    def close_left(step: Step) -> None:
+        if not done["left"] and step.t >= o.tare_end_s - 1e-12:
+            st.grip(step.root, "left", grip_force_N)
             done["left"] = True
 
     return [close_left]

@@ -1,6 +1,6 @@
 """One episode of a training or test procedure: :func:`run_episode` -> :class:`EpisodeOutcome`.
 
-``run_episode(spec)`` validates the :class:`~affordance.campaign.design.EpisodeSpec`
+``run_episode(spec)`` validates the :class:`~affordance.procedures.spec.EpisodeSpec`
 (``ValueError`` naming the field), builds the dual-arm station with the left grasp at the
 spec's pose, runs the procedure (:mod:`~affordance.procedures.sliding`,
 :mod:`~affordance.procedures.pushing`, :mod:`~affordance.procedures.rotating`,
@@ -38,13 +38,16 @@ import math
 import time
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
-from affordance.campaign.design import EpisodeSpec
 from affordance.dataset import EpisodeRecord
 from affordance.dataset.record import PROCEDURES
+from affordance.dataset.tables import WRENCH_COLUMNS
+from affordance.procedures import pushing, rotating, sliding, test_push
 from affordance.procedures._common import EpisodeFailure, make_scenario, resolve_object
 from affordance.procedures.options import EpisodeOptions
+from affordance.procedures.spec import EpisodeSpec
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.layout import EDGE_MARGIN_M
 from affordance.station.objects import object_spec_for
@@ -86,8 +89,6 @@ class EpisodeOutcome:
 
 
 def _procedures():
-    from affordance.procedures import pushing, rotating, sliding, test_push
-
     return {"sliding": sliding, "pushing": pushing, "rotating": rotating, "test_push": test_push}
 
 
@@ -220,10 +221,6 @@ def _replace_failed(record: EpisodeRecord, reason: str) -> EpisodeRecord:
 
 
 def _failed(base: dict, reason: str, start: float) -> EpisodeOutcome:
-    import numpy as np
-
-    from affordance.dataset.tables import WRENCH_COLUMNS
-
     record = EpisodeRecord(**base, status="failed", failure_reason=reason)
     signals = pd.DataFrame({c: np.zeros(0) for c in ("t", *WRENCH_COLUMNS)})
     return EpisodeOutcome(

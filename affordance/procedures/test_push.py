@@ -55,6 +55,7 @@ from affordance.procedures._common import (
     right_grasp_x,
 )
 from affordance.signals import SlipEvent, extract_push_event, extract_torque_slip
+from affordance.world import Step
 
 __all__ = ["force_push_point", "push_point", "run"]
 
@@ -185,7 +186,8 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     width = float(spec.thickness_at(right_grasp_x(spec, episode.pose_x_m))) + 0.02
     state = {"d_W": None, "opened": False}
 
-    def release(root, t):
+    def release(step: Step) -> None:
+        root, t = step.root, step.t
         f0 = o.right_grip_force_N
         if t_release <= t < t_release + o.release_s:
             f = f0 * (1.0 - (t - t_release) / o.release_s)
@@ -194,8 +196,9 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
             st.set_gripper_command(root, "right", width_m=width, force_N=f0)
             state["opened"] = True
 
-    def push(root, t):
-        pc = plant.GetMyMutableContextFromRoot(root)
+    def push(step: Step) -> None:
+        t = step.t
+        pc = plant.GetMyMutableContextFromRoot(step.root)
         F = np.zeros(3)
         if t >= t_push:
             # a force push follows the object (its line of action stays where it was put);
@@ -209,7 +212,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
         f.F_Bq_W = SpatialForce(np.zeros(3), F)
         port.FixValue(pc, [f])
 
-    push(world.root, 0.0)
+    push(Step(world.root, 0.0, 0))
     run_ = world.run(
         t_push + o.test_push_max_s,
         [*callbacks, release, push],

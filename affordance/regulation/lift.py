@@ -20,7 +20,6 @@ untouched).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 
@@ -45,6 +44,7 @@ from affordance.regulation.scenarios import (
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
 from affordance.regulation.systems import grasp_torsion_noise_std_Nm
 from affordance.station import object_spec_for, plan_line
+from affordance.world import scale_arm_gains
 
 __all__ = [
     "ARM_STIFFNESS_SCALE",
@@ -62,7 +62,6 @@ __all__ = [
     "LiftScenarioConfig",
     "compliant_table",
     "run_quick_lift",
-    "stiffen_arm",
 ]
 
 #: Arm speeds of the two lifts, m/s.
@@ -376,15 +375,15 @@ def build_lift_loop(
     return loop
 
 
-def record_lift(loop, truth, config, callbacks=()):
+def record_lift(loop, truth, config, observers=()):
     """Run ``loop`` to ``config.duration_s`` with a :class:`Recorder` (slip reference at
-    ``config.lift_start_s``) and ``callbacks``; returns ``(trace, wall time s)``."""
+    ``config.lift_start_s``) and ``observers``; returns ``(trace, wall time s)``."""
     rec = Recorder(loop, truth)
-    steps = [rec, *callbacks]
+    steps = [rec, *observers]
     start = time.perf_counter()
-    loop.advance(config.lift_start_s, callbacks=steps)
+    loop.advance(config.lift_start_s, steps)
     rec.set_reference()
-    loop.advance(config.duration_s, callbacks=steps)
+    loop.advance(config.duration_s, steps)
     return rec.to_pandas(), time.perf_counter() - start
 
 
@@ -421,7 +420,7 @@ def run_quick_lift(
     scenario = grasp_scenario(
         c.object_name, c.grasp_x_m, c.contact_force_N, noise=c.noise, seed=c.seed
     )
-    stiffen_arm(scenario, SIDE, c.arm_stiffness_scale)
+    scale_arm_gains(scenario, c.arm_stiffness_scale, [SIDE])
     X_WO = scenario.object.X_WO.GetDeterministicValue()
     p = X_WO.translation().copy()
     p[2] = _TABLE_TOP_Z_M + obj.size_m[2] / 2.0 + _CLEARANCE_M
@@ -457,17 +456,6 @@ def run_quick_lift(
         **scores,
     )
     return RegulationRun(result, trace)
-
-
-def stiffen_arm(scenario, side: str, scale: float) -> None:
-    """Scale ``side``'s joint impedance in ``scenario`` (in place): kp times ``scale``, kd
-    times ``sqrt(scale)``, so each joint's natural frequency grows by ``sqrt(scale)`` and its
-    damping ratio ``kd / (2 sqrt(kp I))`` stays."""
-    s = float(as_positive("scale", scale))
-    d = scenario.sides[side].arm_driver
-    scenario.sides[side].arm_driver = replace(
-        d, kp=[s * k for k in d.kp], kd=[math.sqrt(s) * k for k in d.kd]
-    )
 
 
 def compliant_table(loop, modulus_Pa: float = TABLE_MODULUS_PA) -> int:

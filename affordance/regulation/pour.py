@@ -33,7 +33,6 @@ from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform
 
 from affordance._validation import as_nonnegative, as_positive
-from affordance.regulation.closed_loop import SIDE
 from affordance.regulation.controllers import ControllerSpec
 from affordance.regulation.lift import build_lift_loop, record_lift
 from affordance.regulation.scenarios import (
@@ -41,11 +40,10 @@ from affordance.regulation.scenarios import (
     WRENCH_FILTER_S,
     _models,
     check_model_choice,
-    scenario_pad,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
-from affordance.sim.pads import sphere_pad_penetration
 from affordance.station import SCENARIOS_URL, load_scenario, object_spec_for
+from affordance.world import Step, arrange_grasps
 
 __all__ = [
     "POUR_SLIDING_MARGIN",
@@ -201,20 +199,10 @@ def pour_scenario(config: PourScenarioConfig, setup_force_N: float):
     p_WO = rim + np.array([0.0, 0.0, c.clearance_m]) - R_WO.multiply(p_O_contact)
     p_WO[0] = rim[0]  # centred on the panel along the grasp axis
     scenario.object.X_WO = Transform(RigidTransform(R_WO, p_WO))
-    left = scenario.sides[SIDE].grasp
-    X = left.X_OH.GetDeterministicValue()
-    p = X.translation().copy()
-    p[0] = float(c.grasp_x_m)
-    left.X_OH = Transform(RigidTransform(X.rotation(), p))
-    pad = scenario_pad()
-    depth = sphere_pad_penetration(setup_force_N, pad.radius_m, pad.modulus_Pa)
-    left.width_m = float(spec.thickness_at(c.grasp_x_m) - 2.0 * depth)
-    scenario.plant_config.stiction_tolerance = STICTION_TOLERANCE_M_S
-    for name, side in scenario.sides.items():
-        if name != SIDE:
-            side.grasp = None
-        side.ft_sensor.noise = bool(c.noise)
-        side.ft_sensor.seed = int(c.seed)
+    arrange_grasps(
+        scenario, spec, c.grasp_x_m, setup_force_N=setup_force_N, noise=c.noise,
+        sensor_seeds=(c.seed, c.seed), stiction_tolerance_m_s=STICTION_TOLERANCE_M_S,
+    )  # fmt: skip
     return scenario
 
 
@@ -265,7 +253,7 @@ def run_pouring(
 
 
 class _BowlContact:
-    """Callback: total contact force between the held object and the bowl (ground truth)."""
+    """Observer: total contact force between the held object and the bowl (ground truth)."""
 
     def __init__(self, loop) -> None:
         self.loop = loop
@@ -275,9 +263,9 @@ class _BowlContact:
         self._bowl = plant.GetBodyByName("body", plant.GetModelInstanceByName("bowl")).index()
         self.values: list[float] = []
 
-    def __call__(self, root) -> None:
+    def __call__(self, step: Step) -> None:
         plant = self._plant
-        pc = plant.GetMyContextFromRoot(root)
+        pc = plant.GetMyContextFromRoot(step.root)
         results = plant.get_contact_results_output_port().Eval(pc)
         inspector = self.loop.station.scene_graph.model_inspector()
         total = np.zeros(3)

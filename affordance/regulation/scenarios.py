@@ -35,9 +35,7 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
-from pydrake.common.schema import Transform
 from pydrake.geometry import Meshcat
-from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
@@ -52,9 +50,10 @@ from affordance.regulation.score import (
     pivot_onset,
     score_trace,
 )
-from affordance.sim.pads import sphere_pad_penetration
 from affordance.station import object_spec_for
-from affordance.station.scenario import object_scenario
+from affordance.station.hardware import LEFT_HAND
+from affordance.world import Step
+from affordance.world import grasp_scenario as world_grasp_scenario
 
 __all__ = [
     "PIVOT_GRASPS",
@@ -67,7 +66,6 @@ __all__ = [
 ]
 
 G = 9.81
-_ROT_X = Recorder.COLUMNS.index("gt_rotation_x_rad")
 
 #: Default off-centre grasp position ^O x_H (m) of the pivoting runs per object: where the
 #: initial safe grip stays well inside the hand's 40 N (uniform 15.6 N, cereal 16.3 N; the
@@ -119,36 +117,20 @@ def grasp_scenario(
     seed: int,
     stiction_tolerance_m_s: float | None = STICTION_TOLERANCE_M_S,
 ):
-    """The station scenario of ``object_name`` with only the left hand grasping at
-    ``^O x_H = grasp_x_m`` (height and orientation of the YAML's grasp), the pads starting
-    pressed in by the depth of ``setup_force_N``, the right side without grasp, and the
-    plant's ``stiction_tolerance`` set (None: the scenario's)."""
-    scenario, spec = object_scenario(object_name)
-    left = scenario.sides[SIDE].grasp
-    if left is None:
-        raise ValueError(f"scenario {object_name!r} has no left grasp to start from")
-    X = left.X_OH.GetDeterministicValue()
-    p = X.translation().copy()
-    p[0] = float(grasp_x_m)
-    left.X_OH = Transform(RigidTransform(X.rotation(), p))
-    pad = scenario_pad()
-    depth = sphere_pad_penetration(setup_force_N, pad.radius_m, pad.modulus_Pa)
-    left.width_m = float(spec.thickness_at(grasp_x_m) - 2.0 * depth)
-    if stiction_tolerance_m_s is not None:
-        scenario.plant_config.stiction_tolerance = float(
-            as_positive("stiction_tolerance_m_s", stiction_tolerance_m_s)
-        )
-    for name, side in scenario.sides.items():
-        if name != SIDE:
-            side.grasp = None
-        side.ft_sensor.noise = bool(noise)
-        side.ft_sensor.seed = int(seed)
+    """The regulation runs' scene (:func:`affordance.world.grasp_scenario`): only the left
+    hand grasps ``object_name``, at ``^O x_H = grasp_x_m`` (height and orientation of the
+    YAML's grasp), its pads starting pressed in by the depth of ``setup_force_N``; the right
+    side has no grasp; both sensors seeded with ``seed``; the plant's stiction tolerance
+    ``stiction_tolerance_m_s`` (None: the scenario's)."""
+    scenario, _ = world_grasp_scenario(
+        object_name, grasp_x_m, setup_force_N=setup_force_N, noise=noise,
+        sensor_seeds=(seed, seed), stiction_tolerance_m_s=stiction_tolerance_m_s,
+    )  # fmt: skip
     return scenario
 
 
 def scenario_pad():
-    from affordance.station.hardware import LEFT_HAND
-
+    """The left hand's pad model (:data:`~affordance.station.hardware.LEFT_HAND`)."""
     return LEFT_HAND.sphere_pad
 
 
@@ -316,8 +298,8 @@ def run_increasing_load(
     extra_tau = (c.mass_factor_max - 1.0) * abs(tau0)
     port = station.plant.get_applied_spatial_force_input_port()
 
-    def apply_load(root_context) -> None:
-        t = root_context.get_time()
+    def apply_load(step: Step) -> None:
+        t = step.root.get_time()
         if c.variant == "mass":
             k = int(np.clip(np.floor((t - c.settle_s) / c.step_period_s + 1e-9), 0, c.n_steps))
             factor = 1.0 + (c.mass_factor_max - 1.0) * k / c.n_steps
@@ -331,11 +313,11 @@ def run_increasing_load(
             force.F_Bq_W = SpatialForce(sign * s * extra_tau * x_H, np.zeros(3))
             port.FixValue(pc, [force])
 
-    apply_load(root)
+    apply_load(Step(root, root.get_time(), 0))
     start = time.perf_counter()
-    loop.advance(c.settle_s, callbacks=[apply_load, rec])
+    loop.advance(c.settle_s, [apply_load, rec])
     rec.set_reference()
-    loop.advance(c.duration_s, callbacks=[apply_load, rec])
+    loop.advance(c.duration_s, [apply_load, rec])
     wall = time.perf_counter() - start
     trace = rec.to_pandas()
     scores = score_trace(trace, t_ref_s=c.settle_s)
@@ -466,19 +448,19 @@ def run_pivoting(
     )
     rec = Recorder(loop, truth)
     start = time.perf_counter()
-    loop.advance(c.settle_s, callbacks=[rec])
+    loop.advance(c.settle_s, [rec])
     rec.set_reference()
-    loop.advance(t_release, callbacks=[rec])
+    loop.advance(t_release, [rec])
     loop.switch_to(1, loop.measured_grip_N())
-    rot_x_release = rec.rows[-1][_ROT_X]
+    rot_x_release = rec.last().gt_rotation_x_rad
     t, t_stop, chunk = t_release, t_release + c.max_release_s, 0.05
     onset = None
     while t < t_stop - 1e-9:
         t = min(t + chunk, t_stop)
-        loop.advance(t, callbacks=[rec])
+        loop.advance(t, [rec])
         if onset is None and (
             any(tr.state == "slip" and tr.time_s >= t_release for tr in loop.law.transitions)
-            or abs(rec.rows[-1][_ROT_X] - rot_x_release) > ONSET_ROTATION_RAD
+            or abs(rec.last().gt_rotation_x_rad - rot_x_release) > ONSET_ROTATION_RAD
         ):
             onset = t
             t_stop = min(t_stop, t + c.after_onset_s)

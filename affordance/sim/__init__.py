@@ -1,4 +1,4 @@
-"""Simulation physics: wrist F/T sensor, stick/slip friction, contact ground truth, pads, rig.
+"""Simulation physics: wrist F/T sensor, stick/slip friction, contact ground truth, pads.
 
 Modules (import them directly; this package imports pydrake):
 
@@ -9,5 +9,7 @@ Modules (import them directly; this package imports pydrake):
 * :mod:`affordance.sim.contact_truth` -- GROUND TRUTH pad/object contact forces, torsion and
   slip (validation only).
 * :mod:`affordance.sim.pads` -- compliant hydroelastic sphere pads and their torsional limit.
-* :mod:`affordance.sim.rig` -- the minimal two-pad rig (slide / twist / hold episodes).
+
+The step loop that applies the law, and the minimal two-pad rig, are in the simulation
+core :mod:`affordance.world` (one layer up: it builds the station).
 """

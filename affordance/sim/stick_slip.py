@@ -30,7 +30,6 @@ so the object's coefficient is solved from the pad's for the wanted COMBINED val
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from math import sqrt
@@ -43,13 +42,11 @@ from affordance._validation import as_nonnegative, as_positive
 from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
 
 __all__ = [
-    "SimulationStats",
     "SlipThresholds",
     "StickSlipFriction",
     "Transition",
     "combined_friction",
     "object_friction_for",
-    "simulate_with_stick_slip",
 ]
 
 
@@ -193,7 +190,7 @@ class StickSlipFriction:
         ``mu_of_contact_point`` parses every step too (the position matters).
 
     Use: build the diagram, create the ``Simulator``, then :meth:`reset` once and call
-    :meth:`update` after every plant step (:func:`simulate_with_stick_slip` does both).
+    :meth:`update` after every plant step (:func:`affordance.world.advance` does both).
     """
 
     def __init__(
@@ -470,63 +467,3 @@ class StickSlipFriction:
             u = switched.slip_speed_m_s if switched is not None else 0.0
             w_spin = switched.spin_rad_s if switched is not None else 0.0
             self.transitions.append(Transition(root_context.get_time(), new, v, u, w_spin))
-
-
-@dataclass(frozen=True)
-class SimulationStats:
-    """What :func:`simulate_with_stick_slip` did: steps, re-assignments, wall time."""
-
-    steps: int
-    assignments: int
-    sim_time_s: float
-    wall_time_s: float
-
-    @property
-    def real_time_factor(self) -> float:
-        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
-
-
-def simulate_with_stick_slip(
-    simulator,
-    law: StickSlipFriction | None,
-    t_final: float,
-    *,
-    callbacks: Sequence[Callable] | None = None,
-    dt: float | None = None,
-    reset: bool = True,
-) -> SimulationStats:
-    """Step ``simulator`` to ``t_final`` one plant step at a time, updating ``law`` each step.
-
-    Steps land on ``k * dt`` (``dt`` defaults to the law's plant time step, which keeps them
-    on the plant's own update times); after each step ``law.update(root_context)`` runs and
-    then every ``callback(root_context)``.  ``reset=True`` calls ``law.reset`` first (at the
-    current time).  ``law=None`` steps the same way with the callbacks only.
-    """
-    if law is None and dt is None:
-        raise ValueError("dt is required when law is None")
-    h = float(as_positive("dt", law.plant.time_step() if dt is None else dt))
-    root = simulator.get_mutable_context()
-    t0 = root.get_time()
-    if t_final < t0:
-        raise ValueError(f"t_final must be >= the current time {t0!r}, got {t_final!r}")
-    k0 = int(np.floor(t0 / h + 1e-9))
-    k_end = int(np.floor(t_final / h + 1e-9))
-    n0 = law.num_assignments if law is not None else 0
-    start = time.perf_counter()
-    if law is not None and reset:
-        law.reset(root)
-    for k in range(k0 + 1, k_end + 1):
-        simulator.AdvanceTo(k * h)
-        if law is not None:
-            law.update(root)
-        for cb in callbacks or ():
-            cb(root)
-    if root.get_time() < t_final:
-        simulator.AdvanceTo(t_final)
-    wall = time.perf_counter() - start
-    return SimulationStats(
-        steps=max(k_end - k0, 0),
-        assignments=(law.num_assignments - n0) if law is not None else 0,
-        sim_time_s=t_final - t0,
-        wall_time_s=wall,
-    )

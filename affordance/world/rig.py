@@ -1,5 +1,10 @@
 """The minimal two-pad friction rig: a force-controlled parallel gripper on a wrist F/T sensor.
 
+A plant of its own, built body by body (not a station scenario): the test bench of the
+stick/slip law and the contact truth, and the engine's ceiling in
+``benchmarks/bench_episode.py --floor``.  It steps with the core's one loop
+(:func:`affordance.world.advance`).
+
 Kinematic chain (model instance ``"rig"``)::
 
     world -[prismatic "slide", x, PD]-> carriage -[revolute "twist", y, PD]-> flange
@@ -71,8 +76,8 @@ from affordance.sim.stick_slip import (
     StickSlipFriction,
     Transition,
     object_friction_for,
-    simulate_with_stick_slip,
 )
+from affordance.world.loop import Step, advance
 
 __all__ = ["Rig", "RigConfig", "RigResult", "build_rig", "run_rig"]
 
@@ -473,10 +478,10 @@ def run_rig(config: RigConfig | None = None, meshcat=None, *, rig: Rig | None = 
         bushing, plant = rig.bushing, rig.plant
         released = False
 
-        def release(ctx) -> None:  # the holding arm lets go: zero the bushing's constants
+        def release(step: Step) -> None:  # the holding arm lets go: zero the bushing's constants
             nonlocal released
-            if not released and ctx.get_time() >= c.release_s - 1e-12:
-                pc = plant.GetMyMutableContextFromRoot(ctx)
+            if not released and step.root.get_time() >= c.release_s - 1e-12:
+                pc = plant.GetMyMutableContextFromRoot(step.root)
                 for setter in (
                     bushing.SetForceStiffnessConstants,
                     bushing.SetForceDampingConstants,
@@ -490,12 +495,8 @@ def run_rig(config: RigConfig | None = None, meshcat=None, *, rig: Rig | None = 
     law = rig.make_law() if c.stick_slip else None
     sim.Initialize()
     start, cpu_start = time.perf_counter(), time.process_time()
-    if law is None and not callbacks:
-        sim.AdvanceTo(c.end_s)
-        assignments = 0
-    else:
-        stats = simulate_with_stick_slip(sim, law, c.end_s, callbacks=callbacks, dt=c.time_step_s)
-        assignments = stats.assignments
+    # without a law or callbacks this is a single AdvanceTo: the engine's own speed
+    assignments = advance(sim, law, c.end_s, callbacks, dt=c.time_step_s, reset=True).assignments
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     logs = {k: v.FindLog(root) for k, v in rig.loggers.items()}
     t = logs["wrench_S"].sample_times().copy()
