@@ -29,8 +29,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.common.schema import Transform
-from pydrake.geometry import Meshcat
+from pydrake.geometry import Box, Meshcat, SceneGraph
 from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
 
 from affordance._validation import as_nonnegative, as_positive
 from affordance.regulation.controllers import ControllerSpec
@@ -42,7 +44,7 @@ from affordance.regulation.scenarios import (
     check_model_choice,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
-from affordance.station import SCENARIOS_URL, load_scenario, object_spec_for
+from affordance.station import SCENARIOS_URL, add_package, load_scenario, object_spec_for
 from affordance.world import Step, arrange_grasps
 
 __all__ = [
@@ -152,12 +154,6 @@ class PourScenarioConfig:
 def bowl_rim_W() -> np.ndarray:
     """World position of the top edge's midpoint of the bowl panel :data:`_RIM_PANEL` (the
     highest corners of that panel box, from the bowl's SDF through Drake's parser)."""
-    from pydrake.geometry import Box, SceneGraph
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from affordance.station import add_package
-
     plant = MultibodyPlant(0.0)
     sg = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(sg)

@@ -25,45 +25,14 @@ from affordance.station.scenario import object_scenario
 __all__ = ["arrange_grasps", "grasp_scenario", "scale_arm_gains"]
 
 
-def grasp_scenario(
-    object_name: str,
-    left_x_m: float,
-    *,
-    noise: bool,
-    sensor_seeds: Sequence[int],
-    left_z_m: float | None = None,
-    left_angle_rad: float | None = None,
-    right_x_m: float | None = None,
-    right_z_m: float | None = None,
-    setup_force_N: float | None = None,
-    arm_gain_scale: float = 1.0,
-    stiction_tolerance_m_s: float | None = None,
-    fast_pad_mesh: bool = False,
-):
-    """The station scenario of ``object_name`` for one experiment; returns ``(scenario,
-    spec)`` (:class:`~affordance.station.objects.ObjectSpec`).
-
-    * ``left_x_m`` / ``left_z_m``: the left grasp's ``^O x_H`` / ``^O z_H``, m (z None: the
-      packaged height); ``left_angle_rad``: the left hand turned about its grasp axis
-      ``x_H`` (None: the packaged orientation).
-    * ``right_x_m`` None: the right side has no grasp (its arm stays in its ready pose);
-      else the right hand holds the object at ``(right_x_m, right_z_m)`` (z None: packaged).
-    * ``setup_force_N``: the left pads start pressed in by the depth that force makes
-      (:func:`~affordance.sim.pads.sphere_pad_penetration`), so the object does not drop
-      while the grip builds; None: the packaged opening.
-    * ``noise`` / ``sensor_seeds``: the F/T sensors' noise and one seed per side, in the
-      scenario's side order.
-    * ``arm_gain_scale``: every arm's joint impedance (:func:`scale_arm_gains`), default 1.
-    * ``stiction_tolerance_m_s``: the plant's friction regularization, m/s (None: packaged).
-    * ``fast_pad_mesh``: the level-1 pad mesh (faster, coarser patch).
-    """
+def grasp_scenario(object_name: str, left_x_m: float, *, fast_pad_mesh: bool = False,
+                   **grasps):  # fmt: skip
+    """The station scenario of ``object_name`` for one experiment, its grasps arranged by
+    :func:`arrange_grasps` (``left_x_m`` and ``grasps`` as there); returns ``(scenario,
+    spec)`` (:class:`~affordance.station.objects.ObjectSpec`).  ``fast_pad_mesh``: the
+    level-1 pad mesh (faster, coarser patch)."""
     scenario, spec = object_scenario(object_name, fast_pad_mesh=fast_pad_mesh)
-    arrange_grasps(
-        scenario, spec, left_x_m, noise=noise, sensor_seeds=sensor_seeds, left_z_m=left_z_m,
-        left_angle_rad=left_angle_rad, right_x_m=right_x_m, right_z_m=right_z_m,
-        setup_force_N=setup_force_N, arm_gain_scale=arm_gain_scale,
-        stiction_tolerance_m_s=stiction_tolerance_m_s,
-    )  # fmt: skip
+    arrange_grasps(scenario, spec, left_x_m, **grasps)
     return scenario, spec
 
 
@@ -82,8 +51,22 @@ def arrange_grasps(
     arm_gain_scale: float = 1.0,
     stiction_tolerance_m_s: float | None = None,
 ) -> None:
-    """:func:`grasp_scenario`'s changes made in place to a loaded ``scenario`` of the object
-    ``spec`` (e.g. a scene of its own, such as the station's ``pouring``)."""
+    """Arrange the grasps of one experiment in a loaded ``scenario`` of the object ``spec``
+    (in place; the packaged scene, or one of its own such as the station's ``pouring``).
+
+    * ``left_x_m`` / ``left_z_m``: the left grasp's ``^O x_H`` / ``^O z_H``, m (z None: the
+      packaged height); ``left_angle_rad``: the left hand turned about its grasp axis
+      ``x_H`` (None: the packaged orientation).
+    * ``right_x_m`` None: the right side has no grasp (its arm stays in its ready pose);
+      else the right hand holds the object at ``(right_x_m, right_z_m)`` (z None: packaged).
+    * ``setup_force_N``: the left pads start pressed in by the depth that force makes
+      (:func:`~affordance.sim.pads.sphere_pad_penetration`), so the object does not drop
+      while the grip builds; None: the packaged opening.
+    * ``noise`` / ``sensor_seeds``: the F/T sensors' noise and one seed per side, in the
+      scenario's side order.
+    * ``arm_gain_scale``: every arm's joint impedance (:func:`scale_arm_gains`), default 1.
+    * ``stiction_tolerance_m_s``: the plant's friction regularization, m/s (None: packaged).
+    """
     sides = scenario.sides
     if len(sensor_seeds) != len(sides):
         raise ValueError(
