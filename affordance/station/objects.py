@@ -33,6 +33,8 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
 from affordance.friction import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
+from affordance.station.hardware import LEFT_HAND
+from affordance.station.models import package_path, resolve_url, url_for
 
 __all__ = [
     "OBJECT_ALIASES",
@@ -149,8 +151,6 @@ class ObjectSpec:
     def sdf_path(self) -> Path:
         """The SDF file on disk (``sdf`` is a ``package://`` URL or a path)."""
         if self.sdf.startswith("package://"):
-            from affordance.station.models import resolve_url
-
             return Path(resolve_url(self.sdf))
         return Path(self.sdf)
 
@@ -313,8 +313,6 @@ def _slab(a, p, phi_lo, phi_hi, nodes, weights) -> tuple[float, float]:
 def _pad(pad):
     if pad is not None:
         return pad
-    from affordance.station.hardware import LEFT_HAND
-
     return LEFT_HAND.sphere_pad
 
 
@@ -333,8 +331,6 @@ def load_object_spec(path: str | os.PathLike) -> ObjectSpec:
     except Exception as exc:  # yaml syntax, unknown keys, bad values
         raise ValueError(f"{path}: {exc}") from None
     if spec.sdf and "://" not in spec.sdf and not os.path.isabs(spec.sdf):
-        from affordance.station.models import url_for
-
         spec.sdf = url_for(path.resolve().parent / spec.sdf)
     try:
         return spec.validate()
@@ -352,8 +348,6 @@ def save_object_spec(spec: ObjectSpec, path: str | os.PathLike) -> None:
 
 @cache
 def _catalog() -> dict[str, ObjectSpec]:
-    from affordance.station.models import package_path
-
     out = {}
     for sidecar in sorted((package_path() / "objects").glob("*.yaml")):
         spec = load_object_spec(sidecar)

@@ -24,6 +24,7 @@ from pydrake.multibody.parsing import FlattenModelDirectives, ModelDirective, Mo
 from pydrake.multibody.plant import MultibodyPlantConfig
 
 from affordance.station.models import package_map, resolve_url
+from affordance.station.objects import list_objects, resolve_object_ref
 
 __all__ = [
     "ArmDriver",
@@ -166,8 +167,6 @@ def object_scenario(ref: str, *, fast_pad_mesh: bool = False) -> "tuple[Scenario
     path of your model, or the shipped name).  ``fast_pad_mesh``: the left hand with the
     level-1 pad mesh (the ``label_box_fast`` scene's hand).
     """
-    from affordance.station.objects import resolve_object_ref
-
     obj = resolve_object_ref(ref)
     shipped = obj.sidecar is None
     template = obj.name if shipped and obj.name in OBJECT_SCENES else "uniform_box"
@@ -280,8 +279,6 @@ def _locate_problem(node, schema, path: str = "") -> tuple[str, str] | None:
 
 def validate_scenario(scenario: Scenario) -> Scenario:
     """Check model names, files and the object; raise :class:`ScenarioError` naming the key."""
-    from affordance.station.objects import list_objects
-
     where = scenario.source or "<scenario>"
     try:
         flat = FlattenModelDirectives(
