@@ -597,9 +597,9 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     less noisy and even the global law holds the box (0.005 rad)."""
     import functools
 
-    from affordance.regulation import closed_loop
     from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
     from affordance.sim.stick_slip import StickSlipFriction
+    from affordance.world import world as grasp_world
 
     config = LiftScenarioConfig(
         object_name="cereal_box", speed="fast", seed=1, lever_filter_s=0.0, arm_stiffness_scale=1.0
@@ -608,7 +608,7 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05
     assert r.mean_grip_force_ratio <= 1.25
     monkeypatch.setattr(
-        closed_loop, "StickSlipFriction", functools.partial(StickSlipFriction, partial_slip=False)
+        grasp_world, "StickSlipFriction", functools.partial(StickSlipFriction, partial_slip=False)
     )
     old = run_quick_lift(config, "slip_avoidance").result
     assert old.max_rotation_rad > 0.1 and old.mean_grip_force_ratio > 1.25
