@@ -1,13 +1,14 @@
 """What every procedure shares: the scene of one grasp, stepping with the stick/slip law,
 ground truth per step, taring, moving the wrench into H, and the signal table.
 
-The episode's world is the dual-arm station (:mod:`affordance.station`) built from the
-object's scenario with the left hand's initial grasp moved to the episode's pose: the
-station places both arms by IK at their pre-grasp configurations (pads 1 mm off the
-faces), so no approach needs simulating.  Per plant step (1/650 s = one F/T sample) the
-loop advances the simulator, updates the stick/slip law, records the GROUND TRUTH of the
-left pads' contact (validation only) and runs the procedure's callbacks; it stops
-``post_slip_s`` after the first slip during the action.
+The episode's world is the simulation core's grasp world (:class:`affordance.world.
+GraspWorld`) built from the object's scenario with the left hand's initial grasp moved to
+the episode's pose: the station places both arms by IK at their pre-grasp configurations
+(pads 1 mm off the faces), so no approach needs simulating.  Per plant step (1/650 s = one
+F/T sample) the core's loop (:func:`affordance.world.advance`) advances the simulator,
+updates the stick/slip law, and runs the observers: the GROUND TRUTH record of the left
+pads' contact (validation only), the procedure's own, and the stop rule, which ends the
+episode ``post_slip_s`` after the first slip during the action.
 """
 
 from __future__ import annotations
@@ -244,7 +245,7 @@ class EpisodeWorld:
         X_RH = st.frame_H("left").CalcPose(ctx, st.frame_H("right"))
         return float(self.X_OR.multiply(X_RH.translation())[0])
 
-    def run(self, t_end: float, callbacks=(), *, act_start_s: float,
+    def run(self, t_end: float, observers=(), *, act_start_s: float,
             window_start_s: float | None = None,
             load_ceiling_N: float | None = None) -> Run:  # fmt: skip
         """Step to ``t_end`` (or ``post_slip_s`` after the first slip after ``act_start_s``,
@@ -252,7 +253,7 @@ class EpisodeWorld:
         ``act_start_s``) is long enough).  ``load_ceiling_N``: also stop, without a slip,
         once the pads' tangential load reaches it (the robot stops loading at its hardware
         limit; its F/T reads that load within its noise, checked every 0.1 s).
-        ``callbacks``: observers (``callback(step)``) run after the truth is recorded."""
+        ``observers`` (``observer(step)``) run after the truth is recorded."""
         h = self.plant.time_step()
         start = time.perf_counter()
         self.law.reset(self.root)
@@ -261,7 +262,7 @@ class EpisodeWorld:
         stop = _EpisodeStop(self, act_start_s, window_start_s, load_ceiling_N)
         n_end = math.floor(t_end / h + 1e-9)
         try:
-            self.world.run(n_end * h, [self.record_truth, *callbacks, stop], feed_truth=True)
+            self.world.run(n_end * h, [self.record_truth, *observers, stop], feed_truth=True)
         except SimulationFailed as exc:
             raise EpisodeFailure(str(exc)) from None
         self.wall_sim_s = time.perf_counter() - start
@@ -502,9 +503,9 @@ def run_motion(scenario, spec, episode, options, plans, duration_s: float, extra
     Returns ``(world, run, event)``.
     """
     world = EpisodeWorld(scenario, spec, plans, options=options, meshcat=meshcat)
-    callbacks = grip_sequence(world, episode.grip_force_N)
+    observers = grip_sequence(world, episode.grip_force_N)
     t0 = options.act_start_s
-    run_ = world.run(t0 + duration_s, callbacks, act_start_s=t0, load_ceiling_N=load_ceiling_N)
+    run_ = world.run(t0 + duration_s, observers, act_start_s=t0, load_ceiling_N=load_ceiling_N)
     event = extract(run_.t, run_.left_S, X_HS=world.X_HS, settings=settings,
                     act_start_s=t0, act_end_s=None)  # fmt: skip
     return world, run_, event

@@ -161,7 +161,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     o = options
     world = EpisodeWorld(scenario, spec, None, options=o, meshcat=meshcat)
     st = world.station
-    callbacks = grip_sequence(world, episode.grip_force_N)
+    observers = grip_sequence(world, episode.grip_force_N)
     rng = np.random.default_rng(episode.seed)
     plant, body = st.plant, st.object_body
     p_O, d_O = push_point(spec, episode.pose_x_m, rng)  # drawn first: torque pushes as before
@@ -215,7 +215,7 @@ def run(scenario, spec, episode, options, meshcat=None) -> Outcome:
     push(Step(world.root, 0.0, 0))
     run_ = world.run(
         t_push + o.test_push_max_s,
-        [*callbacks, release, push],
+        [*observers, release, push],
         act_start_s=t_release,
         window_start_s=t_push,
     )
