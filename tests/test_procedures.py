@@ -17,7 +17,7 @@ pytest.importorskip("pydrake")
 
 from affordance.campaign.design import EpisodeSpec
 from affordance.dataset.tables import signal_table
-from affordance.procedures import EpisodeOptions, resolve_object, run_episode, validate_spec
+from affordance.procedures import EpisodeOptions, graspable_object_ref, run_episode, validate_spec
 
 pytestmark = pytest.mark.drake
 
@@ -55,7 +55,7 @@ def test_invalid_spec_raises_naming_the_field(kwargs, match) -> None:
 def test_object_aliases_match_the_campaign_default() -> None:
     from affordance.campaign.config import CampaignConfig
 
-    assert resolve_object(CampaignConfig().object) == "uniform_box"
+    assert graspable_object_ref(CampaignConfig().object) == "uniform_box"
     assert validate_spec(_spec(obj="label_box")) == "label_box"
 
 

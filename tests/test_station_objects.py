@@ -195,12 +195,12 @@ def test_object_ref_names_and_aliases(ref):
 
 def test_every_command_builds_a_scene_for_a_user_model(my_box):
     """Procedures and regulation place your model in the uniform box's scene."""
-    from affordance.procedures._common import make_scenario, resolve_object
+    from affordance.procedures._common import graspable_object_ref, make_scenario
     from affordance.regulation.scenarios import grasp_scenario
 
     path = str(my_box / "models" / "my_box.sdf")
-    assert resolve_object(path) == str(my_box / "models" / "my_box.yaml")
-    scenario, spec = make_scenario(resolve_object(path), 0.0, 0.0, 0.0, noise=False, seed=0,
+    assert graspable_object_ref(path) == str(my_box / "models" / "my_box.yaml")
+    scenario, spec = make_scenario(graspable_object_ref(path), 0.0, 0.0, 0.0, noise=False, seed=0,
                                    fast_pad_mesh=False)  # fmt: skip
     assert spec.name == "my_box" and scenario.object.name.endswith("my_box.yaml")
     reg = grasp_scenario(path, 0.01, 10.0, noise=False, seed=0)

@@ -8,7 +8,7 @@
   (Fig. 9), :mod:`~affordance.procedures.test_push` (Sec. V-B)
 """
 
-from affordance.procedures._common import OBJECT_ALIASES, resolve_object
+from affordance.procedures._common import OBJECT_ALIASES, graspable_object_ref
 from affordance.procedures.episode import EpisodeOutcome, run_episode, validate_spec
 from affordance.procedures.options import EpisodeOptions
 from affordance.procedures.spec import EpisodeSpec
@@ -18,7 +18,7 @@ __all__ = [
     "EpisodeOptions",
     "EpisodeOutcome",
     "EpisodeSpec",
-    "resolve_object",
+    "graspable_object_ref",
     "run_episode",
     "validate_spec",
 ]

@@ -49,10 +49,10 @@ __all__ = [
     "EpisodeWorld",
     "Outcome",
     "Run",
+    "graspable_object_ref",
     "grip_sequence",
     "load_bound",
     "make_scenario",
-    "resolve_object",
     "right_grasp_x",
     "run_motion",
 ]
@@ -68,12 +68,14 @@ class EpisodeFailure(RuntimeError):
     """An episode could not complete (grasp, IK, divergence); the message is the reason."""
 
 
-def resolve_object(name: str) -> str:
-    """The object a user's name means: a shipped object (``"box"`` -> ``"uniform_box"``)
-    or, for your own model, the absolute path of its sidecar YAML
-    (:func:`~affordance.station.objects.resolve_object_ref`).
+def graspable_object_ref(name: str) -> str:
+    """The reference (a string) of the object a user's name means, checked graspable by
+    the procedures: a shipped object (``"box"`` -> ``"uniform_box"``) or, for your own
+    model, the absolute path of its sidecar YAML (:func:`~affordance.station.objects.
+    resolve_object_ref`).  Not :func:`affordance.campaign.object_check.resolve_object`,
+    which returns the checked :class:`~affordance.station.objects.ObjectSpec`.
 
-    >>> resolve_object("box"), resolve_object("label_box")
+    >>> graspable_object_ref("box"), graspable_object_ref("label_box")
     ('uniform_box', 'label_box')
     """
     ref = resolve_object_ref(name)

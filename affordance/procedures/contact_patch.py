@@ -16,9 +16,9 @@ import numpy as np
 from affordance._validation import as_finite, as_positive
 from affordance.procedures._common import (
     EpisodeWorld,
+    graspable_object_ref,
     grip_sequence,
     make_scenario,
-    resolve_object,
 )
 from affordance.procedures.options import EpisodeOptions
 from affordance.sim.contact_truth import geometry_body_map
@@ -67,7 +67,7 @@ def measure_contact_patch(
     -------
     ContactPatch
     """
-    name = resolve_object(object_name)
+    name = graspable_object_ref(object_name)
     f = float(as_positive("grip_force_N", grip_force_N))
     pad = LEFT_HAND.sphere_pad if pad is None else pad
     if pad not in (LEFT_HAND.sphere_pad, LEFT_HAND_FAST.sphere_pad):

@@ -45,7 +45,7 @@ from affordance.dataset import EpisodeRecord
 from affordance.dataset.record import PROCEDURES
 from affordance.dataset.tables import WRENCH_COLUMNS
 from affordance.procedures import pushing, rotating, sliding, test_push
-from affordance.procedures._common import EpisodeFailure, make_scenario, resolve_object
+from affordance.procedures._common import EpisodeFailure, graspable_object_ref, make_scenario
 from affordance.procedures.options import EpisodeOptions
 from affordance.procedures.spec import EpisodeSpec
 from affordance.station.hardware import LEFT_HAND
@@ -101,7 +101,7 @@ def validate_spec(spec: EpisodeSpec) -> str:
         raise ValueError(f"spec must be an EpisodeSpec, got {type(spec).__name__}")
     if spec.procedure not in PROCEDURES:
         raise ValueError(f"procedure must be one of {PROCEDURES}, got {spec.procedure!r}")
-    name = resolve_object(spec.object)
+    name = graspable_object_ref(spec.object)
     obj = object_spec_for(name)
     for field in ("pose_x_m", "pose_y_m", "pose_angle_rad", "grip_force_N"):
         v = getattr(spec, field)
