@@ -108,8 +108,8 @@ def write_table(rows: list[dict], path: Path, command: str) -> None:
         "band's mean full width over the mean signal; `>= lower`: the share where the truth is at "
         "or above the band's lower bound (a miss above the band is a conservative one); "
         "`truth`: the simulated world's limits (the pads' patch as Drake cuts it at each grid "
-        "pose: `station.truth.sweep_contact_patch`; measured every 20 mm where the thickness "
-        "varies), or the analytic ones where no patch could be measured; `unsafe`: loads "
+        "pose: `procedures.contact_patch.sweep_contact_patch`; measured every 20 mm where the "
+        "thickness varies), or the analytic ones where no patch could be measured; `unsafe`: loads "
         "2-50 % beyond the true limit surface called safe (goal <= 2.5 %); `adequate`: the "
         "misfit flag's verdict; `consistency`: flagged procedures (pushing / rotating).",
         "",

@@ -11,7 +11,7 @@ pose.  This script measures, per object:
 * the world's limits from a patch measured AT each pose of a fine window (exact: no moving),
   their ripple about a parabola through the window (peak-to-peak and RMS, relative);
 * the moved single patch against those exact values (the former truth's error), and the
-  settled grasp slid to each pose (:func:`affordance.station.truth.sweep_contact_patch`,
+  settled grasp slid to each pose (:func:`affordance.procedures.contact_patch.sweep_contact_patch`,
   the report's truth now);
 * with ``--reports DIR`` (folders kept by ``bench_object_suite.py --keep``): the world's own
   slips in the training episodes (``gt_f_slip_N``, ``gt_tau_slip_Nm``) against both truths.
@@ -32,13 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
+from affordance.procedures.contact_patch import measure_contact_patch, sweep_contact_patch
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import object_spec_for
-from affordance.station.truth import (
-    measure_contact_patch,
-    simulated_slip_limits,
-    sweep_contact_patch,
-)
+from affordance.station.truth import simulated_slip_limits
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "experiments" / "truth_ripple.md"
@@ -122,7 +119,8 @@ def write_table(windows: list[dict], worlds: list[dict], command: str) -> None:
         "`benchmarks/bench_truth_ripple.py`).  `ptp` / `rms`: the exact limits' ripple about a "
         "parabola through the window (relative to the mean); `moved`: the single moved "
         "patch (the report's former truth) against the exact limits; `swept`: the settled grasp "
-        "slid to each pose (`station.truth.sweep_contact_patch`, the report's truth now).",
+        "slid to each pose (`procedures.contact_patch.sweep_contact_patch`, the report's truth "
+        "now).",
         "",
         "| object | window centre m | poses | f ptp | f rms | tau ptp | tau rms | f moved rms "
         "| f moved max | tau moved rms | tau moved max | tau swept max |",

@@ -21,8 +21,8 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
 * **Ground-truth coverage.**  The *simulated world's* slip limits on a dense grid over the
   training poses, at the training grip force: the pads' hydroelastic contact polygons of one
   settled static station grasp slid to each grid pose, as Drake cuts them there
-  (:func:`affordance.station.truth.sweep_contact_patch`; a varying thickness: grasps
-  measured along the poses), integrated against the object's ``mu_s(x_O)``
+  (:func:`affordance.procedures.contact_patch.sweep_contact_patch`; a varying thickness:
+  grasps measured along the poses), integrated against the object's ``mu_s(x_O)``
   (:func:`affordance.station.truth.simulated_slip_limits`) -- the truth of the tetrahedral
   pad meshes, which on a striped object ripples from pose to pose (~0.3 % RMS on tau_slip:
   ``docs/experiments/truth_ripple.md``), whose slip torques are 1-2 % below the
@@ -289,16 +289,16 @@ def truth_patch(result: FitResult, spec, manifest: dict | None):
     with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run.
 
     A face of uniform thickness: the settled grasp slid to each of the :data:`TRUTH_GRID`
-    grid poses (:func:`affordance.station.truth.sweep_contact_patch`, Drake's own polygons
-    at each; ~10 s in all).  An object of varying thickness has a patch (and a squeeze)
+    grid poses (:func:`affordance.procedures.contact_patch.sweep_contact_patch`, Drake's own
+    polygons at each; ~10 s in all).  An object of varying thickness has a patch (and a squeeze)
     that depends on the pose: then patches at knots at most :data:`TRUTH_KNOT_SPACING_M`
     apart over the training poses (:class:`affordance.station.truth.PatchesAlong`; ~1 s
     each).
     """
     if is_dry_run(manifest):
         return None
+    from affordance.procedures.contact_patch import measure_contact_patches, sweep_contact_patch
     from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
-    from affordance.station.truth import measure_contact_patches, sweep_contact_patch
 
     config = ((manifest or {}).get("campaign") or {}).get("config") or {}
     options = config.get("options") or {}
