@@ -3,10 +3,11 @@
 On objects whose friction is made of strips (the ramp, the label's staircase dip) the
 tau_slip band covers the simulated world's limit
 (``procedures.contact_patch.sweep_contact_patch``) at fewer than 95 % of the grid poses.
-Three causes add up (``docs/experiments/truth_ripple.md``): the procedure reads low by its calibrated mean bias, the world's limit ripples pose by pose
-by ~0.3 % RMS (the pads' polygons re-cut by the strip edges), and the GP interpolates that
-ripple between its few poses.  This script refits each kept campaign (no new episodes) in
-three ways and scores each against the swept truth:
+Three causes add up (``docs/experiments/truth_ripple.md``): the procedure reads low
+by its calibrated mean bias, the world's limit ripples pose by pose by ~0.3 % RMS (the pads'
+polygons re-cut by the strip edges), and the GP interpolates that ripple between its few
+poses.  This script refits each kept campaign (no new episodes) in three ways and scores
+each against the swept truth:
 
 * ``as is``: the pipeline's fit (:class:`~affordance.pipeline.fit.FitConfig` defaults);
 * ``bias removed``: each value divided by ``1 + b`` with ``b`` the calibration's signed mean
