@@ -17,22 +17,40 @@ that is not a plain numeric array, metadata that is not a JSON object, another s
 a version this reader does not know (older or newer).  :class:`Fields` checks the content
 (structure, types, shapes, finiteness, ranges).  The SHA-256 detects accidental damage;
 it is no signature: whoever can write a file can recompute it (docs/SECURITY.md).
+
+:func:`atomic_write` is the project's one atomic file write (model files, the dataset,
+object sidecars, generated models, reports): readers see the old file or the new one,
+never a partial one.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import math
 import os
-import tempfile
+import secrets
 import zipfile
 from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["MAX_FILE_BYTES", "Fields", "content_sha256", "read_archive", "write_archive"]
+__all__ = [
+    "MAX_FILE_BYTES",
+    "TMP_SUFFIX",
+    "Fields",
+    "atomic_write",
+    "atomic_write_text",
+    "content_sha256",
+    "fsync_dir",
+    "read_archive",
+    "write_archive",
+]
+
+TMP_SUFFIX = ".tmp"
+"""Suffix of the temporary files :func:`atomic_write` renames (``.<name>.<random>.tmp``)."""
 
 MAX_FILE_BYTES = 1 << 30
 """Largest model file read (1 GiB; a 10^4-point GP with 10 features is about 1 MB)."""
@@ -53,7 +71,7 @@ def content_sha256(metadata_text: str, arrays: dict[str, np.ndarray]) -> str:
 
 
 def write_archive(path, metadata: dict, arrays: dict[str, np.ndarray]) -> None:
-    """Write ``metadata`` and ``arrays`` with their SHA-256, atomically (temp file, rename).
+    """Write ``metadata`` and ``arrays`` with their SHA-256, atomically (:func:`atomic_write`).
 
     Raises ``ValueError`` for metadata that is not strict JSON (NaN, inf) or an array that
     is not numeric.
@@ -65,17 +83,50 @@ def write_archive(path, metadata: dict, arrays: dict[str, np.ndarray]) -> None:
             raise ValueError(f"array {name!r} must be numeric, got dtype {np.asarray(a).dtype}")
     arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
     digest = content_sha256(text, arrays)
+    buffer = io.BytesIO()
+    np.savez(buffer, metadata=np.array(text), **arrays, **{_CHECKSUM: np.array(digest)})
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    atomic_write(path, buffer.getvalue())
+
+
+def fsync_dir(path: Path) -> None:
+    """fsync a folder (its entries: a rename in it survives a power cut); no-op where
+    folders cannot be opened."""
     try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, metadata=np.array(text), **arrays, **{_CHECKSUM: np.array(digest)})
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write(path, data: bytes) -> None:
+    """Write ``data`` to a temporary file in the same folder, fsync, ``os.replace``.
+
+    Readers see the old file or the new one, never a partial one; on any error the
+    temporary file is removed and the error re-raised.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}{TMP_SUFFIX}")
+    try:
+        with open(tmp, "xb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
+    fsync_dir(path.parent)
+
+
+def atomic_write_text(path, text: str) -> None:
+    """:func:`atomic_write` of ``text`` as UTF-8."""
+    atomic_write(path, text.encode("utf-8"))
 
 
 def _reject_constant(token: str):

@@ -280,3 +280,41 @@ def test_checksum_and_versions(tmp_path):
             zf.writestr(name + ".npy", data)
     with pytest.raises(GPFormatError, match=r"'y_train.npy' declares 792 bytes of data but"):
         SlipBoundGP.load(path)
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"mean": "constant"},
+        {"mean": "zero", "kernel": "matern32"},
+        {"mean": "zero", "feature_selection": "pca", "n_components": 1},
+    ],
+)
+def test_the_public_state_rebuilds_the_same_model(settings):
+    """``from_state(get_state())`` refits nothing: identical predictions (issue 17, one store)."""
+    from affordance.gp.state import GPState
+
+    X, y = _data()
+    gp = SlipBoundGP(backend="sklearn", n_restarts=0, **settings).fit(X, y)
+    state = gp.get_state()
+    assert isinstance(state, GPState) and set(state.fitted()) >= {"y_scale", "n_iter"}
+    again = SlipBoundGP.from_state(state, **gp.get_params(deep=False))
+    Xq = X + 0.003
+    np.testing.assert_array_equal(
+        gp.predict(Xq, return_std=True), again.predict(Xq, return_std=True)
+    )
+
+
+def test_a_bad_state_names_its_part():
+    from affordance.gp.state import GPState, StateError
+
+    X, y = _data()
+    gp = SlipBoundGP(backend="sklearn", n_restarts=0).fit(X, y)
+    fitted, arrays = gp.get_state().fitted(), gp.get_state().arrays()
+    with pytest.raises(StateError, match="backend") as info:
+        SlipBoundGP.from_state(gp.get_state(), backend="jax")
+    assert info.value.field == "settings"
+    arrays["theta"] = arrays["theta"] + 1e4
+    with pytest.raises(StateError) as info:
+        SlipBoundGP.from_state(GPState.from_parts(fitted, arrays), backend="sklearn")
+    assert info.value.field == "arrays"

@@ -1,17 +1,18 @@
-"""Atomic, deterministic file writes and checksums for the dataset."""
+"""Deterministic file contents and checksums for the dataset; the atomic write is the
+project's one (:func:`affordance._datafile.atomic_write`, re-exported here)."""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import math
-import os
-import secrets
 from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
 import pyarrow.parquet as pq
+
+from affordance._datafile import TMP_SUFFIX, atomic_write
 
 __all__ = [
     "TMP_SUFFIX",
@@ -23,7 +24,6 @@ __all__ = [
     "sha256_file",
 ]
 
-TMP_SUFFIX = ".tmp"
 _PARQUET = {
     "compression": "zstd",
     "compression_level": 3,
@@ -46,39 +46,6 @@ def sha256_file(path: Path) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - e.g. platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary file in the same folder, fsync, ``os.replace``.
-
-    Readers see the old file or the new one, never a partial one; on any error the
-    temporary file is removed and the error re-raised.
-    """
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}{TMP_SUFFIX}")
-    try:
-        with open(tmp, "xb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
 
 
 def _encode_nan(obj: Any) -> Any:

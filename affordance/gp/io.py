@@ -30,8 +30,9 @@ predictions are identical to the saved model's.  Every field is checked (type, s
 finiteness, range) and the rebuilt model must predict finite values at its training
 inputs; anything wrong raises :class:`GPFormatError` in one line naming the file and the
 field.  Version 1 files (no checksum; a callable mean was re-imported by name) are still
-read, with the same checks and without the checksum.  The write is atomic (temporary file
-in the same folder, then :func:`os.replace`).
+read, with the same checks and without the checksum.  The write is atomic
+(:func:`affordance._datafile.atomic_write`).  The numbers are the estimator's public state
+(:meth:`SlipBoundGP.get_state` / :meth:`SlipBoundGP.from_state`, :mod:`affordance.gp.state`).
 """
 
 from __future__ import annotations
@@ -43,10 +44,19 @@ from sklearn.utils.validation import check_is_fitted
 
 from affordance import __version__
 from affordance._datafile import Fields, read_archive, write_archive
-from affordance.gp import censored
 from affordance.gp.exceptions import GPFormatError
+from affordance.gp.state import ARRAY_FIELDS, GPState, StateError
 
-__all__ = ["BUILTIN_MEANS", "SCHEMA", "SCHEMA_VERSION", "load_model", "save_model"]
+__all__ = [
+    "BUILTIN_MEANS",
+    "GP_ARRAYS",
+    "SCHEMA",
+    "SCHEMA_VERSION",
+    "gp_from_payload",
+    "gp_payload",
+    "load_model",
+    "save_model",
+]
 
 SCHEMA = "affordance.gp.model"
 SCHEMA_VERSION = 2
@@ -55,22 +65,10 @@ BUILTIN_MEANS = ("zero", "constant")
 """Prior means a file may select by name (the estimator's own); any other mean is code,
 which a file cannot carry: pass it at load time."""
 
-_GP_ARRAYS = (
-    "X_train",
-    "y_train",
-    "theta",
-    "z_offset",
-    "z_scale",
-    "input_matrix",
-    "input_offset",
-    "selected_features",
-    "mean_at_train",
-    "censored",
-    "site_mean_n",
-    "site_var_n",
-    "ep_converged",
-)
+GP_ARRAYS = ARRAY_FIELDS
+"""The arrays of one GP in a file (:data:`affordance.gp.state.ARRAY_FIELDS`)."""
 _MAX_THETA = 1000
+_CENSORING = ("censored", "site_mean_n", "site_var_n", "ep_converged")
 
 
 def _jsonable(value):
@@ -91,8 +89,10 @@ def _encode_mean(mean):
     return {"callable": name}
 
 
-def _gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
+def gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
+    """A fitted ``SlipBoundGP`` as ``(metadata, arrays)`` of the file format (module doc)."""
     check_is_fitted(gp, "predictor_")
+    state = gp.get_state()
     settings = {k: _jsonable(v) for k, v in gp.get_params(deep=False).items()}
     settings["mean"] = _encode_mean(gp.mean)
     hyper = {
@@ -102,33 +102,8 @@ def _gp_payload(gp) -> tuple[dict, dict[str, np.ndarray]]:
     }
     if hasattr(gp, "mean_constant_"):
         hyper["mean_constant"] = gp.mean_constant_
-    fitted = {
-        "n_features_in": gp.n_features_in_,
-        "log_marginal_likelihood": gp.log_marginal_likelihood_,
-        "converged": bool(gp.converged_),
-        "n_iter": gp.n_iter_,
-        "y_offset": gp._y_offset,
-        "y_scale": gp._y_scale,
-        "mean_constant_normalized": gp._c,
-        "jitter_normalized": gp._jitter_n,
-    }
-    arrays = {
-        "X_train": gp.X_train_,
-        "y_train": gp.y_train_,
-        "theta": gp._theta,
-        "z_offset": np.asarray(gp._z_offset, dtype=float),
-        "z_scale": np.asarray(gp._z_scale, dtype=float),
-    }
-    if gp._input_matrix is not None:
-        arrays["input_matrix"] = gp._input_matrix
-        arrays["input_offset"] = gp._input_offset
-    if hasattr(gp, "selected_features_"):
-        arrays["selected_features"] = np.asarray(gp.selected_features_, dtype=np.int64)
-    if callable(gp.mean):
-        arrays["mean_at_train"] = gp._mean_values(gp.X_train_)
-    arrays.update(censored.state_arrays(gp))  # censored points: codes and EP sites
-    meta = {"settings": settings, "hyperparameters": hyper, "fitted": fitted}
-    return meta, arrays
+    meta = {"settings": settings, "hyperparameters": hyper, "fitted": state.fitted()}
+    return meta, state.arrays()
 
 
 def _tuples(value):
@@ -199,9 +174,9 @@ def _fitted(f: Fields, field: str, raw) -> dict:
 def _gp_arrays(f: Fields, arrays, prefix: str, d: int) -> dict[str, np.ndarray]:
     """The GP's arrays, checked: types, shapes, finiteness, and how they fit together."""
     names = {k[len(prefix) :] for k in arrays if k.startswith(prefix)}
-    extra = sorted(names - set(_GP_ARRAYS))
+    extra = sorted(names - set(GP_ARRAYS))
     if extra:
-        f.fail(f"{prefix}{extra[0]}", f"unknown array (expected some of {list(_GP_ARRAYS)})")
+        f.fail(f"{prefix}{extra[0]}", f"unknown array (expected some of {list(GP_ARRAYS)})")
     a = {}
     a["X_train"] = f.array(prefix + "X_train", arrays, prefix + "X_train", shape=(None, d))
     n = a["X_train"].shape[0]
@@ -244,7 +219,7 @@ def _gp_arrays(f: Fields, arrays, prefix: str, d: int) -> dict[str, np.ndarray]:
     return a
 
 
-def _gp_from_payload(
+def gp_from_payload(
     meta: dict,
     arrays,
     prefix: str = "",
@@ -263,66 +238,15 @@ def _gp_from_payload(
     settings = _settings(f, where + "settings", f.get(field, meta, "settings"), mean, load_call)
     fitted = _fitted(f, where + "fitted", f.get(field, meta, "fitted"))
     a = _gp_arrays(f, arrays, prefix, fitted["n_features_in"])
+    a.update({k: arrays[prefix + k] for k in _CENSORING if prefix + k in arrays})
     try:
-        gp = SlipBoundGP(**settings)
-        from affordance.gp import _checks
-
-        _checks.check_settings(gp)
-    except (TypeError, ValueError) as exc:
-        f.fail(where + "settings", str(exc))
-    gp.X_train_, gp.y_train_ = a["X_train"], a["y_train"]
-    gp.n_features_in_ = fitted["n_features_in"]
-    gp.log_marginal_likelihood_ = float(fitted["log_marginal_likelihood"])
-    gp.converged_, gp.n_iter_ = fitted["converged"], fitted["n_iter"]
-    gp._theta, gp._z_offset, gp._z_scale = a["theta"], a["z_offset"], a["z_scale"]
-    gp._y_offset, gp._y_scale = float(fitted["y_offset"]), float(fitted["y_scale"])
-    gp._c = float(fitted["mean_constant_normalized"])
-    gp._input_matrix = a.get("input_matrix")
-    gp._input_offset = a.get("input_offset")
-    if "selected_features" in a:
-        gp.selected_features_ = a["selected_features"]
-    _check_mean(f, where, gp, a)
-    try:
-        censored.restore_state(gp, arrays, prefix)
-    except (TypeError, ValueError) as exc:
-        f.fail(prefix + "censored", str(exc))
-    _rebuild(f, where, gp, float(fitted["jitter_normalized"]))
-    return gp
-
-
-def _check_mean(f: Fields, where: str, gp, a: dict) -> None:
-    """A caller's mean function must give the values the saved model was fitted with."""
-    if not callable(gp.mean) or "mean_at_train" not in a:
-        return
-    try:
-        got = gp._mean_values(gp.X_train_)
-    except ValueError as exc:
-        raise ValueError(f"{f.path}: the mean function passed at load time fails: {exc}") from None
-    want = a["mean_at_train"]
-    if not np.allclose(got, want, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(want).max()))):
-        i = int(np.argmax(np.abs(got - want)))
-        raise ValueError(
-            f"{f.path}: the mean function passed at load time is not the one the model was "
-            f"fitted with: it gives {got[i]!r} at training point {i}, the file says {want[i]!r}"
-        )
-
-
-def _rebuild(f: Fields, where: str, gp, jitter_n: float) -> None:
-    """Factorize and check that the model predicts finite values at its training inputs."""
-    try:
-        with np.errstate(over="raise", invalid="raise", divide="raise"):
-            gp._build(jitter_n=jitter_n)
-            mean, std = gp.predictor_.predict_batch(gp.X_train_, return_std=True)
-            hyper = np.concatenate([[gp.sigma_f_, gp.sigma_n_], np.ravel(gp.length_scale_)])
-    except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError) as exc:
-        f.fail(where + "arrays", f"the saved numbers do not make a model ({exc})")
-    if not (
-        np.all(np.isfinite(mean))
-        and np.all(np.isfinite(std))
-        and np.all(hyper > 0)
-        and np.all(np.isfinite(hyper))
-    ):
-        f.fail(where + "arrays", "the saved numbers give non-finite predictions")
+        return SlipBoundGP.from_state(GPState.from_parts(fitted, a), **settings)
+    except StateError as exc:
+        if exc.field == "mean":
+            raise ValueError(f"{f.path}: {exc} (the mean passed at load time)") from None
+        if exc.field == "censored":
+            f.fail(prefix + "censored", str(exc))
+        f.fail(where + exc.field, f"the saved numbers {exc}" if exc.field == "arrays" else str(exc))
 
 
 def save_model(model, path) -> None:
@@ -335,11 +259,11 @@ def save_model(model, path) -> None:
         "library_version": __version__,
     }
     if kind == "SlipBoundGP":
-        meta, arrays = _gp_payload(model)
+        meta, arrays = gp_payload(model)
         write_archive(path, {**header, **meta}, arrays)
     elif kind == "PhysicsInformedSlipGP":
         check_is_fitted(model, "coefficient_gp_")
-        meta, arrays = _gp_payload(model.coefficient_gp_)
+        meta, arrays = gp_payload(model.coefficient_gp_)
         settings = {k: _jsonable(v) for k, v in model.get_params(deep=False).items()}
         settings["mean"] = _encode_mean(model.mean)
         write_archive(path, {**header, "settings": settings, "gp": meta}, arrays)
@@ -369,7 +293,7 @@ def load_model(path, expected, *, mean=None):
         )
     call = f"{expected.__name__}.load(path, mean=<function>)"
     if expected.__name__ == "SlipBoundGP":
-        return _gp_from_payload(meta, arrays, fields=f, mean=mean, load_call=call)
+        return gp_from_payload(meta, arrays, fields=f, mean=mean, load_call=call)
     allowed = tuple(inspect.signature(expected.__init__).parameters)[1:]
     raw = f.mapping("settings", f.get("", meta, "settings"), allowed=allowed)
     settings = dict(raw)
@@ -383,7 +307,7 @@ def load_model(path, expected, *, mean=None):
         model = expected(**settings)
     except (TypeError, ValueError) as exc:
         f.fail("settings", str(exc))
-    model.coefficient_gp_ = _gp_from_payload(
+    model.coefficient_gp_ = gp_from_payload(
         f.get("", meta, "gp"), arrays, fields=f, field="gp", mean=mean, load_call=call
     )
     model.n_features_in_ = model.coefficient_gp_.n_features_in_

@@ -26,13 +26,12 @@ from __future__ import annotations
 import functools
 import json
 import math
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from affordance._datafile import atomic_write_text
 from affordance.limit_surface.pressure import PressureShape, normalized_wrench, pressure_shape
 
 __all__ = ["CorApproximator", "approximator_for", "fit_approximator"]
@@ -301,10 +300,6 @@ def main(argv: list[str] | None = None) -> int:
         )
         print("shipped coefficients match" if ok else "shipped coefficients DIFFER")
         return 0 if ok else 1
-    fd, tmp = tempfile.mkstemp(dir=JSON_PATH.parent, suffix=".json.tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=1)
-        fh.write("\n")
-    os.replace(tmp, JSON_PATH)
+    atomic_write_text(JSON_PATH, json.dumps(data, indent=1) + "\n")
     print(f"wrote {JSON_PATH}")
     return 0

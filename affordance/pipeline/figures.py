@@ -13,11 +13,13 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from affordance._datafile import atomic_write
 from affordance.pipeline.fit import FitResult
 from affordance.pipeline.report import ground_truth_curves, implied_limits, informative_pushes
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
@@ -165,11 +167,11 @@ def write_figures(
 
     def save(fig, name):
         p = out_dir / name
-        tmp = out_dir / f".{name}.tmp.png"
+        buffer = io.BytesIO()
         fig.tight_layout()
-        fig.savefig(tmp, dpi=110, metadata={"Software": None})
+        fig.savefig(buffer, format="png", dpi=110, metadata={"Software": None})
         plt.close(fig)
-        tmp.replace(p)
+        atomic_write(p, buffer.getvalue())
         paths.append(p)
 
     for which, name in (

@@ -28,7 +28,9 @@ import os
 import shutil
 from pathlib import Path
 
-from affordance.dataset._io import _fsync_dir, atomic_write, dumps_json, sha256_file
+from affordance._datafile import atomic_write
+from affordance._datafile import fsync_dir as _fsync_dir
+from affordance.dataset._io import dumps_json, sha256_file
 
 __all__ = [
     "MARKER",

@@ -5,7 +5,7 @@ uncompressed numpy ``.npz`` read with ``allow_pickle=False`` holding ``metadata`
 object: schema, version, library version, the model's settings, and each GP's metadata in
 the layout of :mod:`affordance.gp.io` under ``"f_slip_gp"`` / ``"tau_slip_gp"``), the GPs'
 arrays prefixed ``f_slip.`` and ``tau_slip.``, and the SHA-256 of all of it.  Written
-atomically (temporary file in the same folder, then :func:`os.replace`).
+atomically (:func:`affordance._datafile.atomic_write`).
 
 Reading is inert: nothing the file names is imported or called.  A GP fitted with a custom
 prior mean is loaded with that function passed in code
@@ -24,7 +24,7 @@ from pathlib import Path
 
 from affordance import __version__
 from affordance._datafile import Fields, read_archive, write_archive
-from affordance.gp.io import _GP_ARRAYS, _gp_from_payload, _gp_payload
+from affordance.gp.io import GP_ARRAYS, gp_from_payload, gp_payload
 
 __all__ = [
     "SCHEMA",
@@ -70,7 +70,7 @@ def save_affordance_model(model, path) -> None:
     }
     arrays = {}
     for name, prefix in _PREFIXES.items():
-        gp_meta, gp_arrays = _gp_payload(getattr(model, name))
+        gp_meta, gp_arrays = gp_payload(getattr(model, name))
         meta[name] = gp_meta
         arrays.update({prefix + k: v for k, v in gp_arrays.items()})
     write_archive(Path(path), meta, arrays)
@@ -123,7 +123,7 @@ def load_affordance_model(path, *, means: dict | None = None):
         versions=READABLE_VERSIONS,
     )
     f = Fields(path, AffordanceModelFormatError)
-    known = {p + n for p in _PREFIXES.values() for n in _GP_ARRAYS}
+    known = {p + n for p in _PREFIXES.values() for n in GP_ARRAYS}
     extra = sorted(set(arrays) - known)
     if extra:
         f.fail(extra[0], "unknown array (expected f_slip.* and tau_slip.* GP arrays)")
@@ -131,7 +131,7 @@ def load_affordance_model(path, *, means: dict | None = None):
     gps = {}
     for name, prefix in _PREFIXES.items():
         short = prefix[:-1]
-        gps[name] = _gp_from_payload(
+        gps[name] = gp_from_payload(
             f.get("", meta, name),
             arrays,
             prefix,

@@ -45,11 +45,10 @@ def add_visualization(
 def export_html(meshcat, path: str | os.PathLike) -> Path:
     """Write ``meshcat.StaticHtml()`` (scene and recording, no server needed) to ``path``.
 
-    Atomic: a temporary file in the same folder is renamed over ``path``.
+    Atomic (:func:`affordance._datafile.atomic_write`).
     """
+    from affordance._datafile import atomic_write_text
+
     path = Path(path)
-    html = meshcat.StaticHtml()
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(html)
-    os.replace(tmp, path)
+    atomic_write_text(path, meshcat.StaticHtml())
     return path

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump_typed
 
+from affordance._datafile import atomic_write_text
 from affordance.station._sdf import (
     box_moments,
     collision,
@@ -226,9 +227,7 @@ def write(root: str | os.PathLike, *, check: bool = False) -> list[str]:
         changed.append(rel)
         if not check:
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.name}.tmp")
-            tmp.write_text(text)
-            os.replace(tmp, path)
+            atomic_write_text(path, text)
     return changed
 
 

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from affordance._datafile import atomic_write_text
 from affordance._validation import as_finite, as_nonnegative, as_positive
 from affordance.friction import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
 
@@ -343,11 +344,8 @@ def load_object_spec(path: str | os.PathLike) -> ObjectSpec:
 
 
 def save_object_spec(spec: ObjectSpec, path: str | os.PathLike) -> None:
-    """Write ``spec`` as a sidecar YAML (atomically: temporary file, then ``os.replace``)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(yaml_dump_typed(spec, schema=ObjectSpec))
-    os.replace(tmp, path)
+    """Write ``spec`` as a sidecar YAML (atomically: :func:`affordance._datafile.atomic_write`)."""
+    atomic_write_text(Path(path), yaml_dump_typed(spec, schema=ObjectSpec))
 
 
 @cache

@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
+from affordance._datafile import atomic_write_text
 from affordance.station.objects import FrictionPatch, ObjectSpec
 
 __all__ = [
@@ -362,8 +363,6 @@ def write_object(p: FrictionProfile, out_dir: str | os.PathLike) -> list[Path]:
     paths = []
     for name, text in profile_files(p).items():
         path = out / name
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        atomic_write_text(path, text)
         paths.append(path)
     return paths
