@@ -26,6 +26,7 @@ from typer.testing import CliRunner
 from affordance.campaign import (
     CampaignConfigError,
     CampaignLockedError,
+    default_campaign,
     paper_campaign,
     plan_campaign,
     run_campaign,
@@ -107,8 +108,8 @@ def reference(tmp_path_factory) -> Path:
 
 # ------------------------------------------------------------------ default campaign
 def test_default_campaign_yaml_is_the_packaged_one() -> None:
-    packaged = (REPO / "affordance" / "campaign" / "default.yaml").read_bytes()
-    assert (REPO / "procedures" / "campaign.yaml").read_bytes() == packaged
+    assert not (REPO / "procedures" / "campaign.yaml").exists()  # one default file, no copy
+    assert paper_campaign().object == default_campaign().object == "label_box"
     config = paper_campaign()
     assert [(d.procedure, d.count) for d in config.designs] == [
         ("sliding", 14), ("pushing", 10), ("rotating", 10), ("test_push", 10),

@@ -53,9 +53,11 @@ def test_invalid_spec_raises_naming_the_field(kwargs, match) -> None:
 
 
 def test_object_aliases_match_the_campaign_default() -> None:
+    from affordance.campaign import default_campaign, paper_campaign
     from affordance.campaign.config import CampaignConfig
 
-    assert resolve_object(CampaignConfig().object) == "uniform_box"
+    assert CampaignConfig().object == default_campaign().object == paper_campaign().object
+    assert resolve_object("box") == "uniform_box"
     assert validate_spec(_spec(obj="label_box")) == "label_box"
 
 

@@ -11,7 +11,7 @@
   (:func:`open_executor`: local processes, or Ray tasks on a cluster,
   :mod:`~affordance.campaign.ray_executor`, ``docs/CLUSTER.md``).
 * :mod:`~affordance.campaign.synthetic`: a dry-run episode without simulation.
-* :func:`default_campaign`: the default campaign (``procedures/campaign.yaml``).
+* :func:`default_campaign`: the default campaign (``affordance/campaign/default.yaml``).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def campaign_text(design: str = "adaptive") -> str:
 
 
 def default_campaign_text() -> str:
-    """The default campaign YAML (package data, identical to ``procedures/campaign.yaml``)."""
+    """The default campaign YAML (package data ``affordance/campaign/default.yaml``)."""
     return campaign_text("adaptive")
 
 

@@ -13,8 +13,8 @@
 # Dry run:   affordance run --dry-run
 # Fields:    affordance/campaign/config.py (AdaptiveConfig).
 #
-# This file is procedures/campaign.yaml and, identical, affordance/campaign/default.yaml
-# (package data, affordance.campaign.default_campaign()).
+# This file is the one default campaign (package data, affordance.campaign.default_campaign());
+# copy it for your own designs or objects.
 seed: 0
 # The box with a sprayed glossy varnish band across its grasp faces (mu_s 0.8 -> 0.31 at
 # x_O = 0.035 m); uniform_box is the control case; `affordance object list` shows the suite;
