@@ -28,10 +28,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from affordance.dataset._io import atomic_write
-from affordance.regulation import ControllerSpec, ScoreTable
-from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+from affordance.regulation import ScoreTable, controller_spec
+from affordance.regulation.lift import LiftScenarioConfig, lift_controller, run_quick_lift
 from affordance.regulation.matrix import LOAD_CONTROLLERS, POUR_CONTROLLERS
-from affordance.regulation.pour import PourScenarioConfig, run_pouring
+from affordance.regulation.pour import PourScenarioConfig, pour_controller, run_pouring
 from affordance.regulation.scenarios import (
     PIVOT_GRASPS,
     LoadScenarioConfig,
@@ -94,14 +94,15 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     controllers = ("slip_avoidance", "constant") if args.quick else LOAD_CONTROLLERS
 
-    specs = [(name, ControllerSpec(name)) for name in controllers]
+    specs = [(name, name, {}) for name in controllers]  # (tag, controller, settings)
     if not args.quick:  # the GSM PI also at the set-point the 1.25x goal implies
-        specs.insert(3, (GSM_GOAL_TAG, ControllerSpec("gsm_pi", gsm_setpoint=GSM_GOAL_SETPOINT)))
+        specs.insert(3, (GSM_GOAL_TAG, "gsm_pi", {"setpoint": GSM_GOAL_SETPOINT}))
 
     load = ScoreTable()
     base = LoadScenarioConfig()
     for variant in ("mass", "torque"):
-        for name, spec in specs:
+        for name, ctrl, settings in specs:
+            spec = controller_spec(ctrl, **settings)
             run = run_increasing_load(replace(base, variant=variant), spec)
             load.append(replace(run.result, controller=name))
             _plot(run, out / f"load_{variant}_{name}.png", f"(a) {variant}: {name}", base.settle_s)
@@ -110,9 +111,9 @@ def main(argv=None) -> None:
 
     lift = ScoreTable()
     for speed in ("slow", "fast"):
-        for name, spec in specs:
+        for name, ctrl, settings in specs:
             cfg = LiftScenarioConfig(speed=speed)
-            run = run_quick_lift(cfg, spec)
+            run = run_quick_lift(cfg, replace(lift_controller(ctrl, cfg), **settings))
             lift.append(replace(run.result, controller=name))
             _plot(run, out / f"lift_{speed}_{name}.png", f"(b) {speed}: {name}", cfg.lift_start_s)
             print(f"(b) {speed:6s} {name:18s} held={run.result.held}", flush=True)
@@ -147,14 +148,12 @@ def main(argv=None) -> None:
 
     pour = ScoreTable()
     cfg = PourScenarioConfig()
-    specs = [
-        ControllerSpec(n) for n in (("controlled_sliding",) if args.quick else POUR_CONTROLLERS)
-    ]
-    specs.insert(1, ControllerSpec("controlled_sliding", sliding_margin=1.0))
-    for spec in specs:
+    names = ("controlled_sliding",) if args.quick else POUR_CONTROLLERS
+    specs = [(n, pour_controller(n, cfg)) for n in names]  # (tag, the pour's preset)
+    specs.insert(1, ("controlled_sliding_m1", controller_spec("controlled_sliding", margin=1.0)))
+    for tag, spec in specs:
         run = run_pouring(cfg, spec)
         pour.append(run.result)
-        tag = f"{spec.name}_m{spec.sliding_margin:g}" if spec.sliding_margin else spec.name
         _plot(run, out / f"pour_{tag}.png", f"(d) pour: {tag}", cfg.lift_start_s)
         print(f"(d) pour {tag:22s} rot={run.result.final_rotation_x_rad:.3f}", flush=True)
     _save(pour, out / "pour.csv")

@@ -24,7 +24,7 @@ import pytest
 
 pytest.importorskip("pydrake")
 
-from affordance.regulation import ControllerSpec, TwoPadGripModel
+from affordance.regulation import TwoPadGripModel, controller_spec
 from affordance.regulation.controllers import (
     ConstantGripController,
     RampDownController,
@@ -96,7 +96,7 @@ def test_constant_and_ramp_controllers_step_and_hold_on_nan() -> None:
 
 def test_pid_starts_bumpless_at_the_take_over_grip() -> None:
     model = TwoPadGripModel(0.8)
-    pid = make_controller(ControllerSpec("pid"), model, 7.0)
+    pid = make_controller(controller_spec("pid"), model, 7.0)
     assert pid.step(7.0, 7.0, DT) == pytest.approx(7.0, rel=1e-6)  # no error: stays
 
 
@@ -314,7 +314,7 @@ def test_gsm_pi_grip_over_the_minimum_follows_its_set_point() -> None:
     config = LoadScenarioConfig(n_steps=2, step_period_s=0.4, hold_s=0.3, seed=3)
     ratio = {}
     for set_point in (0.4, 0.2):
-        r = run_increasing_load(config, ControllerSpec("gsm_pi", gsm_setpoint=set_point)).result
+        r = run_increasing_load(config, controller_spec("gsm_pi", setpoint=set_point)).result
         assert r.held and not r.dropped, set_point
         assert r.max_slip_m < 1e-3 and r.max_rotation_rad < 0.05, set_point
         low, high = (1.0 - set_point) ** -0.75, 1.0 / (1.0 - set_point)
@@ -400,7 +400,7 @@ def test_stiffer_arm_keeps_the_fast_lift_on_its_line() -> None:
         stiffen_arm(scenario, "left", scale)
         model, _ = _models(get_object("label_box"), config.grasp_x_m, None)
         loop = build_lift_loop(
-            scenario, ControllerSpec("constant", constant_force_N=30.0), model, config,
+            scenario, controller_spec("constant", force_N=30.0), model, config,
             LIFT_SPEEDS["fast"], 30.0,
         )  # fmt: skip
         loop.advance(config.lift_start_s)
@@ -468,12 +468,34 @@ def test_cli_rejects_bad_input_without_a_traceback() -> None:
         assert "Traceback" not in result.output
 
 
-def test_controller_spec_names_a_bad_gsm_grip() -> None:
-    from affordance.regulation.controllers import ControllerSpec
+def test_controller_spec_names_a_bad_setting() -> None:
+    assert controller_spec("gsm_pi", grip="command").grip == "command"
+    with pytest.raises(ValueError, match="grip must be 'measured' or 'command', got 'servo'"):
+        controller_spec("gsm_pi", grip="servo")
+    with pytest.raises(ValueError, match="gsm_pi has no setting 'margin'"):
+        controller_spec("gsm_pi", margin=2.0)  # another controller's setting
+    with pytest.raises(ValueError, match="controller must be one of gsm_pi, slip_avoidance"):
+        controller_spec("magic")
 
-    assert ControllerSpec("gsm_pi", gsm_grip="command").gsm_grip == "command"
-    with pytest.raises(ValueError, match="gsm_grip must be 'measured' or 'command', got 'servo'"):
-        ControllerSpec("gsm_pi", gsm_grip="servo")
+
+def test_a_controller_spec_is_a_tagged_union_in_yaml(tmp_path) -> None:
+    """One config per controller; a file names it with ``kind:`` (the typed loader)."""
+    from affordance._config import ConfigError, load_config
+    from affordance.regulation.controller_specs import (
+        ControllerSpec,
+        HoldNoise,
+        SlipAvoidanceSpec,
+    )
+
+    path = tmp_path / "c.yaml"
+    path.write_text(
+        "kind: slip_avoidance\nrelease_time_constant_s: 0.05\nnoise: {transient_sigmas: 3}\n"
+    )
+    spec = load_config(path, ControllerSpec)
+    assert spec == SlipAvoidanceSpec(release_time_constant_s=0.05, noise=HoldNoise(0.0, 3.0))
+    path.write_text("kind: pid\nsetpoint: 0.2\n")
+    with pytest.raises(ConfigError, match=r"c\.yaml: setpoint: unknown field"):
+        load_config(path, ControllerSpec)
 
 
 def test_lag_compensator_by_hand_and_its_response_time() -> None:
@@ -628,7 +650,7 @@ def test_pouring_turns_the_box_in_the_hand_without_translation() -> None:
     assert not r.dropped and r.max_slip_m < 1e-3
     assert abs(r.final_rotation_x_rad) > 0.1  # it turned in the hand ...
     assert r.on_rim_at_end  # ... still resting on the rim
-    published = run_pouring(config, ControllerSpec("controlled_sliding", sliding_margin=1.0))
+    published = run_pouring(config, controller_spec("controlled_sliding", margin=1.0))
     assert published.result.max_slip_m > 5e-3  # slid down the pads
     assert abs(published.result.final_rotation_x_rad) < 0.05
 

@@ -85,6 +85,25 @@ def _scenario(name: str) -> str:
     return _SCENARIOS[key]
 
 
+def _controller(which: str, name: str, config, set_point, sliding_margin):
+    """The scenario's preset of controller ``name`` with the command line's settings."""
+    from affordance.regulation import controller_spec
+    from affordance.regulation.lift import lift_controller
+    from affordance.regulation.pour import pour_controller
+
+    if which == "quick_lift":
+        spec = lift_controller(name, config)
+    elif which == "pouring":
+        spec = pour_controller(name, config)
+    else:
+        spec = controller_spec(name)
+    if set_point is not None:
+        spec = replace(spec, setpoint=set_point)
+    if sliding_margin is not None and spec.name == "controlled_sliding":
+        spec = replace(spec, margin=sliding_margin)
+    return spec
+
+
 @app.command("regulate")
 def regulate_command(
     scenario: str = typer.Option(
@@ -150,7 +169,7 @@ def regulate_command(
     """Run a grip-regulation scenario and score it on ground truth."""
     which = _scenario(scenario)
     try:
-        from affordance.regulation import ControllerSpec, ScoreTable
+        from affordance.regulation import ScoreTable, controller_spec
         from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
         from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table, pour_matrix
         from affordance.regulation.pour import PourScenarioConfig, run_pouring
@@ -163,14 +182,12 @@ def regulate_command(
 
         if seed < 0:
             raise ValueError(f"--seed must be >= 0, got {seed}")
-        gsm = {}
+        controller_spec(controller)  # an unknown name: one line before anything runs
         if set_point is not None:
             if controller != "gsm_pi":
                 raise ValueError(f"--set-point is gsm_pi's, not {controller!r}'s")
             if run_all:
                 raise ValueError("--set-point needs a single run (drop --all)")
-            gsm = {"gsm_setpoint": set_point}
-        spec = ControllerSpec(controller, sliding_margin=sliding_margin, **gsm)
         obj = {} if object_name is None else {"object_name": object_name}
         extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
         learned = {}
@@ -196,6 +213,7 @@ def regulate_command(
             )
             if object_name is not None and grasp_x is None:
                 config.grasp_x()  # a clear error for an object without a default grasp
+        spec = _controller(which, controller, config, set_point, sliding_margin)
         if model is not None and run_all and which == "pivoting" and object_name is None:
             raise ValueError("--model with --all on pivoting needs --object (the model's object)")
         if (trace is not None or html is not None) and run_all:

@@ -7,7 +7,9 @@
   the scenario configs' ``learned_model``, ``affordance regulate --model``);
 * :mod:`~affordance.regulation.systems` -- Drake glue (tared wrench in H, force-mode command,
   servo grip force, the PID's target, the gripper driver's lag compensation);
-* :mod:`~affordance.regulation.controllers` -- controllers by name (:func:`make_controller`);
+* :mod:`~affordance.regulation.controller_specs` -- one config per controller, the tagged
+  union :data:`ControllerSpec` (:func:`controller_spec` by name);
+* :mod:`~affordance.regulation.controllers` -- the controllers (:func:`make_controller`);
 * :mod:`~affordance.regulation.closed_loop` -- :func:`build_closed_loop` and the
   ground-truth :class:`Recorder`;
 * :mod:`~affordance.regulation.scenarios` -- (a) :func:`run_increasing_load`, (c)
@@ -21,7 +23,8 @@ Needs pydrake (imported on first use of the scenario functions).
 
 from __future__ import annotations
 
-from affordance.regulation.controllers import CONTROLLERS, ControllerSpec, make_controller
+from affordance.regulation.controller_specs import ControllerSpec, controller_spec
+from affordance.regulation.controllers import CONTROLLERS, make_controller
 from affordance.regulation.grip_model import TwoPadGripModel
 from affordance.regulation.score import RegulationResult, RegulationRun, ScoreTable
 
@@ -36,6 +39,7 @@ __all__ = [
     "RegulationRun",
     "ScoreTable",
     "TwoPadGripModel",
+    "controller_spec",
     "lift_matrix",
     "load_matrix",
     "make_controller",

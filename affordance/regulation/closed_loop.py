@@ -252,13 +252,13 @@ def build_closed_loop(
         )
         if isinstance(ctrl, DeadZonePIDController):
             target = builder.AddNamedSystem(
-                f"target_{k}", GripTargetSystem(model.min_grip_force, phase.spec.pid_target_factor)
+                f"target_{k}", GripTargetSystem(model.min_grip_force, phase.spec.target_factor)
             )
             builder.Connect(wrench.get_output_port(), target.get_input_port())
             builder.Connect(target.get_output_port(), system.GetInputPort("grip_force_target_N"))
         else:
             builder.Connect(wrench.get_output_port(), system.GetInputPort("wrench_H"))
-        if not (phase.spec.name == "gsm_pi" and phase.spec.gsm_grip == "command"):
+        if not (phase.spec.name == "gsm_pi" and phase.spec.grip == "command"):
             builder.Connect(grip_seen, system.GetInputPort("grip_force_measured_N"))
         # else unconnected: the controller evaluates its model at its own last command
         builder.Connect(system.GetOutputPort("grip_force_command_N"), command.get_input_port(k))

@@ -6,9 +6,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
-from affordance.regulation.controllers import ControllerSpec
+from affordance.regulation.controller_specs import ControlledSlidingSpec
 from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
-from affordance.regulation.pour import PourScenarioConfig, run_pouring
+from affordance.regulation.pour import PourScenarioConfig, pour_controller, run_pouring
 from affordance.regulation.scenarios import (
     PIVOT_GRASPS,
     LoadScenarioConfig,
@@ -54,7 +54,7 @@ def load_matrix(
     table = ScoreTable()
     for variant in variants:
         for name in controllers:
-            run = run_increasing_load(replace(base, variant=variant), ControllerSpec(name))
+            run = run_increasing_load(replace(base, variant=variant), name)
             table.append(run.result)
             if progress is not None:
                 progress(run.result)
@@ -94,7 +94,7 @@ def lift_matrix(
     table = ScoreTable()
     for speed in speeds:
         for name in controllers:
-            run = run_quick_lift(replace(base, speed=speed), ControllerSpec(name))
+            run = run_quick_lift(replace(base, speed=speed), name)
             table.append(run.result)
             if progress is not None:
                 progress(run.result)
@@ -111,9 +111,9 @@ def pour_matrix(
     (``sliding_margin`` 1, variant ``"rim, margin 1"``)."""
     base = PourScenarioConfig() if config is None else config
     table = ScoreTable()
-    specs = [ControllerSpec(name) for name in controllers]
+    specs = [pour_controller(name, base) for name in controllers]
     if "controlled_sliding" in controllers:
-        specs.insert(1, ControllerSpec("controlled_sliding", sliding_margin=1.0))
+        specs.insert(1, ControlledSlidingSpec(margin=1.0))
     for spec in specs:
         result = run_pouring(base, spec).result
         table.append(result)

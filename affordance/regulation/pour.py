@@ -34,7 +34,11 @@ from pydrake.math import RigidTransform
 
 from affordance._validation import as_nonnegative, as_positive
 from affordance.regulation.closed_loop import SIDE
-from affordance.regulation.controllers import ControllerSpec
+from affordance.regulation.controller_specs import (
+    ControlledSlidingSpec,
+    ControllerSpec,
+    controller_spec,
+)
 from affordance.regulation.lift import build_lift_loop, record_lift
 from affordance.regulation.scenarios import (
     STICTION_TOLERANCE_M_S,
@@ -51,13 +55,15 @@ __all__ = [
     "POUR_SLIDING_MARGIN",
     "PourScenarioConfig",
     "bowl_rim_W",
+    "pour_controller",
     "pour_scenario",
     "run_pouring",
 ]
 
-#: Controlled sliding's margin in the pour (``ControllerSpec.sliding_margin``): at 1 (seed 002
+#: Controlled sliding's margin in the pour (``ControlledSlidingSpec.margin``): at 1 (seed 002
 #: as published, the translational limit at the static coefficient) the box slides 2 cm down
-#: the pads instead of turning (measured); at 2 it turns by 0.18 rad with 0.4 mm of slip.
+#: the pads instead of turning; at 2 it turns (docs/experiments/regulation_tuning.md,
+#: ``pour_margin``).
 POUR_SLIDING_MARGIN = 2.0
 
 _BOWL_X_W = np.array([0.55, 0.12, 0.75])  # the pouring scenario's weld: table (0.75, 0, 0.75)
@@ -218,6 +224,14 @@ def pour_scenario(config: PourScenarioConfig, setup_force_N: float):
     return scenario
 
 
+def pour_controller(name: str, config: PourScenarioConfig) -> ControllerSpec:
+    """The pour's preset of controller ``name``: controlled sliding at the scenario's
+    ``sliding_margin``; the others as published."""
+    if name == "controlled_sliding":
+        return ControlledSlidingSpec(margin=config.sliding_margin)
+    return controller_spec(name)
+
+
 def run_pouring(
     config: PourScenarioConfig,
     controller: ControllerSpec | str = "controlled_sliding",
@@ -225,15 +239,13 @@ def run_pouring(
     meshcat: Meshcat | None = None,
 ) -> RegulationRun:
     """Run scenario (d) with ``controller`` active from the take-over and score it."""
-    spec = ControllerSpec(controller) if isinstance(controller, str) else controller
+    spec = pour_controller(controller, config) if isinstance(controller, str) else controller
     c = config
-    if spec.sliding_margin is None:
-        spec = replace(spec, sliding_margin=c.sliding_margin)
     scenario = pour_scenario(c, c.setup_force_N)
     obj = object_spec_for(scenario.object.name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
-    if spec.name == "constant" and spec.constant_force_N is None:
-        spec = replace(spec, constant_force_N=c.setup_force_N)
+    if spec.name == "constant" and spec.force_N is None:
+        spec = replace(spec, force_N=c.setup_force_N)
 
     loop = build_lift_loop(
         scenario, spec, model, c, c.lift_speed_m_s, c.setup_force_N, meshcat=meshcat
@@ -251,9 +263,7 @@ def run_pouring(
         scenario="pouring",
         controller=spec.name,
         object=obj.name,
-        variant=(
-            f"rim, margin {spec.sliding_margin:g}" if spec.name == "controlled_sliding" else "rim"
-        ),
+        variant=(f"rim, margin {spec.margin:g}" if spec.name == "controlled_sliding" else "rim"),
         seed=c.seed,
         sim_time_s=c.duration_s,
         wall_time_s=wall,

@@ -43,7 +43,12 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
 from affordance._validation import as_in_range, as_nonnegative, as_positive
 from affordance.regulation.closed_loop import SIDE, Phase, Recorder, build_closed_loop
-from affordance.regulation.controllers import ControllerSpec
+from affordance.regulation.controller_specs import (
+    ControlledSlidingSpec,
+    ControllerSpec,
+    RampSpec,
+    controller_spec,
+)
 from affordance.regulation.grip_model import TwoPadGripModel
 from affordance.regulation.score import (
     ONSET_ROTATION_RAD,
@@ -285,7 +290,7 @@ def run_increasing_load(
 ) -> RegulationRun:
     """Run scenario (a) with ``controller`` and score it (ground truth); ``meshcat``: an
     optional visualizer to draw in (record on it to export a replay)."""
-    spec_c = ControllerSpec(controller) if isinstance(controller, str) else controller
+    spec_c = controller_spec(controller) if isinstance(controller, str) else controller
     c = config
     obj = object_spec_for(c.object_name)
     model, truth = _models(obj, c.grasp_x_m, c.model_mu, c.learned_model)
@@ -294,8 +299,8 @@ def run_increasing_load(
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
     need0 = truth.min_grip_force(f_t0, tau0)
     setup = min(c.setup_factor * need0, spec_c.max_force_N)
-    if spec_c.name == "constant" and spec_c.constant_force_N is None:
-        spec_c = replace(spec_c, constant_force_N=c.constant_factor * need0)
+    if spec_c.name == "constant" and spec_c.force_N is None:
+        spec_c = replace(spec_c, force_N=c.constant_factor * need0)
     scenario = grasp_scenario(c.object_name, c.grasp_x_m, setup, noise=c.noise, seed=c.seed)
     loop = build_closed_loop(
         scenario,
@@ -442,7 +447,7 @@ def run_pivoting(
 ) -> RegulationRun:
     """Run scenario (c): ``hold`` keeps the grasp, then ``config.release`` lets it pivot
     (``meshcat`` as in :func:`run_increasing_load`)."""
-    spec_h = ControllerSpec(hold) if isinstance(hold, str) else hold
+    spec_h = controller_spec(hold) if isinstance(hold, str) else hold
     c = config
     x = c.grasp_x()
     obj = object_spec_for(c.object_name)
@@ -450,9 +455,10 @@ def run_pivoting(
     probe = grasp_scenario(c.object_name, x, 10.0, noise=False, seed=c.seed)
     f_t0, tau0 = _initial_load(probe, obj.mass_kg)
     setup = min(c.setup_factor * truth.min_grip_force(f_t0, tau0), spec_h.max_force_N)
-    release = ControllerSpec(
-        "controlled_sliding" if c.release == "controlled_sliding" else "ramp",
-        ramp_rate_N_per_s=c.ramp_rate_N_per_s,
+    release = (
+        ControlledSlidingSpec()
+        if c.release == "controlled_sliding"
+        else RampSpec(rate_N_per_s=c.ramp_rate_N_per_s)
     )
     t_release = c.settle_s + c.hold_s
     scenario = grasp_scenario(c.object_name, x, setup, noise=c.noise, seed=c.seed)

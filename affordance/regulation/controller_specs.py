@@ -1,0 +1,255 @@
+"""Which grip controller a regulation scenario runs, and its settings: one config per controller.
+
+:data:`ControllerSpec` is a tagged union of the per-controller configs below (the tag is the
+class's ``KIND``, a YAML file's ``kind:`` key, :mod:`affordance._config`); each holds only its
+own controller's settings, with the published value as the default.  A scenario's tuning of a
+controller (the quick lift's peak hold, the pour's sliding margin) is that scenario's preset,
+a complete spec (:func:`affordance.regulation.lift.lift_controller`,
+:func:`affordance.regulation.pour.pour_controller`), not a hole in the spec to fill.
+:func:`controller_spec` makes one by name,
+:func:`affordance.regulation.controllers.make_controller` the controller.  The measurements
+behind the scenarios' choices: docs/experiments/regulation_tuning.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+from typing import ClassVar, Literal, Union
+
+from affordance._validation import as_nonnegative, as_positive
+
+__all__ = [
+    "CONTROLLER_SPECS",
+    "ConstantSpec",
+    "ControlledSlidingSpec",
+    "ControllerSpec",
+    "GsmPISpec",
+    "HoldNoise",
+    "PIDSpec",
+    "RampSpec",
+    "SlipAvoidanceSpec",
+    "SlipAvoidanceUKFSpec",
+    "controller_spec",
+]
+
+MAX_FORCE_N = 40.0
+"""Command limit of every controller: the left hand's maximum grip, N."""
+
+PID_TARGET_FACTOR = 1.3
+"""The PID baseline's target over the grip model's f_nLS (1.1 lets the growing load drop the
+box; docs/experiments/regulation_tuning.md)."""
+
+WRIST_NOISE_STD_TAU_NM = 4.2e-3
+"""The wrist sensor's torsion noise std at the grasp centre, N m (datasheet: the Mini45's
+force noise over the 0.12 m lever with the torque channel's own)."""
+
+
+class _Spec:
+    KIND: ClassVar[str]
+
+    @property
+    def name(self) -> str:
+        """The controller's name (:data:`CONTROLLER_SPECS`' tag)."""
+        return self.KIND
+
+    def _check_common(self) -> None:
+        as_positive("max_force_N", self.max_force_N)
+
+
+@dc.dataclass(frozen=True)
+class GsmPISpec(_Spec):
+    """``gsm_pi``: PI on the grasp stability margin R_y (seed 000 Sec. III-H).
+
+    ``setpoint``: R_y target in (-1, 1) (0.40, seed 000's; the grip over the minimum is about
+    ``(1 - R_y)^(-1/1.24)`` for a torsion load).  ``tuning``: ``"log"`` (default, the
+    log-grip PI retuned for the station, :data:`~affordance.regulation.controllers.GSM_LOG_GAINS`)
+    or ``"seed000"`` (seed 000's gains in newtons).  ``gains``: overrides of the tuning's
+    :class:`~affordance.control.gsm_pi.GsmPIConfig` fields.  ``grip``: the grip R_y is
+    evaluated at, ``"measured"`` (default: the servo's effort, seed 000's current) or the PI's
+    own last ``"command"``.
+    """
+
+    KIND: ClassVar[str] = "gsm_pi"
+    setpoint: float = 0.40
+    tuning: Literal["log", "seed000"] = "log"
+    gains: dict[str, float] = dc.field(default_factory=dict)
+    grip: Literal["measured", "command"] = "measured"
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        if not -1.0 < self.setpoint < 1.0:
+            raise ValueError(f"gsm_pi setpoint must be in (-1, 1), got {self.setpoint!r}")
+        if self.tuning not in ("seed000", "log"):
+            raise ValueError(f"gsm_pi tuning must be 'seed000' or 'log', got {self.tuning!r}")
+        if self.grip not in ("measured", "command"):
+            raise ValueError(f"gsm_pi grip must be 'measured' or 'command', got {self.grip!r}")
+
+
+@dc.dataclass(frozen=True)
+class HoldNoise:
+    """Slipping avoidance's noise-aware peak hold, a reference-shaping stage
+    (:class:`~affordance.control.slip.SlipAvoidanceConfig` ``hold_noise_sigmas``,
+    ``transient_sigmas``, ``transient_hold_s``).
+
+    ``hold_sigmas``: the hold decays to the static term less this many noise std (0: off);
+    ``transient_sigmas``: the gate between the unfiltered and the low-passed hold, noise std
+    (0: off; needs a static filter); ``transient_hold_s``: how long the load must be still,
+    s (0.1); ``noise_std_tau_n_Nm``: the torsion noise std those count in, N m (default the
+    unfiltered wrist reading's; a lever filter lowers it).  Why: a hold of a noisy signal
+    keeps its upper envelope, extra grip that the noise alone asks for.
+    """
+
+    hold_sigmas: float = 0.0
+    transient_sigmas: float = 0.0
+    transient_hold_s: float = 0.1
+    noise_std_tau_n_Nm: float = WRIST_NOISE_STD_TAU_NM
+
+    def __post_init__(self) -> None:
+        as_nonnegative("hold_sigmas", self.hold_sigmas)
+        as_nonnegative("transient_sigmas", self.transient_sigmas)
+        as_nonnegative("transient_hold_s", self.transient_hold_s)
+        as_positive("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
+
+
+@dc.dataclass(frozen=True)
+class SlipAvoidanceSpec(_Spec):
+    """``slip_avoidance``: ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14).
+
+    ``alpha_s``: static safety gain (1.1, seed 002).  ``release_time_constant_s``: the peak
+    hold's decay, s (0: seed 002 as published).  ``observer_filter_s``: low-pass of the
+    torque the LuGre observer reads, s (0: seed 002).  ``static_filter_s``: low-pass of the
+    held static term, s (0: seed 002; needs the hold).  ``noise``: the noise-aware hold
+    (:class:`HoldNoise`; None: off).  Each stage is off at its default: seed 002's controller.
+    """
+
+    KIND: ClassVar[str] = "slip_avoidance"
+    alpha_s: float = 1.1
+    release_time_constant_s: float = 0.0
+    observer_filter_s: float = 0.0
+    static_filter_s: float = 0.0
+    noise: HoldNoise | None = None
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        as_positive("alpha_s", self.alpha_s)
+        for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
+            as_nonnegative(name, getattr(self, name))
+
+
+@dc.dataclass(frozen=True)
+class SlipAvoidanceUKFSpec(_Spec):
+    """``slip_avoidance_ukf``: slipping avoidance with the UKF observer
+    (:mod:`affordance.control.ukf`); the settings of :class:`SlipAvoidanceSpec` less the
+    observer filter (the UKF's noise model takes its place), and ``omega_walk_std``: the
+    UKF's random walk of omega, rad/s per sqrt(s) (None: the UKF's own default,
+    :data:`affordance.control.ukf.UKF_OMEGA_WALK_STD`).
+    """
+
+    KIND: ClassVar[str] = "slip_avoidance_ukf"
+    alpha_s: float = 1.1
+    release_time_constant_s: float = 0.0
+    static_filter_s: float = 0.0
+    noise: HoldNoise | None = None
+    omega_walk_std: float | None = None
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        as_positive("alpha_s", self.alpha_s)
+        as_nonnegative("release_time_constant_s", self.release_time_constant_s)
+        as_nonnegative("static_filter_s", self.static_filter_s)
+        if self.omega_walk_std is not None:
+            as_positive("omega_walk_std", self.omega_walk_std)
+
+
+@dc.dataclass(frozen=True)
+class ControlledSlidingSpec(_Spec):
+    """``controlled_sliding``: first-order descent to ``margin f_t / mu`` (seed 002 Eq. 15).
+
+    ``margin``: 1 (default, seed 002: the virtual surface's translational limit at the
+    nominal static coefficient); more keeps a turning patch from sliding down the pads.
+    """
+
+    KIND: ClassVar[str] = "controlled_sliding"
+    margin: float = 1.0
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        as_positive("sliding_margin", self.margin)
+
+
+@dc.dataclass(frozen=True)
+class PIDSpec(_Spec):
+    """``pid``: dead-zone PID on the target ``target_factor f_nLS`` (seed 004 Sec. 3.3).
+
+    ``feedforward``: True (default), the target plus the PID's trim (a gripper with its own
+    force loop, like the station's); False, seed 004's absolute form.  ``target_factor``:
+    :data:`PID_TARGET_FACTOR`.
+    """
+
+    KIND: ClassVar[str] = "pid"
+    feedforward: bool = True
+    target_factor: float = PID_TARGET_FACTOR
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        as_positive("pid_target_factor", self.target_factor)
+
+
+@dc.dataclass(frozen=True)
+class ConstantSpec(_Spec):
+    """``constant``: a constant grip, N (None, the default: the baseline "just sufficient
+    for the initial load", which each scenario computes from its ground truth)."""
+
+    KIND: ClassVar[str] = "constant"
+    force_N: float | None = None
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        if self.force_N is not None:
+            as_nonnegative("constant_force_N", self.force_N)
+
+
+@dc.dataclass(frozen=True)
+class RampSpec(_Spec):
+    """``ramp``: a linear release at ``rate_N_per_s`` (5 N/s; seed 000 Sec. III-G's pivoting)."""
+
+    KIND: ClassVar[str] = "ramp"
+    rate_N_per_s: float = 5.0
+    max_force_N: float = MAX_FORCE_N
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        as_positive("ramp_rate_N_per_s", self.rate_N_per_s)
+
+
+ControllerSpec = Union[  # noqa: UP007 - a runtime union the config loader reads
+    GsmPISpec,
+    SlipAvoidanceSpec,
+    SlipAvoidanceUKFSpec,
+    ControlledSlidingSpec,
+    PIDSpec,
+    ConstantSpec,
+    RampSpec,
+]
+"""One controller's config; the tag is ``spec.name`` (``KIND``)."""
+
+CONTROLLER_SPECS: dict[str, type] = {c.KIND: c for c in ControllerSpec.__args__}
+"""Config class by controller name."""
+
+
+def controller_spec(name: str, **settings) -> ControllerSpec:
+    """The config of controller ``name`` with ``settings`` (its own fields only)."""
+    if name not in CONTROLLER_SPECS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLER_SPECS)}, got {name!r}")
+    cls = CONTROLLER_SPECS[name]
+    fields = {f.name for f in dc.fields(cls)}
+    unknown = sorted(set(settings) - fields)
+    if unknown:
+        raise ValueError(f"{name} has no setting {unknown[0]!r} (its settings: {sorted(fields)})")
+    return cls(**settings)

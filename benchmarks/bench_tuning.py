@@ -1,0 +1,253 @@
+"""The regulation scenarios' tuning, measured: writes docs/experiments/regulation_tuning.md.
+
+Each experiment varies one setting of a scenario preset (the lift's slipping-avoidance
+stages, the lever filter, the arm's stiffness, the GSM PI's set-point and grip, the PID's
+target, the pour's sliding margin) and tabulates the ground-truth score of every run
+(held, mean grip over the minimum, max rotation, max slip).  The constants' docstrings in
+:mod:`affordance.regulation.lift`, :mod:`affordance.regulation.pour` and
+:mod:`affordance.regulation.controllers` point here instead of recording their histories.
+Each experiment rewrites only its own section of the document, stamped with the command and
+the commit that produced it, so a table cannot drift from the code it describes::
+
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_tuning.py --experiment pour_margin
+    OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_tuning.py --all   # about an hour
+
+``--list`` names the experiments and their runs; ``--out`` writes elsewhere.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses as dc
+import re
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+from affordance._datafile import atomic_write_text
+
+REPO = Path(__file__).resolve().parents[1]
+DOC = REPO / "docs" / "experiments" / "regulation_tuning.md"
+LIFT_OBJECTS = ("uniform_box", "cereal_box", "label_box")
+SEEDS = (0, 1, 2)
+
+
+@dc.dataclass(frozen=True)
+class Run:
+    """One scenario run of an experiment: what it varies (``setting``) and how to run it."""
+
+    setting: str
+    case: str
+    seed: int
+    run: Callable[[], object]
+
+
+def _lift(setting: str, controller: str, seeds=SEEDS, objects=LIFT_OBJECTS, **config):
+    """Quick-lift runs of the preset of ``controller`` with ``config`` (LiftScenarioConfig
+    fields; ``spec`` a function of the preset that varies it), both speeds."""
+    from affordance.regulation.lift import LiftScenarioConfig, lift_controller, run_quick_lift
+
+    vary = config.pop("spec", lambda s: s)
+    for obj in objects:
+        for speed in ("slow", "fast"):
+            for seed in seeds:
+                cfg = LiftScenarioConfig(object_name=obj, speed=speed, seed=seed, **config)
+                spec = vary(lift_controller(controller, cfg))
+                yield Run(
+                    setting, f"lift {obj} {speed}", seed, lambda c=cfg, s=spec: run_quick_lift(c, s)
+                )
+
+
+def _replace(**kw):
+    return lambda spec: dc.replace(spec, **kw)
+
+
+def _lift_hold() -> Iterator[Run]:
+    yield from _lift("the preset (10 ms, gated 3 std / 0.1 s)", "slip_avoidance")
+    yield from _lift(
+        "unfiltered hold", "slip_avoidance", spec=_replace(static_filter_s=0.0, noise=None)
+    )
+    yield from _lift(
+        "hold noise allowance 5 std",
+        "slip_avoidance",
+        spec=lambda s: dc.replace(s, noise=dc.replace(s.noise, hold_sigmas=5.0)),
+    )
+    yield from _lift("no peak hold (seed 002)", "slip_avoidance", spec=_replace(
+        release_time_constant_s=0.0, static_filter_s=0.0, noise=None))  # fmt: skip
+
+
+def _lever_filter() -> Iterator[Run]:
+    for lp in (0.0, 0.003, 0.0075):
+        yield from _lift(f"lever filter {lp * 1e3:g} ms", "slip_avoidance", lever_filter_s=lp)
+
+
+def _arm_stiffness() -> Iterator[Run]:
+    for scale in (1.0, 2.0, 4.0):
+        yield from _lift(
+            f"arm stiffness x{scale:g}", "slip_avoidance", objects=("cereal_box", "label_box"),
+            arm_stiffness_scale=scale,
+        )  # fmt: skip
+
+
+def _gsm_setpoint() -> Iterator[Run]:
+    from affordance.regulation.controller_specs import GsmPISpec
+    from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
+
+    for r in (0.4, 0.2, 0.15):
+        for variant in ("mass", "torque"):
+            cfg = LoadScenarioConfig(variant=variant)
+            spec = GsmPISpec(setpoint=r)
+            yield Run(
+                f"set-point {r:g}",
+                f"load {variant}",
+                0,
+                lambda c=cfg, s=spec: run_increasing_load(c, s),
+            )
+    for r in (0.4, 0.3, 0.2):
+        yield from _lift(
+            f"set-point {r:g}",
+            "gsm_pi",
+            seeds=(0,),
+            objects=("uniform_box",),
+            spec=_replace(setpoint=r),
+        )
+
+
+def _gsm_grip() -> Iterator[Run]:
+    for grip in ("command", "measured"):
+        yield from _lift(
+            f"R_y at the {grip} grip",
+            "gsm_pi",
+            seeds=(0,),
+            objects=("uniform_box",),
+            spec=_replace(grip=grip),
+        )
+
+
+def _pid_target() -> Iterator[Run]:
+    from affordance.regulation.controller_specs import PIDSpec
+    from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
+
+    for factor in (1.1, 1.3):
+        for variant in ("mass", "torque"):
+            cfg, spec = LoadScenarioConfig(variant=variant), PIDSpec(target_factor=factor)
+            yield Run(
+                f"target {factor:g} f_nLS",
+                f"load {variant}",
+                0,
+                lambda c=cfg, s=spec: run_increasing_load(c, s),
+            )
+        yield from _lift(
+            f"target {factor:g} f_nLS",
+            "pid",
+            seeds=(0,),
+            objects=("uniform_box",),
+            spec=_replace(target_factor=factor),
+        )
+
+
+def _pour_margin() -> Iterator[Run]:
+    from affordance.regulation.controller_specs import ControlledSlidingSpec
+    from affordance.regulation.pour import PourScenarioConfig, run_pouring
+
+    for margin in (1.0, 2.0, 3.0):
+        cfg, spec = PourScenarioConfig(), ControlledSlidingSpec(margin=margin)
+        yield Run(
+            f"sliding margin {margin:g}",
+            "pour cereal_box",
+            0,
+            lambda c=cfg, s=spec: run_pouring(c, s),
+        )
+
+
+EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Run]]]] = {
+    "lift_hold": ("slipping avoidance's hold stages, quick lift (SLIP_* constants)", _lift_hold),
+    "lever_filter": ("the lever term's low-pass, quick lift (LEVER_FILTER_S)", _lever_filter),
+    "arm_stiffness": ("the lifting arm's joint stiffness (ARM_STIFFNESS_SCALE)", _arm_stiffness),
+    "gsm_setpoint": ("the GSM PI's R_y set-point (GsmPISpec.setpoint)", _gsm_setpoint),
+    "gsm_grip": ("the grip the GSM PI evaluates R_y at in the lift (LIFT_GSM_GRIP)", _gsm_grip),
+    "pid_target": ("the PID baseline's target factor (PID_TARGET_FACTOR)", _pid_target),
+    "pour_margin": ("controlled sliding's margin in the pour (POUR_SLIDING_MARGIN)", _pour_margin),
+}  # fmt: skip
+
+
+def _row(run: Run, result) -> str:
+    r = result
+    rot = getattr(r, "max_rotation_rad", float("nan"))
+    return (
+        f"| {run.setting} | {run.case} | {run.seed} | {'yes' if r.held else 'no'} | "
+        f"{r.mean_grip_force_ratio:.3f} | {rot:.3f} | {r.max_slip_m * 1e3:.3f} |"
+    )
+
+
+def measure(name: str, *, progress: bool = True) -> str:
+    """The section of experiment ``name``: its stamp and table (runs it)."""
+    title, runs = EXPERIMENTS[name]
+    commit = (
+        subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True
+        ).stdout.strip()
+        or "unknown"
+    )
+    dirty = subprocess.run(["git", "status", "--porcelain", "--", "affordance"], cwd=REPO,
+                           capture_output=True, text=True).stdout.strip()  # fmt: skip
+    start = time.perf_counter()
+    rows = []
+    for run in runs():
+        result = run.run().result
+        rows.append(_row(run, result))
+        if progress:
+            print(rows[-1], flush=True)
+    stamp = (
+        f"Written by `python benchmarks/bench_tuning.py --experiment {name}` at commit "
+        f"`{commit}`{' (with uncommitted changes to affordance/)' if dirty else ''}, "
+        f"{len(rows)} runs in {time.perf_counter() - start:.0f} s."
+    )
+    head = "| setting | scenario | seed | held | mean grip / min | max rotation rad | max slip mm |"
+    return "\n".join(
+        [f"## {name}: {title}", "", stamp, "", head, "|---|---|---|---|---|---|---|", *rows]
+    )
+
+
+def _markers(name: str) -> tuple[str, str]:
+    return f"<!-- bench_tuning:{name} begin -->", f"<!-- bench_tuning:{name} end -->"
+
+
+def write_section(doc: Path, name: str, section: str) -> None:
+    """Replace (or append) experiment ``name``'s marked section of ``doc``, atomically."""
+    begin, end = _markers(name)
+    text = doc.read_text() if doc.exists() else ""
+    block = f"{begin}\n{section}\n{end}"
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
+    text = (
+        pattern.sub(lambda _: block, text)
+        if pattern.search(text)
+        else text.rstrip() + "\n\n" + block + "\n"
+    )
+    atomic_write_text(doc, text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--experiment", action="append", choices=sorted(EXPERIMENTS), default=[])
+    parser.add_argument("--all", action="store_true", help="every experiment")
+    parser.add_argument("--list", action="store_true", help="name the experiments and runs")
+    parser.add_argument("--out", type=Path, default=DOC)
+    args = parser.parse_args(argv)
+    if args.list:
+        for name, (title, runs) in EXPERIMENTS.items():
+            print(f"{name}: {title}: {sum(1 for _ in runs())} runs")
+        return 0
+    names = sorted(EXPERIMENTS) if args.all else args.experiment
+    if not names:
+        parser.error("give --experiment NAME, --all or --list")
+    for name in names:
+        write_section(args.out, name, measure(name))
+        print(f"wrote {name} into {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
