@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
+import math
 import re
 import subprocess
 import sys
@@ -175,10 +176,11 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Run]]]] = {
 
 def _row(run: Run, result) -> str:
     r = result
-    rot = getattr(r, "max_rotation_rad", float("nan"))
+    turned = "" if math.isnan(r.final_rotation_x_rad) else f"{r.final_rotation_x_rad:.3f}"
     return (
         f"| {run.setting} | {run.case} | {run.seed} | {'yes' if r.held else 'no'} | "
-        f"{r.mean_grip_force_ratio:.3f} | {rot:.3f} | {r.max_slip_m * 1e3:.3f} |"
+        f"{'yes' if r.dropped else 'no'} | {r.mean_grip_force_ratio:.3f} | "
+        f"{r.max_rotation_rad:.3f} | {r.max_slip_m * 1e3:.3f} | {turned} |"
     )
 
 
@@ -205,10 +207,11 @@ def measure(name: str, *, progress: bool = True) -> str:
         f"`{commit}`{' (with uncommitted changes to affordance/)' if dirty else ''}, "
         f"{len(rows)} runs in {time.perf_counter() - start:.0f} s."
     )
-    head = "| setting | scenario | seed | held | mean grip / min | max rotation rad | max slip mm |"
-    return "\n".join(
-        [f"## {name}: {title}", "", stamp, "", head, "|---|---|---|---|---|---|---|", *rows]
+    head = (
+        "| setting | scenario | seed | held | dropped | mean grip / min | max rotation rad "
+        "| max slip mm | object turned rad |"
     )
+    return "\n".join([f"## {name}: {title}", "", stamp, "", head, "|---" * 9 + "|", *rows])
 
 
 def _markers(name: str) -> tuple[str, str]:

@@ -698,3 +698,23 @@ def test_slip_avoidance_hold_gate_takes_the_unfiltered_term_only_while_the_load_
     with pytest.raises(ValueError, match="noise_std_f_t_N or noise_std_tau_n_Nm"):
         SlipAvoidanceConfig(release_time_constant_s=0.05, static_filter_s=0.01,
                             transient_sigmas=3.0)  # fmt: skip
+
+
+def test_the_lift_presets_are_typed_yaml(tmp_path) -> None:
+    """The quick lift's controller presets are a YAML file read by the typed loader; a wrong
+    one is one line naming the file, the key and what was expected."""
+    from affordance._config import ConfigError, load_config
+    from affordance.regulation.controller_specs import ControllerSpec, SlipAvoidanceSpec
+    from affordance.regulation.lift import PRESETS_PATH, SLIP_RELEASE_S, lift_presets
+
+    presets = lift_presets()
+    assert isinstance(presets["slip_avoidance"], SlipAvoidanceSpec)
+    assert presets["slip_avoidance"].release_time_constant_s == SLIP_RELEASE_S == 0.05
+    assert presets["gsm_pi"].grip == "command" and "pid" not in presets
+    bad = tmp_path / "quick_lift.yaml"
+    bad.write_text(
+        PRESETS_PATH.read_text().replace("static_filter_s: 0.01", "static_filter_s: x", 1)
+    )
+    with pytest.raises(ConfigError) as info:
+        load_config(bad, dict[str, ControllerSpec])
+    assert str(info.value).startswith(f"{bad}: slip_avoidance.static_filter_s: expected a number")

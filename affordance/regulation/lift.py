@@ -20,9 +20,11 @@ untouched).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 from pydrake.common.schema import Transform
 from pydrake.geometry import (
@@ -33,15 +35,12 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 
+from affordance._config import ConfigError, load_config
 from affordance._validation import as_nonnegative, as_positive
 from affordance.regulation.closed_loop import SIDE, Phase, Recorder, build_closed_loop
 from affordance.regulation.controller_specs import (
     ConstantSpec,
     ControllerSpec,
-    GsmPISpec,
-    HoldNoise,
-    SlipAvoidanceSpec,
-    SlipAvoidanceUKFSpec,
     controller_spec,
 )
 from affordance.regulation.scenarios import (
@@ -60,6 +59,7 @@ __all__ = [
     "LEVER_FILTER_S",
     "LIFT_GSM_GRIP",
     "LIFT_SPEEDS",
+    "PRESETS_PATH",
     "SLIP_HOLD_NOISE_SIGMAS",
     "SLIP_OBSERVER_FILTER_S",
     "SLIP_RELEASE_S",
@@ -70,6 +70,7 @@ __all__ = [
     "LiftScenarioConfig",
     "compliant_table",
     "lift_controller",
+    "lift_presets",
     "run_quick_lift",
     "stiffen_arm",
 ]
@@ -96,35 +97,30 @@ ARM_STIFFNESS_SCALE = 4.0
 #: lag real load.  Measurements: docs/experiments/regulation_tuning.md (``lever_filter``).
 LEVER_FILTER_S = 0.003
 
-#: Slipping avoidance's peak hold (s) and observer low-pass (s) in the lift runs
-#: (:func:`lift_controller`): 50 ms and 10 ms.  Why: the measured load drops when the grasp
-#: starts to slide, and the observer differentiates the torque's noise.
-SLIP_RELEASE_S = 0.05
-SLIP_OBSERVER_FILTER_S = 0.01
+PRESETS_PATH = Path(__file__).with_name("presets") / "quick_lift.yaml"
+"""The quick lift's controller presets: a YAML file of per-controller configs (``kind:``),
+read by the typed configuration loader (:mod:`affordance._config`)."""
 
-#: Slipping avoidance's low-pass of the static term on its peak hold's path in the lift runs,
-#: s (default 10 ms), with the gate :data:`SLIP_TRANSIENT_SIGMAS`.  Why: a hold of the
-#: unfiltered term keeps the sensor noise's upper envelope; the gate keeps the lift-off's
-#: reaction undelayed.  Measurements: docs/experiments/regulation_tuning.md (``lift_hold``).
-SLIP_STATIC_FILTER_S = 0.01
 
-#: Slipping avoidance's gate in the lift runs (noise std; ``transient_sigmas``): the hold takes
-#: the unfiltered static term for :data:`SLIP_TRANSIENT_HOLD_S` after the term last differed
-#: from its :data:`SLIP_STATIC_FILTER_S` low-pass by more than this.
-SLIP_TRANSIENT_SIGMAS = 3.0
-SLIP_TRANSIENT_HOLD_S = 0.1
+@functools.cache
+def lift_presets() -> dict[str, ControllerSpec]:
+    """The quick lift's controller presets by controller name (:data:`PRESETS_PATH`)."""
+    presets = load_config(PRESETS_PATH, dict[str, ControllerSpec], what="controller presets")
+    for name, spec in presets.items():
+        if spec.name != name:
+            raise ConfigError(f"{PRESETS_PATH}: {name}: the preset of {name} is a {spec.name}")
+    return presets
 
-#: Slipping avoidance's noise allowance on its hold in the lift runs, noise std (default 0:
-#: off; :class:`~affordance.regulation.controller_specs.HoldNoise` ``hold_sigmas``).  Why
-#: off: no allowance met 1.25x on the three objects without turning the cereal box.
-#: Measurements: docs/experiments/regulation_tuning.md (``lift_hold``).
-SLIP_HOLD_NOISE_SIGMAS = 0.0
 
-#: The grip ``gsm_pi`` evaluates R_y at in the lift runs (``GsmPISpec.grip``): its own
-#: command.  Why: the servo's grip estimate reads 0 or 40 N while the fingers move, and the PI
-#: then answers the estimate, not the load (a limit cycle).  Measurements:
-#: docs/experiments/regulation_tuning.md (``gsm_grip``).
-LIFT_GSM_GRIP = "command"
+# The quick lift's slipping-avoidance and GSM PI settings, from the presets (docstrings there;
+# the measurements: docs/experiments/regulation_tuning.md, ``lift_hold`` and ``gsm_grip``).
+SLIP_RELEASE_S = lift_presets()["slip_avoidance"].release_time_constant_s
+SLIP_OBSERVER_FILTER_S = lift_presets()["slip_avoidance"].observer_filter_s
+SLIP_STATIC_FILTER_S = lift_presets()["slip_avoidance"].static_filter_s
+SLIP_TRANSIENT_SIGMAS = lift_presets()["slip_avoidance"].noise.transient_sigmas
+SLIP_TRANSIENT_HOLD_S = lift_presets()["slip_avoidance"].noise.transient_hold_s
+SLIP_HOLD_NOISE_SIGMAS = lift_presets()["slip_avoidance"].noise.hold_sigmas
+LIFT_GSM_GRIP = lift_presets()["gsm_pi"].grip
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
 #: ~10 um into it) but a patch, not one point, carries the resting object.
@@ -283,32 +279,16 @@ def record_lift(loop, truth, config, callbacks=()):
 
 
 def lift_controller(name: str, config: LiftScenarioConfig) -> ControllerSpec:
-    """The quick lift's preset of controller ``name``: slipping avoidance with its peak hold,
-    observer and static filters and the hold's gate (:data:`SLIP_RELEASE_S` and the
-    constants after it), ``gsm_pi`` at its own command (:data:`LIFT_GSM_GRIP`); the others
-    as published."""
-    noise = HoldNoise(
-        hold_sigmas=SLIP_HOLD_NOISE_SIGMAS,
-        transient_sigmas=SLIP_TRANSIENT_SIGMAS,
-        transient_hold_s=SLIP_TRANSIENT_HOLD_S,
-        **(  # the hold's gate counts in the lever-filtered torsion's noise
-            {"noise_std_tau_n_Nm": grasp_torsion_noise_std_Nm(config.lever_filter_s)}
-            if config.lever_filter_s > 0.0
-            else {}
-        ),
-    )
-    hold = {
-        "release_time_constant_s": SLIP_RELEASE_S,
-        "static_filter_s": SLIP_STATIC_FILTER_S,
-        "noise": noise,
-    }
-    if name == "slip_avoidance":
-        return SlipAvoidanceSpec(observer_filter_s=SLIP_OBSERVER_FILTER_S, **hold)
-    if name == "slip_avoidance_ukf":
-        return SlipAvoidanceUKFSpec(**hold)
-    if name == "gsm_pi":
-        return GsmPISpec(grip=LIFT_GSM_GRIP)
-    return controller_spec(name)
+    """The quick lift's preset of controller ``name`` (:func:`lift_presets`; a controller
+    without one as published); the hold's gate counts in the lever-filtered torsion's noise
+    (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`) when
+    ``config.lever_filter_s`` > 0."""
+    spec = lift_presets().get(name) or controller_spec(name)
+    noise = getattr(spec, "noise", None)
+    if noise is not None and config.lever_filter_s > 0.0:
+        std = grasp_torsion_noise_std_Nm(config.lever_filter_s)
+        spec = replace(spec, noise=replace(noise, noise_std_tau_n_Nm=std))
+    return spec
 
 
 def run_quick_lift(
