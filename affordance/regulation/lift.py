@@ -97,7 +97,7 @@ ARM_STIFFNESS_SCALE = 4.0
 #: lag real load.  Measurements: docs/experiments/regulation_tuning.md (``lever_filter``).
 LEVER_FILTER_S = 0.003
 
-PRESETS_PATH = Path(__file__).with_name("presets") / "quick_lift.yaml"
+PRESETS_PATH = Path(__file__).with_name("quick_lift_presets.yaml")
 """The quick lift's controller presets: a YAML file of per-controller configs (``kind:``),
 read by the typed configuration loader (:mod:`affordance._config`)."""
 
