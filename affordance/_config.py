@@ -280,6 +280,8 @@ class _Reader:
             obj = cls(**kwargs)
         except self.error as exc:  # the class's own checks name the field
             raise self.error(f"{self.source}: {exc}") from None
+        except (TypeError, ValueError) as exc:  # a value check of the class: name the key
+            self.fail(where, str(exc))
         if hasattr(obj, "checked"):
             obj = obj.checked(raw, lambda key, message: self.fail(_key(where, key), message))
         return obj

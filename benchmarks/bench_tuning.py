@@ -33,6 +33,8 @@ REPO = Path(__file__).resolve().parents[1]
 DOC = REPO / "docs" / "experiments" / "regulation_tuning.md"
 LIFT_OBJECTS = ("uniform_box", "cereal_box", "label_box")
 SEEDS = (0, 1, 2)
+ARCHIVE = "## Recorded before the benchmark"
+"""The heading of the document's archived lab notes (kept last)."""
 
 
 @dc.dataclass(frozen=True)
@@ -66,17 +68,13 @@ def _replace(**kw):
 
 
 def _lift_hold() -> Iterator[Run]:
+    def hold(**kw):
+        return lambda s: dc.replace(s, hold=dc.replace(s.hold, **kw))
+
     yield from _lift("the preset (10 ms, gated 3 std / 0.1 s)", "slip_avoidance")
-    yield from _lift(
-        "unfiltered hold", "slip_avoidance", spec=_replace(static_filter_s=0.0, noise=None)
-    )
-    yield from _lift(
-        "hold noise allowance 5 std",
-        "slip_avoidance",
-        spec=lambda s: dc.replace(s, noise=dc.replace(s.noise, hold_sigmas=5.0)),
-    )
-    yield from _lift("no peak hold (seed 002)", "slip_avoidance", spec=_replace(
-        release_time_constant_s=0.0, static_filter_s=0.0, noise=None))  # fmt: skip
+    yield from _lift("unfiltered hold", "slip_avoidance", spec=hold(static_filter_s=0.0, gate=None))
+    yield from _lift("hold noise allowance 5 std", "slip_avoidance", spec=hold(noise_sigmas=5.0))
+    yield from _lift("no peak hold (seed 002)", "slip_avoidance", spec=_replace(hold=None))
 
 
 def _lever_filter() -> Iterator[Run]:
@@ -224,11 +222,13 @@ def write_section(doc: Path, name: str, section: str) -> None:
     text = doc.read_text() if doc.exists() else ""
     block = f"{begin}\n{section}\n{end}"
     pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
-    text = (
-        pattern.sub(lambda _: block, text)
-        if pattern.search(text)
-        else text.rstrip() + "\n\n" + block + "\n"
-    )
+    if pattern.search(text):
+        text = pattern.sub(lambda _: block, text)
+    elif ARCHIVE in text:  # new sections go before the archived lab notes
+        head, tail = text.split(ARCHIVE, 1)
+        text = head.rstrip() + "\n\n" + block + "\n\n" + ARCHIVE + tail
+    else:
+        text = text.rstrip() + "\n\n" + block + "\n"
     atomic_write_text(doc, text)
 
 

@@ -483,16 +483,19 @@ def test_a_controller_spec_is_a_tagged_union_in_yaml(tmp_path) -> None:
     from affordance._config import ConfigError, load_config
     from affordance.regulation.controller_specs import (
         ControllerSpec,
-        HoldNoise,
+        HoldGate,
+        PeakHold,
         SlipAvoidanceSpec,
     )
 
     path = tmp_path / "c.yaml"
-    path.write_text(
-        "kind: slip_avoidance\nrelease_time_constant_s: 0.05\nnoise: {transient_sigmas: 3}\n"
-    )
+    path.write_text("kind: slip_avoidance\nhold: {static_filter_s: 0.01, gate: {sigmas: 4}}\n")
     spec = load_config(path, ControllerSpec)
-    assert spec == SlipAvoidanceSpec(release_time_constant_s=0.05, noise=HoldNoise(0.0, 3.0))
+    hold = PeakHold(0.05, 0.01, gate=HoldGate(4.0, 0.1))
+    assert spec == SlipAvoidanceSpec(hold=hold) and spec.hold.gate.sigmas == 4.0
+    path.write_text("kind: slip_avoidance\nhold: {gate: {sigmas: 4}}\n")
+    with pytest.raises(ConfigError, match=r"c\.yaml: hold: the hold's gate switches its low-pass"):
+        load_config(path, ControllerSpec)  # a stage that needs another
     path.write_text("kind: pid\nsetpoint: 0.2\n")
     with pytest.raises(ConfigError, match=r"c\.yaml: setpoint: unknown field"):
         load_config(path, ControllerSpec)
@@ -709,7 +712,7 @@ def test_the_lift_presets_are_typed_yaml(tmp_path) -> None:
 
     presets = lift_presets()
     assert isinstance(presets["slip_avoidance"], SlipAvoidanceSpec)
-    assert presets["slip_avoidance"].release_time_constant_s == SLIP_RELEASE_S == 0.05
+    assert presets["slip_avoidance"].hold.release_time_constant_s == SLIP_RELEASE_S == 0.05
     assert presets["gsm_pi"].grip == "command" and "pid" not in presets
     bad = tmp_path / "quick_lift.yaml"
     bad.write_text(
@@ -717,4 +720,6 @@ def test_the_lift_presets_are_typed_yaml(tmp_path) -> None:
     )
     with pytest.raises(ConfigError) as info:
         load_config(bad, dict[str, ControllerSpec])
-    assert str(info.value).startswith(f"{bad}: slip_avoidance.static_filter_s: expected a number")
+    assert str(info.value).startswith(
+        f"{bad}: slip_avoidance.hold.static_filter_s: expected a number"
+    )

@@ -24,8 +24,9 @@ __all__ = [
     "ControlledSlidingSpec",
     "ControllerSpec",
     "GsmPISpec",
-    "HoldNoise",
+    "HoldGate",
     "PIDSpec",
+    "PeakHold",
     "RampSpec",
     "SlipAvoidanceSpec",
     "SlipAvoidanceUKFSpec",
@@ -87,79 +88,87 @@ class GsmPISpec(_Spec):
 
 
 @dc.dataclass(frozen=True)
-class HoldNoise:
-    """Slipping avoidance's noise-aware peak hold, a reference-shaping stage
-    (:class:`~affordance.control.slip.SlipAvoidanceConfig` ``hold_noise_sigmas``,
-    ``transient_sigmas``, ``transient_hold_s``).
+class HoldGate:
+    """The peak hold's gate: while the static term differs from its low-pass by more than
+    ``sigmas`` noise std, and for ``hold_s`` (s, 0.1) after, the hold takes the unfiltered
+    term (:class:`~affordance.control.slip.SlipAvoidanceConfig` ``transient_sigmas``,
+    ``transient_hold_s``).  Why: a hold of the low-passed term lags a moving load."""
 
-    ``hold_sigmas``: the hold decays to the static term less this many noise std (0: off);
-    ``transient_sigmas``: the gate between the unfiltered and the low-passed hold, noise std
-    (0: off; needs a static filter); ``transient_hold_s``: how long the load must be still,
-    s (0.1); ``noise_std_tau_n_Nm``: the torsion noise std those count in, N m (default the
-    unfiltered wrist reading's; a lever filter lowers it).  Why: a hold of a noisy signal
-    keeps its upper envelope, extra grip that the noise alone asks for.
+    sigmas: float = 3.0
+    hold_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        as_positive("transient_sigmas", self.sigmas)
+        as_nonnegative("transient_hold_s", self.hold_s)
+
+
+@dc.dataclass(frozen=True)
+class PeakHold:
+    """Slipping avoidance's peak hold of its reference, a reference-shaping stage.
+
+    ``release_time_constant_s``: a rise passes at once, a fall decays with this, s (50 ms).
+    ``static_filter_s``: low-pass of the held static term, s (0: off).  ``gate``: the
+    :class:`HoldGate` (None: off; needs the static filter).  ``noise_sigmas``: the hold
+    decays to the static term less this many noise std (0: off).
+    ``noise_std_tau_n_Nm``: the torsion noise std the gate and the allowance count in, N m
+    (default the unfiltered wrist reading's; a lever filter lowers it).  Why: the measured
+    load drops when a grasp starts to slide (kinetic friction), and the hold keeps the grip.
     """
 
-    hold_sigmas: float = 0.0
-    transient_sigmas: float = 0.0
-    transient_hold_s: float = 0.1
+    release_time_constant_s: float = 0.05
+    static_filter_s: float = 0.0
+    gate: HoldGate | None = None
+    noise_sigmas: float = 0.0
     noise_std_tau_n_Nm: float = WRIST_NOISE_STD_TAU_NM
 
     def __post_init__(self) -> None:
-        as_nonnegative("hold_sigmas", self.hold_sigmas)
-        as_nonnegative("transient_sigmas", self.transient_sigmas)
-        as_nonnegative("transient_hold_s", self.transient_hold_s)
+        as_positive("release_time_constant_s", self.release_time_constant_s)
+        as_nonnegative("static_filter_s", self.static_filter_s)
+        as_nonnegative("hold_noise_sigmas", self.noise_sigmas)
         as_positive("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
+        if self.gate is not None and self.static_filter_s <= 0.0:
+            raise ValueError("the hold's gate switches its low-pass: it needs static_filter_s > 0")
 
 
 @dc.dataclass(frozen=True)
 class SlipAvoidanceSpec(_Spec):
     """``slip_avoidance``: ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14).
 
-    ``alpha_s``: static safety gain (1.1, seed 002).  ``release_time_constant_s``: the peak
-    hold's decay, s (0: seed 002 as published).  ``observer_filter_s``: low-pass of the
-    torque the LuGre observer reads, s (0: seed 002).  ``static_filter_s``: low-pass of the
-    held static term, s (0: seed 002; needs the hold).  ``noise``: the noise-aware hold
-    (:class:`HoldNoise`; None: off).  Each stage is off at its default: seed 002's controller.
+    ``alpha_s``: static safety gain (1.1, seed 002).  ``observer_filter_s``: low-pass of the
+    torque the LuGre observer reads, s (0: seed 002; the observer differentiates its input's
+    noise).  ``hold``: the reference's :class:`PeakHold` stage (None: seed 002 as published).
     """
 
     KIND: ClassVar[str] = "slip_avoidance"
     alpha_s: float = 1.1
-    release_time_constant_s: float = 0.0
     observer_filter_s: float = 0.0
-    static_filter_s: float = 0.0
-    noise: HoldNoise | None = None
+    hold: PeakHold | None = None
     max_force_N: float = MAX_FORCE_N
 
     def __post_init__(self) -> None:
         self._check_common()
         as_positive("alpha_s", self.alpha_s)
-        for name in ("release_time_constant_s", "observer_filter_s", "static_filter_s"):
-            as_nonnegative(name, getattr(self, name))
+        as_nonnegative("observer_filter_s", self.observer_filter_s)
 
 
 @dc.dataclass(frozen=True)
 class SlipAvoidanceUKFSpec(_Spec):
     """``slip_avoidance_ukf``: slipping avoidance with the UKF observer
-    (:mod:`affordance.control.ukf`); the settings of :class:`SlipAvoidanceSpec` less the
-    observer filter (the UKF's noise model takes its place), and ``omega_walk_std``: the
-    UKF's random walk of omega, rad/s per sqrt(s) (None: the UKF's own default,
+    (:mod:`affordance.control.ukf`; the UKF's noise model takes the observer filter's place).
+    ``alpha_s`` and ``hold`` as in :class:`SlipAvoidanceSpec`; ``omega_walk_std``: the UKF's
+    random walk of omega, rad/s per sqrt(s) (None: the UKF's own default,
     :data:`affordance.control.ukf.UKF_OMEGA_WALK_STD`).
     """
 
     KIND: ClassVar[str] = "slip_avoidance_ukf"
     alpha_s: float = 1.1
-    release_time_constant_s: float = 0.0
-    static_filter_s: float = 0.0
-    noise: HoldNoise | None = None
+    hold: PeakHold | None = None
     omega_walk_std: float | None = None
     max_force_N: float = MAX_FORCE_N
 
     def __post_init__(self) -> None:
         self._check_common()
         as_positive("alpha_s", self.alpha_s)
-        as_nonnegative("release_time_constant_s", self.release_time_constant_s)
-        as_nonnegative("static_filter_s", self.static_filter_s)
         if self.omega_walk_std is not None:
             as_positive("omega_walk_std", self.omega_walk_std)
 

@@ -44,7 +44,7 @@ from affordance.regulation.controller_specs import (
     PID_TARGET_FACTOR,
     WRIST_NOISE_STD_TAU_NM,
     ControllerSpec,
-    HoldNoise,
+    PeakHold,
     controller_spec,
 )
 from affordance.regulation.grip_model import TwoPadGripModel
@@ -80,7 +80,7 @@ GSM_LOG_GAINS = {
 #: quantization), torsion 4.2 mN m (:data:`affordance.control.ukf.UKF_MEASUREMENT_STD_NM`:
 #: that force over the 0.12 m from the sensor, with the torque channel's own).  Datasheet
 #: numbers, for slipping avoidance's noise-aware hold
-#: (:class:`~affordance.regulation.controller_specs.HoldNoise`).
+#: (:class:`~affordance.regulation.controller_specs.PeakHold`).
 WRIST_NOISE_STD_F_T_N = 0.035
 
 
@@ -143,17 +143,24 @@ class RampDownController(GripController):
         return self.command_N
 
 
-def _noise_settings(noise: HoldNoise | None) -> dict:
-    """Slipping avoidance's noise-aware hold settings (the wrist's noise std with them);
-    nothing when the stage is off."""
-    if noise is None or (noise.hold_sigmas <= 0.0 and noise.transient_sigmas <= 0.0):
+def _hold_settings(hold: PeakHold | None) -> dict:
+    """Slipping avoidance's :class:`SlipAvoidanceConfig` settings of a peak-hold stage (the
+    wrist's noise std with its noise-aware parts); seed 002's (none) without one."""
+    if hold is None:
         return {}
+    out = {
+        "release_time_constant_s": hold.release_time_constant_s,
+        "static_filter_s": hold.static_filter_s,
+    }
+    if hold.noise_sigmas <= 0.0 and hold.gate is None:
+        return out
     return {
-        "hold_noise_sigmas": noise.hold_sigmas,
-        "transient_sigmas": noise.transient_sigmas,
-        "transient_hold_s": noise.transient_hold_s,
+        **out,
+        "hold_noise_sigmas": hold.noise_sigmas,
+        "transient_sigmas": 0.0 if hold.gate is None else hold.gate.sigmas,
+        "transient_hold_s": 0.1 if hold.gate is None else hold.gate.hold_s,
         "noise_std_f_t_N": WRIST_NOISE_STD_F_T_N,
-        "noise_std_tau_n_Nm": noise.noise_std_tau_n_Nm,
+        "noise_std_tau_n_Nm": hold.noise_std_tau_n_Nm,
     }
 
 
@@ -184,10 +191,8 @@ def make_controller(
         config = SlipAvoidanceConfig(
             alpha_s=spec.alpha_s,
             max_force_N=f_max,
-            release_time_constant_s=spec.release_time_constant_s,
             observer_filter_s=spec.observer_filter_s,
-            static_filter_s=spec.static_filter_s,
-            **_noise_settings(spec.noise),
+            **_hold_settings(spec.hold),
         )
         ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
     elif spec.name == "slip_avoidance_ukf":
@@ -196,9 +201,7 @@ def make_controller(
         config = SlipAvoidanceConfig(
             alpha_s=spec.alpha_s,
             max_force_N=f_max,
-            release_time_constant_s=spec.release_time_constant_s,
-            static_filter_s=spec.static_filter_s,
-            **_noise_settings(spec.noise),
+            **_hold_settings(spec.hold),
         )  # no observer_filter_s: the UKF's noise model takes its place
         kwargs = {} if spec.omega_walk_std is None else {"omega_walk_std": spec.omega_walk_std}
         ctrl = SlipAvoidanceUKFController(

@@ -114,12 +114,13 @@ def lift_presets() -> dict[str, ControllerSpec]:
 
 # The quick lift's slipping-avoidance and GSM PI settings, from the presets (docstrings there;
 # the measurements: docs/experiments/regulation_tuning.md, ``lift_hold`` and ``gsm_grip``).
-SLIP_RELEASE_S = lift_presets()["slip_avoidance"].release_time_constant_s
+_HOLD = lift_presets()["slip_avoidance"].hold
+SLIP_RELEASE_S = _HOLD.release_time_constant_s
 SLIP_OBSERVER_FILTER_S = lift_presets()["slip_avoidance"].observer_filter_s
-SLIP_STATIC_FILTER_S = lift_presets()["slip_avoidance"].static_filter_s
-SLIP_TRANSIENT_SIGMAS = lift_presets()["slip_avoidance"].noise.transient_sigmas
-SLIP_TRANSIENT_HOLD_S = lift_presets()["slip_avoidance"].noise.transient_hold_s
-SLIP_HOLD_NOISE_SIGMAS = lift_presets()["slip_avoidance"].noise.hold_sigmas
+SLIP_STATIC_FILTER_S = _HOLD.static_filter_s
+SLIP_TRANSIENT_SIGMAS = _HOLD.gate.sigmas
+SLIP_TRANSIENT_HOLD_S = _HOLD.gate.hold_s
+SLIP_HOLD_NOISE_SIGMAS = _HOLD.noise_sigmas
 LIFT_GSM_GRIP = lift_presets()["gsm_pi"].grip
 
 #: Hydroelastic modulus of the table top in the lift runs (Pa): stiff (the object sinks
@@ -284,10 +285,10 @@ def lift_controller(name: str, config: LiftScenarioConfig) -> ControllerSpec:
     (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`) when
     ``config.lever_filter_s`` > 0."""
     spec = lift_presets().get(name) or controller_spec(name)
-    noise = getattr(spec, "noise", None)
-    if noise is not None and config.lever_filter_s > 0.0:
+    hold = getattr(spec, "hold", None)
+    if hold is not None and config.lever_filter_s > 0.0:
         std = grasp_torsion_noise_std_Nm(config.lever_filter_s)
-        spec = replace(spec, noise=replace(noise, noise_std_tau_n_Nm=std))
+        spec = replace(spec, hold=replace(hold, noise_std_tau_n_Nm=std))
     return spec
 
 
