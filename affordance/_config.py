@@ -281,7 +281,7 @@ class _Reader:
         except self.error as exc:  # the class's own checks name the field
             raise self.error(f"{self.source}: {exc}") from None
         except (TypeError, ValueError) as exc:  # a value check of the class: name the key
-            self.fail(where, str(exc))
+            raise self.error(f"{self.source}: {where + ': ' if where else ''}{exc}") from None
         if hasattr(obj, "checked"):
             obj = obj.checked(raw, lambda key, message: self.fail(_key(where, key), message))
         return obj

@@ -723,3 +723,30 @@ def test_the_lift_presets_are_typed_yaml(tmp_path) -> None:
     assert str(info.value).startswith(
         f"{bad}: slip_avoidance.hold.static_filter_s: expected a number"
     )
+
+
+@pytest.mark.parametrize(
+    ("module", "name", "text", "field", "value"),
+    [
+        ("scenarios", "LoadScenarioConfig", "variant: torque\nseed: 2\n", "variant", "torque"),
+        ("lift", "LiftScenarioConfig", "speed: fast\nobject_name: label_box\n", "speed", "fast"),
+        ("scenarios", "PivotScenarioConfig", "release: ramp\n", "release", "ramp"),
+        ("pour", "PourScenarioConfig", "sliding_margin: 3\n", "sliding_margin", 3.0),
+    ],
+)
+def test_scenario_configs_load_from_yaml(tmp_path, module, name, text, field, value) -> None:
+    """Every regulation scenario config is typed data for the one loader: its checks too."""
+    import importlib
+
+    from affordance._config import ConfigError, load_config
+
+    cls = getattr(importlib.import_module(f"affordance.regulation.{module}"), name)
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    assert getattr(load_config(path, cls), field) == value
+    path.write_text("seed: x\n")
+    with pytest.raises(ConfigError, match=r"s\.yaml: seed: expected an integer, got 'x'"):
+        load_config(path, cls)
+    path.write_text("settle_s: -1\n")
+    with pytest.raises(ConfigError, match=r"s\.yaml: settle_s must be"):
+        load_config(path, cls)  # the config's own range check, one line naming the file

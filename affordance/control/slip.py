@@ -92,8 +92,7 @@ class SlipAvoidanceConfig:
         in the quick lift: +0.2 of its mean grip over the minimum, the uniform box +0.07).
         Low-passing the held path removes that; keeping the unfiltered sum in the maximum
         keeps the reaction to a rising load undelayed.  Alone it lags a moving load (see
-        ``transient_sigmas``); the quick lift uses 10 ms with the gate
-        (:data:`affordance.regulation.lift.SLIP_STATIC_FILTER_S` says what it measured).
+        ``transient_sigmas``; measurements: docs/experiments/regulation_tuning.md).
     hold_noise_sigmas : float
         Used with the peak hold only.  0: off.  > 0: the hold decays towards the static term
         less this many standard deviations of its sensor noise (``alpha_s`` times the
@@ -102,8 +101,8 @@ class SlipAvoidanceConfig:
         or measured at the tare) instead of towards the term itself, and stops at the term;
         a rise still passes at once and in full.  Why: the hold keeps the noise's upper
         envelope; the lower decay target lets a noise peak go sooner.  (Subtracting
-        the allowance from the rises too lets the cereal box turn at lift-off.)  The quick
-        lift leaves it off (:data:`affordance.regulation.lift.SLIP_HOLD_NOISE_SIGMAS`).
+        the allowance from the rises too lets the cereal box turn at lift-off;
+        docs/experiments/regulation_tuning.md.)
     transient_sigmas : float
         Used with ``static_filter_s`` > 0 only.  0: off (the hold always takes the low-passed
         static term).  > 0: the hold takes the UNFILTERED sum ``alpha_s f_nLS + f_nd`` while
