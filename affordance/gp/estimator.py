@@ -41,7 +41,7 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.gp import _checks, _hyper, censored, features
+from affordance.gp import _checks, _hyper, censored, features, state
 from affordance.gp.exceptions import GPConvergenceWarning, HyperparameterBoundWarning
 from affordance.gp.fast import FastGPPredictor, _check_kind
 from affordance.gp.kernel import (
@@ -51,7 +51,7 @@ from affordance.gp.kernel import (
     pack_theta,
     unpack_theta,
 )
-from affordance.gp.state import GPState, StateError, check_mean_values
+from affordance.gp.state import GPState, StateError
 from affordance.gp.warp import check_warp, warp_inputs
 
 __all__ = ["SlipBoundGP"]
@@ -535,86 +535,23 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
     # ------------------------------------------------------------- state
     def get_state(self) -> GPState:
         """The numbers that make this fitted model (:mod:`affordance.gp.state`)."""
-        check_is_fitted(self, "predictor_")
-        return GPState(
-            X_train=self.X_train_,
-            y_train=self.y_train_,
-            theta=self._theta,
-            z_offset=np.asarray(self._z_offset, dtype=float),
-            z_scale=np.asarray(self._z_scale, dtype=float),
-            n_features_in=self.n_features_in_,
-            log_marginal_likelihood=self.log_marginal_likelihood_,
-            converged=bool(self.converged_),
-            n_iter=self.n_iter_,
-            y_offset=self._y_offset,
-            y_scale=self._y_scale,
-            mean_constant_normalized=self._c,
-            jitter_normalized=self._jitter_n,
-            input_matrix=self._input_matrix,
-            input_offset=self._input_offset if self._input_matrix is not None else None,
-            selected_features=(
-                np.asarray(self.selected_features_, dtype=np.int64)
-                if hasattr(self, "selected_features_")
-                else None
-            ),
-            mean_at_train=self._mean_values(self.X_train_) if callable(self.mean) else None,
-            **censored.state_arrays(self),
-        )
+        return state.capture(self)
 
     @classmethod
-    def from_state(cls, state: GPState, **settings) -> SlipBoundGP:
-        """The fitted model of :meth:`get_state`'s ``state`` with constructor ``settings``.
+    def from_state(cls, gp_state: GPState, **settings) -> SlipBoundGP:
+        """The fitted model of :meth:`get_state`'s ``gp_state`` with constructor ``settings``.
 
         Refits nothing (identical predictions).  Raises :class:`~affordance.gp.state.StateError`
         naming the part that is wrong: settings, censoring, a prior mean that does not give
-        ``state.mean_at_train``, or numbers that do not make a finite model.
+        ``gp_state.mean_at_train``, or numbers that do not make a finite model.
         """
         try:
             gp = cls(**settings)
             _checks.check_settings(gp)
         except (TypeError, ValueError) as exc:
             raise StateError("settings", str(exc)) from None
-        gp.X_train_, gp.y_train_ = state.X_train, state.y_train
-        gp.n_features_in_ = state.n_features_in
-        gp.log_marginal_likelihood_ = float(state.log_marginal_likelihood)
-        gp.converged_, gp.n_iter_ = state.converged, state.n_iter
-        gp._theta, gp._z_offset, gp._z_scale = state.theta, state.z_offset, state.z_scale
-        gp._y_offset, gp._y_scale = float(state.y_offset), float(state.y_scale)
-        gp._c = float(state.mean_constant_normalized)
-        gp._input_matrix, gp._input_offset = state.input_matrix, state.input_offset
-        if state.selected_features is not None:
-            gp.selected_features_ = state.selected_features
-        gp._check_mean_at_train(state.mean_at_train)
-        try:
-            censored.restore_state(gp, state.arrays())
-        except (TypeError, ValueError) as exc:
-            raise StateError("censored", str(exc)) from None
-        gp._rebuild_checked(float(state.jitter_normalized))
+        state.restore(gp, gp_state)
         return gp
-
-    def _check_mean_at_train(self, want) -> None:
-        """A custom mean must give the values the state was fitted with."""
-        if callable(self.mean) and want is not None:
-            try:
-                got = self._mean_values(self.X_train_)
-            except ValueError as exc:
-                raise StateError("mean", f"the mean function fails: {exc}") from None
-            check_mean_values(got, want)
-
-    def _rebuild_checked(self, jitter_n: float) -> None:
-        """Factorize; the model must predict finite values at its training inputs."""
-        try:
-            with np.errstate(over="raise", invalid="raise", divide="raise"):
-                self._build(jitter_n=jitter_n)
-                mean, std = self.predictor_.predict_batch(self.X_train_, return_std=True)
-                hyper = np.concatenate(
-                    [[self.sigma_f_, self.sigma_n_], np.ravel(self.length_scale_)]
-                )
-        except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError) as exc:
-            raise StateError("arrays", f"do not make a model ({exc})") from None
-        finite = np.isfinite(mean).all() and np.isfinite(std).all() and np.isfinite(hyper).all()
-        if not (finite and np.all(hyper > 0)):
-            raise StateError("arrays", "give non-finite predictions")
 
     # ------------------------------------------------------------- persistence
     def save(self, path) -> None:

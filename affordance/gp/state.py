@@ -5,7 +5,8 @@ rebuilds the same model from one (no refit: the Cholesky factor is recomputed fr
 numbers, so predictions are identical).  The state is what a model file holds
 (:mod:`affordance.gp.io`): scalars under the file's ``"fitted"`` metadata, arrays as numpy
 arrays.  It is the estimator's public serialization surface, so that no file code reads or
-writes the estimator's private attributes.
+writes the estimator's private attributes: :func:`capture` and :func:`restore`, the
+estimator's own companions, are the only code that does.
 """
 
 from __future__ import annotations
@@ -14,7 +15,15 @@ import dataclasses as dc
 
 import numpy as np
 
-__all__ = ["ARRAY_FIELDS", "FITTED_FIELDS", "GPState", "StateError", "check_mean_values"]
+__all__ = [
+    "ARRAY_FIELDS",
+    "FITTED_FIELDS",
+    "GPState",
+    "StateError",
+    "capture",
+    "check_mean_values",
+    "restore",
+]
 
 FITTED_FIELDS = (
     "n_features_in",
@@ -115,3 +124,78 @@ def check_mean_values(got: np.ndarray, want: np.ndarray) -> None:
             f"the mean function is not the one the model was fitted with: it gives "
             f"{got[i]!r} at training point {i}, the state says {want[i]!r}",
         )
+
+
+def capture(gp) -> GPState:
+    """The state of a fitted ``SlipBoundGP`` (``SlipBoundGP.get_state``)."""
+    from sklearn.utils.validation import check_is_fitted
+
+    from affordance.gp import censored
+
+    check_is_fitted(gp, "predictor_")
+    return GPState(
+        X_train=gp.X_train_,
+        y_train=gp.y_train_,
+        theta=gp._theta,
+        z_offset=np.asarray(gp._z_offset, dtype=float),
+        z_scale=np.asarray(gp._z_scale, dtype=float),
+        n_features_in=gp.n_features_in_,
+        log_marginal_likelihood=gp.log_marginal_likelihood_,
+        converged=bool(gp.converged_),
+        n_iter=gp.n_iter_,
+        y_offset=gp._y_offset,
+        y_scale=gp._y_scale,
+        mean_constant_normalized=gp._c,
+        jitter_normalized=gp._jitter_n,
+        input_matrix=gp._input_matrix,
+        input_offset=gp._input_offset if gp._input_matrix is not None else None,
+        selected_features=(
+            np.asarray(gp.selected_features_, dtype=np.int64)
+            if hasattr(gp, "selected_features_")
+            else None
+        ),
+        mean_at_train=gp._mean_values(gp.X_train_) if callable(gp.mean) else None,
+        **censored.state_arrays(gp),
+    )
+
+
+def restore(gp, state: GPState) -> None:
+    """Make the unfitted ``gp`` (its settings checked) the fitted model of ``state``
+    (:meth:`~affordance.gp.estimator.SlipBoundGP.from_state`); raises :class:`StateError`."""
+    from affordance.gp import censored
+
+    gp.X_train_, gp.y_train_ = state.X_train, state.y_train
+    gp.n_features_in_ = state.n_features_in
+    gp.log_marginal_likelihood_ = float(state.log_marginal_likelihood)
+    gp.converged_, gp.n_iter_ = state.converged, state.n_iter
+    gp._theta, gp._z_offset, gp._z_scale = state.theta, state.z_offset, state.z_scale
+    gp._y_offset, gp._y_scale = float(state.y_offset), float(state.y_scale)
+    gp._c = float(state.mean_constant_normalized)
+    gp._input_matrix, gp._input_offset = state.input_matrix, state.input_offset
+    if state.selected_features is not None:
+        gp.selected_features_ = state.selected_features
+    if callable(gp.mean) and state.mean_at_train is not None:
+        try:
+            got = gp._mean_values(gp.X_train_)
+        except ValueError as exc:
+            raise StateError("mean", f"the mean function fails: {exc}") from None
+        check_mean_values(got, state.mean_at_train)
+    try:
+        censored.restore_state(gp, state.arrays())
+    except (TypeError, ValueError) as exc:
+        raise StateError("censored", str(exc)) from None
+    _rebuild(gp, float(state.jitter_normalized))
+
+
+def _rebuild(gp, jitter_n: float) -> None:
+    """Factorize; the model must predict finite values at its training inputs."""
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            gp._build(jitter_n=jitter_n)
+            mean, std = gp.predictor_.predict_batch(gp.X_train_, return_std=True)
+            hyper = np.concatenate([[gp.sigma_f_, gp.sigma_n_], np.ravel(gp.length_scale_)])
+    except (ValueError, ArithmeticError, IndexError, np.linalg.LinAlgError) as exc:
+        raise StateError("arrays", f"do not make a model ({exc})") from None
+    finite = np.isfinite(mean).all() and np.isfinite(std).all() and np.isfinite(hyper).all()
+    if not (finite and np.all(hyper > 0)):
+        raise StateError("arrays", "give non-finite predictions")
