@@ -90,6 +90,12 @@ def _arm_stiffness() -> Iterator[Run]:
         )  # fmt: skip
 
 
+def _inertia_compensation() -> Iterator[Run]:
+    for on in (False, True):
+        label = "hand inertia removed" if on else "hand inertia on the wrist (default)"
+        yield from _lift(label, "slip_avoidance", inertia_compensation=on)
+
+
 def _gsm_setpoint() -> Iterator[Run]:
     from affordance.regulation.controller_specs import GsmPISpec
     from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
@@ -165,6 +171,10 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Run]]]] = {
     "lift_hold": ("slipping avoidance's hold stages, quick lift (SLIP_* constants)", _lift_hold),
     "lever_filter": ("the lever term's low-pass, quick lift (LEVER_FILTER_S)", _lever_filter),
     "arm_stiffness": ("the lifting arm's joint stiffness (ARM_STIFFNESS_SCALE)", _arm_stiffness),
+    "inertia_compensation": (
+        "the hand's inertia removed from the wrench (LiftScenarioConfig.inertia_compensation)",
+        _inertia_compensation,
+    ),
     "gsm_setpoint": ("the GSM PI's R_y set-point (GsmPISpec.setpoint)", _gsm_setpoint),
     "gsm_grip": ("the grip the GSM PI evaluates R_y at in the lift (LIFT_GSM_GRIP)", _gsm_grip),
     "pid_target": ("the PID baseline's target factor (PID_TARGET_FACTOR)", _pid_target),
