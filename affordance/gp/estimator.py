@@ -41,7 +41,7 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.gp import _checks, _hyper, censored, features
+from affordance.gp import _checks, _hyper, censored, features, state
 from affordance.gp.exceptions import GPConvergenceWarning, HyperparameterBoundWarning
 from affordance.gp.fast import FastGPPredictor, _check_kind
 from affordance.gp.kernel import (
@@ -51,6 +51,7 @@ from affordance.gp.kernel import (
     pack_theta,
     unpack_theta,
 )
+from affordance.gp.state import GPState, StateError
 from affordance.gp.warp import check_warp, warp_inputs
 
 __all__ = ["SlipBoundGP"]
@@ -530,6 +531,27 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
             Kf = ard_kernel(Z, Z, sf, ell, self.kernel)
             return censored.run_ep(Kf, r, sn**2, self._censored, c).log_z
         return log_marginal_likelihood(theta, Z, r, mean_constant=c, kernel=self.kernel)
+
+    # ------------------------------------------------------------- state
+    def get_state(self) -> GPState:
+        """The numbers that make this fitted model (:mod:`affordance.gp.state`)."""
+        return state.capture(self)
+
+    @classmethod
+    def from_state(cls, gp_state: GPState, **settings) -> SlipBoundGP:
+        """The fitted model of :meth:`get_state`'s ``gp_state`` with constructor ``settings``.
+
+        Refits nothing (identical predictions).  Raises :class:`~affordance.gp.state.StateError`
+        naming the part that is wrong: settings, censoring, a prior mean that does not give
+        ``gp_state.mean_at_train``, or numbers that do not make a finite model.
+        """
+        try:
+            gp = cls(**settings)
+            _checks.check_settings(gp)
+        except (TypeError, ValueError) as exc:
+            raise StateError("settings", str(exc)) from None
+        state.restore(gp, gp_state)
+        return gp
 
     # ------------------------------------------------------------- persistence
     def save(self, path) -> None:
