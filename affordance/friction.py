@@ -4,12 +4,12 @@ Pure numpy, SI units, vectorized over arrays of loads (scalars in give 0-d
 arrays out).  Every argument is validated with :mod:`affordance._validation`.
 
 Translation (Coulomb)
-    seed 000 Eq. 1 ``F_slip = F0 + mu F_z``; seed 001 Eqs. 1-2
-    ``f_f <= mu_s f_n``, ``f_slip = mu_s f_n``; the safety margin seed 000 Eq. 2.
+    [Bogaard] Eq. 1 ``F_slip = F0 + mu F_z``; [Vina] Eqs. 1-2
+    ``f_f <= mu_s f_n``, ``f_slip = mu_s f_n``; the safety margin [Bogaard] Eq. 2.
 
 Rotation (torsional friction)
-    seed 001 Eq. 3 ``tau_slip = beta f_n^k`` with ``k = 4/3`` for a Hertzian
-    contact (seed 000 Eqs. 3-4: ``a ∝ F^(1/3)`` and ``M_slip ∝ a F``).
+    [Vina] Eq. 3 ``tau_slip = beta f_n^k`` with ``k = 4/3`` for a Hertzian
+    contact ([Bogaard] Eqs. 3-4: ``a ∝ F^(1/3)`` and ``M_slip ∝ a F``).
 
 Why the simulator's pads give ``k = 5/4``
     Drake's hydroelastic compliant sphere has pressure ``E * depth / R``, i.e.
@@ -60,7 +60,7 @@ __all__ = [
 ]
 
 HERTZ_TORSION_EXPONENT = 4.0 / 3.0
-"""Exponent ``k`` of ``tau_slip = beta f_n^k`` for a Hertzian contact (seed 001 Eq. 3)."""
+"""Exponent ``k`` of ``tau_slip = beta f_n^k`` for a Hertzian contact ([Vina] Eq. 3)."""
 
 HYDROELASTIC_SPHERE_TORSION_EXPONENT = 5.0 / 4.0
 """Exponent ``k`` for a Drake hydroelastic compliant sphere on a rigid flat."""
@@ -72,7 +72,7 @@ HYDROELASTIC_SPHERE_TORSION_EXPONENT = 5.0 / 4.0
 def coulomb_slip_force(normal_force_N, mu, offset_force_N=0.0) -> np.ndarray:
     """Largest tangential force before translational slip (Coulomb with offset).
 
-    ``F_slip = F0 + mu F_z`` (seed 000 Eq. 1), where ``F0`` is the small
+    ``F_slip = F0 + mu F_z`` ([Bogaard] Eq. 1), where ``F0`` is the small
     friction present at zero grip force.
 
     Parameters
@@ -103,7 +103,7 @@ def coulomb_slip_force(normal_force_N, mu, offset_force_N=0.0) -> np.ndarray:
 def safety_margin(tangential_force_N, slip_force_N) -> np.ndarray:
     """Frictional safety margin: 1 with no load, 0 at the onset of slip.
 
-    ``SM = (F_slip - F_t) / F_slip`` (seed 000 Eq. 2).  Negative values mean
+    ``SM = (F_slip - F_t) / F_slip`` ([Bogaard] Eq. 2).  Negative values mean
     the load exceeds the slip force (the contact slides); they are not clipped.
 
     Parameters
@@ -124,7 +124,7 @@ def safety_margin(tangential_force_N, slip_force_N) -> np.ndarray:
 
 
 def static_friction_limit(normal_force_N, mu_s) -> np.ndarray:
-    """Maximum static friction force ``f_slip = mu_s f_n`` (seed 001 Eq. 2).
+    """Maximum static friction force ``f_slip = mu_s f_n`` ([Vina] Eq. 2).
 
     Examples
     --------
@@ -137,7 +137,7 @@ def static_friction_limit(normal_force_N, mu_s) -> np.ndarray:
 
 
 def kinetic_friction_force(normal_force_N, mu_d) -> np.ndarray:
-    """Sliding (dynamic) friction force ``f_d = mu_d f_n`` (seed 001 Sec. III-A, Fig. 3).
+    """Sliding (dynamic) friction force ``f_d = mu_d f_n`` ([Vina] Sec. III-A, Fig. 3).
 
     After slip starts the friction drops from the static peak to this level,
     with ``mu_d < mu_s`` typically (not enforced).
@@ -153,7 +153,7 @@ def kinetic_friction_force(normal_force_N, mu_d) -> np.ndarray:
 
 
 def is_sticking(tangential_force_N, normal_force_N, mu_s) -> np.ndarray:
-    """Whether the contact sticks: ``f_f <= mu_s f_n`` (seed 001 Eq. 1).
+    """Whether the contact sticks: ``f_f <= mu_s f_n`` ([Vina] Eq. 1).
 
     Equality (the static peak) still counts as sticking; slip starts beyond it.
 
@@ -185,7 +185,7 @@ def is_sticking(tangential_force_N, normal_force_N, mu_s) -> np.ndarray:
 
 
 def torsional_slip_torque(normal_force_N, beta, k=HERTZ_TORSION_EXPONENT) -> np.ndarray:
-    """Maximum static torsional friction ``tau_slip = beta f_n^k`` (seed 001 Eq. 3).
+    """Maximum static torsional friction ``tau_slip = beta f_n^k`` ([Vina] Eq. 3).
 
     ``k = 4/3`` for a Hertzian contact (the paper's value); Drake hydroelastic
     sphere pads give ``k = 5/4`` (see :func:`hydroelastic_sphere_slip_torque`).
@@ -211,7 +211,7 @@ def torsional_slip_torque(normal_force_N, beta, k=HERTZ_TORSION_EXPONENT) -> np.
 
 
 def fit_power_law(normal_force_N, torque_Nm) -> tuple[float, float]:
-    """Fit ``torque = beta f_n^k`` by least squares in log-log space (seed 001 Eq. 3).
+    """Fit ``torque = beta f_n^k`` by least squares in log-log space ([Vina] Eq. 3).
 
     Solves ``log(torque) = log(beta) + k log(f_n)``.  Points where either value
     is 0 carry no log-log information and are left out.
@@ -274,7 +274,7 @@ def effective_modulus(
     youngs_modulus_2_Pa=np.inf,
     poisson_ratio_2=0.0,
 ) -> np.ndarray:
-    """Effective (contact) modulus ``E*`` of two elastic bodies (seed 000 Eq. 3).
+    """Effective (contact) modulus ``E*`` of two elastic bodies ([Bogaard] Eq. 3).
 
     ``1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2``.  The default second body is
     rigid (``E2 = inf``), giving ``E* = E1 / (1 - nu1^2)``.
@@ -322,7 +322,7 @@ def effective_modulus(
 
 
 def hertz_contact_radius(normal_force_N, radius_m, effective_modulus_Pa) -> np.ndarray:
-    """Hertz contact-patch radius of a sphere on a flat (seed 000 Eq. 3).
+    """Hertz contact-patch radius of a sphere on a flat ([Bogaard] Eq. 3).
 
     ``a = (3 R F_z / (4 E*))^(1/3)``, so ``a ∝ F_z^(1/3)``.
 
@@ -348,7 +348,7 @@ def hertz_contact_radius(normal_force_N, radius_m, effective_modulus_Pa) -> np.n
 
 
 def hertz_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
-    """Full-slip torsional moment of a Hertzian patch (seed 000 Eq. 4).
+    """Full-slip torsional moment of a Hertzian patch ([Bogaard] Eq. 4).
 
     ``M_slip = mu (3 pi / 16) a F_z``, from ``p(r) = p0 sqrt(1 - r^2/a^2)``.
 
@@ -367,7 +367,7 @@ def uniform_disk_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray
     """Full-slip torsional moment of a uniformly loaded disk: ``M = (2/3) mu F_z a``.
 
     From ``mu ∫ p r dA`` with constant ``p = F / (pi a^2)`` (the uniform
-    distribution of seed 002 Sec. II-A, Fig. 2).
+    distribution of [Costanzo] Sec. II-A, Fig. 2).
 
     Examples
     --------
@@ -412,7 +412,7 @@ def hydroelastic_sphere_contact_radius(
     integrates to ``F = pi E delta^2 = pi E a^4 / (4 R^2)``; hence
 
     ``a = (4 R^2 F / (pi E))^(1/4)``, i.e. ``a ∝ F^(1/4)`` (Hertz: ``F^(1/3)``,
-    seed 000 Eq. 3).
+    [Bogaard] Eq. 3).
 
     This is the small-depth (paraboloid) limit.  With the exact sphere depth
     ``R - sqrt((R - delta)^2 + r^2)`` the force is
@@ -523,7 +523,7 @@ def hydroelastic_sphere_slip_torque(
     ``tau_slip = mu (8/15) F (4 R^2 F / (pi E))^(1/4) = beta F^(5/4)``,
     ``beta = mu (8/15) (4 R^2 / (pi E))^(1/4)``.
 
-    The torsional exponent is exactly 5/4, not the 4/3 of seed 001 Eq. 3 for a
+    The torsional exponent is exactly 5/4, not the 4/3 of [Vina] Eq. 3 for a
     Hertzian contact; this is why the simulator's sphere pads give
     ``tau ~ f_n^1.25``.
 
@@ -580,7 +580,7 @@ def patch_slip_moment(
     """Normal force and full-slip moment of an axisymmetric pressure on a disk.
 
     ``F = ∫ p dA = 2 pi ∫_0^a p(r) r dr`` and
-    ``M = mu ∫ p r dA = 2 pi mu ∫_0^a p(r) r^2 dr`` (seed 002 Sec. II-A; seed
+    ``M = mu ∫ p r dA = 2 pi mu ∫_0^a p(r) r^2 dr`` ([Costanzo] Sec. II-A; seed
     000 Eq. 4 is the Hertzian case), by ``n``-point Gauss-Legendre quadrature
     after the substitution ``r = a sin(theta)``, which smooths the square-root
     edge of Hertzian-like pressures (and the integrable ``1/sqrt`` edge of a

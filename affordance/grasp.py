@@ -4,25 +4,25 @@ Wrench convention
 -----------------
 A wrench in this library is a 6-vector ordered **force first**,
 ``[fx, fy, fz, tx, ty, tz]`` (N, N·m), as users type ``FX FY FZ TX TY TZ``
-and as seed 002 writes ``h^T = (f^T tau^T)``.  Arrays have shape ``(..., 6)``.
+and as [Costanzo] writes ``h^T = (f^T tau^T)``.  Arrays have shape ``(..., 6)``.
 The torque is about the origin of the frame the wrench is expressed in.
 Drake's ``SpatialForce`` is ordered **torque first** ``[tau; f]``: convert with
 :func:`wrench_from_drake` / :func:`wrench_to_drake`.
 
 Frames (Drake monogram notation)
 --------------------------------
-* Grasp frame ``g`` (seed 002 Sec. II, Fig. 1): origin between the pads,
+* Grasp frame ``g`` ([Costanzo] Sec. II, Fig. 1): origin between the pads,
   ``z_g`` the grasp normal (normal to both pads).
-* Hand frame ``H`` (seed 001 Fig. 5, the frame of this library): ``x_H`` is the
+* Hand frame ``H`` ([Vina] Fig. 5, the frame of this library): ``x_H`` is the
   grasp / rotation axis (normal to the finger pads), ``y_H``-``z_H`` the plane
   in which the object can translate.
 
 The functions that split a wrench into normal and tangential parts take
-``normal_axis="x"`` (default, hand frame ``H``) or ``normal_axis="z"`` (seed 002
+``normal_axis="x"`` (default, hand frame ``H``) or ``normal_axis="z"`` ([Costanzo]
 grasp frame ``g``); the two tangential axes are the other two, in cyclic order
 (``x -> (y, z)``, ``y -> (z, x)``, ``z -> (x, y)``).
 
-Finger wrenches (seed 002 Eqs. 1-2)
+Finger wrenches ([Costanzo] Eqs. 1-2)
 -----------------------------------
 ``h_i`` is the wrench finger ``i``'s sensor reads, the object acting on finger
 ``i``, expressed in the grasp frame about its origin; finger 1 sits on the
@@ -114,13 +114,13 @@ def wrench_to_drake(v) -> np.ndarray:
     return np.concatenate([w[..., 3:], w[..., :3]], axis=-1)
 
 
-# --------------------------------------------------------------------------- seed 002
+# --------------------------------------------------------------------------- [Costanzo]
 
 
 def grasp_matrix() -> np.ndarray:
     """Grasp matrix of two soft fingers with the virtual stick, ``W = [I6 I6]`` (6x12).
 
-    ``h_E^g = W [h_1^g; h_2^g]`` (seed 002 Eq. 1).
+    ``h_E^g = W [h_1^g; h_2^g]`` ([Costanzo] Eq. 1).
 
     Examples
     --------
@@ -132,7 +132,7 @@ def grasp_matrix() -> np.ndarray:
 
 
 def internal_wrench_map() -> np.ndarray:
-    """Internal-wrench map ``V^+ = [I6/2, -I6/2]`` (6x12), seed 002 Eq. 2.
+    """Internal-wrench map ``V^+ = [I6/2, -I6/2]`` (6x12), [Costanzo] Eq. 2.
 
     ``V`` spans the null space of ``W``: ``W @ V^+.T == 0``.
 
@@ -158,7 +158,7 @@ def _finger_pair(h1_g, h2_g) -> tuple[np.ndarray, np.ndarray]:
 
 
 def external_wrench(h1_g, h2_g) -> np.ndarray:
-    """External wrench on the object ``h_E = W [h_1; h_2] = h_1 + h_2`` (seed 002 Eq. 1).
+    """External wrench on the object ``h_E = W [h_1; h_2] = h_1 + h_2`` ([Costanzo] Eq. 1).
 
     Parameters
     ----------
@@ -175,7 +175,7 @@ def external_wrench(h1_g, h2_g) -> np.ndarray:
 
 
 def internal_wrench(h1_g, h2_g) -> np.ndarray:
-    """Internal wrench ``h_I = V^+ [h_1; h_2] = (h_1 - h_2)/2`` (seed 002 Eq. 2).
+    """Internal wrench ``h_I = V^+ [h_1; h_2] = (h_1 - h_2)/2`` ([Costanzo] Eq. 2).
 
     Examples
     --------
@@ -187,7 +187,7 @@ def internal_wrench(h1_g, h2_g) -> np.ndarray:
 
 
 class GraspLoads(NamedTuple):
-    """``(f_n, f_t, tau_n)`` of seed 002 Sec. II; unpacks like a tuple."""
+    """``(f_n, f_t, tau_n)`` of [Costanzo] Sec. II; unpacks like a tuple."""
 
     grasping_force_N: np.ndarray
     """Normal component of the internal wrench, ``f_n`` (> 0 when squeezing)."""
@@ -200,9 +200,9 @@ class GraspLoads(NamedTuple):
 def grasp_loads(h1_g, h2_g, normal_axis="x") -> GraspLoads:
     """Grasping force, tangential force and torsional moment of a two-finger grasp.
 
-    Following seed 002 Sec. II: ``f_n`` is the normal component of the internal
+    Following [Costanzo] Sec. II: ``f_n`` is the normal component of the internal
     wrench ``(h_1 - h_2)/2``; ``f_t`` the norm of the two tangential force
-    components of the external wrench ``h_1 + h_2`` (seed 002 aligns ``y_g``
+    components of the external wrench ``h_1 + h_2`` ([Costanzo] aligns ``y_g``
     with it, so there it is the y component); ``tau_n`` the magnitude of the
     external torque about the normal axis (the signed value is
     ``external_wrench(h1_g, h2_g)[..., 3 + axis]``).
@@ -213,8 +213,8 @@ def grasp_loads(h1_g, h2_g, normal_axis="x") -> GraspLoads:
         Finger wrenches ``[f, tau]`` (object on finger ``i``), same frame, same
         reference point; finger 1 on the ``+normal`` side.
     normal_axis : {"x", "y", "z"} or int, default "x"
-        The grasp normal: ``"x"`` for the hand frame ``H`` of seed 001 Fig. 5,
-        ``"z"`` for the grasp frame ``g`` of seed 002.
+        The grasp normal: ``"x"`` for the hand frame ``H`` of [Vina] Fig. 5,
+        ``"z"`` for the grasp frame ``g`` of [Costanzo].
 
     Returns
     -------
@@ -244,7 +244,7 @@ def grasp_loads(h1_g, h2_g, normal_axis="x") -> GraspLoads:
 
 @dataclass(frozen=True)
 class HandLoads:
-    """Split of a hand-frame wrench into the loads of seed 001 Sec. III-A / IV.
+    """Split of a hand-frame wrench into the loads of [Vina] Sec. III-A / IV.
 
     All arrays share the wrench's leading shape (``()`` for one wrench,
     ``(n,)`` for ``n``); ``tangential_direction`` has a trailing 2.
@@ -300,7 +300,7 @@ class HandLoads:
 def hand_loads(wrench_H, normal_axis="x") -> HandLoads:
     """Split hand-frame wrenches into normal force, tangential force and torsion.
 
-    Seed 001 Fig. 5 / Eq. 9: ``f_t`` is the force in the ``y_H``-``z_H`` plane
+    [Vina] Fig. 5 / Eq. 9: ``f_t`` is the force in the ``y_H``-``z_H`` plane
     (its norm), ``tau_n`` the torque about ``x_H``.
 
     Parameters
@@ -309,7 +309,7 @@ def hand_loads(wrench_H, normal_axis="x") -> HandLoads:
         ``[f, tau]`` in frame ``H`` about its origin (e.g. the wrist F/T
         reading moved there with :func:`transform_wrench`).
     normal_axis : {"x", "y", "z"} or int, default "x"
-        The grasp normal (``x_H`` in seed 001).
+        The grasp normal (``x_H`` in [Vina]).
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""Wall time of the paper campaign (seed 001's fixed design: the same episodes every run)
+"""Wall time of the paper campaign ([Vina]'s fixed design: the same episodes every run)
 with 1 and 2 workers, and the speed-up (issue 4: goal <= 5 min on the 2-core machine,
 speed-up >= 1.8x), measured in one run; with ``--ray``, the local pool against Ray clusters
 on this machine (issue 18).
@@ -307,7 +307,7 @@ def ray_main(args) -> None:
               for n in RAY_CONFIGS}  # fmt: skip
     summary = {
         "episodes": runs[0]["n_total"], "repeats": args.repeats, "cpu_count": os.cpu_count(),
-        "campaign": ("smoke " if args.smoke else "") + "paper design (seed 001, fixed episodes), "
+        "campaign": ("smoke " if args.smoke else "") + "paper design ([Vina], fixed episodes), "
         + ("synthetic dry-run" if args.dry_run else "simulated Drake") + " episodes",
         "load": load, "median_wall_time_s": med, "median_cluster_start_s": starts,
         "median_campaign_process_cpu_s": driver,

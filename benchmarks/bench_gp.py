@@ -8,7 +8,7 @@ thread pool are limited to 1 for the whole module (autouse fixture,
 restored afterwards). On the project's shared 2-core machines thread pools
 mostly add contention, and single-threaded numbers are the stable ones.
 
-Goals (seed 001 Sec. V-B sizes): fit on 14 points with restarts <= 0.5 s
+Goals ([Vina] Sec. V-B sizes): fit on 14 points with restarts <= 0.5 s
 for both backends; one fast prediction <= 20 us.
 
 Scaling: full ML-II fits for n = 10, 100, 1000 (one start; 1000: one
@@ -50,7 +50,7 @@ def _single_thread():
 
 
 def _slip_data(n: int, seed: int = 0):
-    """Synthetic f_slip against ^O x_H (seed 001 Fig. 10 scale: ~8 N over 10 cm)."""
+    """Synthetic f_slip against ^O x_H ([Vina] Fig. 10 scale: ~8 N over 10 cm)."""
     rng = np.random.default_rng(seed)
     x = rng.uniform(0.0, 0.1, (n, 1))
     y = 8.0 + 20.0 * x[:, 0] + np.sin(60.0 * x[:, 0]) + 0.1 * rng.standard_normal(n)

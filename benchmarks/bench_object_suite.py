@@ -1,7 +1,7 @@
 """The learned figures on every object of the suite (issue 15's goals), in one table.
 
 Runs the main job (:func:`affordance.pipeline.run.run_pipeline`, what ``affordance run``
-does) on each object, with the default adaptive campaign or seed 001's fixed design, on the
+does) on each object, with the default adaptive campaign or [Vina]'s fixed design, on the
 simulated station or its dry run, and tabulates per object: ground-truth coverage of the
 latent 2-sigma band (f_slip, tau_slip) with the RMS standardized error and the band's width,
 the unsafe-answer fraction, the training episodes and test pushes, why the design stopped,

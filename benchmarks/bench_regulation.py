@@ -1,4 +1,4 @@
-"""The grip-regulation score matrix (issue 7): tables and time plots like seed 000 Figs. 12-13.
+"""The grip-regulation score matrix (issue 7): tables and time plots like [Bogaard] Figs. 12-13.
 
 Run::
 
@@ -9,7 +9,7 @@ Writes ``load.csv`` (scenario (a): every controller, and ``gsm_pi`` also at the 
 (scenario (c): every object x seeds 0-2 x {controlled_sliding, ramp}), ``lift.csv``
 (scenario (b): the same controllers x {slow, fast}), ``lift_objects.csv`` (scenario (b) with
 slipping avoidance: every liftable object x {slow, fast} x seeds 0-2), ``pour.csv``
-(scenario (d): every controller, controlled sliding also at seed 002's published margin),
+(scenario (d): every controller, controlled sliding also at [Costanzo]'s published margin),
 ``summary.md`` and PNG plots of grip force (the pads' ground truth and the servo's
 estimate), ground-truth minimum grip, load, predicted R_y and slip over time.  About 6 to 12
 minutes on one core.  ``--quick`` runs one controller/object per scenario.  The full matrix
@@ -45,7 +45,7 @@ from affordance.regulation.scenarios import (
 #: The objects of the per-object quick-lift table (every station object the left hand lifts).
 LIFT_OBJECTS = ("uniform_box", "cereal_box", "label_box")
 
-#: The GSM PI's extra row in (a) and (b): seed 000's set-point 0.40 gives 1.4-1.5x the minimum
+#: The GSM PI's extra row in (a) and (b): [Bogaard]'s set-point 0.40 gives 1.4-1.5x the minimum
 #: grip by construction (``tests/test_regulation.py::test_gsm_pi_grip_over_the_minimum_follows_
 #: its_set_point``); 0.20 is the set-point of the issue's 1.25x goal.
 GSM_GOAL_SETPOINT = 0.2

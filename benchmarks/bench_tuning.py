@@ -74,7 +74,7 @@ def _lift_hold() -> Iterator[Run]:
     yield from _lift("the preset (10 ms, gated 3 std / 0.1 s)", "slip_avoidance")
     yield from _lift("unfiltered hold", "slip_avoidance", spec=hold(static_filter_s=0.0, gate=None))
     yield from _lift("hold noise allowance 5 std", "slip_avoidance", spec=hold(noise_sigmas=5.0))
-    yield from _lift("no peak hold (seed 002)", "slip_avoidance", spec=_replace(hold=None))
+    yield from _lift("no peak hold ([Costanzo])", "slip_avoidance", spec=_replace(hold=None))
 
 
 def _lever_filter() -> Iterator[Run]:

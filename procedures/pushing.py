@@ -1,7 +1,7 @@
-"""Pushing (seed 001 Fig. 8): the left hand holds the object, the right gripper pushes it on
+"""Pushing ([Vina] Fig. 8): the left hand holds the object, the right gripper pushes it on
 a corner so that it turns about x_H in the left fingertips; tau_slip is the peak torque.
 
-Runs this procedure's episodes of a campaign YAML (default: seed 001's fixed design,
+Runs this procedure's episodes of a campaign YAML (default: [Vina]'s fixed design,
 ``affordance/campaign/paper.yaml``)
 through the library (``affordance campaign --procedure pushing``): in parallel, resumable
 (rerun the same command after an interruption), failures recorded with their reason.
@@ -16,6 +16,6 @@ from affordance.cli import app
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if "--config" not in args:  # seed 001's fixed design: one procedure's grid
+    if "--config" not in args:  # [Vina]'s fixed design: one procedure's grid
         args += ["--design", "paper"]
     app(["campaign", "--procedure", "pushing", *args], prog_name="pushing.py")

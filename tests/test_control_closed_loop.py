@@ -1,9 +1,9 @@
 """Closed-loop smoke scenarios in pure Python (no Drake).
 
-1. seed 002: slipping avoidance with the true f_nLS on a 1-DOF rotational LuGre
+1. [Costanzo]: slipping avoidance with the true f_nLS on a 1-DOF rotational LuGre
    object whose load grows stepwise (mass x1, x2, x3) holds it; a constant grip
    sized for the initial mass is exceeded and the object pivots away ("drops").
-2. seed 000 Sec. IV-C: the GSM PI keeps R_y at 40 % under a growing torque until
+2. [Bogaard] Sec. IV-C: the GSM PI keeps R_y at 40 % under a growing torque until
    the grip saturates at 10 N, after which R_y falls to about 20 % (Fig. 12).
 """
 
@@ -80,20 +80,20 @@ def test_slip_avoidance_holds_while_constant_grip_drops() -> None:
 
 
 def test_dynamic_term_reduces_slip() -> None:
-    """seed 002 Eq. 14: the observer-driven term counteracts slipping under load steps."""
+    """[Costanzo] Eq. 14: the observer-driven term counteracts slipping under load steps."""
     theta_static = abs(_run("slip", alpha_d=0.0)[3][-1])
     theta_dynamic = abs(_run("slip", alpha_d=13.0)[3][-1])
     assert theta_dynamic < 0.9 * theta_static
 
 
-# --------------------------------------------------------------------------- GSM PI, seed 000 IV-C
+# --------------------------------------------------------------------------- GSM PI, [Bogaard] IV-C
 
 KP_N = 2500 * 7 / 3000
-_C_HERTZ = 25e-3 / 10.0 ** (4.0 / 3.0)  # M_max = C F^(4/3): 25 N mm at 10 N (seed 000 Eqs. 3-4)
+_C_HERTZ = 25e-3 / 10.0 ** (4.0 / 3.0)  # M_max = C F^(4/3): 25 N mm at 10 N ([Bogaard] Eqs. 3-4)
 
 
 def _r_y(grip_N: float, f_t_N: float, tau_Nm: float) -> float:
-    """seed 000 Eq. 5, torsional part, for a Hertzian M_max(F)."""
+    """[Bogaard] Eq. 5, torsional part, for a Hertzian M_max(F)."""
     return 1.0 - abs(tau_Nm) / (_C_HERTZ * max(grip_N, 1e-6) ** (4.0 / 3.0))
 
 

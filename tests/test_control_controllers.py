@@ -23,8 +23,8 @@ from affordance.control import (
 )
 
 DT = 1.0 / 650.0
-KP, KI = 2500 * 7 / 3000, 1000 * 7 / 3000  # seed 000 gains rescaled, N per unit R_y (and /s)
-A_LP = math.exp(-DT / 0.02)  # seed 000 input low-pass, ZOH at 650 Hz
+KP, KI = 2500 * 7 / 3000, 1000 * 7 / 3000  # [Bogaard] gains rescaled, N per unit R_y (and /s)
+A_LP = math.exp(-DT / 0.02)  # [Bogaard] input low-pass, ZOH at 650 Hz
 
 
 class _Sequence:
@@ -136,7 +136,7 @@ def test_slip_avoidance_static_part_and_limits() -> None:
     ctrl = SlipAvoidanceController(lambda ft, tau: ft / 0.5, lambda f, ft, tau: 0.01 * f)
     assert ctrl.step(2.0, 0.0, DT) == pytest.approx(1.1 * 4.0)  # y = 0: no motion, no f_nd
     assert ctrl.dynamic_force_N == 0.0
-    assert ctrl.step(0.1, 0.0, DT) == 1.2  # min force (seed 002's contact force)
+    assert ctrl.step(0.1, 0.0, DT) == 1.2  # min force ([Costanzo]'s contact force)
     assert ctrl.step(100.0, 0.0, DT) == 80.0  # WSG-50 max
 
 
@@ -197,7 +197,7 @@ def test_controlled_sliding_time_constant_is_half_a_second(rate_hz: float) -> No
 
 
 def test_pid_first_steps_by_hand() -> None:
-    dt = 0.02  # seed 004's 50 Hz
+    dt = 0.02  # [USDConvNet]'s 50 Hz
     ad = math.exp(-dt / 0.02)
     pid = DeadZonePIDController()
     assert pid.step(5.0, 0.0, dt) == pytest.approx(0.4 * 5 + 2.0 * (5 * dt))  # no derivative yet
@@ -205,7 +205,7 @@ def test_pid_first_steps_by_hand() -> None:
     i2 = 5 * dt + 4 * dt
     assert pid.step(5.0, 1.0, dt) == pytest.approx(0.4 * 4 + 2.0 * i2 - 0.01 * d2)
     d3 = ad * d2 + (1 - ad) * (4.95 - 1.0) / dt
-    e3 = 0.01 * 0.05  # |e_r| = 50 mN < 150 mN: seed 004 scales it by 0.01
+    e3 = 0.01 * 0.05  # |e_r| = 50 mN < 150 mN: [USDConvNet] scales it by 0.01
     u3 = 0.4 * e3 + 2.0 * (i2 + e3 * dt) - 0.01 * d3
     assert u3 < 0.0
     assert pid.step(5.0, 4.95, dt) == 0.0  # saturated at min_force_N
@@ -235,7 +235,7 @@ def test_pid_derivative_on_measurement_has_no_target_kick() -> None:
 
 
 def test_pid_closed_loop_tracks_a_lossy_gripper() -> None:
-    """Absolute (seed 004) form on a plant that delivers 80 % of the command with lag."""
+    """Absolute ([USDConvNet]) form on a plant that delivers 80 % of the command with lag."""
     pid = DeadZonePIDController(DeadZonePIDConfig(dead_zone_gain=0.0))
     a = math.exp(-DT / 0.03)
     f = 0.0

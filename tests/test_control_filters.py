@@ -1,4 +1,4 @@
-"""Discrete filters of the grip controllers: ZOH low-pass and Tustin C_d (seed 002)."""
+"""Discrete filters of the grip controllers: ZOH low-pass and Tustin C_d ([Costanzo])."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from affordance.control.filters import (
 from affordance.control.sliding import sliding_alpha
 
 DT = 1.0 / 650.0
-Z, P = 5.3, 1.5  # seed 002 Sec. IV: C_d = (s + 5.3)/(s + 1.5)
+Z, P = 5.3, 1.5  # [Costanzo] Sec. IV: C_d = (s + 5.3)/(s + 1.5)
 W0 = math.sqrt(Z * P)
 
 
@@ -87,4 +87,4 @@ def test_sliding_alpha_keeps_the_time_constant(rate_hz: float) -> None:
     n = round(0.5 / dt)
     assert (1.0 - a) ** n == pytest.approx(math.exp(-n * dt / 0.5), rel=1e-12)
     if rate_hz == 500.0:
-        assert a == pytest.approx(0.004, abs=1e-5)  # seed 002 Sec. IV
+        assert a == pytest.approx(0.004, abs=1e-5)  # [Costanzo] Sec. IV

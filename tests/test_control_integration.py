@@ -69,7 +69,7 @@ def test_slip_avoidance_on_the_real_virtual_limit_surface() -> None:
 
     f_ls = min_grip_force_from_vls(vls_at(1.0))
     g = max_friction_torque_from_vls(vls_at, radius)
-    assert f_ls(2.0, 0.0) == pytest.approx(2.0 / mu, rel=0.02)  # seed 002 Eq. 13, pure force
+    assert f_ls(2.0, 0.0) == pytest.approx(2.0 / mu, rel=0.02)  # [Costanzo] Eq. 13, pure force
     assert f_ls(2.0, 0.01) > f_ls(2.0, 0.0)
     assert g(10.0, 1.0, 0.01) > g(5.0, 1.0, 0.01) > 0.0
     ctrl = SlipAvoidanceController(f_ls, g)

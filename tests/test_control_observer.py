@@ -1,4 +1,4 @@
-"""LuGre rotational model and velocity observer (seed 002 Eqs. 6-11) at 650 Hz."""
+"""LuGre rotational model and velocity observer ([Costanzo] Eqs. 6-11) at 650 Hz."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from affordance.control.ukf import (
 )
 
 DT = 1.0 / 650.0
-S0, S1, J = 40.0, 0.06, 1e-3  # seed 002 Sec. IV
+S0, S1, J = 40.0, 0.06, 1e-3  # [Costanzo] Sec. IV
 G = 0.02  # max static friction torque, N m
 
 
@@ -59,7 +59,7 @@ def test_exponential_step_is_stable_where_euler_is_not(l_gain: float, beta: floa
     assert np.trace(a) < 0 and np.linalg.det(a) > 0  # Hurwitz for every beta >= 0
     phi = np.array(expm2(*a.ravel(), DT)).reshape(2, 2)
     assert max(abs(np.linalg.eigvals(phi))) < 1.0
-    if l_gain >= 1e3:  # seed 002's l: explicit Euler's amplification is ~|1 - 6e4 dt| ~ 90
+    if l_gain >= 1e3:  # [Costanzo]'s l: explicit Euler's amplification is ~|1 - 6e4 dt| ~ 90
         assert max(abs(np.linalg.eigvals(np.eye(2) + a * DT))) > 1.0
 
 
@@ -106,7 +106,7 @@ def _track(observer_step, seconds: float = 2.5, noise_Nm: float = 0.0, rng=None)
 
 @pytest.mark.parametrize("l_gain", [0.5, 1.0, 10.0, 1e3, 1e4])
 def test_observer_converges_to_the_true_velocity(l_gain: float) -> None:
-    """seed 002 Eq. 11: omega_hat -> omega for any positive l (here from a wrong start)."""
+    """[Costanzo] Eq. 11: omega_hat -> omega for any positive l (here from a wrong start)."""
     obs = LuGreObserver(LuGreParams(S0, S1, J), gain_l=l_gain)
     obs.reset(zeta_hat=-3e-4, omega_hat=2.0)
     ts, err, omega = _track(lambda y: obs.step(y, G, DT))

@@ -42,7 +42,7 @@ def test_static_kinetic_and_sticking(mu_s):
     limit = fr.static_friction_limit(f_n, mu_s)
     np.testing.assert_allclose(limit, mu_s * f_n)
     np.testing.assert_allclose(fr.kinetic_friction_force(f_n, 0.5 * mu_s), 0.5 * limit)
-    assert fr.is_sticking(limit, f_n, mu_s).all()  # equality still sticks (seed 001 Eq. 1)
+    assert fr.is_sticking(limit, f_n, mu_s).all()  # equality still sticks ([Vina] Eq. 1)
     assert not fr.is_sticking(limit[1:] * 1.001, f_n[1:], mu_s).any()
     assert fr.is_sticking(0.0, 0.0, mu_s)
 

@@ -1,4 +1,4 @@
-"""Coverage, calibration report and the procedure-consistency test (seed 001 Fig. 12)."""
+"""Coverage, calibration report and the procedure-consistency test ([Vina] Fig. 12)."""
 
 from __future__ import annotations
 

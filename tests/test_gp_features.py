@@ -1,4 +1,4 @@
-"""Many features: PCA and ARD selection (seed 001 Sec. III-B-2)."""
+"""Many features: PCA and ARD selection ([Vina] Sec. III-B-2)."""
 
 from __future__ import annotations
 

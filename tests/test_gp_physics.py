@@ -1,4 +1,4 @@
-"""PhysicsInformedSlipGP: mu(pose) f_n and beta(pose) f_n^(4/3) (seed 001 Eqs. 2-3)."""
+"""PhysicsInformedSlipGP: mu(pose) f_n and beta(pose) f_n^(4/3) ([Vina] Eqs. 2-3)."""
 
 from __future__ import annotations
 

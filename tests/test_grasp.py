@@ -35,7 +35,7 @@ def _transform_twist(twist_A, R, p):
     return np.concatenate([v_B, w_B])
 
 
-# --------------------------------------------------------------------------- seed 002 Eqs. 1-2
+# --------------------------------------------------------------------------- [Costanzo] Eqs. 1-2
 
 
 def test_grasp_matrix_and_internal_map_structure(rng):
@@ -70,7 +70,7 @@ def test_equal_and_opposite_pads(normal_axis, pad_force_N):
 
 
 def test_grasp_loads_picks_the_right_axis():
-    # seed 002 frame: z_g normal, y_g along the tangential force, torsion about z_g
+    # [Costanzo] frame: z_g normal, y_g along the tangential force, torsion about z_g
     h1 = np.array([0.0, 1.5, 10.0, 0.3, -0.2, 0.05])
     h2 = np.array([0.0, 0.5, -10.0, 0.1, 0.2, 0.15])
     f_n, f_t, tau_n = gr.grasp_loads(h1, h2, normal_axis="z")
@@ -79,7 +79,7 @@ def test_grasp_loads_picks_the_right_axis():
     perm = [2, 0, 1, 5, 3, 4]
     loads_x = gr.grasp_loads(h1[perm], h2[perm], normal_axis="x")
     np.testing.assert_allclose(loads_x, (f_n, f_t, tau_n))
-    # default is the hand frame of seed 001 (x)
+    # default is the hand frame of [Vina] (x)
     np.testing.assert_allclose(gr.grasp_loads(h1[perm], h2[perm]), loads_x)
 
 

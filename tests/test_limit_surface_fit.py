@@ -1,4 +1,4 @@
-"""Limit surfaces fitted to slip points (seed 000 Sec. III-D, App. A) and the error record."""
+"""Limit surfaces fitted to slip points ([Bogaard] Sec. III-D, App. A) and the error record."""
 
 from __future__ import annotations
 
@@ -76,7 +76,7 @@ def test_fit_ellipse_degenerate_and_bad_input():
 
 
 def test_fit_ellipses_by_normal_force(rng):
-    """Three grip levels (jittered like seed 000's slider friction), axes proportional to F_z."""
+    """Three grip levels (jittered like [Bogaard]'s slider friction), axes proportional to F_z."""
     levels = np.array([2.0, 5.0, 9.0])
     f, t, fz = [], [], []
     for level in levels:
@@ -102,7 +102,7 @@ def test_fit_ellipses_by_normal_force(rng):
 
 
 def test_quadratic_surface_recovers_coefficients(rng):
-    c = np.array([0.004, -0.0001, 0.0002])  # seed 000 Eq. 6 scale; z > 0 on the domain
+    c = np.array([0.004, -0.0001, 0.0002])  # [Bogaard] Eq. 6 scale; z > 0 on the domain
     x = rng.uniform(0, 6, 200)
     y = rng.uniform(2, 9, 200)
     z = c[0] + c[1] * x**2 + c[2] * y**2
@@ -171,7 +171,7 @@ def test_fit_errors_hand_computed():
 
 
 def test_fit_errors_on_a_fitted_surface(rng):
-    """The seed 000 App. A pipeline: fit Eq. 6, then report its errors on the slip torques."""
+    """The [Bogaard] App. A pipeline: fit Eq. 6, then report its errors on the slip torques."""
     x = rng.uniform(0, 6, 62)
     y = rng.uniform(2, 9, 62)
     z = 0.004 - 0.0002 * x**2 + 0.0002 * y**2

@@ -1,4 +1,4 @@
-"""The LimitSurface interface and the generalized safety margin (seed 000 Eq. 5, Fig. 2)."""
+"""The LimitSurface interface and the generalized safety margin ([Bogaard] Eq. 5, Fig. 2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Virtual limit surface (seed 002 Sec. II-A, II-C, Eq. 13): integrals, approximators, inverse."""
+"""Virtual limit surface ([Costanzo] Sec. II-A, II-C, Eq. 13): integrals, approximators, inverse."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from affordance.limit_surface.approximators import (
 from affordance.limit_surface.pressure import normalized_wrench, pressure_shape
 
 MU, FN, A = 0.5, 10.0, 0.005
-K = {"uniform": 2.0 / 3.0, "hertz": 3.0 * math.pi / 16.0}  # seed 000 Eq. 4, uniform disk
+K = {"uniform": 2.0 / 3.0, "hertz": 3.0 * math.pi / 16.0}  # [Bogaard] Eq. 4, uniform disk
 KAPPA = {"uniform": 3.0 / 8.0, "hertz": 16.0 / (15.0 * math.pi)}  # <y^2> / (k a^2)
 SLOPE0 = {"uniform": 1.0, "hertz": 3.0 * math.pi / 8.0}  # d f~ / d c~ at 0 = pi a int p dr / f_n
 SHAPES = ("uniform", "hertz")
@@ -275,7 +275,7 @@ def test_scalar_paths_equal_vector_paths(rng):
 
 
 def test_boundary_slope_is_minus_cor_offset():
-    """The LS normal is the twist (c, 1), so dtau/df_t = -c along the surface (seed 002 Eq. 4)."""
+    """The LS normal is the twist (c, 1), so dtau/df_t = -c along the surface ([Costanzo] Eq. 4)."""
     ls = VirtualLimitSurface(MU, FN, A, "hertz")
     c = np.array([0.3, 0.7, 1.5, 3.0]) * A
     f_t, tau = ls.wrench_at_cor(c)

@@ -38,7 +38,7 @@ def dataset(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def fitted(dataset):
-    """Seed 001's fit of seed 001's design (the reference the paper's figures come from)."""
+    """[Vina]'s fit of [Vina]'s design (the reference the paper's figures come from)."""
     return fit_dataset(dataset, FitConfig.paper(backend="sklearn"))
 
 
@@ -183,7 +183,7 @@ def test_auto_mean_keeps_the_constant_only_when_the_likelihood_pays_for_it(event
     res = fit_events(centred, FitConfig(backend="sklearn", mean="auto"))
     assert res.hyperparameters()["f_slip"]["mean_selection"]["chosen"] == "zero"
     assert res.f_slip_gp.mean == "zero"
-    fixed = fit_events(events, FitConfig(backend="sklearn"))  # the default: seed 001's zero
+    fixed = fit_events(events, FitConfig(backend="sklearn"))  # the default: [Vina]'s zero
     assert fixed.config.mean == "zero" and fixed.f_slip_gp.mean == "zero"
     assert fixed.mean_selection == {} and "mean_selection" not in fixed.hyperparameters()["f_slip"]
     with pytest.raises(FitError, match="mean must be one of"):
@@ -207,7 +207,7 @@ def many_pushes(tmp_path_factory):
 
 
 def test_consistency_flags_a_biased_procedure(many_pushes):
-    """Rotating slip torques 30 % high (as seed 001 Fig. 12): only that GP is flagged."""
+    """Rotating slip torques 30 % high (as [Vina] Fig. 12): only that GP is flagged."""
     fitted, events = many_pushes
     # the dry run's test pushes slip on the elliptic surface (affordance.campaign.synthetic):
     # project on it.  On the default virtual surface the GPs' 0.5 % band flags the few %
@@ -290,7 +290,7 @@ def test_auto_tau_procedure_falls_back_to_rotating(events):
 
 def test_other_grip_forces_are_moved_by_the_friction_laws(events, fitted):
     """Half the sliding / pushing episodes at twice the grip, with f x 2 and tau x 2^(5/4)
-    (seed 001 Eqs. 2-3): the fit at the median grip (the campaign's) is the same as without."""
+    ([Vina] Eqs. 2-3): the fit at the median grip (the campaign's) is the same as without."""
     g0 = paper_campaign().grip_force_N
     moved = events.copy()
     for proc, col, k in (("sliding", "f_slip_N", 1.0), ("pushing", "tau_slip_Nm", 1.25)):

@@ -25,7 +25,7 @@ from affordance.pipeline.fit import FitConfig, fit_dataset
 
 SUITE = ("uniform_box", "label_box", "strip_box", "sticker_ramp_box", "stair_box", "ramp_box",
          "twin_tape_box", "taper_box", "rubber_tape_box", "cereal_box")  # fmt: skip
-#: Objects whose faces have no edge: round 0 resolves them (fewer than seed 001's 34).
+#: Objects whose faces have no edge: round 0 resolves them (fewer than [Vina]'s 34).
 PLAIN = ("uniform_box", "ramp_box", "taper_box", "cereal_box")
 FIT = FitConfig(backend="sklearn")
 
@@ -50,7 +50,7 @@ def test_every_object_is_learned_within_budget_and_calibrated(suite, obj):
     """The dry run of the default adaptive campaign on each object of the suite: budget,
     the band against the object's ground truth, the unsafe answers, the misfit flag.
 
-    The coverage bar here (85 %) guards against a broken method (seed 001's fit of its own
+    The coverage bar here (85 %) guards against a broken method ([Vina]'s fit of its own
     grid covers the strip box's f_slip at 24 %); the issue's 95 % goal is measured on the
     simulated station, docs/experiments/object_suite.md."""
     result, path = suite[obj]

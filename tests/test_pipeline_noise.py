@@ -49,7 +49,7 @@ def test_the_calibration_covers_every_training_procedure():
 
 
 def _strip_data(n: int, seed: int = 0):
-    """Seed 001's grid on a 15 mm sticker that one pose happens to hit (N)."""
+    """[Vina]'s grid on a 15 mm sticker that one pose happens to hit (N)."""
     rng = np.random.default_rng(seed)
     x = np.linspace(-0.06, 0.12, n)
     truth = np.where((x > 0.02) & (x < 0.035), 17.5, 40.0)
@@ -57,7 +57,7 @@ def _strip_data(n: int, seed: int = 0):
 
 
 def test_the_misfit_flag_fires_when_ml2_calls_an_edge_noise():
-    """Seed 001's fit of seed 001's grid on a sticker one pose hits: the free noise level
+    """[Vina]'s fit of [Vina]'s grid on a sticker one pose hits: the free noise level
     explains the sticker as noise, far above what the sensor explains."""
     x, y = _strip_data(14)
     assert np.sum((x > 0.02) & (x < 0.035)) == 1

@@ -1,6 +1,6 @@
-"""Training procedures as single episodes in the dual-arm station (seed 001 Sec. V-A/B).
+"""Training procedures as single episodes in the dual-arm station ([Vina] Sec. V-A/B).
 
-Closed forms: sliding on the uniform box peaks at ``2 mu_s f_n`` (seed 001 Eq. 2); the F/T
+Closed forms: sliding on the uniform box peaks at ``2 mu_s f_n`` ([Vina] Eq. 2); the F/T
 extraction must agree with the simulator's ground-truth slip-onset load (contact results);
 on the label box f_slip follows the object's ground truth along ^O x_H.
 """
@@ -74,7 +74,7 @@ def slide_box():
 def test_sliding_on_the_uniform_box_peaks_at_two_mu_s_f_n(slide_box) -> None:
     r = slide_box.record
     assert r.status == "completed", r.failure_reason
-    expected = 2 * 0.8 * 10.0  # 2 mu_s f_n, seed 001 Eq. 2 (uniform_box: mu_s = 0.8)
+    expected = 2 * 0.8 * 10.0  # 2 mu_s f_n, [Vina] Eq. 2 (uniform_box: mu_s = 0.8)
     assert r.gt_extra["gt_expected_f_slip_N"] == pytest.approx(expected, rel=1e-9)
     assert r.f_slip_N == pytest.approx(expected, rel=0.02)  # from the F/T signal alone
     assert r.gt_f_slip_N == pytest.approx(expected, rel=0.02)  # simulator contact results
@@ -128,7 +128,7 @@ def test_test_push_records_the_wrench_at_slip_onset(seed) -> None:
     # single noisy episodes scatter by up to ~7 % (benchmarks/bench_episode.py --accuracy)
     assert r.f_t_star_N == pytest.approx(r.gt_extra["gt_f_t_star_N"], rel=0.08)
     assert r.tau_n_star_Nm == pytest.approx(r.gt_extra["gt_tau_n_star_Nm"], rel=0.08)
-    # a combined load below both pure limits (the limit surface's inside, seed 001 Fig. 4)
+    # a combined load below both pure limits (the limit surface's inside, [Vina] Fig. 4)
     assert abs(r.gt_extra["gt_f_t_star_N"]) < r.gt_f_slip_N
     assert abs(r.gt_extra["gt_tau_n_star_Nm"]) < r.gt_tau_slip_Nm
 
@@ -170,7 +170,7 @@ def test_sliding_on_the_label_box_follows_its_ground_truth() -> None:
 
     spec = get_object("label_box")
     values = {}
-    for x in (-0.06, 0.03, 0.1):  # core, the glossy label, core again (seed 001 Fig. 10)
+    for x in (-0.06, 0.03, 0.1):  # core, the glossy label, core again ([Vina] Fig. 10)
         r = run_episode(_spec("sliding", obj="label", x=x, f=10.0, seed=2)).record
         assert r.status == "completed", r.failure_reason
         truth = spec.ground_truth_f_slip_N(x, 10.0)

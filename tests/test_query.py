@@ -132,7 +132,7 @@ def test_affordances_are_boundary_capacities(gps):
     model = AffordanceModel(*gps, training_grip_force_N=G0, surface="linear")
     rep = model.query(0.03, _wrench(1.0, 0.01))
     f_lo, t_lo = rep.f_slip_lower_N[0], rep.tau_slip_lower_Nm[0]
-    # Linear surface (seed 001 Eq. 10): f_t < f_slip (1 - tau / tau_slip).
+    # Linear surface ([Vina] Eq. 10): f_t < f_slip (1 - tau / tau_slip).
     assert rep.max_translation_force_N[0] == pytest.approx(f_lo * (1 - 0.01 / t_lo))
     assert rep.max_rotation_torque_Nm[0] == pytest.approx(t_lo * (1 - 1.0 / f_lo))
 

@@ -10,7 +10,7 @@
   speed without letting it slip, where it drops the object at fast speed without the gripper
   driver's lag compensation; the compensator and the peak hold against hand-computed values;
 * scenario (d): controlled sliding lets the box turn in the hand against the bowl's rim
-  without translation; at seed 002's published target it slides down the pads instead;
+  without translation; at [Costanzo]'s published target it slides down the pads instead;
 * scoring and the CLI's input errors.
 """
 
@@ -301,14 +301,14 @@ def test_slip_avoidance_holds_a_growing_load_where_a_constant_grip_lets_go() -> 
 
 @pytest.mark.drake
 def test_gsm_pi_grip_over_the_minimum_follows_its_set_point() -> None:
-    """Scenario (a) with the GSM PI (seed 000 Sec. III-H) at seed 000's R_y set-point 0.40 and
+    """Scenario (a) with the GSM PI ([Bogaard] Sec. III-H) at [Bogaard]'s R_y set-point 0.40 and
     at 0.20: both hold the growing load, and the mean grip over the ground-truth minimum is
     the one the set-point implies.  At a margin R the grip is the minimum over a fraction
     (1 - R) of the capacity; the capacity grows as f_n for a force load (Coulomb) and as
     f_n^(4/3) for a torsion load (the Hertz patch radius grows as f_n^(1/3)), so the ratio
     lies between (1 - R)^(-3/4) and (1 - R)^(-1), less the sensor noise's share: 1.47-1.67 at
     0.40, 1.18-1.25 at 0.20 (measured: 1.42 and 1.13).  The issue's 1.25x goal therefore
-    needs a set-point of about 0.2, not seed 000's 0.40."""
+    needs a set-point of about 0.2, not [Bogaard]'s 0.40."""
     from affordance.regulation.scenarios import LoadScenarioConfig, run_increasing_load
 
     config = LoadScenarioConfig(n_steps=2, step_period_s=0.4, hold_s=0.3, seed=3)
@@ -326,7 +326,7 @@ def test_gsm_pi_grip_over_the_minimum_follows_its_set_point() -> None:
 @pytest.mark.drake
 @pytest.mark.parametrize("object_name", ["uniform_box", "label_box"])
 def test_predicted_margin_is_near_zero_at_the_onset_of_pivoting(object_name) -> None:
-    """Scenario (c): hold with slipping avoidance, release with controlled sliding; seed 000
+    """Scenario (c): hold with slipping avoidance, release with controlled sliding; [Bogaard]
     Table I's R_y at onset, issue goal |R_y| <= 0.05 (the label box grips its glossy label)."""
     from affordance.regulation.scenarios import PivotScenarioConfig, run_pivoting
 
@@ -524,7 +524,7 @@ def test_lag_compensator_by_hand_and_its_response_time() -> None:
 
 def test_slip_avoidance_peak_hold_by_hand() -> None:
     """release_time_constant_s: a rise of alpha_s f_nLS passes at once, a fall decays with
-    exp(-dt/T) towards it (seed 002's controller has T = 0: the fall passes at once)."""
+    exp(-dt/T) towards it ([Costanzo]'s controller has T = 0: the fall passes at once)."""
     from affordance.control.slip import SlipAvoidanceConfig, SlipAvoidanceController
 
     def ctrl(t_r):
@@ -588,7 +588,7 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
 @pytest.mark.drake
 @pytest.mark.slow
 def test_quick_lift_slip_avoidance_holds_at_both_speeds() -> None:
-    """Scenario (b), seed 002 Figs. 5-6: from a 1.2 N pre-grip the grip follows the load as
+    """Scenario (b), [Costanzo] Figs. 5-6: from a 1.2 N pre-grip the grip follows the load as
     the lift moves the unknown weight onto the hand; goals (ground truth): no drop,
     translational slip <= 1 mm, mean grip <= 1.25x the minimum.  The same controller with the
     finger servo's own 25-55 ms force lag (no compensation) lets the fast lift pivot away."""
@@ -642,8 +642,8 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
 @pytest.mark.drake
 @pytest.mark.slow
 def test_pouring_turns_the_box_in_the_hand_without_translation() -> None:
-    """Scenario (d), seed 001 Fig. 6: resting on the bowl's rim, the box turns in the hand as
-    the arm rises (controlled sliding, margin 2), sliding < 1 mm; at seed 002's published
+    """Scenario (d), [Vina] Fig. 6: resting on the bowl's rim, the box turns in the hand as
+    the arm rises (controlled sliding, margin 2), sliding < 1 mm; at [Costanzo]'s published
     target (margin 1) the pads let it slide down instead of turning."""
     from affordance.regulation.pour import PourScenarioConfig, run_pouring
 

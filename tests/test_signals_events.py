@@ -1,4 +1,4 @@
-"""Slip-event extraction on synthetic signals with a known answer (seed 001 Fig. 3 shape)."""
+"""Slip-event extraction on synthetic signals with a known answer ([Vina] Fig. 3 shape)."""
 
 from __future__ import annotations
 
@@ -186,7 +186,7 @@ def test_window_too_short_is_a_failure(seed):
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 @pytest.mark.parametrize("offset", range(2))
 def test_torque_slip_for_pushing(seed, sign, offset):
-    """|t_x| ramps to tau_slip = 0.08 N m at 1.7 s, then drops to 0.06 N m (seed 001 Fig. 8)."""
+    """|t_x| ramps to tau_slip = 0.08 N m at 1.7 s, then drops to 0.06 N m ([Vina] Fig. 8)."""
     p = slip_profile(T, t_start_s=0.5, t_peak_s=1.7, peak=0.08, kinetic=0.06, drop_tau_s=0.01)
     w = noisy_wrench({"tx": sign * p, "fy": np.full(N, 0.5)}, N, seed=seed + offset)
     ev = extract_torque_slip(T, w, act_start_s=0.5)

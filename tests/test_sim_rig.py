@@ -83,7 +83,7 @@ def _after_ramp(r):
 
 @pytest.mark.slow
 def test_torsional_slip_threshold_power_law():
-    """Seed 001 Eq. 3: tau_slip = beta f_n^k over 2-20 N.  Sphere pads: k = 5/4 (within 0.03)
+    """[Vina] Eq. 3: tau_slip = beta f_n^k over 2-20 N.  Sphere pads: k = 5/4 (within 0.03)
     and beta within 3 % of 2 (8/15) mu sqrt(2R) (pi E)^(-1/4); from the ground truth and from
     the wrist F/T (hand weight compensated, moved to the grasp centre)."""
     from affordance.world.rig import run_rig
@@ -121,7 +121,7 @@ def test_torsional_slip_threshold_power_law():
 
 def test_torsional_stick_slip_peak_and_drop():
     """Twisting with stick/slip: the torsional peak is the mu_s limit and the torque drops
-    towards the mu_d one once the grasp slips (seed 001 Fig. 9)."""
+    towards the mu_d one once the grasp slips ([Vina] Fig. 9)."""
     from affordance.world.rig import run_rig
 
     fn, mu_s, mu_d = 10.0, 1.0, 0.7

@@ -79,7 +79,7 @@ def _slide_config(grip_force_N, **kw):
 @pytest.mark.drake
 @pytest.mark.parametrize("grip_force_N", [2.0, 6.0, 20.0])
 def test_sliding_peak_is_static_and_plateau_kinetic(grip_force_N):
-    """Seed 001 Fig. 3: the F/T tangential force peaks at f_slip = mu_s (2 f_n) and drops to
+    """[Vina] Fig. 3: the F/T tangential force peaks at f_slip = mu_s (2 f_n) and drops to
     the kinetic plateau mu_d (2 f_n), both within 1 % (noiseless sensor port, tared)."""
     from affordance.world.rig import run_rig
 

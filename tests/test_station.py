@@ -112,7 +112,7 @@ def test_cartesian_line_follows_the_line() -> None:
 def test_rotation_rotates_about_the_axis() -> None:
     station, simulator, context = _station("empty")
     X0 = station.X_WH(context, "left")
-    axis = X0.rotation().matrix()[:, 0].copy()  # x_H, the axis of torsional slip (seed 001 Fig. 9)
+    axis = X0.rotation().matrix()[:, 0].copy()  # x_H, the axis of torsional slip ([Vina] Fig. 9)
     rate, T = 0.3, 1.0
     plan = plan_rotation(station, "left", context, axis, rate, T)
     h = station.plant.time_step()
@@ -135,7 +135,7 @@ def test_rotation_rotates_about_the_axis() -> None:
 @pytest.mark.parametrize("grip_force_N", [5.0, 15.0])
 def test_force_mode_grip_on_the_uniform_box(grip_force_N) -> None:
     station, simulator, context = _station("uniform_box")
-    station.grip(context, "right", 40.0)  # the holding gripper (seed 001 Fig. 7)
+    station.grip(context, "right", 40.0)  # the holding gripper ([Vina] Fig. 7)
     station.grip(context, "left", grip_force_N)
     X_WO0 = station.object_body.EvalPoseInWorld(station.plant_context(context))
     simulator.AdvanceTo(0.4)
@@ -230,7 +230,7 @@ def test_position_mode_reaches_the_width() -> None:
 
 
 def test_sliding_on_the_label_reaches_the_ground_truth_slip_force() -> None:
-    """Seed 001 Fig. 7 on the station: the right gripper holds, the left hand slides along
+    """[Vina] Fig. 7 on the station: the right gripper holds, the left hand slides along
     y_H at 10 mm/s; with the stick/slip law the wrist force peaks at f_slip(^O x_H)."""
     from pydrake.systems.primitives import LogVectorOutput
 

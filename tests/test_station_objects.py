@@ -126,7 +126,7 @@ def test_grip_force_scaling() -> None:
         1.0, [1.0, 16.0], PAD.radius_m, PAD.modulus_Pa, exact=True
     )
     assert tau[1] / tau[0] == pytest.approx(exact[1] / exact[0], rel=1e-6)
-    # seed 001 Eq. 3 with k = 5/4 in the small-depth limit; the finite depth lowers it a little
+    # [Vina] Eq. 3 with k = 5/4 in the small-depth limit; the finite depth lowers it a little
     assert 1.2 < np.log(tau[1] / tau[0]) / np.log(16.0) < 1.25
 
 

@@ -73,7 +73,7 @@ __all__ = [
 SMOKE_EPISODES_PER_DESIGN = 2
 
 
-#: The packaged campaigns by name: ``adaptive`` (the default) and seed 001's ``paper``.
+#: The packaged campaigns by name: ``adaptive`` (the default) and [Vina]'s ``paper``.
 DESIGNS = {"adaptive": "default.yaml", "paper": "paper.yaml"}
 
 
@@ -106,7 +106,7 @@ def default_campaign(smoke: bool = False) -> CampaignConfig:
 
 
 def paper_campaign(smoke: bool = False) -> CampaignConfig:
-    """Seed 001's fixed design: 14 sliding, 10 pushing, 10 rotating, 10 test pushes.
+    """[Vina]'s fixed design: 14 sliding, 10 pushing, 10 rotating, 10 test pushes.
 
     ``smoke=True``: the same designs with :data:`SMOKE_EPISODES_PER_DESIGN` episodes each.
 

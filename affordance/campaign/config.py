@@ -1,7 +1,7 @@
-"""Campaign configuration: which procedures run at which grasp poses (seed 001 Sec. V-A/B).
+"""Campaign configuration: which procedures run at which grasp poses ([Vina] Sec. V-A/B).
 
 A campaign is a YAML file (the default: ``affordance/campaign/default.yaml``, adaptive;
-seed 001's fixed design: ``affordance/campaign/paper.yaml``)::
+[Vina]'s fixed design: ``affordance/campaign/paper.yaml``)::
 
     seed: 0
     object: label_box             # a station object name, or a path to your own sidecar YAML
@@ -14,7 +14,7 @@ seed 001's fixed design: ``affordance/campaign/paper.yaml``)::
       - procedure: sliding        # sliding | pushing | rotating | test_push
         count: 14
         layout: grid              # grid | random (seeded) | list
-        pose_x_m: [-0.06, 0.06]   # range along x_O (^O x_H, seed 001 Eq. 7) or a list
+        pose_x_m: [-0.06, 0.06]   # range along x_O (^O x_H, [Vina] Eq. 7) or a list
       - procedure: test_push
         count: 10
         layout: random
@@ -270,7 +270,7 @@ def _executor(raw) -> ExecutorConfig:
 class CampaignConfig:
     """A whole campaign: object, seed, grip force, designs, parallelism, executor.
 
-    ``designs``: fixed designs (seed 001's grid); ``adaptive``: an adaptive campaign
+    ``designs``: fixed designs ([Vina]'s grid); ``adaptive``: an adaptive campaign
     (:class:`AdaptiveConfig`) run before the fixed designs, or None; ``executor``: where
     the episodes run (not part of the dataset's identity).
     """

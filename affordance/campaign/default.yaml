@@ -5,7 +5,7 @@
 # the extraction noise; each later round fits the GPs and runs the poses where a label's edge
 # is unresolved or the latent band is widest (affordance.pipeline.acquisition), until the
 # band is below target_band everywhere or the budget of training episodes is spent; then the
-# test pushes, half where the model is least sure.  Seed 001's fixed design (14 sliding,
+# test pushes, half where the model is least sure.  [Vina]'s fixed design (14 sliding,
 # 10 pushing, 10 rotating, 10 test pushes) is affordance/campaign/paper.yaml
 # (affordance run --design paper).
 #
@@ -26,7 +26,7 @@ adaptive:
   initial: {sliding: 6, pushing: 5, rotating: 4}     # round 0's grid per procedure
   replicates: {sliding: 2, pushing: 2, rotating: 1}  # repeats of grid poses (noise)
   batch_size: 4              # episodes per round (spread over the workers)
-  max_training_episodes: 50  # budget (seed 001's fixed design uses 34)
+  max_training_episodes: 50  # budget ([Vina]'s fixed design uses 34)
   target_band: 0.03          # resolved: 2 sigma / signal below this at every pose (floor aside)
   test_pushes: 8
   uncertain_share: 0.5       # test pushes where the model is least sure; the rest random

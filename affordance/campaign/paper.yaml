@@ -1,4 +1,4 @@
-# Seed 001's fixed design (Sec. V-A/B): 14 sliding, 10 pushing and 10 rotating grasp poses
+# [Vina]'s fixed design (Sec. V-A/B): 14 sliding, 10 pushing and 10 rotating grasp poses
 # along ^O x_H on a grid, plus 10 test pushes at other poses.  The default campaign is
 # adaptive (default.yaml); this one reproduces the paper's figures.
 #

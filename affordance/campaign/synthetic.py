@@ -3,7 +3,7 @@
 :func:`synthetic_episode` has the signature of :func:`affordance.procedures.run_episode`
 but needs no simulation: it builds the left wrist wrench (hand frame H) of the episode's
 procedure from the object's ground truth at the grasp pose, with the ramp-peak-drop shape of
-seed 001 Fig. 3 (:mod:`affordance.signals.synthetic`) and seeded Mini45-level sensor noise,
+[Vina] Fig. 3 (:mod:`affordance.signals.synthetic`) and seeded Mini45-level sensor noise,
 and extracts the slip value with the same detector the real procedures use
 (:mod:`affordance.signals.events`).  The result is a real, deterministic dataset of what an
 ideal station would measure, in seconds; use it to try a campaign YAML
@@ -16,7 +16,7 @@ Per procedure, at ``x = pose_x_m`` and grip force ``f_n``:
 * ``pushing`` / ``rotating``: ``t_x`` ramps to ``tau_slip = ground_truth_tau_slip_Nm(x, f_n)``
   (rotating also loads a small tangential force, as the paper's rotation does);
 * ``test_push``: ``(f_t, t_x)`` ramp along a seeded random direction to the elliptic limit
-  surface ``(f_t / f_slip)^2 + (t_x / tau_slip)^2 = 1`` (seed 001 Eq. 4).
+  surface ``(f_t / f_slip)^2 + (t_x / tau_slip)^2 = 1`` ([Vina] Eq. 4).
 
 The right wrist reads the reaction (minus the left load) with its own noise.  Ground truth
 goes in the ``gt_*`` fields and columns (validation only).

@@ -30,14 +30,14 @@ RANGES = {
     "--torque": (-1e5, 1e5),
 }
 _TITLES = {
-    "linear": "Linear limit surface (seed 001 Eq. 10)",
-    "elliptic": "Elliptic limit surface (seed 000 Fig. 2)",
-    "virtual": "Virtual limit surface (seed 002 Sec. II-A)",
+    "linear": "Linear limit surface ([Vina] Eq. 10)",
+    "elliptic": "Elliptic limit surface ([Bogaard] Fig. 2)",
+    "virtual": "Virtual limit surface ([Costanzo] Sec. II-A)",
 }
 
 
 def _min_grip_scaled(kind: str, vls, force_N: float, torque_Nm: float) -> float:
-    """Minimum grip of a linear/elliptic LS with seed 002's grip scaling of the intercepts.
+    """Minimum grip of a linear/elliptic LS with [Costanzo]'s grip scaling of the intercepts.
 
     At grip ``s f0`` the intercepts are ``mu s f0`` and ``k mu s f0 a0 s^gamma``; solve
     ``gauge(x0 / s, y0 / s^(1 + gamma)) = 1`` with the loads ``(x0, y0)`` normalized at ``f0``.
@@ -165,9 +165,9 @@ def _text(result: dict, vls, force: float, torque: float) -> str:
 _HELP = (
     "Margins of a (force, torque) load on a limit surface, and the grip it needs.\n\n"
     "Prints the surface's max force and torque, whether the load is held, the generalized "
-    "safety margin (R_y, R_x) of seed 000 Eq. 5 (1 at no load, 0 on the boundary, "
+    "safety margin (R_y, R_x) of [Bogaard] Eq. 5 (1 at no load, 0 on the boundary, "
     "1 - load ratio outside), the load ratio along the load's ray, the centre of rotation c~ "
-    "(virtual surface) and the minimum grip force (seed 002 Eq. 13; for the linear and "
+    "(virtual surface) and the minimum grip force ([Costanzo] Eq. 13; for the linear and "
     "elliptic surfaces, with the same grip scaling of the intercepts)."
 )
 

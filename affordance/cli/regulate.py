@@ -129,13 +129,13 @@ def regulate_command(
     sliding_margin: float | None = typer.Option(
         None,
         "--sliding-margin",
-        help="controlled_sliding: target margin over f_t / mu (1: seed 002 Eq. 15; default: "
+        help="controlled_sliding: target margin over f_t / mu (1: [Costanzo] Eq. 15; default: "
         "the scenario's, 2 in pouring).",
     ),
     set_point: float | None = typer.Option(
         None,
         "--set-point",
-        help="gsm_pi: the R_y set-point (default 0.40, seed 000's; the grip over the minimum "
+        help="gsm_pi: the R_y set-point (default 0.40, [Bogaard]'s; the grip over the minimum "
         "is about (1 - R_y)^(-1/1.24) for a torsion load: 1.50x at 0.40, 1.20x at 0.20).",
     ),
     model: Path | None = typer.Option(

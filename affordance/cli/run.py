@@ -47,7 +47,7 @@ def run_command(
         "adaptive",
         "--design",
         help="Packaged campaign without --config: adaptive (the robot chooses its grasp "
-        "poses) or paper (seed 001's fixed 14/10/10/10 design).",
+        "poses) or paper ([Vina]'s fixed 14/10/10/10 design).",
     ),
     replays: bool | None = typer.Option(
         None,
@@ -86,7 +86,7 @@ def run_command(
         workers=workers,
         config_path=config,
         progress=not quiet,
-        # seed 001's design comes with seed 001's fit (its figures); the default with ours
+        # [Vina]'s design comes with [Vina]'s fit (its figures); the default with ours
         fit=(FitConfig.paper if design == "paper" and config is None else FitConfig)(
             surface=surface, backend=backend
         ),

@@ -4,12 +4,12 @@ Pure controllers (plain-float ``step`` methods, state in attributes, ``reset``,
 fault flag) and a Drake ``LeafSystem`` wrapper:
 
 ========================================  ===========================================
-:class:`GsmPIController`                  PI on the safety margin R_y (seed 000 III-H)
-:class:`SlipAvoidanceController`          slipping avoidance (seed 002 Eqs. 12-14)
-:class:`ControlledSlidingController`      first-order descent to f_t / mu (seed 002 Eq. 15)
-:class:`DeadZonePIDController`            PID with a dead zone on grip force (seed 004 3.3)
+:class:`GsmPIController`                  PI on the safety margin R_y ([Bogaard] III-H)
+:class:`SlipAvoidanceController`          slipping avoidance ([Costanzo] Eqs. 12-14)
+:class:`ControlledSlidingController`      first-order descent to f_t / mu ([Costanzo] Eq. 15)
+:class:`DeadZonePIDController`            PID with a dead zone on grip force ([USDConvNet] 3.3)
 :class:`GripperLagCompensator`            inversion of the gripper's force lag (actuator)
-:class:`LuGreObserver`                    rotational LuGre velocity observer (seed 002 Eqs. 6-11)
+:class:`LuGreObserver`                    rotational LuGre velocity observer ([Costanzo] Eqs. 6-11)
 :class:`LuGreUKFObserver`                 filterpy UKF variant of the observer
 :class:`ScalarLuGreUKFObserver`           the same UKF in plain floats (~20x faster)
 :class:`GripControllerSystem`             Drake wrapper (imported lazily: needs pydrake)

@@ -1,7 +1,7 @@
 """Compensation of the gripper's force-loop lag (the actuator between controller and grasp).
 
 The station's finger servo (:func:`affordance.station.control.gripper_servo_law`) is the
-low-level force loop of seed 002 Sec. II ("a low-level linear force control loop commands the
+low-level force loop of [Costanzo] Sec. II ("a low-level linear force control loop commands the
 velocity of the gripper fingers"): a finger stalled on the object moves at
 ``v = (u - f) / kd`` while the grip force ``f`` grows with the pad compression ``delta`` as
 ``f = F(delta)``.  Hence the grip follows the command ``u`` through a first-order lag::

@@ -4,9 +4,9 @@ The controllers only need plain functions; these build them from any object
 with the (duck-typed) interfaces of ``affordance.limit_surface``:
 
 * :class:`LimitSurfaceLike` -- ``safety_margins(force_N, torque_Nm) -> (R_y, R_x)``
-  for one grip force (seed 000 Eq. 5); a factory ``grip_force_N -> surface``
+  for one grip force ([Bogaard] Eq. 5); a factory ``grip_force_N -> surface``
   gives the GSM PI's ``r_y(grip_force_N, f_t_N, tau_n_Nm)``.
-* :class:`VirtualLimitSurfaceLike` -- seed 002's virtual LS at one grip force:
+* :class:`VirtualLimitSurfaceLike` -- [Costanzo]'s virtual LS at one grip force:
   ``min_grip_force_N(force_N, torque_Nm)`` (Eq. 13),
   ``cor_from_wrench(force_N, torque_Nm)`` (normalized CoR ``c~``) and
   ``wrench_at_cor(c_m) -> (f_tLS_N, tau_nLS_Nm)``; with the contact radius it
@@ -60,7 +60,7 @@ def r_y_from_limit_surface(
 
 
 def min_grip_force_from_vls(vls: VirtualLimitSurfaceLike) -> Callable[[float, float], float]:
-    """``min_grip_force(f_t_N, tau_n_Nm)`` from a virtual LS (seed 002 Eq. 13)."""
+    """``min_grip_force(f_t_N, tau_n_Nm)`` from a virtual LS ([Costanzo] Eq. 13)."""
 
     def min_grip_force(f_t_N: float, tau_n_Nm: float) -> float:
         return float(vls.min_grip_force_N(abs(f_t_N), abs(tau_n_Nm)))
@@ -73,11 +73,11 @@ def max_friction_torque_from_vls(
     contact_radius_m: float,
     max_cor: float = 1e3,
 ) -> Callable[[float, float, float], float]:
-    """``g(grip_force_N, f_t_N, tau_n_Nm) = |tau_nLS| + |c f_tLS|`` (seed 002 Eq. 8).
+    """``g(grip_force_N, f_t_N, tau_n_Nm) = |tau_nLS| + |c f_tLS|`` ([Costanzo] Eq. 8).
 
     ``vls_at(grip_force_N)`` builds the virtual LS at that grip; the CoR is
     estimated from the measured wrench, saturated at ``max_cor`` contact radii
-    (seed 002: "a saturation value larger than the maximum radius").
+    ([Costanzo]: "a saturation value larger than the maximum radius").
     """
     radius = float(contact_radius_m)
 
@@ -85,7 +85,7 @@ def max_friction_torque_from_vls(
         vls = vls_at(grip_force_N)
         c_tilde = min(abs(float(vls.cor_from_wrench(abs(f_t_N), abs(tau_n_Nm)))), max_cor)
         c_m = c_tilde * radius
-        try:  # the universal approximators (seed 002 Sec. II-A): cheap enough for 650 Hz
+        try:  # the universal approximators ([Costanzo] Sec. II-A): cheap enough for 650 Hz
             f_ls, tau_ls = vls.wrench_at_cor(c_m, exact=False)
         except TypeError:  # a surface without approximators
             f_ls, tau_ls = vls.wrench_at_cor(c_m)

@@ -3,13 +3,13 @@
 Two continuous filters are discretized here, both as one-pole, one-zero
 difference equations on plain floats (no numpy in the step):
 
-Low-pass ``1 / (tau s + 1)`` (seed 000 Sec. III-H input filter, tau = 0.02 s)
+Low-pass ``1 / (tau s + 1)`` ([Bogaard] Sec. III-H input filter, tau = 0.02 s)
     Exact zero-order-hold (step-invariant) discretization
     ``y_k = a y_{k-1} + (1 - a) x_k`` with ``a = exp(-dt / tau)``: with a
     constant input the samples lie exactly on ``1 - exp(-t / tau)``.  The
     current sample enters directly (no one-step delay).
 
-Lead/lag ``(s + z) / (s + p)`` (seed 002 Sec. IV: ``C_d = (s + 5.3)/(s + 1.5)``)
+Lead/lag ``(s + z) / (s + p)`` ([Costanzo] Sec. IV: ``C_d = (s + 5.3)/(s + 1.5)``)
     Bilinear (Tustin) transform with frequency pre-warping,
     ``s <- K (1 - q^-1) / (1 + q^-1)``, ``K = w0 / tan(w0 dt / 2)``
     (``K = 2 / dt`` without pre-warping).  Tustin keeps the DC gain ``z / p``
@@ -41,7 +41,7 @@ def lowpass_zoh_pole(dt_s, time_constant_s) -> np.ndarray:
 
     ``tau = 0`` gives ``a = 0`` (no filtering).  Vectorized.
 
-    >>> round(float(lowpass_zoh_pole(1 / 650, 0.02)), 6)  # seed 000 Sec. III-H at 650 Hz
+    >>> round(float(lowpass_zoh_pole(1 / 650, 0.02)), 6)  # [Bogaard] Sec. III-H at 650 Hz
     0.925961
     >>> float(lowpass_zoh_pole(1 / 650, 0.0))
     0.0
@@ -64,14 +64,14 @@ def lead_lag_tustin(
     Parameters
     ----------
     zero_rad_s, pole_rad_s : float
-        Corner frequencies ``z, p`` > 0 in rad/s (seed 002: 5.3 and 1.5).
+        Corner frequencies ``z, p`` > 0 in rad/s ([Costanzo]: 5.3 and 1.5).
     dt_s : float
         Sample period > 0, s.
     prewarp_rad_s : float or None
         Pre-warping frequency ``w0`` in (0, pi/dt) rad/s.
 
     >>> b0, b1, a1 = lead_lag_tustin(5.3, 1.5, 1 / 650)
-    >>> round((b0 + b1) / (1 + a1), 12)  # DC gain z/p (seed 002 C_d)
+    >>> round((b0 + b1) / (1 + a1), 12)  # DC gain z/p ([Costanzo] C_d)
     3.533333333333
     """
     z = float(as_positive("zero_rad_s", zero_rad_s))

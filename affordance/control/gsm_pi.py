@@ -1,7 +1,7 @@
-"""PI grip controller on the vertical safety margin R_y (seed 000 Sec. III-H, Fig. 8).
+"""PI grip controller on the vertical safety margin R_y ([Bogaard] Sec. III-H, Fig. 8).
 
 ``R_y = (M_max - M) / M_max`` is the torsional component of the generalized
-safety margin (seed 000 Eq. 5).  The controller regulates the low-passed
+safety margin ([Bogaard] Eq. 5).  The controller regulates the low-passed
 ``R_y`` to a set-point (40 %) by adjusting the grip force::
 
     r_f(k) = a r_f(k-1) + (1 - a) R_y(k),  a = exp(-dt / 0.02 s)     (input low-pass, exact ZOH)
@@ -23,7 +23,7 @@ reaches a force limit and the error pushes further out; the output then
 leaves saturation on the first sample after the error changes sign.
 
 Gain rescaling (assumption, documented)
-    seed 000 gives Kp = 2500, Ki = 1000 and an integrator clamp of 3.0 in the
+    [Bogaard] gives Kp = 2500, Ki = 1000 and an integrator clamp of 3.0 in the
     gripper's command (current) units; its grip ran from about 3 N (minimum
     grasp) to about 10 N (the current limit of the first experiment, Sec.
     IV-C).  The integrator clamp bounds the integral action to
@@ -49,9 +49,9 @@ Log-grip form (``log_grip=True``)
     ``ln F`` (dimensionless, and 1/s).  Why: the plant gain the PI sees is
     ``dR_y / dF = k (1 - R_y) / F`` for a limit torque ``~ F^k`` (``k`` = 1 for a pure force
     load, 1.24 for torsion on the station's pads), so a fixed gain in newtons gives a loop
-    gain that falls with the grip -- seed 000's gains, sized for its ~5 N cup, are 3-5 times
+    gain that falls with the grip -- [Bogaard]'s gains, sized for its ~5 N cup, are 3-5 times
     too slow at the station's 15-25 N grasps -- while ``dR_y / d ln F = k (1 - R_y)`` does
-    not depend on the grip.  Converting seed 000's gains at its operating point (5.83 N and
+    not depend on the grip.  Converting [Bogaard]'s gains at its operating point (5.83 N and
     2.33 N/s per unit R_y at ~5 N) gives ``Kp = 1.17``, ``Ki = 0.47 /s`` on ``ln F``
     (:meth:`GsmPIConfig.log_grip_from_seed000`); ``affordance.regulation`` retunes them for
     the station's fast loads.
@@ -74,7 +74,7 @@ from affordance.control.filters import lowpass_zoh_pole
 __all__ = ["SEED000_N_PER_RAW", "GsmPIConfig", "GsmPIController"]
 
 SEED000_N_PER_RAW = 7.0 / 3000.0
-"""N per raw command unit of seed 000's gripper (assumed: 3000 raw units span 3 N to 10 N)."""
+"""N per raw command unit of [Bogaard]'s gripper (assumed: 3000 raw units span 3 N to 10 N)."""
 
 RyFunction = Callable[[float, float, float], float]
 
@@ -86,21 +86,21 @@ class GsmPIConfig:
     Attributes
     ----------
     setpoint : float
-        R_y set-point (seed 000: 0.40).
+        R_y set-point ([Bogaard]: 0.40).
     kp_N : float
         Proportional gain, N per unit R_y (2500 raw x ``SEED000_N_PER_RAW``).
     ki_N_per_s : float
         Integral gain, N per (unit R_y s) (1000 raw x ``SEED000_N_PER_RAW``).
     deadband : float
-        Error dead-band in R_y (seed 000: 0.01).
+        Error dead-band in R_y ([Bogaard]: 0.01).
     deadband_mode : str
         ``"shifted"`` (continuous dead-zone, default) or ``"zero"`` (error zeroed).
     integrator_clamp_s : float
-        Bound on the integrator state ``|int e dt|``, unit R_y s (seed 000: 3.0).
+        Bound on the integrator state ``|int e dt|``, unit R_y s ([Bogaard]: 3.0).
     filter_time_constant_s : float
-        Input low-pass time constant, s (seed 000: 0.02; 0 disables it).
+        Input low-pass time constant, s ([Bogaard]: 0.02; 0 disables it).
     base_force_N, min_force_N, max_force_N : float
-        Command offset and saturation limits, N (seed 000: ~3 N and ~10 N).
+        Command offset and saturation limits, N ([Bogaard]: ~3 N and ~10 N).
     log_grip : bool
         Run the law on ``ln F`` (module docstring; ``kp_N``, ``ki_N_per_s`` then per unit
         R_y on ``ln F``).
@@ -153,7 +153,7 @@ class GsmPIConfig:
         n_per_raw: float = SEED000_N_PER_RAW,
         **kwargs,
     ) -> GsmPIConfig:
-        """Config from seed 000's raw gains and a N-per-raw-unit factor.
+        """Config from [Bogaard]'s raw gains and a N-per-raw-unit factor.
 
         >>> c = GsmPIConfig.from_raw_gains()
         >>> round(c.kp_N, 4), round(c.ki_N_per_s, 4), round(c.ki_N_per_s * c.integrator_clamp_s, 4)
@@ -163,7 +163,7 @@ class GsmPIConfig:
 
     @classmethod
     def log_grip_from_seed000(cls, operating_force_N: float = 5.0, **kwargs) -> GsmPIConfig:
-        """Log-grip config with seed 000's gains converted at ``operating_force_N``
+        """Log-grip config with [Bogaard]'s gains converted at ``operating_force_N``
         (``Kp_log = Kp_N / F``: the same loop gain there).
 
         >>> c = GsmPIConfig.log_grip_from_seed000()

@@ -1,6 +1,6 @@
-"""Rotational LuGre friction model and its velocity observer (seed 002 Sec. II-B).
+"""Rotational LuGre friction model and its velocity observer ([Costanzo] Sec. II-B).
 
-Model (seed 002 Eqs. 6-9), ``zeta`` the bristle state (rad), ``omega`` the
+Model ([Costanzo] Eqs. 6-9), ``zeta`` the bristle state (rad), ``omega`` the
 object's angular velocity about the grasp axis (rad/s)::
 
     zeta'  = omega - sigma0 / g * zeta * |omega|                  (6)
@@ -14,7 +14,7 @@ torque (Eq. 8, injected by the caller).  Observer (Eqs. 10-11)::
     omega_hat' = (1 + l) / J * (-sigma0 zeta_hat - sigma1 omega_hat + y)
 
 ``y`` in practice
-    seed 002 measures the torsional moment with tactile sensors; here ``y`` is
+    [Costanzo] measures the torsional moment with tactile sensors; here ``y`` is
     the measured friction torque about the grasp axis, ``tau_n = t_x`` of the
     wrist F/T wrench in the hand frame (gravity and inertia of the hand
     compensated by the station).  The moment about an axis does not change
@@ -24,7 +24,7 @@ torque (Eq. 8, injected by the caller).  Observer (Eqs. 10-11)::
 Discretization (why not explicit Euler)
     Both Eq. 7 (with ``a = 1/J``) and Eq. 11 (with ``a = (1+l)/J``) are
     ``x' = A x + b d`` with ``A = [[-beta, 1], [-a sigma0, -a sigma1]]``,
-    ``beta = sigma0 |omega| / g`` and drive ``d = u`` or ``y``.  With seed 002's
+    ``beta = sigma0 |omega| / g`` and drive ``d = u`` or ``y``.  With [Costanzo]'s
     values the observer's poles are about -675 and -5.9e4 1/s, so at
     ``dt = 1/650`` explicit Euler's ``1 + lambda dt`` is about -90: unstable.
     Here ``beta`` is frozen at the start of each step and the resulting linear
@@ -57,16 +57,16 @@ __all__ = [
 
 @dataclass(frozen=True)
 class LuGreParams:
-    """Rotational LuGre parameters (seed 002 Sec. IV).
+    """Rotational LuGre parameters ([Costanzo] Sec. IV).
 
     Attributes
     ----------
     sigma0_Nm_per_rad : float
-        Asperity (bristle) stiffness sigma_0, N m/rad (seed 002: 40).
+        Asperity (bristle) stiffness sigma_0, N m/rad ([Costanzo]: 40).
     sigma1_Nms_per_rad : float
-        Viscous coefficient sigma_1, N m s/rad (seed 002: 0.06).
+        Viscous coefficient sigma_1, N m s/rad ([Costanzo]: 0.06).
     inertia_kgm2 : float
-        Inertia J about the centre of rotation, kg m^2 (seed 002: 1e-3).
+        Inertia J about the centre of rotation, kg m^2 ([Costanzo]: 1e-3).
     """
 
     sigma0_Nm_per_rad: float = 40.0
@@ -150,14 +150,14 @@ def lugre_step(
 
 
 class LuGreObserver:
-    """Nonlinear angular-velocity observer, seed 002 Eqs. 10-11.
+    """Nonlinear angular-velocity observer, [Costanzo] Eqs. 10-11.
 
     Parameters
     ----------
     params : LuGreParams
         sigma_0, sigma_1, J.
     gain_l : float
-        Observer gain ``l`` > 0 (seed 002: 1e3).  Eq. 11's claim: ``omega_hat``
+        Observer gain ``l`` > 0 ([Costanzo]: 1e3).  Eq. 11's claim: ``omega_hat``
         converges to ``omega`` for any positive ``l``.
     min_friction_torque_Nm : float
         Floor on ``g`` (a zero grip force would give ``sigma0/g = inf``).

@@ -1,12 +1,12 @@
-"""PID grip-force controller with a dead zone: the baseline (seed 004 Sec. 3.3).
+"""PID grip-force controller with a dead zone: the baseline ([USDConvNet] Sec. 3.3).
 
-seed 004 (50 Hz loop) computes, per sample ``i``::
+[USDConvNet] (50 Hz loop) computes, per sample ``i``::
 
     e_r(i) = f_target(i) - f_measured(i)
     e(i)   = 0.01 e_r(i)  if |e_r(i)| < thr (150 mN)  else  e_r(i)        (dead zone)
     u(i)   = Kp e(i) + Ki sum e(i) + Kd [e(i) - e(i-1)],  Kp 0.4, Ki 0.04, Kd 0.5
 
-Inside the dead zone seed 004 scales the error by 0.01 rather than zeroing
+Inside the dead zone [USDConvNet] scales the error by 0.01 rather than zeroing
 it; ``dead_zone_gain`` (default 0.01) reproduces that, ``dead_zone_gain = 0``
 zeroes it.  The integrator accumulates the dead-zoned error, so inside the
 zone it creeps at 1 % of the rate (``dead_zone_gain = 0``: it holds exactly).
@@ -14,19 +14,19 @@ zone it creeps at 1 % of the rate (``dead_zone_gain = 0``: it holds exactly).
 Our discrete form (any rate, gains in SI)
     The per-sample gains at 50 Hz are converted to rate-independent ones:
     ``Ki = 0.04 * 50 = 2.0 1/s`` (sum -> integral ``sum e dt``) and
-    ``Kd = 0.5 / 50 = 0.01 s`` (difference -> derivative).  seed 004's ``u`` is
+    ``Kd = 0.5 / 50 = 0.01 s`` (difference -> derivative).  [USDConvNet]'s ``u`` is
     a finger flexion (0..4095) of a position-controlled hand; here ``u`` is a
     grip-force command in N, so the gains are N per N and the threshold is
     0.150 N (assumption: flexion ~ force in contact, unit scale).  The
     derivative acts on the measurement (no kick on target steps) through a
-    first-order filter with ``tau_d = 0.02 s`` (seed 004's sample period),
+    first-order filter with ``tau_d = 0.02 s`` ([USDConvNet]'s sample period),
     ``d(k) = a d(k-1) + (1 - a) (y(k) - y(k-1)) / dt``, ``a = exp(-dt/tau_d)``::
 
         I(k) = I(k-1) + e(k) dt             (frozen when saturated and pushing out)
         F(k) = clamp([f_target] + Kp e(k) + Ki I(k) - Kd d(k), F_min, F_max)
 
     ``feedforward=True`` adds the target itself (the PID then only trims the
-    low-level force loop's error); the default (False) is seed 004's absolute
+    low-level force loop's error); the default (False) is [USDConvNet]'s absolute
     form, in which the integrator carries the steady command.
 """
 
@@ -44,7 +44,7 @@ __all__ = ["DeadZonePIDConfig", "DeadZonePIDController"]
 
 @dataclass(frozen=True)
 class DeadZonePIDConfig:
-    """Gains of :class:`DeadZonePIDController` (seed 004 Sec. 3.3, rescaled from 50 Hz).
+    """Gains of :class:`DeadZonePIDController` ([USDConvNet] Sec. 3.3, rescaled from 50 Hz).
 
     Attributes
     ----------
@@ -57,7 +57,7 @@ class DeadZonePIDConfig:
     threshold_N : float
         Dead-zone threshold on |e_r|, N (0.150).
     dead_zone_gain : float
-        Error scale inside the dead zone (seed 004: 0.01; 0 zeroes the error).
+        Error scale inside the dead zone ([USDConvNet]: 0.01; 0 zeroes the error).
     derivative_time_constant_s : float
         Derivative filter time constant, s (0.02; 0: raw difference).
     feedforward : bool
@@ -89,7 +89,7 @@ class DeadZonePIDConfig:
     def from_per_sample(
         cls, kp: float = 0.4, ki: float = 0.04, kd: float = 0.5, rate_hz: float = 50.0, **kwargs
     ) -> DeadZonePIDConfig:
-        """Config from per-sample gains at ``rate_hz`` (seed 004: 0.4, 0.04, 0.5 at 50 Hz).
+        """Config from per-sample gains at ``rate_hz`` ([USDConvNet]: 0.4, 0.04, 0.5 at 50 Hz).
 
         >>> c = DeadZonePIDConfig.from_per_sample()
         >>> c.kp, c.ki_per_s, c.kd_s
@@ -99,7 +99,7 @@ class DeadZonePIDConfig:
 
 
 class DeadZonePIDController(GripController):
-    """Grip-force PID with seed 004's dead zone and conditional integration.
+    """Grip-force PID with [USDConvNet]'s dead zone and conditional integration.
 
     ``step(target_N, measured_N, dt_s)`` returns the grip-force command in N.
 
@@ -127,7 +127,7 @@ class DeadZonePIDController(GripController):
         self.error_N = 0.0
 
     def dead_zone(self, error_N: float) -> float:
-        """seed 004's dead zone on the raw error."""
+        """[USDConvNet]'s dead zone on the raw error."""
         c = self.config
         return error_N * c.dead_zone_gain if abs(error_N) < c.threshold_N else error_N
 

@@ -1,11 +1,11 @@
-"""Controlled sliding for gripper and object pivoting (seed 002 Sec. II-D, Eq. 15).
+"""Controlled sliding for gripper and object pivoting ([Costanzo] Sec. II-D, Eq. 15).
 
 The grip is brought from its current value down to the smallest value that
 still holds the object, ``f_t / mu``, through a first-order discrete filter::
 
     f_nCS(k+1) = (1 - alpha_CS) f_nCS(k) + alpha_CS f_t(k) / mu          (15)
 
-seed 002 uses ``alpha_CS = 0.004`` at 500 Hz for a time constant of 0.5 s.
+[Costanzo] uses ``alpha_CS = 0.004`` at 500 Hz for a time constant of 0.5 s.
 Rescaled to any rate with the same time constant ``T``::
 
     alpha_CS = 1 - exp(-dt / T)
@@ -34,7 +34,7 @@ __all__ = ["ControlledSlidingConfig", "ControlledSlidingController", "sliding_al
 
 
 def sliding_alpha(dt_s, time_constant_s=0.5) -> np.ndarray:
-    """``alpha_CS = 1 - exp(-dt / T)`` of seed 002 Eq. 15 (vectorized).
+    """``alpha_CS = 1 - exp(-dt / T)`` of [Costanzo] Eq. 15 (vectorized).
 
     >>> np.round(sliding_alpha([1 / 500, 1 / 650], 0.5), 6)  # 500 Hz: the paper's 0.004
     array([0.003992, 0.003072])
@@ -51,9 +51,9 @@ class ControlledSlidingConfig:
     Attributes
     ----------
     mu : float
-        Friction coefficient of the grasp (seed 002 tasks: 0.7 box, 0.9 bottle).
+        Friction coefficient of the grasp ([Costanzo] tasks: 0.7 box, 0.9 bottle).
     time_constant_s : float
-        Filter time constant T, s (seed 002: 0.5).
+        Filter time constant T, s ([Costanzo]: 0.5).
     min_force_N, max_force_N : float
         Command limits, N.
     """
@@ -71,7 +71,7 @@ class ControlledSlidingConfig:
 
 
 class ControlledSlidingController(GripController):
-    """First-order descent of the grip towards ``f_t / mu`` (seed 002 Eq. 15).
+    """First-order descent of the grip towards ``f_t / mu`` ([Costanzo] Eq. 15).
 
     >>> cs = ControlledSlidingController(ControlledSlidingConfig(mu=0.5))
     >>> cs.reset(10.0)

@@ -1,4 +1,4 @@
-"""Slipping avoidance from the LuGre velocity observer (seed 002 Sec. II-C, Eqs. 12-14).
+"""Slipping avoidance from the LuGre velocity observer ([Costanzo] Sec. II-C, Eqs. 12-14).
 
 The grip-force reference is a static part plus a dynamic part::
 
@@ -14,7 +14,7 @@ measured friction torque ``y = tau_n`` and by ``g = |tau_nLS| + |c f_tLS|``
 tau_n_Nm)``, evaluated at the measured grip (or the last command).  The dynamic
 term vanishes once the object stops moving.
 
-Published values (seed 002 Sec. IV): ``alpha_s = 1.1``, ``alpha_d = 13`` (N per
+Published values ([Costanzo] Sec. IV): ``alpha_s = 1.1``, ``alpha_d = 13`` (N per
 rad/s), ``C_d = (s + 5.3)/(s + 1.5)``, ``l = 1e3``, ``sigma_0 = 40 N m/rad``,
 ``sigma_1 = 0.06 N m s/rad``, ``J = 1e-3 kg m^2``.  Discretization: the
 observer uses the exact frozen-coefficient exponential step of
@@ -22,7 +22,7 @@ observer uses the exact frozen-coefficient exponential step of
 pre-warping at ``sqrt(5.3 * 1.5) = 2.82 rad/s`` (:mod:`.filters`), DC gain
 ``5.3/1.5`` kept exactly.  The absolute value makes the dynamic action
 independent of the sign convention of ``tau_n``.  Force limits: 1.2 N (the
-contact force of seed 002's Task 1) and 80 N (the WSG-50's maximum).
+contact force of [Costanzo]'s Task 1) and 80 N (the WSG-50's maximum).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ MaxFrictionTorque = Callable[[float, float, float], float]
 
 @dataclass(frozen=True)
 class SlipAvoidanceConfig:
-    """Gains of :class:`SlipAvoidanceController` (seed 002 Sec. IV).
+    """Gains of :class:`SlipAvoidanceController` ([Costanzo] Sec. IV).
 
     Attributes
     ----------
@@ -65,7 +65,7 @@ class SlipAvoidanceConfig:
     min_friction_torque_Nm : float
         Floor on g (N m), guards ``sigma0 / g`` at a vanishing grip.
     release_time_constant_s : float
-        0 (seed 002): the reference is ``alpha_s f_nLS + f_nd`` of the current sample.  > 0:
+        0 ([Costanzo]): the reference is ``alpha_s f_nLS + f_nd`` of the current sample.  > 0:
         the reference follows a rise of that sum at once and a fall only through a
         first-order decay of this time constant (a peak hold).  Why: the measured load drops
         when the grasp starts to slide (the contact then carries only the KINETIC friction,
@@ -75,7 +75,7 @@ class SlipAvoidanceConfig:
         can also dip with the sensor noise.  The hold keeps the grip while the load
         recovers and releases it smoothly once the load has settled lower.
     observer_filter_s : float
-        0 (seed 002): the observer reads the measured torque as it is.  > 0: through a
+        0 ([Costanzo]): the observer reads the measured torque as it is.  > 0: through a
         first-order low-pass of this time constant (exact ZOH pole).  In stick the observer
         returns ``omega_hat ~ d tau_n/dt / sigma_0``, the derivative of its input: the wrist
         sensor's torque noise at the grasp (~4 mN m, white at 650 Hz) becomes a dynamic
@@ -179,9 +179,9 @@ class SlipAvoidanceController(GripController):
     Parameters
     ----------
     min_grip_force : callable
-        ``min_grip_force(f_t_N, tau_n_Nm) -> f_nLS`` in N (seed 002 Eq. 13).
+        ``min_grip_force(f_t_N, tau_n_Nm) -> f_nLS`` in N ([Costanzo] Eq. 13).
     max_friction_torque : callable
-        ``g(grip_force_N, f_t_N, tau_n_Nm) -> N m`` (seed 002 Eq. 8).
+        ``g(grip_force_N, f_t_N, tau_n_Nm) -> N m`` ([Costanzo] Eq. 8).
     config : SlipAvoidanceConfig
 
     Attributes

@@ -1,9 +1,9 @@
 """Unscented-Kalman variant of the LuGre velocity observer (filterpy).
 
 State ``x = [zeta, omega]``, measurement ``y = sigma0 zeta + sigma1 omega``
-(seed 002 Eq. 9).  The external torque ``u`` is unknown, so ``omega`` is
+([Costanzo] Eq. 9).  The external torque ``u`` is unknown, so ``omega`` is
 modelled as a random walk (``J omega' = u - y`` is the unknown part) and
-``zeta`` follows seed 002 Eq. 6 with ``omega`` held over the step, solved
+``zeta`` follows [Costanzo] Eq. 6 with ``omega`` held over the step, solved
 exactly: ``zeta' = omega - beta zeta``, ``beta = sigma0 |omega| / g``, i.e.
 ``zeta_{k+1} = zeta_eq + (zeta_k - zeta_eq) exp(-beta dt)`` with
 ``zeta_eq = g sign(omega) / sigma0`` (``zeta + omega dt`` when ``beta dt`` ~ 0).
@@ -327,7 +327,7 @@ class ScalarLuGreUKFObserver:
 
 class SlipAvoidanceUKFController(SlipAvoidanceController):
     """:class:`~affordance.control.slip.SlipAvoidanceController` with the UKF observer in
-    place of seed 002's high-gain one (same static term, ``C_d``, gains and peak hold).
+    place of [Costanzo]'s high-gain one (same static term, ``C_d``, gains and peak hold).
 
     The UKF reads the torque as it is (its measurement noise ``measurement_std_Nm`` takes
     the place of the published observer's input low-pass, so ``config.observer_filter_s``

@@ -120,7 +120,7 @@ class DatasetWriter:
     config : dict
         JSON-serializable campaign configuration (stored in the manifest).
     sample_rate_hz : float
-        Sample rate the signal files must have (650 Hz, seed 001 Sec. V).
+        Sample rate the signal files must have (650 Hz, [Vina] Sec. V).
     object_info : dict, optional
         Where the campaign's object was found (``ObjectRef.to_dict()`` plus the campaign
         file's folder), stored as the manifest's ``campaign.object`` so that a report

@@ -1,4 +1,4 @@
-"""Gaussian-process slip bounds (seed 001 Sec. III-B, IV, V-B).
+"""Gaussian-process slip bounds ([Vina] Sec. III-B, IV, V-B).
 
 * :class:`SlipBoundGP`: one GP per slip quantity against grasp-pose
   features, SE-ARD kernel + noise, ML-II hyperparameters, gpytorch or
@@ -8,7 +8,7 @@
   ``beta(pose) = tau_slip / f_n**(4/3)`` (Eqs. 2-3) to predict at any grip force.
 * :mod:`~affordance.gp.calibration`: coverage, calibration report and the
   procedure-consistency test of Fig. 12.
-* Kernels (``SlipBoundGP(kernel=...)``): seed 001's squared exponential, Matérn
+* Kernels (``SlipBoundGP(kernel=...)``): [Vina]'s squared exponential, Matérn
   5/2, 3/2, 1/2 (:mod:`~affordance.gp.matern`), chosen per GP by
   :func:`select_kernel` (LOO predictive density or BIC).
 * :meth:`SlipBoundGP.loo`: closed-form leave-one-out calibration (:mod:`~affordance.gp.loo`).

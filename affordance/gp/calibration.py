@@ -1,7 +1,7 @@
-"""Calibration of GP bands and the procedure-consistency test (seed 001 Figs. 10-12).
+"""Calibration of GP bands and the procedure-consistency test ([Vina] Figs. 10-12).
 
 Pure functions on arrays (``coverage``, ``calibration_report``) and one test
-on a fitted model (``consistency_test``). Seed 001 Fig. 12 shows test points
+on a fitted model (``consistency_test``). [Vina] Fig. 12 shows test points
 collected with one action (pushing) sitting clearly off a GP trained with
 another (rotating): "the action is not proceeding according to the model".
 :func:`consistency_test` turns that observation into a hypothesis test.
@@ -43,7 +43,7 @@ def _triple(y_true, mean, std):
 def coverage(y_true, mean, std, k: float = 2.0, side: str = "lower") -> float:
     """Fraction of ``y_true`` inside the ``k``-sigma band.
 
-    ``side="lower"``: ``y >= mean - k std`` (the stability boundary of seed 001
+    ``side="lower"``: ``y >= mean - k std`` (the stability boundary of [Vina]
     Fig. 10; a calibrated Gaussian gives ``Phi(k)``, 0.977 for k = 2);
     ``"upper"``: ``y <= mean + k std``; ``"two_sided"``: ``|y - mean| <= k std``
     (``2 Phi(k) - 1``, 0.954 for k = 2).
@@ -158,7 +158,7 @@ def consistency_test(
     joint: bool = True,
     test_var=None,
 ) -> ConsistencyResult:
-    """Do new slip measurements follow the model? (seed 001 Fig. 12).
+    """Do new slip measurements follow the model? ([Vina] Fig. 12).
 
     Residuals ``r = y - mu`` under the model's *observation* predictive
     distribution ``N(mu, Sigma)`` give two statistics:

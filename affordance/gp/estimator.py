@@ -1,6 +1,6 @@
-"""``SlipBoundGP``: the slip-threshold Gaussian process of seed 001 Sec. III-B.
+"""``SlipBoundGP``: the slip-threshold Gaussian process of [Vina] Sec. III-B.
 
-One GP per slip quantity (``f_slip`` or ``tau_slip``, seed 001 Eq. 8) against
+One GP per slip quantity (``f_slip`` or ``tau_slip``, [Vina] Eq. 8) against
 grasp-pose features (Eq. 7), squared-exponential ARD kernel with Gaussian
 noise (Eq. 6, see :mod:`affordance.gp.kernel`; Matérn kernels that can follow
 a friction step are an option, :mod:`affordance.gp.matern`), hyperparameters
@@ -63,7 +63,7 @@ _backend_module = _checks.backend_module
 class SlipBoundGP(RegressorMixin, BaseEstimator):
     """Gaussian-process regressor of a slip threshold with ML-II hyperparameters.
 
-    Kernel (seed 001 Eq. 6, one length scale per feature):
+    Kernel ([Vina] Eq. 6, one length scale per feature):
     ``k(x, x') = sigma_f**2 exp(-sum_j (x_j - x'_j)**2 / (2 l_j**2)) + sigma_n**2 delta(x, x')``
     (``kernel="se"``; the Matérn kernels replace the exponential by a Matérn
     function of the same scaled distance, see :mod:`affordance.gp.matern`).
@@ -100,14 +100,14 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
     ard_threshold : float
         ARD selection drops features with ``l_j > ard_threshold * range_j``.
     kernel : {"se", "matern52", "matern32", "matern12"}
-        Covariance function. Default ``"se"``, seed 001's squared exponential (the
+        Covariance function. Default ``"se"``, [Vina]'s squared exponential (the
         reference). Matérn ``nu`` = 5/2, 3/2, 1/2 have rougher sample paths and can
         follow a friction step (a label edge, a tape) instead of calling it noise;
         :func:`affordance.gp.select_kernel` chooses one per GP by leave-one-out.
     systematic_rel : float in [0, 1)
         A systematic error common to every measurement, relative to the value (a sensor's
         calibration accuracy, the procedure's known bias; :mod:`affordance.pipeline.noise`).
-        Default 0 (seed 001's model).  ML-II cannot see it (it scales all targets alike);
+        Default 0 ([Vina]'s model).  ML-II cannot see it (it scales all targets alike);
         every predictive std gets ``(systematic_rel * mean)**2`` added, so no band claims a
         precision the sensor cannot vouch for.
     input_warp : None or (x_knots, u_knots)
@@ -480,7 +480,7 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         return mean
 
     def lower_bound(self, X, k: float = 2.0, kind: str = "observation") -> np.ndarray:
-        """``mean - k * std``: the stability boundary of seed 001 Fig. 10.
+        """``mean - k * std``: the stability boundary of [Vina] Fig. 10.
 
         Default ``kind="observation"``: the boundary is about new noisy slip
         measurements (see the module docstring).

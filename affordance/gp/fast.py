@@ -14,7 +14,7 @@ vector product:
     \\mu = m_0 + w^\\top e + m(x), \\quad
     \\sigma_f^2(x) = v_0 - |B e|^2 \\;(+\\,\\sigma_n^2 \\text{ for observations})
 
-with ``kappa(r) = exp(-r**2 / 2)`` for the squared exponential of seed 001
+with ``kappa(r) = exp(-r**2 / 2)`` for the squared exponential of [Vina]
 (the default, computed as before from the squared distance, no square root)
 and the unit-variance Matérn function of :mod:`affordance.gp.matern` otherwise.
 
@@ -216,6 +216,6 @@ class FastGPPredictor:
         return np.exp(D, out=D)
 
     def lower_bound_one(self, x, k: float = 2.0, kind: str = "observation") -> float:
-        """``mean - k * std`` at one point (the stability boundary of seed 001 Fig. 10)."""
+        """``mean - k * std`` at one point (the stability boundary of [Vina] Fig. 10)."""
         mean, std = self.predict_one(x, kind)
         return mean - float(as_nonnegative("k", k)) * std

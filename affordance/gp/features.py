@@ -1,4 +1,4 @@
-"""Input maps for many features: PCA and ARD-based selection (seed 001 Sec. III-B-2).
+"""Input maps for many features: PCA and ARD-based selection ([Vina] Sec. III-B-2).
 
 The paper uses one input feature (``^O x_H``, Eq. 7) and notes that with more
 features "a preprocessing stage with dimensionality reduction would be

@@ -1,6 +1,6 @@
 """ARD kernels, log marginal likelihood and its gradient (numpy).
 
-This is the reference math of the package. The reference kernel is seed 001's
+This is the reference math of the package. The reference kernel is [Vina]'s
 squared exponential (Sec. III-B, Eq. 6, with one length scale per input
 feature, "automatic relevance determination"):
 
@@ -63,7 +63,7 @@ __all__ = [
 #: when a Cholesky factorization fails: 0, then 1e-8 escalating to 1e-2.
 JITTER_LADDER: tuple[float, ...] = (0.0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2)
 
-#: Kernel names, smoothest first: seed 001's squared exponential (the reference), then
+#: Kernel names, smoothest first: [Vina]'s squared exponential (the reference), then
 #: Matérn 5/2, 3/2, 1/2 (sample paths twice, once, not differentiable).
 KERNELS: tuple[str, ...] = ("se", "matern52", "matern32", "matern12")
 
@@ -80,7 +80,7 @@ def check_kernel(kernel) -> str:
 
 
 def se_ard_kernel(X1, X2, sigma_f: float, length_scale) -> np.ndarray:
-    """Squared-exponential ARD covariance (no noise term), seed 001 Eq. 6.
+    """Squared-exponential ARD covariance (no noise term), [Vina] Eq. 6.
 
     ``k(x, x') = sigma_f**2 * exp(-0.5 * sum_j (x_j - x'_j)**2 / l_j**2)``.
     Distances are summed feature by feature (no ``|a|^2 + |b|^2 - 2ab``
@@ -246,7 +246,7 @@ def log_marginal_likelihood(
         Also return the gradient with respect to ``[theta..., c]``
         (shape ``(N + 3,)``; the last entry is ``d/dc = 1^T alpha``).
     kernel : str
-        One of :data:`KERNELS` (default ``"se"``, seed 001 Eq. 6).
+        One of :data:`KERNELS` (default ``"se"``, [Vina] Eq. 6).
 
     Returns
     -------

@@ -1,6 +1,6 @@
 """Matérn ARD kernels with half-integer smoothness (numpy reference math).
 
-The squared exponential of seed 001 Eq. 6 is infinitely differentiable: a GP
+The squared exponential of [Vina] Eq. 6 is infinitely differentiable: a GP
 with it cannot follow a friction step (a label's edge, a tape) and ML-II
 explains the step as noise instead. The Matérn family (GPML Eq. 4.14; Stein
 1999) has sample paths that are only ``ceil(nu) - 1`` times differentiable, so

@@ -1,6 +1,6 @@
 """Physics-informed slip GP: learn the friction coefficient, predict at any grip force.
 
-Seed 001 Eqs. 2-3: ``f_slip = mu_s f_n`` and ``tau_slip = beta_s f_n**(4/3)``.
+[Vina] Eqs. 2-3: ``f_slip = mu_s f_n`` and ``tau_slip = beta_s f_n**(4/3)``.
 The plain GP of Sec. III-B is trained at one grip force; here a GP learns
 the pose-dependent coefficient
 
@@ -37,9 +37,9 @@ __all__ = [
     "compare_extrapolation",
 ]
 
-#: ``f_slip = mu_s f_n`` (seed 001 Eq. 2).
+#: ``f_slip = mu_s f_n`` ([Vina] Eq. 2).
 FORCE_EXPONENT = 1.0
-#: ``tau_slip = beta_s f_n**(4/3)`` (seed 001 Eq. 3).
+#: ``tau_slip = beta_s f_n**(4/3)`` ([Vina] Eq. 3).
 TORQUE_EXPONENT = 4.0 / 3.0
 
 

@@ -21,7 +21,7 @@ candidate kernel (ML-II each) and keeps one by
 
 Ties (scores within ``tie_nats`` nats of the best; ``2 tie_nats`` in BIC
 units) go to the smoothest kernel (order of :data:`~affordance.gp.kernel.KERNELS`:
-SE, then Matérn 5/2, 3/2, 1/2), so seed 001's SE stays unless the data
+SE, then Matérn 5/2, 3/2, 1/2), so [Vina]'s SE stays unless the data
 argue against it. The default 0.1 nats only settles degenerate ties (every
 kernel fitting a constant, length scales on their upper bound): a wider
 tolerance would hand a step back to the smooth kernels, whose bands miss it.

@@ -19,7 +19,7 @@ the distinct sampled poses ``x_0 < ... < x_m`` (replicates averaged) and the slo
 piecewise linear between the poses and the identity (slope 1) beyond them.  ``kappa`` (m)
 sets how strongly a relative change stretches the axis: 0 is the plain GP; 0.1 m makes a
 30 % step over 10 mm about four times longer.  Several profiles that share the structure
-(f_slip and tau_slip integrate one friction map, seed 001 Eqs. 2-3) may be warped
+(f_slip and tau_slip integrate one friction map, [Vina] Eqs. 2-3) may be warped
 together: the slope is then the largest of theirs.  The warp is fixed by the data before
 ML-II (an empirical choice, like a kernel chosen by cross-validation; ``kappa`` is chosen
 by :func:`affordance.gp.select_kernel`'s ``warps``).

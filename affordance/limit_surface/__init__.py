@@ -2,14 +2,14 @@
 
 Every surface lives in the ``(f_t, |tau_n|)`` plane at one grip force and shares
 the :class:`LimitSurface` interface (intercepts, ``M_max(F)``, ``F_max(M)``,
-``contains``, the generalized safety margin ``(R_y, R_x)`` of seed 000 Eq. 5,
+``contains``, the generalized safety margin ``(R_y, R_x)`` of [Bogaard] Eq. 5,
 the load ratio, ray hits, boundary normals and a traced boundary):
 
-* :class:`LinearLimitSurface` -- seed 001 Eqs. 4, 10;
-* :class:`EllipticLimitSurface` -- seed 000 Fig. 2;
-* :class:`VirtualLimitSurface` -- seed 002 Sec. II-A (pressure integration, universal
+* :class:`LinearLimitSurface` -- [Vina] Eqs. 4, 10;
+* :class:`EllipticLimitSurface` -- [Bogaard] Fig. 2;
+* :class:`VirtualLimitSurface` -- [Costanzo] Sec. II-A (pressure integration, universal
   approximators, the CoR inverse and the minimum grip force of Eq. 13);
-* fits from measured slip points (seed 000 Sec. III-D, App. A):
+* fits from measured slip points ([Bogaard] Sec. III-D, App. A):
   :func:`fit_ellipse`, :func:`fit_ellipses_by_normal_force`, :class:`QuadraticSurface`,
   :class:`FittedLimitSurface`, and the error record :func:`fit_errors`.
 """

@@ -1,6 +1,6 @@
 """``python -m affordance.limit_surface [--check]``: regenerate ``approximators.json``.
 
-Re-fits the seed 002 approximators of the built-in pressure shapes to the exact
+Re-fits the [Costanzo] approximators of the built-in pressure shapes to the exact
 integrals and writes them atomically (see :func:`.approximators.main`); with
 ``--check`` it only compares them with the shipped file.
 """

@@ -1,7 +1,7 @@
-"""Universal approximators of the normalized virtual limit surface (seed 002 Sec. II-A).
+"""Universal approximators of the normalized virtual limit surface ([Costanzo] Sec. II-A).
 
 The normalized curves ``f~(c~) = f_t / (mu f_n)`` and ``tau~(c~) = tau_n / tau_max``
-of :mod:`.pressure` depend only on the pressure shape, so seed 002 fits them once
+of :mod:`.pressure` depend only on the pressure shape, so [Costanzo] fits them once
 with universal approximators: a sum of sigmoids for ``f~`` and a sum of Gaussians
 for ``tau~`` (its Fig. 2).  Here
 
@@ -181,7 +181,7 @@ def fit_approximator(
     n_gaussians: int = N_GAUSSIANS,
     max_nfev: int = 400,
 ) -> CorApproximator:
-    """Least-squares fit of the seed 002 approximators to the exact curves of ``shape``.
+    """Least-squares fit of the [Costanzo] approximators to the exact curves of ``shape``.
 
     Deterministic (fixed starts, Levenberg-Marquardt with analytic Jacobians);
     records the max abs errors over ``c~`` in [0, 1e6] and checks monotonicity.

@@ -1,7 +1,7 @@
 """The limit-surface interface: one grip force, the (f_t, |tau_n|) plane.
 
 A limit surface (LS) is the boundary of the loads a contact holds without
-slipping, at one grip force (seed 001 Fig. 4, seed 000 Fig. 2, seed 002 Sec.
+slipping, at one grip force ([Vina] Fig. 4, [Bogaard] Fig. 2, [Costanzo] Sec.
 II-A).  Every surface here is a convex, down-closed region of the quadrant
 ``f_t >= 0``, ``|tau_n| >= 0`` bounded by a decreasing curve from
 ``(max_force_N, 0)`` to ``(0, max_torque_Nm)``.  Forces enter as tangential
@@ -24,9 +24,9 @@ load has no ray; it is given the pure-torque direction, hitting
 ``(d lambda / dF [1/N], d lambda / dM [1/(N m)])``.  It is the outward normal
 scaled so that ``normal . hit = 1``; near the boundary ``lambda ~ normal . load``.
 Its ratio ``n_F / n_M`` is a length: for the virtual LS it is the CoR offset
-``c`` (the normal of the LS is the twist, seed 002 Eq. 4).
+``c`` (the normal of the LS is the twist, [Costanzo] Eq. 4).
 
-*Generalized safety margin* (seed 000 Eq. 5, Fig. 2): inside the surface
+*Generalized safety margin* ([Bogaard] Eq. 5, Fig. 2): inside the surface
 (``lambda <= 1``) ``R_y = (M_max(F) - M) / M_max(F)`` and
 ``R_x = (F_max(M) - F) / F_max(M)`` exactly as in the paper, both in [0, 1], 1 at
 no load.  Outside (``lambda > 1``), where ``M_max(F)`` may vanish (``F > F_max``)
@@ -170,7 +170,7 @@ class LimitSurface(abc.ABC):
         return _out(slope)
 
     def safety_margins(self, force_N, torque_Nm):
-        """The generalized safety margin ``(R_y, R_x)`` (seed 000 Eq. 5; see module notes).
+        """The generalized safety margin ``(R_y, R_x)`` ([Bogaard] Eq. 5; see module notes).
 
         ``R_y`` is the torque margin ``(M_max(F) - M) / M_max(F)``, ``R_x`` the force
         margin ``(F_max(M) - F) / F_max(M)``; 1 at no load, 0 on the boundary and

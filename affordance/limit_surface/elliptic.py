@@ -1,7 +1,7 @@
-"""The elliptic limit surface of seed 000 (Sec. II-C, III-A, Fig. 2).
+"""The elliptic limit surface of [Bogaard] (Sec. II-C, III-A, Fig. 2).
 
 At one grip force the slip boundary of a soft finger is close to the ellipse
-(Howe and Cutkosky, seed 000 refs. [12], [13])
+(Howe and Cutkosky, [Bogaard] refs. [12], [13])
 
     (f_t / F_max)^2 + (|tau_n| / M_max)^2 <= 1.
 """
@@ -17,7 +17,7 @@ __all__ = ["EllipticLimitSurface"]
 
 
 class EllipticLimitSurface(LimitSurface):
-    """``(F / F_max)^2 + (M / M_max)^2 <= 1`` (seed 000 Fig. 2).
+    """``(F / F_max)^2 + (M / M_max)^2 <= 1`` ([Bogaard] Fig. 2).
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
-"""Limit surfaces fitted to measured slip points (seed 000 Sec. III-D, IV-A, App. A).
+"""Limit surfaces fitted to measured slip points ([Bogaard] Sec. III-D, IV-A, App. A).
 
-Seed 000 identifies slip points ``(F_xy, |M_z|)`` at eight grip-force levels and
+[Bogaard] identifies slip points ``(F_xy, |M_z|)`` at eight grip-force levels and
 builds the LS two ways: one ellipse per grip-force bin (its Fig. 4, 9), and the
 quadratic surface ``z = c0 + c1 x^2 + c2 y^2`` (Eq. 6) over tangential force ``x``
 and grip force ``y`` giving the slip torque ``z``, fitted by linear regression
@@ -70,7 +70,7 @@ class FittedEllipticLimitSurface(EllipticLimitSurface):
 
 
 def fit_ellipse(force_N, torque_Nm, *, weights=None) -> FittedEllipticLimitSurface:
-    """Origin-centred, axis-aligned ellipse through slip points (seed 000 Sec. III-D).
+    """Origin-centred, axis-aligned ellipse through slip points ([Bogaard] Sec. III-D).
 
     Linear least squares in ``(F^2, M^2)``: minimize ``sum w (alpha F^2 + beta M^2 - 1)^2``
     over ``alpha, beta >= 0`` (non-negative least squares), then ``F_max = alpha^-1/2``,
@@ -111,7 +111,7 @@ def fit_ellipse(force_N, torque_Nm, *, weights=None) -> FittedEllipticLimitSurfa
 def fit_ellipses_by_normal_force(
     force_N, torque_Nm, normal_force_N, bins=8, *, min_points: int = 2
 ) -> list[FittedEllipticLimitSurface]:
-    """One ellipse per grip-force bin (seed 000 Sec. III-D: eight F_z levels).
+    """One ellipse per grip-force bin ([Bogaard] Sec. III-D: eight F_z levels).
 
     ``bins`` is a number of equal-width bins over the range of ``normal_force_N`` or an
     increasing array of edges.  Bins with fewer than ``min_points`` points are skipped;
@@ -145,7 +145,7 @@ def fit_ellipses_by_normal_force(
 
 
 class QuadraticSurface:
-    """``z = c0 + c1 x^2 + c2 y^2`` by linear regression (seed 000 Eq. 6, App. A).
+    """``z = c0 + c1 x^2 + c2 y^2`` by linear regression ([Bogaard] Eq. 6, App. A).
 
     ``x`` tangential force [N], ``y`` grip force [N], ``z`` slip torque [N m]
     (magnitude).  scikit-learn style: ``fit`` returns self; fitted ``coef_ = (c0, c1,
@@ -198,12 +198,12 @@ class QuadraticSurface:
 
 
 def fit_quadratic_surface(force_N, normal_force_N, torque_Nm) -> QuadraticSurface:
-    """``QuadraticSurface().fit(force_N, normal_force_N, torque_Nm)`` (seed 000 Eq. 6)."""
+    """``QuadraticSurface().fit(force_N, normal_force_N, torque_Nm)`` ([Bogaard] Eq. 6)."""
     return QuadraticSurface().fit(force_N, normal_force_N, torque_Nm)
 
 
 class FittedLimitSurface(LimitSurface):
-    """The slice of seed 000's quadratic surface at grip force ``f_n``:
+    """The slice of [Bogaard]'s quadratic surface at grip force ``f_n``:
     ``M_max(F) = max(m0 + c1 F^2, 0)`` with ``m0 = c0 + c2 f_n^2``, ``c1 < 0`` (a
     downward parabola, so the region is convex).
 
@@ -250,7 +250,7 @@ class FittedLimitSurface(LimitSurface):
 
 @dataclass(frozen=True)
 class FitErrors:
-    """Error figures of predicted vs measured values (seed 000 Fig. 9, 14).
+    """Error figures of predicted vs measured values ([Bogaard] Fig. 9, 14).
 
     Relative errors are fractions (0.1181 is 11.81 %); ``p90_relative_error`` is the
     90th percentile (linear interpolation) of ``|pred - meas| / |meas|``.
@@ -272,7 +272,7 @@ class FitErrors:
 
 
 def fit_errors(measured, predicted) -> FitErrors:
-    """MAE, RMSE, mean abs. relative error and its P90 (seed 000 App. A).
+    """MAE, RMSE, mean abs. relative error and its P90 ([Bogaard] App. A).
 
     >>> e = fit_errors([1.0, 2.0, 4.0, 5.0], [1.5, 2.0, 3.0, 5.0])
     >>> e.mae, e.rmse, e.mean_abs_relative_error, round(e.p90_relative_error, 6)

@@ -1,10 +1,10 @@
-"""The linear limit surface of seed 001 (Eqs. 4, 9, 10).
+"""The linear limit surface of [Vina] (Eqs. 4, 9, 10).
 
 Joining the pure-force and pure-torque slip points gives the conservative bound
 
     f_t / f_slip + |tau_n| / tau_slip <= 1,
 
-seed 001 Eq. 10 (``f_t < -(f_slip / tau_slip) tau_n + f_slip``), which with
+[Vina] Eq. 10 (``f_t < -(f_slip / tau_slip) tau_n + f_slip``), which with
 ``f_slip = mu_s f_n`` and ``tau_slip = beta_s f_n`` is Eq. 4.
 """
 
@@ -19,7 +19,7 @@ __all__ = ["LinearLimitSurface"]
 
 
 class LinearLimitSurface(LimitSurface):
-    """``F / F_max + M / M_max <= 1`` (seed 001 Eq. 10).
+    """``F / F_max + M / M_max <= 1`` ([Vina] Eq. 10).
 
     Parameters
     ----------

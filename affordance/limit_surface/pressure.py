@@ -4,7 +4,7 @@ A disk patch of radius ``a`` carries the pressure ``p(r)``, with total normal
 force ``f_n``.  Pure rotation about a centre of rotation (CoR) at distance ``c``
 from the patch centre makes every point slide perpendicular to the vector from
 the CoR to it; Coulomb friction ``mu p`` then gives the net friction wrench
-(seed 002 Sec. II-A, its refs. [12], [13])
+([Costanzo] Sec. II-A, its refs. [12], [13])
 
     f_t(c)   = mu * integral p(r) (c - x) / rho dA,
     tau_n(c) = mu * integral p(r) (r^2 - c x) / rho dA,        rho = |(x - c, y)|,
@@ -52,7 +52,7 @@ def _tanh_sinh(h: float = 1.0 / 6.0, t_max: float = 3.2):
 
 
 _W, _OP, _OM = _tanh_sinh()
-# (k, kappa): 2/3 and 3/8 for a uniform disk, 3 pi / 16 (seed 000 Eq. 4) and 16 / (15 pi) Hertz
+# (k, kappa): 2/3 and 3/8 for a uniform disk, 3 pi / 16 ([Bogaard] Eq. 4) and 16 / (15 pi) Hertz
 _EXACT = {
     "uniform": (2.0 / 3.0, 3.0 / 8.0),
     "hertz": (3.0 * math.pi / 16.0, 16.0 / (15.0 * math.pi)),
@@ -208,7 +208,7 @@ def _wrench_chunk(shape: PressureShape, c: np.ndarray):
 def normalized_wrench(shape: PressureShape, c_tilde) -> tuple[np.ndarray, np.ndarray]:
     """Exact ``(f_t / (mu f_n), tau_n / (mu f_n a))`` for a CoR at ``c~ = c / a`` (>= 0).
 
-    Seed 002 Sec. II-A; closed forms at the ends: ``f_t(0) = 0``,
+    [Costanzo] Sec. II-A; closed forms at the ends: ``f_t(0) = 0``,
     ``tau_n(0) = k`` (2/3 uniform, 3 pi / 16 Hertz), ``f_t(inf) = 1``,
     ``tau_n(inf) = 0``.
 

@@ -1,7 +1,7 @@
 """Monotone cubic-Hermite tables in ``u = ln c~`` with fast inversion.
 
 The virtual limit surface needs the inverse of monotone functions of the CoR
-(seed 002 Sec. II-C: find ``c~`` from a measured wrench).  A table of values and
+([Costanzo] Sec. II-C: find ``c~`` from a measured wrench).  A table of values and
 exact derivatives on a uniform grid in ``u`` gives a C1 cubic-Hermite
 interpolant; inverting it takes a bisection for the cell, a linear guess and
 two Newton steps on the cubic, both as vectorized numpy and as a plain-Python

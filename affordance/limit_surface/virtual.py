@@ -1,4 +1,4 @@
-"""The virtual limit surface of seed 002 (Sec. II-A, II-C, Eq. 13).
+"""The virtual limit surface of [Costanzo] (Sec. II-A, II-C, Eq. 13).
 
 A soft pad of radius ``a`` pressed with ``f_n`` carries an axisymmetric pressure;
 rotation about a CoR at ``c`` from the pad centre gives the friction wrench
@@ -9,12 +9,12 @@ only; they are evaluated through the universal approximators of
 :mod:`.approximators` and monotone tables (:mod:`.tables`).
 
 Grip scaling.  ``f_t,max = mu f_n`` and ``tau_max = k mu f_n a(f_n)`` with
-``k = 2/3`` (uniform), ``3 pi / 16`` (Hertz, seed 000 Eq. 4).  The contact radius
+``k = 2/3`` (uniform), ``3 pi / 16`` (Hertz, [Bogaard] Eq. 4).  The contact radius
 follows ``a(f) = a0 (f / f0)^gamma`` (``radius_exponent = gamma``: 0 for a fixed
-pad, 1/3 for a Hertz contact, seed 000 Eq. 3, 1/4 for Drake hydroelastic sphere
+pad, 1/3 for a Hertz contact, [Bogaard] Eq. 3, 1/4 for Drake hydroelastic sphere
 pads), ``(f0, a0) = (normal_force_N, contact_radius_m)``.
 
-Minimum grip force (seed 002 Eq. 13).  The smallest ``f`` whose LS holds the
+Minimum grip force ([Costanzo] Eq. 13).  The smallest ``f`` whose LS holds the
 load ``(F, M)`` puts it on that LS: ``F = mu f f~(c~)`` and
 ``M = k mu f a(f) tau~(c~)``.  Eliminating ``f`` leaves one monotone equation in
 the CoR,
@@ -45,7 +45,7 @@ _INF = math.inf
 
 
 class VirtualLimitSurface(LimitSurface):
-    """Seed 002's virtual LS of a soft pad at one grip force.
+    """[Costanzo]'s virtual LS of a soft pad at one grip force.
 
     Parameters
     ----------
@@ -68,7 +68,7 @@ class VirtualLimitSurface(LimitSurface):
     ``load_ratio`` and ``contains`` take plain-Python paths (a few microseconds, no
     array allocation) that return floats equal to the numpy paths' to ~1e-15.
     ``wrench_at_cor`` integrates exactly by default (~0.2 ms); per-sample callers that
-    only need the LS point (seed 002 Eq. 8) should pass ``exact=False``.
+    only need the LS point ([Costanzo] Eq. 8) should pass ``exact=False``.
 
     Examples
     --------
@@ -140,7 +140,7 @@ class VirtualLimitSurface(LimitSurface):
     def wrench_at_cor(self, c_m, *, exact: bool = True):
         """Friction wrench ``(f_t [N], tau_n [N m])`` for a CoR at ``c_m >= 0`` from the centre.
 
-        ``exact=True`` integrates the pressure (seed 002 Sec. II-A, accurate to ~1e-11
+        ``exact=True`` integrates the pressure ([Costanzo] Sec. II-A, accurate to ~1e-11
         of the maxima); ``exact=False`` evaluates the fitted approximators.
         """
         c = as_nonnegative("c_m", c_m) / self.contact_radius_m
@@ -152,7 +152,7 @@ class VirtualLimitSurface(LimitSurface):
         return _out(self.max_force_N * f), _out(self.max_torque_Nm * t)
 
     def cor_from_wrench(self, force_N, torque_Nm):
-        """Normalized CoR ``c~`` whose LS point lies on the load's ray (seed 002 Sec. II-C).
+        """Normalized CoR ``c~`` whose LS point lies on the load's ray ([Costanzo] Sec. II-C).
 
         ``tau~(c~) / f~(c~) = (M / F) (f_max / tau_max)``; ``inf`` for a pure force, 0
         for a pure torque and, by convention, for no load (the pure-torque ray).
@@ -175,7 +175,7 @@ class VirtualLimitSurface(LimitSurface):
 
     # -- minimum grip force (Eq. 13) ------------------------------------------------------
     def min_grip_force_N(self, force_N, torque_Nm, *, return_cor: bool = False):
-        """Smallest grip force whose LS holds the load (seed 002 Eq. 13, with ``a(f)``).
+        """Smallest grip force whose LS holds the load ([Costanzo] Eq. 13, with ``a(f)``).
 
         Floats take a plain-Python path (a few microseconds); arrays are vectorized.
         With ``return_cor=True`` also returns ``c~`` of the load on that LS.

@@ -1,1 +1,1 @@
-"""The main job: campaign -> slip GPs -> affordance model -> report (seed 001 Secs. IV-V)."""
+"""The main job: campaign -> slip GPs -> affordance model -> report ([Vina] Secs. IV-V)."""

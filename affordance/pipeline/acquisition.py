@@ -3,7 +3,7 @@
 An adaptive campaign (:mod:`affordance.pipeline.adaptive`) fits one GP per training
 procedure after each round and asks this module for the next ``batch`` poses.  The rule
 targets what the stability boundary needs: the boundary is ``mean - 2 sigma`` of each GP
-(seed 001 Fig. 10), so a pose is worth a new episode where the *latent* band of its GP is
+([Vina] Fig. 10), so a pose is worth a new episode where the *latent* band of its GP is
 wide relative to the signal, ``2 sigma(x) / mean``, above the campaign's target.  Why the
 posterior std, not integrated variance reduction or LOO residuals alone: the boundary is a
 pointwise bound, so its worst pose is what limits every query there; with the noise level
@@ -113,7 +113,7 @@ class Pick:
 
 #: Which other procedures' GPs a procedure's acquisition also follows: sliding's f_slip and
 #: pushing's tau_slip are integrals of the same friction map mu(x_O) over the pads' patch
-#: (seed 001 Eqs. 2-3), so an edge one of them sees is an edge of the other; rotating's
+#: ([Vina] Eqs. 2-3), so an edge one of them sees is an edge of the other; rotating's
 #: tau_slip follows pushing's (the same quantity, checked against each other, Fig. 12).
 COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",), "rotating": ("pushing",)}
 

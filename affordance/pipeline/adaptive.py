@@ -1,6 +1,6 @@
-"""Adaptive campaigns: the robot chooses where to grasp next (beyond seed 001's fixed grid).
+"""Adaptive campaigns: the robot chooses where to grasp next (beyond [Vina]'s fixed grid).
 
-Seed 001 Sec. V-A collects its slip events on a fixed grid of grasp poses (14 sliding, 10
+[Vina] Sec. V-A collects its slip events on a fixed grid of grasp poses (14 sliding, 10
 pushing, 10 rotating).  A grid fine enough for a label's sharp edge wastes episodes on a
 uniform box, and one coarse enough for the box misses the label.  An adaptive campaign
 (``adaptive:`` in the campaign YAML, :class:`~affordance.campaign.config.AdaptiveConfig`)
@@ -160,7 +160,7 @@ def _candidates(lo: float, hi: float) -> np.ndarray:
 #: Edge bisection stops when poses are this close (m); see pipeline.acquisition.
 MIN_SPACING_M = 0.004
 #: Who bisects edges, and whose besides its own: sliding and pushing share the friction map;
-#: rotating's GP only checks pushing's (seed 001 Fig. 12), so it takes band picks only.
+#: rotating's GP only checks pushing's ([Vina] Fig. 12), so it takes band picks only.
 EDGE_COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",)}
 
 

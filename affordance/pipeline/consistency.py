@@ -1,8 +1,8 @@
-"""Fig. 12 of seed 001 as a test: are the test pushes consistent with each tau_slip GP?
+"""Fig. 12 of [Vina] as a test: are the test pushes consistent with each tau_slip GP?
 
 :func:`affordance.gp.consistency_test` of each tau_slip GP (pushing-, rotating-trained) on the
 test pushes' implied slip torques ``T_imp = |tau*| / M_max(f*/F_mean)`` on the ``projection``
-surface (default the virtual surface of the pads' pressure, seed 002), for torque-dominated
+surface (default the virtual surface of the pads' pressure, [Costanzo]), for torque-dominated
 pushes (``f*/F_mean <= max_force_ratio``) where the projection is well conditioned.  Each
 implied torque carries its own variance: the test push's reading error and the spread of
 ``T_imp`` over the plausible limit surfaces, so the test judges the GP, not the unknown
@@ -63,7 +63,7 @@ def consistency(
 
 
 #: The limit-surface shapes a test push's implied slip torque is projected with to measure
-#: how much the (unknown) shape matters (seed 001 Eq. 10, seed 000 Fig. 2, seed 002).
+#: how much the (unknown) shape matters ([Vina] Eq. 10, [Bogaard] Fig. 2, [Costanzo]).
 SHAPE_SPREAD = ("linear", "elliptic", "virtual")
 #: Relative error (RMS, random and bias) of a test push's onset torque against the
 #: simulator's: torque pushes on the uniform box at 25 N (benchmarks/calibrate_extraction.py,

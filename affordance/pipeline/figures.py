@@ -1,7 +1,7 @@
 """Figures of the main job's report (matplotlib, Agg; PNG files).
 
 * ``fig10_f_slip.png``, ``fig11_tau_slip_pushing.png``, ``fig12_tau_slip_rotating.png``:
-  seed 001 Figs. 10-12 -- GP mean, ``k``-sigma observation band (the stability boundary is
+  [Vina] Figs. 10-12 -- GP mean, ``k``-sigma observation band (the stability boundary is
   its lower edge), training points, test pushes (the raw component and the limit the push
   implies along the model's limit surface), and the object's ground-truth curve.
 * ``limit_surface.png``: the test pushes in the normalized plane ``(f*/F, |tau*|/T)`` with
@@ -51,7 +51,7 @@ def _grid(result: FitResult, n: int = 200) -> np.ndarray:
 def gp_figure(
     result: FitResult, events: pd.DataFrame, which: str, *, spec=None, patch=None, ax=None
 ):
-    """One of seed 001 Figs. 10-12: ``which`` in ("f_slip", "tau_pushing", "tau_rotating")."""
+    """One of [Vina] Figs. 10-12: ``which`` in ("f_slip", "tau_pushing", "tau_rotating")."""
     plt = _plt()
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 4.0))

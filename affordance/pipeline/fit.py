@@ -1,6 +1,6 @@
 """Fit the slip-bound GPs of a campaign dataset and build the affordance model.
 
-Seed 001 Sec. III-B / V-B: one GP learns ``f_slip`` from the *sliding* episodes, one learns
+[Vina] Sec. III-B / V-B: one GP learns ``f_slip`` from the *sliding* episodes, one learns
 ``tau_slip`` from the *pushing* episodes (the paper's choice, default here), both against the
 grasp pose ``^O x_H`` (``pose_x_m``, Eq. 7).  A second ``tau_slip`` GP is learned from the
 *rotating* episodes for the procedure-consistency check of Fig. 12.  The two main GPs and a
@@ -56,7 +56,7 @@ class FitError(ValueError):
 class FitConfig:
     """How to fit: surface shape, GP backend and settings, which procedure trains tau_slip.
 
-    ``mean``: the GP prior mean, ``"zero"`` (default; seed 001's and issue 5's),
+    ``mean``: the GP prior mean, ``"zero"`` (default; [Vina]'s and issue 5's),
     ``"constant"`` (learned by ML-II) or ``"auto"``: per GP, both are fitted and the
     constant is kept when it raises the log marginal likelihood by more than ``0.5 ln n``
     nats (the BIC price of its one extra hyperparameter; the zero mean is the constant one
@@ -72,9 +72,9 @@ class FitConfig:
     the data's smooth interpolant: a latent band 2.8 % of the signal wide (f_slip, seed 0).
     ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
     sphere pads); it also moves slip values measured at another grip force to the reference
-    grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` (seed 001 Eqs. 2-3).
+    grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` ([Vina] Eqs. 2-3).
     ``tau_procedure``: which procedure trains the model's tau_slip GP; ``"auto"`` (default):
-    pushing (seed 001's choice) when the dataset has completed pushing episodes, else rotating.
+    pushing ([Vina]'s choice) when the dataset has completed pushing episodes, else rotating.
     ``min_noise_fraction``: the lower bound of each GP's ``sigma_n``, as a fraction of its
     mean training target (0.1 %: the F/T extraction's resolution; the dry run's noise-only
     extraction scatters by 0.04-0.05 % median, the station's by 0.1-0.3 %).  On ~10 points
@@ -88,7 +88,7 @@ class FitConfig:
     encoders (:mod:`affordance.procedures.episode`); the slip happened with the pads
     there, after ~0.3-0.7 mm of pre-slip creep.  Rows without it (older datasets) fall
     back to ``pose_x_m``, with a fit warning.  ``"nominal"``: the commanded ``pose_x_m``
-    (seed 001's ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
+    ([Vina]'s ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
     of ``f_slip``, twice the f GP's band.
     ``min_feature_m``: the narrowest friction feature (a tape, a label's strip, e.g. 0.01 m)
     the model vouches not to have missed: neighbouring training poses more than
@@ -121,7 +121,7 @@ class FitConfig:
 
     @classmethod
     def paper(cls, **kw) -> FitConfig:
-        """Seed 001's fit: the squared exponential, ML-II's own noise level (with the
+        """[Vina]'s fit: the squared exponential, ML-II's own noise level (with the
         ``min_noise_fraction`` floor), no systematic floor; the adequacy is still checked."""
         return cls(**{"noise": "free", "kernels": ("se",), "systematic": False, "warps": (0.0,),
                       "kernel_criterion": "loo", **kw})  # fmt: skip
@@ -325,7 +325,7 @@ def _grip_force(events: pd.DataFrame, caught: list[str]) -> float:
     if hi - lo > 1e-9 * hi:
         caught.append(
             f"training episodes at grip forces {lo:g} .. {hi:g} N: slip values moved to the "
-            f"median {g0:g} N with the friction laws (seed 001 Eqs. 2-3)"
+            f"median {g0:g} N with the friction laws ([Vina] Eqs. 2-3)"
         )
     return g0
 

@@ -6,9 +6,9 @@
 1. **noise**: the extraction noise of the procedure (its replicates pooled with the lab
    calibration, :func:`affordance.pipeline.noise.estimate_noise`); with ``noise="measured"``
    ML-II's ``sigma_n`` is kept inside its 99 % confidence interval, so an unresolved edge
-   cannot be explained as noise; ``"free"`` is seed 001's ML-II (with the
+   cannot be explained as noise; ``"free"`` is [Vina]'s ML-II (with the
    ``min_noise_fraction`` floor);
-2. **kernel and warp**: the candidates of ``kernels`` (squared exponential, seed 001's, and
+2. **kernel and warp**: the candidates of ``kernels`` (squared exponential, [Vina]'s, and
    the Matérn family, which can follow a label's edge) on the pose itself and on the
    pose warped by the arc length of the measured profiles for each ``warps`` strength
    (:mod:`affordance.gp.warp`: a length scale that is short at the edges and long on a

@@ -4,7 +4,7 @@ A GP fitted by ML-II chooses its noise level ``sigma_n`` freely.  On a few poses
 object with sharp friction edges it may call an unresolved edge noise (a long length scale
 and a ``sigma_n`` many times the measurement's), and on a smooth one it may shrink the band
 below what any F/T sensor can vouch for.  This module supplies the two numbers that stop
-both (issue 15; seed 001 Sec. III-B takes ``sigma_n`` from ML-II alone):
+both (issue 15; [Vina] Sec. III-B takes ``sigma_n`` from ML-II alone):
 
 * **the random error of one extracted slip value** (N or N m), measured by the campaign itself from
   replicate episodes (the same commanded pose and grip force, other sensor-noise seeds),

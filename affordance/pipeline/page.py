@@ -6,7 +6,7 @@ a folder from elsewhere): no script, no stylesheet or font from anywhere else; t
 are the PNGs beside it (``figures/``), the Meshcat replays the standalone pages in
 ``replays/`` (:mod:`affordance.pipeline.replays`).  Sections: the object and campaign,
 the verdict (:mod:`affordance.pipeline.verdict`: "safe to use between ...", "not
-trustworthy near ..."), the figures (seed 001 Figs. 10-12 with the ground truth, the limit
+trustworthy near ..."), the figures ([Vina] Figs. 10-12 with the ground truth, the limit
 surface, the affordance map), the calibration numbers, the episode table (from the
 dataset, with the failures' reasons), the replays, the hyperparameters, versions and seed.
 
@@ -31,7 +31,7 @@ INDEX = "index.html"
 """The page's file name inside the report folder."""
 
 FIGURES = (
-    ("fig10_f_slip.png", "Force limit f_slip along the object (seed 001 Fig. 10)",
+    ("fig10_f_slip.png", "Force limit f_slip along the object ([Vina] Fig. 10)",
      "GP mean, its band (the lower edge is the safe limit), the sliding measurements, the "
      "test pushes and the ground truth (green)."),
     ("fig11_tau_slip_pushing.png", "Torque limit tau_slip learned by pushing (Fig. 11)",

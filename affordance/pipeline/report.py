@@ -1,6 +1,6 @@
 """Calibration of a fitted campaign against its test pushes and the simulator's ground truth.
 
-The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
+The numbers of the main job's ``summary.json`` ([Vina] Sec. V-B, Figs. 10-12):
 
 * **Test-push coverage.**  A test push slips under a *combined* load ``(f_t*, |tau_n*|)``,
   so it is compared with the limit surface, not with one GP alone (its ``f_t*`` is far below
@@ -60,7 +60,7 @@ The numbers of the main job's ``summary.json`` (seed 001 Sec. V-B, Figs. 10-12):
 * **Consistency** (Fig. 12).  :func:`affordance.gp.consistency_test` of each tau_slip GP
   (pushing-, rotating-trained) on the test pushes' implied slip torques
   ``T_imp = |tau*| / M_max(f*/F_mean)`` on the ``projection`` surface (default the virtual
-  surface of the pads' pressure, seed 002), for torque-dominated pushes
+  surface of the pads' pressure, [Costanzo]), for torque-dominated pushes
   (``f*/F_mean <= max_force_ratio``) where the projection is well conditioned.
 
 ``gt_*`` columns and the object's ground truth are used here only, never for fitting.

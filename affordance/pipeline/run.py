@@ -53,7 +53,7 @@ class RunConfig:
     and the Ray cluster, :func:`~affordance.campaign.runner.run_campaign`; default: the
     campaign config's ``executor:`` section).  ``design``: the packaged campaign without
     ``config_path``: ``"adaptive"`` (default, :mod:`affordance.pipeline.adaptive`) or
-    ``"paper"`` (seed 001's fixed 14 / 10 / 10 / 10 design).  ``replays``: record one
+    ``"paper"`` ([Vina]'s fixed 14 / 10 / 10 / 10 design).  ``replays``: record one
     episode per procedure as an offline Meshcat page into ``replays/``
     (:mod:`affordance.pipeline.replays`; one more simulation each); refused for a dry run,
     which has no Drake scene.  ``studies``: then execute the study notebooks on the report

@@ -9,8 +9,8 @@
   default campaign as a dry run (:func:`affordance.campaign.synthetic.synthetic_episode`) in
   a temporary folder.
 * :func:`limit_surface_errors`: linear, elliptic, virtual and fitted limit surfaces on the
-  combined-load test pushes, with the error figures of seed 000 App. A.
-* :func:`pouring_affordance`: seed 001 Fig. 6 -- which grasp poses let a box pivot against a
+  combined-load test pushes, with the error figures of [Bogaard] App. A.
+* :func:`pouring_affordance`: [Vina] Fig. 6 -- which grasp poses let a box pivot against a
   bowl's edge (rotate about x_H) before it translates.
 """
 
@@ -160,7 +160,7 @@ def _limits(data: StudyData, x: np.ndarray, which: str):
 
 
 def limit_surface_errors(data: StudyData, *, limits: str = "gp_mean") -> pd.DataFrame:
-    """Error of each limit-surface shape on the test pushes (seed 000 App. A figures).
+    """Error of each limit-surface shape on the test pushes ([Bogaard] App. A figures).
 
     Each test push ``(f*, |tau*|)`` slipped, so it lies on the true surface.  A shape scaled
     by the pure limits ``(F, T)`` at the push's pose (``limits="gp_mean"``: the GP means,
@@ -200,7 +200,7 @@ def limit_surface_errors(data: StudyData, *, limits: str = "gp_mean") -> pd.Data
 def pouring_affordance(
     model, poses_m, *, edge_x_m: float, force_N: float = 1.0, grip_force_N=None
 ) -> pd.DataFrame:
-    """Seed 001 Fig. 6: does the grasp let the box pivot on the bowl's edge?
+    """[Vina] Fig. 6: does the grasp let the box pivot on the bowl's edge?
 
     The box rests with its end at ``x_O = edge_x_m`` on the bowl's rim; the rim pushes on it
     with a tangential force ``f`` (in the y_H-z_H plane), which at the grasp is ``f`` plus a

@@ -24,7 +24,7 @@ def unsafe_answers(result, spec, *, patch=None, n_poses: int = 41) -> dict:
     Over ``n_poses`` poses spanning the training poses x every direction of
     :data:`UNSAFE_DIRECTIONS_DEG` x every magnitude of :data:`UNSAFE_MAGNITUDES`: a load
     ``m`` times beyond the true limit surface along its ray (the pads' integrated-pressure
-    surface, seed 002 Sec. II-A, through the true ``f_slip`` and ``tau_slip`` of
+    surface, [Costanzo] Sec. II-A, through the true ``f_slip`` and ``tau_slip`` of
     :func:`ground_truth_curves`), applied as ``f_y`` and ``t_x`` in H at the training grip
     force.  ``fraction``: the share of these loads the model's :meth:`query
     <affordance.query.AffordanceModel.query>` calls ``safe``; ``worst``: the pose, direction

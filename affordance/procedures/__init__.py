@@ -1,4 +1,4 @@
-"""Autonomous training procedures of seed 001 Sec. V-A/B as single episodes in the station.
+"""Autonomous training procedures of [Vina] Sec. V-A/B as single episodes in the station.
 
 * :func:`run_episode` -- one episode of an :class:`EpisodeSpec`
   -> :class:`EpisodeOutcome` (dataset row + 650 Hz signals + timing)

@@ -11,7 +11,7 @@ an undetected slip gives ``record.status == "failed"`` with the reason; nothing 
 
 Signal table (:mod:`affordance.dataset` schema): ``left_*`` is the left wrist's reading
 tared before the grasp, with the change of the hand's own weight since the tare removed,
-moved into the left hand frame H (seed 001 Fig. 5; the frame the slip extraction uses);
+moved into the left hand frame H ([Vina] Fig. 5; the frame the slip extraction uses);
 ``right_*`` the right wrist's tared reading in the right gripper's H; ``q_<side>_j<i>`` /
 ``v_<side>_j<i>`` the arm joints, ``gripper_<side>_width_m`` the pad gaps; ``gt_*`` the
 GROUND TRUTH of the left pads' contact in H (validation only, see ``Truth.NAMES``).

@@ -40,7 +40,7 @@ class EpisodeOptions:
     right_grip_force_N : float
         Grip force of the right (holding) gripper.
     slide_speed_m_s, slide_max_s : float
-        Sliding (seed 001 Fig. 7): speed of the left hand along ``y_H`` and the longest
+        Sliding ([Vina] Fig. 7): speed of the left hand along ``y_H`` and the longest
         motion (5 s: the arms' impedance raises the load by ~17 N/s at 15 mm/s, so the
         load reaches the ceiling below within it).
     slide_max_force_N : float

@@ -1,4 +1,4 @@
-"""Pushing (seed 001 Fig. 8): the left hand holds the object; the right gripper pushes the
+"""Pushing ([Vina] Fig. 8): the left hand holds the object; the right gripper pushes the
 object's end around the axis ``x_H`` of the left fingertips until the object rotates in the
 left hand.  ``tau_slip`` is the peak ``|t_x|`` at the left wrist in H (F/T only; the left
 wrist does not move).

@@ -1,4 +1,4 @@
-"""Rotating (seed 001 Fig. 9): the right gripper holds the object fixed; the left hand
+"""Rotating ([Vina] Fig. 9): the right gripper holds the object fixed; the left hand
 rotates about its grasp axis ``x_H`` (through H, the fingertips' centre) until the grasp
 slips in torsion.  ``tau_slip`` is the peak ``|t_x|`` at the left wrist in H (F/T only,
 with the change of the rotating hand's own weight since the tare removed).

@@ -1,7 +1,7 @@
-"""Sliding (seed 001 Fig. 7): the right gripper holds the object firmly; the left hand,
+"""Sliding ([Vina] Fig. 7): the right gripper holds the object firmly; the left hand,
 grasping at ^O x_H with the grip force f_n, moves along ``y_H`` at a slow constant speed
 until the grasp slips.  ``f_slip`` is the peak tangential force at the left wrist (F/T
-only, moved into H), the curve of seed 001 Fig. 3.  A grasp that still holds when the load
+only, moved into H), the curve of [Vina] Fig. 3.  A grasp that still holds when the load
 reaches the hand's ceiling (``EpisodeOptions.slide_max_force_N``) is a *censored*
 observation: ``f_slip`` is above the largest load measured (the dataset's ``censored``
 status, used as a lower bound by the GP fit)."""

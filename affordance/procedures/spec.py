@@ -17,7 +17,7 @@ __all__ = ["EpisodeSpec"]
 class EpisodeSpec:
     """One episode: a procedure at one grasp pose and grip force.
 
-    ``pose_x_m`` is ^O x_H (seed 001 Eq. 7), ``pose_y_m`` the offset across the grasp face
+    ``pose_x_m`` is ^O x_H ([Vina] Eq. 7), ``pose_y_m`` the offset across the grasp face
     (along z_O), ``pose_angle_rad`` the hand's rotation about its grasp axis x_H.
     """
 

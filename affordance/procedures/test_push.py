@@ -1,4 +1,4 @@
-"""Test pushes (seed 001 Sec. V-B, "manually pushed"): the left hand holds the object alone
+"""Test pushes ([Vina] Sec. V-B, "manually pushed"): the left hand holds the object alone
 and an external force -- a person's hand -- pushes it with a growing force at a random
 point and direction until it slips.  The event is the wrench ``(f_t*, tau_n*)`` in H at
 slip onset (F/T only, :func:`affordance.signals.extract_push_event`).
@@ -17,7 +17,7 @@ extraction searches for the onset from the push's start, with the load history f
 the hand-over's start (:func:`affordance.signals.extract_push_event`).
 
 Two kinds of push (a seeded choice, ``test_push_force_share`` of them force pushes), so
-that the test events probe both bounds (seed 001 Fig. 10 *and* Fig. 11):
+that the test events probe both bounds ([Vina] Fig. 10 *and* Fig. 11):
 
 * **Torque pushes** load the grasp mainly in torsion about ``x_H``.  The push point is on
   the top, bottom or far end face (seeded choice), at least 4 cm from the hand along

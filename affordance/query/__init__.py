@@ -1,4 +1,4 @@
-"""Affordance queries: what a grasp affords under a wrench (seed 001 Sec. IV, seed 000 Eq. 5).
+"""Affordance queries: what a grasp affords under a wrench ([Vina] Sec. IV, [Bogaard] Eq. 5).
 
 * :class:`AffordanceModel`: two slip-bound GPs and a limit-surface shape; ``query`` answers
   safe / slip probability / margins / slip mode / affordances / minimum grip force.

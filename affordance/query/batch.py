@@ -1,7 +1,7 @@
 """Vectorized closed forms of the unit shapes for the batch query (linear, elliptic, fitted).
 
 :meth:`affordance.query.AffordanceModel.query` evaluates the load ratio, its gradient, the
-capacities ``M_max(x)`` / ``F_max(y)``, the safety margins (seed 000 Eq. 5) and the Newton
+capacities ``M_max(x)`` / ``F_max(y)``, the safety margins ([Bogaard] Eq. 5) and the Newton
 solve of the minimum grip force on 1e5 queries at once.  Going through the generic
 :class:`~affordance.limit_surface.LimitSurface` API validates and copies every argument;
 here the same formulas as the scalar fast path (:mod:`affordance.query.fast`) run as plain
@@ -29,7 +29,7 @@ class _ClosedForm:
 
 
 class _LinearOps(_ClosedForm):
-    """``lam = x + y``: seed 001 Eq. 10 in normalized coordinates."""
+    """``lam = x + y``: [Vina] Eq. 10 in normalized coordinates."""
 
     @staticmethod
     def lam(x, y):
@@ -54,7 +54,7 @@ class _LinearOps(_ClosedForm):
 
 
 class _EllipticOps(_ClosedForm):
-    """``lam = hypot(x, y)`` (seed 000 Fig. 2)."""
+    """``lam = hypot(x, y)`` ([Bogaard] Fig. 2)."""
 
     @staticmethod
     def lam(x, y):
@@ -166,7 +166,7 @@ def shape_ops(surface: str, exponent: float, shape, h):
 
 
 def margins(x, y, lam, mm, ff):
-    """``(R_y, R_x)`` of seed 000 Eq. 5 on the unit shape.
+    """``(R_y, R_x)`` of [Bogaard] Eq. 5 on the unit shape.
 
     ``lam`` is the load ratio, ``mm = M_max(x)`` and ``ff = F_max(y)`` the capacities.
     """

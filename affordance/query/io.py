@@ -43,7 +43,7 @@ _PREFIXES = {"f_slip_gp": "f_slip.", "tau_slip_gp": "tau_slip."}
 #: Ranges of the model's numeric settings a file may hold: name -> (low, high, kind), kind
 #: "open" for ``(low, high]``, "closed" for ``[low, high]``, "int" for an integer in it.
 #: The grip force is the hand's (0, 40 N] widened to 1 kN for other hands; the exponents
-#: and widths are those a slip model can mean (a torsion exponent of 1-2: seed 001 Eq. 3).
+#: and widths are those a slip model can mean (a torsion exponent of 1-2: [Vina] Eq. 3).
 SETTINGS = {
     "training_grip_force_N": (0.0, 1000.0, "open"),
     "torsion_exponent": (0.5, 3.0, "closed"),

@@ -1,23 +1,23 @@
 """The affordance model: two slip-bound GPs and a limit-surface shape, queried for a wrench.
 
-Seed 001 Sec. IV: once f_slip and tau_slip are learned against the grasp pose, a measured
+[Vina] Sec. IV: once f_slip and tau_slip are learned against the grasp pose, a measured
 wrench w* in the hand frame H tells how close the object is to slipping (Eq. 9-10), and
 which way it would go.  Here the surface spanned by the GPs' *lower* bounds
-(mean - k sigma; k = 2 as in seed 001 Fig. 10) decides ``safe``; the full predictive
-distribution gives ``slip_probability``; the generalized safety margins of seed 000 Eq. 5
+(mean - k sigma; k = 2 as in [Vina] Fig. 10) decides ``safe``; the full predictive
+distribution gives ``slip_probability``; the generalized safety margins of [Bogaard] Eq. 5
 measure the distance to slip along torque and force.
 
 Grip force.  The GPs are trained at one grip force f_n0 (the campaign's).  At another grip
-force f_n the limits scale with the friction laws of seed 001 Eqs. 2-3: the force limit as
+force f_n the limits scale with the friction laws of [Vina] Eqs. 2-3: the force limit as
 f_n / f_n0 (Coulomb) and the torque limit as (f_n / f_n0)^k, with k the torsional exponent
 of the pads (5/4 for Drake's hydroelastic sphere pads, 4/3 for a Hertz contact).  Mean and
 standard deviation scale alike, so the lower bounds do too; the minimum grip force for a
 load is the smallest f_n whose lower-bound surface holds it with the asked margin.
 
 Wrench convention: ``[f_x, f_y, f_z, t_x, t_y, t_z]`` in H (N, N m), x_H the grasp axis
-(pad normal and rotation axis, seed 001 Fig. 5); the tangential force is
+(pad normal and rotation axis, [Vina] Fig. 5); the tangential force is
 f_t = |(f_y, f_z)| and the torsional moment tau_n = |t_x|.  f_x (squeeze) and t_y, t_z
-(bending, bounded by the hand's geometry, seed 001 Sec. III-B-2) do not enter.
+(bending, bounded by the hand's geometry, [Vina] Sec. III-B-2) do not enter.
 """
 
 from __future__ import annotations
@@ -56,12 +56,12 @@ class AffordanceModel:
     ----------
     f_slip_gp, tau_slip_gp : SlipBoundGP
         Fitted GPs of the slip force (N) and slip torque (N m) against grasp-pose features
-        (the same features, e.g. ^O x_H of seed 001 Eq. 7).
+        (the same features, e.g. ^O x_H of [Vina] Eq. 7).
     training_grip_force_N : float
         Grip force at which the training slip events were measured.
     surface : {"linear", "elliptic", "virtual", "fitted"}
-        Limit-surface shape: linear (seed 001 Eq. 10, the paper's), elliptic (seed 000
-        Fig. 2), virtual (seed 002 Sec. II-A, the integrated patch; ``pressure``), or a
+        Limit-surface shape: linear ([Vina] Eq. 10, the paper's), elliptic ([Bogaard]
+        Fig. 2), virtual ([Costanzo] Sec. II-A, the integrated patch; ``pressure``), or a
         superellipse with exponent ``fitted_exponent`` fitted to combined-load slip events.
     torsion_exponent : float
         k of tau_slip ~ f_n^k used to move the torque limit to another grip force.

@@ -1,9 +1,9 @@
 """Probability that a load lies outside a limit surface whose size is uncertain.
 
-The two Gaussian processes of seed 001 Sec. III-B give, at a grasp pose, independent Gaussian
+The two Gaussian processes of [Vina] Sec. III-B give, at a grasp pose, independent Gaussian
 predictive distributions for the maximum tangential force F ~ N(m_F, s_F^2) and the maximum
 torque T ~ N(m_T, s_T^2).  A limit surface of fixed *shape* scaled by (F, T) (linear,
-seed 001 Eq. 10; elliptic, seed 000 Fig. 2; virtual, seed 002 Sec. II-A: their normalized
+[Vina] Eq. 10; elliptic, [Bogaard] Fig. 2; virtual, [Costanzo] Sec. II-A: their normalized
 curves do not depend on the grip force) is written through its normalized boundary
 h(m) = F_max(m T) / F, with h(0) = 1, h(1) = 0, decreasing.  A load (f, tau) slips when
 
@@ -83,10 +83,10 @@ def slip_probability(
         used).
     f_mean, f_std, t_mean, t_std : array_like, shape (n,)
         Predictive mean and standard deviation of the force limit f_slip and the torque limit
-        tau_slip (seed 001 Fig. 10-11).  A zero std means a known limit.
+        tau_slip ([Vina] Fig. 10-11).  A zero std means a known limit.
     shape : callable
         Normalized boundary h(m) for m = tau / T in [0, 1]: h(0) = 1, h(1) = 0 (for example
-        ``lambda m: 1 - m`` for the linear surface of seed 001 Eq. 10).
+        ``lambda m: 1 - m`` for the linear surface of [Vina] Eq. 10).
     n_nodes : int
         Gauss-Legendre nodes for the integral over the torque limit.
 

@@ -17,19 +17,19 @@ class QueryReport:
     ----------
     safe : bool
         The load lies inside the limit surface built from the GPs' lower bounds
-        (mean - k sigma, seed 001 Eq. 10 and Fig. 10) *and* the query is not extrapolating.
+        (mean - k sigma, [Vina] Eq. 10 and Fig. 10) *and* the query is not extrapolating.
     slip_probability : float
         P(load outside the limit surface) under the GP posterior (new-observation
         predictive), computed by quadrature (see :mod:`affordance.query.probability`).
     R_y, R_x : float
-        Generalized safety margins of seed 000 Eq. 5 on the lower-bound surface: torque
+        Generalized safety margins of [Bogaard] Eq. 5 on the lower-bound surface: torque
         margin at the present force, force margin at the present torque (1 at no load,
         0 on the boundary, negative outside).
     load_ratio : float
         The load as a fraction of the lower-bound boundary along its ray (1 on it).
     slip_mode : str
         ``"rotate"`` or ``"translate"``: the motion the object starts if the load grows
-        along its present direction (seed 001 Sec. IV).
+        along its present direction ([Vina] Sec. IV).
     max_translation_force_N : float
         Tangential force the grasp can take at the present torque before slip (the
         translation affordance in the y_H-z_H plane).

@@ -4,9 +4,9 @@ The affordance model scales one *shape* by the learned limits: the force limit
 ``F`` (from the f_slip GP) and the torque limit ``T`` (from the tau_slip GP).
 A shape is a :class:`~affordance.limit_surface.LimitSurface` whose loads are
 given in normalized coordinates ``(f / F, tau / T)``; it is the same at every grip
-force for the linear (seed 001 Eq. 10), elliptic (seed 000 Fig. 2) and virtual
-(seed 002 Sec. II-A: the normalized curves depend only on the pressure shape)
-surfaces.  The generalized safety margins (seed 000 Eq. 5) and the load ratio are
+force for the linear ([Vina] Eq. 10), elliptic ([Bogaard] Fig. 2) and virtual
+([Costanzo] Sec. II-A: the normalized curves depend only on the pressure shape)
+surfaces.  The generalized safety margins ([Bogaard] Eq. 5) and the load ratio are
 invariant under this per-axis scaling, so they are computed on the shape.
 
 This module adds one shape the limit-surface package does not have: the
@@ -122,7 +122,7 @@ def unit_shape(
     """The normalized shape: a surface with ``max_force_N = max_torque_Nm = 1``.
 
     For the virtual surface the normalized curve does not depend on mu, the grip force
-    or the radius (seed 002 Sec. II-A), so it is traced once and normalized.
+    or the radius ([Costanzo] Sec. II-A), so it is traced once and normalized.
 
     >>> unit_shape("linear").max_torque_at_force(0.25)
     np.float64(0.75)

@@ -1,6 +1,6 @@
 """Where an affordance model's answers can be trusted, and which inputs mean nothing at all.
 
-Two tiers for every input of a query (seed 001 Sec. IV's model is learned at one grip
+Two tiers for every input of a query ([Vina] Sec. IV's model is learned at one grip
 force over a range of grasp poses):
 
 * **Meaningless magnitudes are refused** (``ValueError`` naming the input and the valid
@@ -18,7 +18,7 @@ force over a range of grasp poses):
 The trusted grip range is ``[g0 / c, min(g0 c, max(40 N, g0))]`` with ``g0`` the training
 grip force and ``c = grip_trust_factor`` (default :data:`DEFAULT_GRIP_TRUST_FACTOR` = 2):
 within a factor 2 the friction laws that move the limits to another grip (Coulomb
-``f ~ g``, torsion ``tau ~ g^k``, seed 001 Eqs. 2-3) hold on the pads to a few percent
+``f ~ g``, torsion ``tau ~ g^k``, [Vina] Eqs. 2-3) hold on the pads to a few percent
 (the contact patch grows as ``g^(1/3)`` to ``g^(1/4)``, which ``k`` absorbs), and 40 N is
 the hand's largest grip (:data:`affordance.station.hardware.LEFT_HAND` ``.max_force_N``).
 """

@@ -59,14 +59,14 @@ class _Spec:
 
 @dc.dataclass(frozen=True)
 class GsmPISpec(_Spec):
-    """``gsm_pi``: PI on the grasp stability margin R_y (seed 000 Sec. III-H).
+    """``gsm_pi``: PI on the grasp stability margin R_y ([Bogaard] Sec. III-H).
 
-    ``setpoint``: R_y target in (-1, 1) (0.40, seed 000's; the grip over the minimum is about
+    ``setpoint``: R_y target in (-1, 1) (0.40, [Bogaard]'s; the grip over the minimum is about
     ``(1 - R_y)^(-1/1.24)`` for a torsion load).  ``tuning``: ``"log"`` (default, the
     log-grip PI retuned for the station, :data:`~affordance.regulation.controllers.GSM_LOG_GAINS`)
-    or ``"seed000"`` (seed 000's gains in newtons).  ``gains``: overrides of the tuning's
+    or ``"seed000"`` ([Bogaard]'s gains in newtons).  ``gains``: overrides of the tuning's
     :class:`~affordance.control.gsm_pi.GsmPIConfig` fields.  ``grip``: the grip R_y is
-    evaluated at, ``"measured"`` (default: the servo's effort, seed 000's current) or the PI's
+    evaluated at, ``"measured"`` (default: the servo's effort, [Bogaard]'s current) or the PI's
     own last ``"command"``.
     """
 
@@ -132,11 +132,11 @@ class PeakHold:
 
 @dc.dataclass(frozen=True)
 class SlipAvoidanceSpec(_Spec):
-    """``slip_avoidance``: ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14).
+    """``slip_avoidance``: ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` ([Costanzo] Eqs. 12-14).
 
-    ``alpha_s``: static safety gain (1.1, seed 002).  ``observer_filter_s``: low-pass of the
-    torque the LuGre observer reads, s (0: seed 002; the observer differentiates its input's
-    noise).  ``hold``: the reference's :class:`PeakHold` stage (None: seed 002 as published).
+    ``alpha_s``: static safety gain (1.1, [Costanzo]).  ``observer_filter_s``: low-pass of the
+    torque the LuGre observer reads, s (0: [Costanzo]; the observer differentiates its input's
+    noise).  ``hold``: the reference's :class:`PeakHold` stage (None: [Costanzo] as published).
     """
 
     KIND: ClassVar[str] = "slip_avoidance"
@@ -175,9 +175,9 @@ class SlipAvoidanceUKFSpec(_Spec):
 
 @dc.dataclass(frozen=True)
 class ControlledSlidingSpec(_Spec):
-    """``controlled_sliding``: first-order descent to ``margin f_t / mu`` (seed 002 Eq. 15).
+    """``controlled_sliding``: first-order descent to ``margin f_t / mu`` ([Costanzo] Eq. 15).
 
-    ``margin``: 1 (default, seed 002: the virtual surface's translational limit at the
+    ``margin``: 1 (default, [Costanzo]: the virtual surface's translational limit at the
     nominal static coefficient); more keeps a turning patch from sliding down the pads.
     """
 
@@ -192,10 +192,10 @@ class ControlledSlidingSpec(_Spec):
 
 @dc.dataclass(frozen=True)
 class PIDSpec(_Spec):
-    """``pid``: dead-zone PID on the target ``target_factor f_nLS`` (seed 004 Sec. 3.3).
+    """``pid``: dead-zone PID on the target ``target_factor f_nLS`` ([USDConvNet] Sec. 3.3).
 
     ``feedforward``: True (default), the target plus the PID's trim (a gripper with its own
-    force loop, like the station's); False, seed 004's absolute form.  ``target_factor``:
+    force loop, like the station's); False, [USDConvNet]'s absolute form.  ``target_factor``:
     :data:`PID_TARGET_FACTOR`.
     """
 
@@ -226,7 +226,7 @@ class ConstantSpec(_Spec):
 
 @dc.dataclass(frozen=True)
 class RampSpec(_Spec):
-    """``ramp``: a linear release at ``rate_N_per_s`` (5 N/s; seed 000 Sec. III-G's pivoting)."""
+    """``ramp``: a linear release at ``rate_N_per_s`` (5 N/s; [Bogaard] Sec. III-G's pivoting)."""
 
     KIND: ClassVar[str] = "ramp"
     rate_N_per_s: float = 5.0

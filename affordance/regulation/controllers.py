@@ -7,13 +7,13 @@
 ==================== ======================================================================
 name                 controller
 ==================== ======================================================================
-``gsm_pi``           PI on R_y at 40 % (seed 000 Sec. III-H; :class:`GsmPIController`)
-``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` (seed 002 Eqs. 12-14)
+``gsm_pi``           PI on R_y at 40 % ([Bogaard] Sec. III-H; :class:`GsmPIController`)
+``slip_avoidance``   ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` ([Costanzo] Eqs. 12-14)
 ``slip_avoidance_ukf`` the same with the UKF observer (scalar, :mod:`affordance.control.ukf`)
-``controlled_sliding`` first-order descent to ``f_t / mu`` (seed 002 Eq. 15)
-``pid``              dead-zone PID on the target ``1.3 f_nLS`` (seed 004 Sec. 3.3)
+``controlled_sliding`` first-order descent to ``f_t / mu`` ([Costanzo] Eq. 15)
+``pid``              dead-zone PID on the target ``1.3 f_nLS`` ([USDConvNet] Sec. 3.3)
 ``constant``         a constant grip (the baseline "just sufficient for the initial load")
-``ramp``             a linear release at a fixed rate (seed 000 Sec. III-G's pivoting)
+``ramp``             a linear release at a fixed rate ([Bogaard] Sec. III-G's pivoting)
 ==================== ======================================================================
 
 Every model-based controller gets its bounds from the same :class:`TwoPadGripModel` (the
@@ -64,7 +64,7 @@ __all__ = [
 
 #: The station tuning of ``gsm_pi`` (``GsmPISpec.tuning = "log"``, the default): the PI on
 #: ``ln F`` (:mod:`affordance.control.gsm_pi`, "Log-grip form"), Kp 6, Ki 30 /s, a 5 ms input
-#: low-pass, the error clamped to 2.  Why: seed 000's gains (loop gain 0.9, integral time
+#: low-pass, the error clamped to 2.  Why: [Bogaard]'s gains (loop gain 0.9, integral time
 #: ~5 s) were made for a cup filled by hand; the station's loads arrive in 20 ms.
 #: Measurements: docs/experiments/regulation_tuning.md (``gsm_setpoint``).
 GSM_LOG_GAINS = {
@@ -115,7 +115,7 @@ class ConstantGripController(GripController):
 
 class RampDownController(GripController):
     """Lowers the grip linearly at ``rate_N_per_s`` from the grip it is reset with, to
-    ``min_force_N`` (seed 000: "the grip force was gradually decreased").
+    ``min_force_N`` ([Bogaard]: "the grip force was gradually decreased").
 
     >>> r = RampDownController(10.0)
     >>> r.reset(5.0)
@@ -145,7 +145,7 @@ class RampDownController(GripController):
 
 def _hold_settings(hold: PeakHold | None) -> dict:
     """Slipping avoidance's :class:`SlipAvoidanceConfig` settings of a peak-hold stage (the
-    wrist's noise std with its noise-aware parts); seed 002's (none) without one."""
+    wrist's noise std with its noise-aware parts); [Costanzo]'s (none) without one."""
     if hold is None:
         return {}
     out = {
@@ -171,7 +171,7 @@ def make_controller(
     ``model``, starting at ``initial_force_N``.
 
     ``pid`` needs the target system too (:class:`~affordance.regulation.systems.GripTargetSystem`
-    with ``spec.target_factor``); in seed 004's absolute form its integrator is pre-loaded
+    with ``spec.target_factor``); in [USDConvNet]'s absolute form its integrator is pre-loaded
     so that the command starts at ``initial_force_N`` (bumpless transfer).
     """
     f0 = float(as_nonnegative("initial_force_N", initial_force_N))
@@ -215,7 +215,7 @@ def make_controller(
         ff = spec.feedforward
         ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max, feedforward=ff))
         ctrl.reset(f0)
-        if not ff:  # seed 004's absolute form: the integrator carries the command
+        if not ff:  # [USDConvNet]'s absolute form: the integrator carries the command
             ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
         return ctrl
     elif spec.name == "constant":

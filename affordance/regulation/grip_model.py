@@ -4,16 +4,16 @@ Both pads of the left hand are Drake compliant hydroelastic spheres
 (:mod:`affordance.sim.pads`): each presses with the grip force ``f_n`` over a disk of radius
 ``a(f_n) = a0 (f_n / f0)^(k - 1)`` with the paraboloid pressure ``p ~ 1 - (r/a)^2``; ``a0``
 and ``k`` (1.238, 5/4 in the small-depth limit) make its torsional limit the finite-depth
-sphere's within 0.9 % over 1-30 N.  Seed 002's
+sphere's within 0.9 % over 1-30 N.  [Costanzo]'s
 virtual limit surface (Sec. II-A) of the pair, both pads carrying the same wrench about the
 grasp axis ``x_H``, is that of ONE virtual pad with twice the friction coefficient:
 ``f_t,max = 2 mu f_n`` and ``tau_max = 2 (8/15) mu a f_n`` (the paraboloid's
 ``k = <rho^2>/<rho> = 8/15``).  :class:`TwoPadGripModel` wraps that
 :class:`~affordance.limit_surface.VirtualLimitSurface` and exposes what the controllers need:
 
-* ``min_grip_force(f_t_N, tau_n_Nm)`` -- seed 002 Eq. 13, f_nLS;
-* ``max_friction_torque(grip_force_N, f_t_N, tau_n_Nm)`` -- seed 002 Eq. 8, ``g``;
-* ``r_y(grip_force_N, f_t_N, tau_n_Nm)`` -- seed 000 Eq. 5, the vertical safety margin.
+* ``min_grip_force(f_t_N, tau_n_Nm)`` -- [Costanzo] Eq. 13, f_nLS;
+* ``max_friction_torque(grip_force_N, f_t_N, tau_n_Nm)`` -- [Costanzo] Eq. 8, ``g``;
+* ``r_y(grip_force_N, f_t_N, tau_n_Nm)`` -- [Bogaard] Eq. 5, the vertical safety margin.
 
 The same class with the object's ground-truth coefficient gives the ground-truth minimum grip
 force used only to SCORE runs (``ObjectSpec.ground_truth_f_slip_N`` / ``..._tau_slip_Nm`` are
@@ -134,11 +134,11 @@ class TwoPadGripModel:
         )
 
     def min_grip_force(self, f_t_N: float, tau_n_Nm: float) -> float:
-        """Seed 002 Eq. 13: the smallest grip force whose surface holds ``(f_t, |tau_n|)``."""
+        """[Costanzo] Eq. 13: the smallest grip force whose surface holds ``(f_t, |tau_n|)``."""
         return float(self._vls.min_grip_force_N(abs(float(f_t_N)), abs(float(tau_n_Nm))))
 
     def max_friction_torque(self, grip_force_N: float, f_t_N: float, tau_n_Nm: float) -> float:
-        """Seed 002 Eq. 8, ``g = |tau_nLS| + |c f_tLS|`` at the load's CoR (``c`` capped at
+        """[Costanzo] Eq. 8, ``g = |tau_nLS| + |c f_tLS|`` at the load's CoR (``c`` capped at
         1e3 contact radii)."""
         ls = self.surface(grip_force_N)
         f, t = abs(float(f_t_N)), abs(float(tau_n_Nm))
@@ -148,7 +148,7 @@ class TwoPadGripModel:
         return abs(float(tau_ls)) + abs(c_m * float(f_ls))
 
     def r_y(self, grip_force_N: float, f_t_N: float, tau_n_Nm: float) -> float:
-        """Seed 000 Eq. 5: ``(M_max(F) - M) / M_max(F)`` (``1 - lambda < 0`` outside)."""
+        """[Bogaard] Eq. 5: ``(M_max(F) - M) / M_max(F)`` (``1 - lambda < 0`` outside)."""
         if not math.isfinite(grip_force_N):
             return math.nan
         ls = self.surface(grip_force_N)

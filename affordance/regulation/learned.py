@@ -12,7 +12,7 @@ The pose is fixed during a grasp, so the GP predictions are made once (``__init_
 call is a few float operations (the same formulas as :func:`affordance.query.fast.query_one`,
 which the tests hold it to): no GP in the 650 Hz loop.
 
-``max_friction_torque`` (seed 002 Eq. 8's ``g``, the observer's largest static friction
+``max_friction_torque`` ([Costanzo] Eq. 8's ``g``, the observer's largest static friction
 torque at the load's centre of rotation) is the model's largest torque at the measured
 tangential force, ``tau_lo(g) m_max(f_t / f_lo(g))``: the learned surface has no centre of
 rotation to evaluate.
@@ -97,7 +97,7 @@ class LearnedGripModel:
         return self.torque_per_N_k * float(grip_force_N) ** self.k
 
     def r_y(self, grip_force_N: float, f_t_N: float, tau_n_Nm: float) -> float:
-        """Seed 000 Eq. 5 on the lower-bound surface (as ``AffordanceModel.query``'s R_y)."""
+        """[Bogaard] Eq. 5 on the lower-bound surface (as ``AffordanceModel.query``'s R_y)."""
         g = float(grip_force_N)
         if not (g > 0.0 and math.isfinite(g)):
             return math.nan

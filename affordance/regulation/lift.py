@@ -1,11 +1,11 @@
-"""Scenario (b): quickly lifting an object of unknown weight (seed 002 Sec. IV, Figs. 5-6).
+"""Scenario (b): quickly lifting an object of unknown weight ([Costanzo] Sec. IV, Figs. 5-6).
 
 The object rests on the table; the left hand grasps it off its mass centre with a small
-contact force (seed 002: 1.2 N, "a small force to ensure a contact with the sensor"), the
+contact force ([Costanzo]: 1.2 N, "a small force to ensure a contact with the sensor"), the
 controller takes over while it still rests, then the arm lifts it straight up by
 ``lift_height_m`` at ``speed_m_s`` (slow: 0.05 m/s; fast: 0.25 m/s, with the station's
 0.1 s velocity ramps that is ~4 m/s^2 of peak acceleration: the inertial load adds to the
-weight, seed 002's "100 % speed override").  The controllers know neither the mass nor when
+weight, [Costanzo]'s "100 % speed override").  The controllers know neither the mass nor when
 the lift starts; the grip must follow the wrist load as it appears.  Scored from the lift's
 start (slip reference) on, like scenario (a).
 
@@ -145,7 +145,7 @@ class LiftScenarioConfig:
     lift_height_m : float
         Height of the lift.
     contact_force_N : float
-        Grip while the object rests and the controller's start (seed 002: 1.2 N).
+        Grip while the object rests and the controller's start ([Costanzo]: 1.2 N).
     settle_s, lift_delay_s, hold_s : float
         Set-up on the table, then the controller alone on the resting object, then the lift,
         then the object held up.

@@ -69,7 +69,7 @@ def pivot_table(
     hold: str = "slip_avoidance",
     progress: Callable[[RegulationResult], None] | None = None,
 ) -> ScoreTable:
-    """Scenario (c) for each object and seed (seed 000 Table I: three runs per object)."""
+    """Scenario (c) for each object and seed ([Bogaard] Table I: three runs per object)."""
     base = PivotScenarioConfig() if config is None else config
     table = ScoreTable()
     for obj in objects:
@@ -107,7 +107,7 @@ def pour_matrix(
     controllers: Sequence[str] = POUR_CONTROLLERS,
     progress: Callable[[RegulationResult], None] | None = None,
 ) -> ScoreTable:
-    """Scenario (d) for each controller; controlled sliding also as seed 002 publishes it
+    """Scenario (d) for each controller; controlled sliding also as [Costanzo] publishes it
     (``sliding_margin`` 1, variant ``"rim, margin 1"``)."""
     base = PourScenarioConfig() if config is None else config
     table = ScoreTable()

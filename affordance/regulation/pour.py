@@ -1,8 +1,8 @@
-"""Scenario (d): pouring with rotational slip in the hand (seed 001 Fig. 6).
+"""Scenario (d): pouring with rotational slip in the hand ([Vina] Fig. 6).
 
 "The robot exploits the rotational slippage to pour the contents of the cereal box into the
 bowl by letting the box rest against an edge of the bowl and allowing it to rotate slightly
-in the hand while the manipulator moves upwards" (seed 001 Sec. V).
+in the hand while the manipulator moves upwards" ([Vina] Sec. V).
 
 Set-up (the station's ``pouring`` scenario: the bowl welded on the table, the cereal box in
 the left hand).  The box stands upright, held near its top off its mass centre
@@ -14,7 +14,7 @@ it.  When the arm moves straight up, the bottom can stay on the rim only if the 
 the hand -- by about ``lift / (rim_x - grasp_x)`` -- its overhanging side dipping into the
 bowl (the pour), while the grasp must not let the box slide down (translation).
 
-Controllers: ``controlled_sliding`` (seed 002 Eq. 15) is the modality for it; slipping
+Controllers: ``controlled_sliding`` ([Costanzo] Eq. 15) is the modality for it; slipping
 avoidance (or any other) is the comparison: it fights the rotation (the box then lifts off
 the rim or the grip saturates).  Ground truth (scoring only): translation of the box's
 material point at the grasp centre in H (``max_slip_m``, should stay ~0), rotation of the
@@ -60,7 +60,7 @@ __all__ = [
     "run_pouring",
 ]
 
-#: Controlled sliding's margin in the pour (``ControlledSlidingSpec.margin``): at 1 (seed 002
+#: Controlled sliding's margin in the pour (``ControlledSlidingSpec.margin``): at 1 ([Costanzo]
 #: as published, the translational limit at the static coefficient) the box slides 2 cm down
 #: the pads instead of turning; at 2 it turns (docs/experiments/regulation_tuning.md,
 #: ``pour_margin``).

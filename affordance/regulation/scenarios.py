@@ -1,6 +1,6 @@
 """Closed-loop grip-regulation scenarios in the dual-arm station, scored on ground truth.
 
-(a) :func:`run_increasing_load` -- safe grasp under increasing load (seed 000 Sec. IV-C,
+(a) :func:`run_increasing_load` -- safe grasp under increasing load ([Bogaard] Sec. IV-C,
     the cup filled with candies).  The left hand holds the object alone (the right side has
     no grasp: its arm stays in its ready pose, away), close to the mass centre.  Variant
     ``"mass"``: the object's mass is raised stepwise to ``mass_factor_max`` times its own
@@ -10,9 +10,9 @@
     them as they would; an external force would add weight without inertia.  Variant
     ``"torque"``: an external torque about ``x_H`` ramps up on the object (in the sense of
     the gravity torque) until the torsional load is ``mass_factor_max`` times the initial one.
-(c) :func:`run_pivoting` -- pivoting (seed 000 Sec. IV-D, Table I; seed 002 object pivoting):
+(c) :func:`run_pivoting` -- pivoting ([Bogaard] Sec. IV-D, Table I; [Costanzo] object pivoting):
     grasp off the mass centre, hold safely with slipping avoidance, then release (controlled
-    sliding, seed 002 Eq. 15, or a linear ramp, seed 000) until the object pivots under
+    sliding, [Costanzo] Eq. 15, or a linear ramp, [Bogaard]) until the object pivots under
     gravity; the predicted R_y at the ground-truth onset of slip is the score (goal
     ``|R_y| <= 0.05``).
 
@@ -22,7 +22,7 @@ the controller takes over from that grip and the slip reference pose is taken.
 
 The controllers see only the tared wrist wrench in H (noise on by default, seeded) and the
 servo's grip force; their grip model is :class:`TwoPadGripModel` with ``model_mu`` (default:
-the object's nominal static coefficient at the grasp, seed 002's "nominal friction
+the object's nominal static coefficient at the grasp, [Costanzo]'s "nominal friction
 coefficient": the exact virtual limit surface of the pads, so the scores measure the control
 laws, not a learned bound), or, with ``learned_model``, a saved affordance model's lower bound
 at the grasp pose (:mod:`affordance.regulation.learned`).  Ground truth (object pose,
@@ -85,7 +85,7 @@ STICTION_TOLERANCE_M_S = 1e-5
 
 #: Low-pass time constant (s) of the wrench the controllers see
 #: (:class:`~affordance.regulation.systems.HandWrenchSystem`): the torque moved from the wrist
-#: to the grasp centre carries 0.12 m x the force noise; 10 ms (half seed 000's 20 ms input
+#: to the grasp centre carries 0.12 m x the force noise; 10 ms (half [Bogaard]'s 20 ms input
 #: filter) cuts it about fourfold for 10 ms of lag.
 WRENCH_FILTER_S = 0.0
 
@@ -362,7 +362,7 @@ class PivotScenarioConfig:
         ``^O x_H`` (None: :data:`PIVOT_GRASPS`); a seeded jitter of +-``grasp_jitter_m`` is
         added per run.
     release : {"controlled_sliding", "ramp"}
-        Seed 002 Eq. 15 (to ``f_t / mu``, time constant 0.5 s) or a linear ramp.
+        [Costanzo] Eq. 15 (to ``f_t / mu``, time constant 0.5 s) or a linear ramp.
     ramp_rate_N_per_s : float
         Rate of the ramp release.
     settle_s, hold_s : float

@@ -5,7 +5,7 @@ controller took over); :class:`RegulationRun` adds the 650 Hz trace
 (:class:`~affordance.regulation.closed_loop.Recorder` columns); :class:`ScoreTable` collects
 results and renders them with ``to_pandas``.
 
-Definitions (seed 000 Sec. IV-C/D, seed 002 Sec. IV):
+Definitions ([Bogaard] Sec. IV-C/D, [Costanzo] Sec. IV):
 
 * ``max_slip_m`` / ``max_rotation_rad``: largest translation of O in H and largest rotation
   angle of O relative to H since the reference instant (the controller's take-over);

@@ -9,7 +9,7 @@
 * :class:`LowPassSystem` -- the same first-order low-pass as :class:`HandWrenchSystem`'s, for
   the grip estimate: a model evaluated on a filtered wrench must see the grip through the
   same filter (time alignment; :class:`LowPassSystem` says why).
-* :class:`GripTargetSystem` -- ``alpha_s f_nLS`` of the measured wrench (seed 002 Eq. 12),
+* :class:`GripTargetSystem` -- ``alpha_s f_nLS`` of the measured wrench ([Costanzo] Eq. 12),
   the grip-force target of the PID baseline.
 * :class:`GripLagCompensatorSystem` -- the hand command through
   :class:`~affordance.control.actuator.GripperLagCompensator` (the gripper driver's
@@ -293,7 +293,7 @@ class GripForceEstimateSystem(LeafSystem):
 class GripTargetSystem(LeafSystem):
     """Input ``wrench_H`` (6) -> output ``grip_force_target_N`` (1) = ``alpha_s f_nLS``.
 
-    ``min_grip_force(f_t_N, tau_n_Nm)`` is seed 002 Eq. 13 (e.g.
+    ``min_grip_force(f_t_N, tau_n_Nm)`` is [Costanzo] Eq. 13 (e.g.
     :meth:`~affordance.regulation.grip_model.TwoPadGripModel.min_grip_force`); a
     non-finite wrench gives NaN (the PID then holds its command and flags a fault).
     """

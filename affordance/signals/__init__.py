@@ -1,4 +1,4 @@
-"""Wrist force/torque signals -> slip events (seed 001 Sec. III-A, V-A, V-B; Figs. 3, 7-9).
+"""Wrist force/torque signals -> slip events ([Vina] Sec. III-A, V-A, V-B; Figs. 3, 7-9).
 
 * :mod:`~affordance.signals.kalman`: constant-velocity Kalman filter (causal) and RTS
   smoother (offline) of ``(n, 6)`` wrenches ``[fx, fy, fz, tx, ty, tz]``.

@@ -232,7 +232,7 @@ def _creeps(pre: Prefix, k_knee: int, k_drop: int, sigma: float) -> bool:
     """Whether the load kept rising from a knee up to a later drop (partial-slip creep).
 
     A torsional grasp bends into a long, slowly rising creep before it breaks: the peak
-    (seed 001: ``tau_slip`` is the peak torque) is the drop's, not the bend's.  The test:
+    ([Vina]: ``tau_slip`` is the peak torque) is the drop's, not the bend's.  The test:
     the slope of a line over ``[knee, drop]`` is positive at >= 2 of its standard errors
     (``sigma / sqrt(n (n^2 - 1) / 12)``).  A flat hold after a knee (equal static and
     kinetic friction) that falls when the motion stops passes it 2 % of the time, and its

@@ -1,15 +1,15 @@
-"""Slip events from wrist force/torque signals alone (seed 001 Sec. III-A, V-A, Figs. 3, 7-9).
+"""Slip events from wrist force/torque signals alone ([Vina] Sec. III-A, V-A, Figs. 3, 7-9).
 
 Wrenches are ``(n, 6)`` arrays ``[fx, fy, fz, tx, ty, tz]`` **in the hand frame H**
 (x_H = grasp axis = rotation axis, y_H-z_H = translation plane), sampled uniformly
 (650 Hz).  The tangential force is ``f_t = hypot(f_y, f_z)`` and the normal torque
-``tau_n = t_x`` (seed 001 Sec. III-B).  A wrist reading in the sensor frame S can be
+``tau_n = t_x`` ([Vina] Sec. III-B).  A wrist reading in the sensor frame S can be
 passed with ``X_HS`` (pose of S in H: a 4x4 matrix, ``(R_HS, p_HS)`` or a
 RigidTransform): it is moved to H with :func:`affordance.grasp.transform_wrench`
 first, the sensor noise is propagated to H (``p_HS x f`` adds force noise to the
 torques), and saturation is checked on the sensor's own axes.
 
-Seed 001 Fig. 3: under a growing load the friction force follows the load until
+[Vina] Fig. 3: under a growing load the friction force follows the load until
 ``f = mu_s f_n = f_slip`` (Eq. 2); then the object slips and the force drops to the
 kinetic level.  ``f_slip`` (and ``tau_slip``, Eq. 3) is the *peak*.  A simulator
 with equal static and kinetic friction shows no drop: the ramp just stops rising
@@ -138,7 +138,7 @@ def extract_force_slip(
     t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
     noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
 ) -> SlipEvent:  # fmt: skip
-    """``f_slip``: the peak of ``f_t = hypot(f_y, f_z)`` in a sliding episode (seed 001 Fig. 7).
+    """``f_slip``: the peak of ``f_t = hypot(f_y, f_z)`` in a sliding episode ([Vina] Fig. 7).
 
     ``act_start_s``/``act_end_s`` bound the actuation (the search window); pass
     ``act_end_s`` when the procedure stops loading, so that a hold is not a knee.
@@ -163,7 +163,7 @@ def extract_torque_slip(
     t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
     noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
 ) -> SlipEvent:  # fmt: skip
-    """``tau_slip``: the peak of ``|t_x|`` in a pushing or rotating episode (seed 001 Figs. 8-9).
+    """``tau_slip``: the peak of ``|t_x|`` in a pushing or rotating episode ([Vina] Figs. 8-9).
 
     ``tau_n_Nm`` is the signed ``t_x`` at the onset, ``f_t_N`` the tangential force there.
     """
@@ -188,7 +188,7 @@ def extract_push_event(
     history_start_s: float | None = None, min_ramp_s: float = 0.01,
     onset_channels: tuple[str, ...] = ("f_t", "tau_n"),
 ) -> SlipEvent:  # fmt: skip
-    """The wrench ``(f_t*, tau_n*)`` at slip onset of a test push (seed 001 Sec. V-B).
+    """The wrench ``(f_t*, tau_n*)`` at slip onset of a test push ([Vina] Sec. V-B).
 
     The load ramps until slip; the onset is the earlier of the breaks (drop or knee)
     of ``f_t`` and ``|t_x|``, not the global maximum, at or after ``act_start_s`` (the

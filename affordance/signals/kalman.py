@@ -17,7 +17,7 @@ because ``Q`` and the initial covariance scale with ``R``, the estimated *mean* 
 not depend on the noise level, which sets the reported std and, in
 :mod:`affordance.signals.events`, the detection thresholds.
 
-Why constant velocity: the slip signals of seed 001 Fig. 3 are ramps that end
+Why constant velocity: the slip signals of [Vina] Fig. 3 are ramps that end
 in a peak.  A local-level (random-walk) model lags a ramp by ``rate / gain``;
 a constant-velocity model tracks a ramp without bias, so only the corner at the
 peak is rounded.  The RTS smoother (:meth:`WrenchKalman.smooth`) is non-causal
@@ -52,7 +52,7 @@ __all__ = [
 ]
 
 SAMPLE_RATE_HZ = 650.0
-"""Wrist F/T sample rate of seed 001 Sec. V (Hz)."""
+"""Wrist F/T sample rate of [Vina] Sec. V (Hz)."""
 CHANNELS = ("fx", "fy", "fz", "tx", "ty", "tz")
 """Wrench column order: force (N) first, then torque (N m)."""
 

@@ -2,7 +2,7 @@
 
 The wrench (hand frame H) is filtered causally (:class:`~affordance.signals.kalman.KalmanStream`)
 and the scalar load ``s`` (``f_t = hypot(f_y, f_z)`` or ``|t_x|``) is tracked as a
-Schmitt trigger on its draw-down (seed 001 Fig. 3: at slip the friction load drops
+Schmitt trigger on its draw-down ([Vina] Fig. 3: at slip the friction load drops
 from the static peak to the kinetic level):
 
 * *sticking*: track the peak; declare slip when ``peak - s >= thr`` (and the peak rose

@@ -1,6 +1,6 @@
 """Synthetic slip signals with a known answer (for tests, benchmarks and examples).
 
-The shape is seed 001 Fig. 3: zero until ``t_start_s``, a linear ramp to ``peak`` at
+The shape is [Vina] Fig. 3: zero until ``t_start_s``, a linear ramp to ``peak`` at
 ``t_peak_s`` (static friction, Eq. 2), then an exponential drop with time constant
 ``drop_tau_s`` to the ``kinetic`` plateau.  ``kinetic = peak`` gives a knee (a ramp
 that stops rising); ``t_peak_s`` beyond the record gives a ramp without slip.
@@ -36,7 +36,7 @@ def slip_profile(
     kinetic: float,
     drop_tau_s: float = 0.01,
 ) -> np.ndarray:
-    """Ramp-peak-drop profile of seed 001 Fig. 3 (noise-free).
+    """Ramp-peak-drop profile of [Vina] Fig. 3 (noise-free).
 
     >>> p = slip_profile(np.array([0.0, 1.0, 2.0, 100.0]), t_start_s=0.0, t_peak_s=2.0,
     ...                  peak=8.0, kinetic=6.0)

@@ -10,7 +10,7 @@ object O, hydroelastic patches and point pairs alike:
 * ``force_W``: the force on O from P, ``f = f_n n + f_t``; ``normal_force_N = f . n`` (grip)
   and the friction force ``f_t``;
 * ``moment_C_W``: the moment on O from P about the contact centroid C; its normal part
-  ``torsion_Nm = m . n`` is the torsional friction (seed 001 Sec. III-A);
+  ``torsion_Nm = m . n`` is the torsional friction ([Vina] Sec. III-A);
 * ``p_WC`` / ``p_OC``: the centroid (normal-force weighted over patches and points), in W and
   in O's body frame;
 * ``normal_W``: unit contact normal pointing from P into O (area-weighted face normals of a

@@ -1,6 +1,6 @@
 """Simulated 6-axis wrist force/torque sensor (ATI Mini45 class) from a weld joint's reaction.
 
-Seed 001 Sec. V: "7 DOF [arms] equipped with ATI Mini45 6-DOF force/torque sensors mounted at
+[Vina] Sec. V: "7 DOF [arms] equipped with ATI Mini45 6-DOF force/torque sensors mounted at
 the wrists and they are sampled at a 650 Hz frequency".  The sensor is a ``WeldJoint`` between
 the arm's flange (joint PARENT) and the hand (joint CHILD); its sensor frame S is the joint's
 child frame Jc.  Wrenches are 6-vectors ``[f_x, f_y, f_z, t_x, t_y, t_z]`` -- force first, in

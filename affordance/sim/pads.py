@@ -12,9 +12,9 @@ rigid plane to the depth ``delta`` (``delta << R``), a point of the plane at the
 
 The contact radius grows as ``a ~ F^(1/4)`` and the torsional slip limit of one pad as
 ``tau ~ F^(5/4)``; a parallel gripper with two pads has twice that about the grasp axis.
-This is the hydroelastic counterpart of the Hertzian slip moment of seed 000 Eqs. 3-4
+This is the hydroelastic counterpart of the Hertzian slip moment of [Bogaard] Eqs. 3-4
 (there ``a ~ F^(1/3)``, ``tau = (3 pi / 16) mu a F``) and the nonlinear torsional friction
-``tau_slip ~ f_n^gamma`` of seed 001 Sec. III-A (Eq. 3).
+``tau_slip ~ f_n^gamma`` of [Vina] Sec. III-A (Eq. 3).
 
 The formulas themselves live in :mod:`affordance.friction`
 (``hydroelastic_sphere_contact_radius``, ``hydroelastic_sphere_slip_torque``); this module
@@ -62,7 +62,7 @@ def sphere_pad_penetration(normal_force_N, radius_m, modulus_Pa):
     Returns
     -------
     float or ndarray
-        Penetration depth, m.  Seed 000 Eq. 3 (hydroelastic analogue, see module doc).
+        Penetration depth, m.  [Bogaard] Eq. 3 (hydroelastic analogue, see module doc).
 
     Examples
     --------
@@ -90,7 +90,7 @@ def sphere_pad_contact_radius(normal_force_N, radius_m, modulus_Pa):
     Returns
     -------
     float or ndarray
-        Radius of the circular contact patch, m (seed 000 Eq. 3, hydroelastic analogue).
+        Radius of the circular contact patch, m ([Bogaard] Eq. 3, hydroelastic analogue).
 
     Examples
     --------
@@ -109,8 +109,8 @@ def sphere_pad_torsional_limit(mu, normal_force_N, radius_m, modulus_Pa):
 
     Integrating the Coulomb traction ``mu p(rho)`` times its lever ``rho`` over the patch
     of the linear hydroelastic pressure field gives ``(8/15) mu a F`` with
-    ``a = sqrt(2 R) (F / (pi E))^(1/4)``, so ``tau ~ F^(5/4)`` (seed 001 Sec. III-A Eq. 3 with
-    ``gamma = 5/4``; seed 000 Eq. 4 is the Hertzian ``3 pi / 16`` counterpart).  A two-pad
+    ``a = sqrt(2 R) (F / (pi E))^(1/4)``, so ``tau ~ F^(5/4)`` ([Vina] Sec. III-A Eq. 3 with
+    ``gamma = 5/4``; [Bogaard] Eq. 4 is the Hertzian ``3 pi / 16`` counterpart).  A two-pad
     grasp resists twice this about the grasp axis.
 
     Parameters

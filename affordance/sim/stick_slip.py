@@ -2,7 +2,7 @@
 
 Drake's discrete contact solvers (SAP, lagged, similar) use only the DYNAMIC coefficient: a
 sliding grasp in Drake 1.51 peaks at ``mu_d f_n`` (measured peak/kinetic = 1.000), so the
-static peak ``f_slip = mu_s f_n`` of seed 001 Sec. III-A Eq. 2 / Fig. 3 never shows.  This
+static peak ``f_slip = mu_s f_n`` of [Vina] Sec. III-A Eq. 2 / Fig. 3 never shows.  This
 module makes the static peak part of the simulated world: a state machine on the GROUND
 TRUTH relative slip of pads and object (:mod:`affordance.sim.contact_truth`) switches the
 Coulomb coefficient in the SceneGraph *context* (``SceneGraph.AssignRole(context, ...,

@@ -1,4 +1,4 @@
-"""The simulated dual-arm station of seed 001 Sec. V (Fig. 1): arms, hands, objects, scenes.
+"""The simulated dual-arm station of [Vina] Sec. V (Fig. 1): arms, hands, objects, scenes.
 
 * :mod:`~affordance.station.models` -- the model package ``affordance_models`` (``drake_models/``)
 * :mod:`~affordance.station.hardware` -- arm, hands, pads, sensor parameters (the models' source)

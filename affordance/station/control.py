@@ -9,7 +9,7 @@ Drivers (inside :func:`affordance.station.build_station`'s diagram):
 * hands: :func:`make_gripper_driver`, a force-limited finger servo (force mode and position mode
   with a force limit) for coupled fingers (``q_a = q_b``, so a gripped object does not drift).
 
-Cartesian motions of H (seed 001 Figs. 7-9): :func:`plan_line` (a straight line at a given
+Cartesian motions of H ([Vina] Figs. 7-9): :func:`plan_line` (a straight line at a given
 speed, orientation fixed) and :func:`plan_rotation` (a rotation about an axis through a
 point at a given rate) solve :class:`~pydrake.multibody.inverse_kinematics.InverseKinematics`
 with joint limits on waypoints and interpolate them with a C2 cubic spline

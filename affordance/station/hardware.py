@@ -7,17 +7,17 @@ the files back and compares them with these numbers.
 * :data:`ARM` -- a 7-DOF arm with the kinematics of a KUKA LBR iiwa 14 R820 from its public
   data sheet (link lengths 0.36 / 0.42 / 0.40 / 0.126 m, axes z, y, z, -y, z, y, z, the
   data-sheet position, speed and torque limits), cylinder links, ~30 kg.
-* :data:`LEFT_HAND` -- the hand we train for (seed 001 Sec. V, Fig. 5): two coupled fingers
+* :data:`LEFT_HAND` -- the hand we train for ([Vina] Sec. V, Fig. 5): two coupled fingers
   with compliant hydroelastic sphere pads (:class:`affordance.sim.pads.SpherePad`, the
   pad parameters shared with the rig of :mod:`affordance.sim`); :data:`LEFT_HAND_FAST` has
   the coarser pad mesh of ``SpherePad.fast()``.
 * :data:`RIGHT_GRIPPER` -- a WSG-50-like parallel-jaw gripper (stroke 110 mm, 80 N) with
-  compliant box pads, which holds the object firmly or pushes it (seed 001 Figs. 7-9).
+  compliant box pads, which holds the object firmly or pushes it ([Vina] Figs. 7-9).
 * :data:`FT_SENSOR` -- an ATI Mini45-sized wrist sensor body between flange and hand.
 
 Frames (monogram notation): the hand frame H sits at the fingertip centre between the pads,
 ``x_H`` along the grasp axis (pad normal, the axis of torsional slip), ``y_H``-``z_H`` the
-plane of translational slip, ``z_H`` pointing away from the wrist (seed 001 Fig. 5).  The
+plane of translational slip, ``z_H`` pointing away from the wrist ([Vina] Fig. 5).  The
 sensor frame S is the hand's palm frame at the sensor's tool face, axes parallel to H.
 """
 
@@ -115,7 +115,7 @@ class BoxPad:
     the grasp axis alike, and costs far less per step than a hydroelastic box patch (about
     34 polygons per pad in Drake 1.51), which matters for the station's real-time factor.
     Each finger also carries a point-contact sphere at its tip (``finger_x_tip``, radius half
-    the finger's thickness) so that the closed gripper can push an object (seed 001 Fig. 8).
+    the finger's thickness) so that the closed gripper can push an object ([Vina] Fig. 8).
     """
 
     size_m: tuple[float, float, float] = (0.006, 0.02, 0.03)

@@ -1,7 +1,7 @@
 """Where on an object the station's two hands grasp (the training procedures' layout).
 
 The right gripper holds the object by one end while the left hand (the one with the wrist
-sensor that measures the slip) grasps at ``^O x_H = pose_x_m`` (seed 001 Fig. 7-9).  The
+sensor that measures the slip) grasps at ``^O x_H = pose_x_m`` ([Vina] Fig. 7-9).  The
 constants here say how far from the edges and from each other the hands stay;
 :func:`left_pose_range` is the range of grasp poses an object affords the left hand, which
 campaigns sample (``affordance.campaign.design``).

@@ -141,7 +141,7 @@ def gripper_sdf(g: GripperParams) -> str:
             )
             pad_vis = visual(f"{name}_pad_visual", "box", pad.size_m, (0.1, 0.1, 0.1, 1))
             box_x = sign * (pad.size_m[0] / 2 + fx / 2)
-            # the fingertip, for pushing with the closed gripper (seed 001 Fig. 8)
+            # the fingertip, for pushing with the closed gripper ([Vina] Fig. 8)
             tip_props = point(
                 g.pad_mu_static, g.pad_mu_kinetic, pad.stiffness_N_per_m, pad.dissipation_s_per_m
             )

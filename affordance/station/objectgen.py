@@ -67,7 +67,7 @@ def _fixtures() -> dict[str, ObjectSpec]:
             mu_static=0.5,
             mu_kinetic=0.4,
             collision="bottom",
-            description="A flared bowl of 12 wall panels on a disk (seed 001 Fig. 6); O at the "
+            description="A flared bowl of 12 wall panels on a disk ([Vina] Fig. 6); O at the "
             "centre of its bottom face.  Panel geometries are wall_0 .. wall_11.",
         ),
     }

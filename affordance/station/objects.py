@@ -2,7 +2,7 @@
 
 Every object is an SDFormat model with one body (default ``"body"``) whose frame is the
 object frame O: origin at the centre of its bounding box, ``x_O`` along its length (the
-grasp-position feature ``^O x_H`` of seed 001 Eq. 7 is H's x coordinate in O), the grasp
+grasp-position feature ``^O x_H`` of [Vina] Eq. 7 is H's x coordinate in O), the grasp
 faces at ``y_O = +-thickness / 2`` (the hand's grasp axis ``x_H`` is along ``+-y_O``) and
 ``z_O`` up.  Next to the SDF file a *sidecar* YAML (same stem, ``.yaml``) holds an
 :class:`ObjectSpec`: mass, size, thickness profile, and the friction coefficients of the
@@ -15,7 +15,7 @@ left hand's); the SDF stores the object's own coefficient that yields them
 (:func:`affordance.sim.stick_slip.object_friction_for`), and these combined values are the
 targets of :class:`affordance.sim.stick_slip.StickSlipFriction`.
 
-Ground truth for a grasp by two sphere pads, each pressing with ``grip_force_N`` (seed 001
+Ground truth for a grasp by two sphere pads, each pressing with ``grip_force_N`` ([Vina]
 Eqs. 2-3; the pressure is the paraboloid patch of a Drake hydroelastic sphere, see
 :mod:`affordance.friction`): on a face of uniform ``mu_s``, ``f_slip = 2 mu_s f_n`` and
 ``tau_slip = 2 (8/15) mu_s a f_n``; where the patch straddles patches of different ``mu_s``
@@ -256,7 +256,7 @@ class ObjectSpec:
     def ground_truth_f_slip_N(self, x_m, grip_force_N, *, pad=None, n_pads: int = 2):
         """Translational slip force of a grasp by ``n_pads`` sphere pads at ``x_O = x_m``.
 
-        ``f_slip = sum over pads of int mu_s(x_O) p dA`` (seed 001 Eq. 2 integrated over the
+        ``f_slip = sum over pads of int mu_s(x_O) p dA`` ([Vina] Eq. 2 integrated over the
         patch), ``= n_pads mu_s grip_force_N`` on a uniform face.  ``pad``: an
         :class:`affordance.sim.pads.SpherePad` (default: the left hand's).
 
@@ -275,7 +275,7 @@ class ObjectSpec:
         the pressure of the finite-depth sphere
         (:func:`affordance.friction.hydroelastic_sphere_pressure`); on a uniform face it is
         ``n_pads`` times ``hydroelastic_sphere_slip_torque(..., exact=True)``, 2.6 % (10 N)
-        to 4.4 % (25 N) below the small-depth ``(8/15) mu_s a f_n`` (seed 001 Eq. 3 with
+        to 4.4 % (25 N) below the small-depth ``(8/15) mu_s a f_n`` ([Vina] Eq. 3 with
         exponent 5/4).
 
         >>> from affordance.friction import hydroelastic_sphere_slip_torque

@@ -1,4 +1,4 @@
-"""Build the dual-arm station (seed 001 Sec. V, Fig. 1) from a :class:`Scenario`.
+"""Build the dual-arm station ([Vina] Sec. V, Fig. 1) from a :class:`Scenario`.
 
 ``build_station(scenario)`` returns a :class:`Station`: a Drake ``Diagram`` (MultibodyPlant
 + SceneGraph + drivers + wrist F/T sensors) and handles on its parts.  Exported ports
@@ -80,7 +80,7 @@ class StationSide:
     arm_name: str
     hand_name: str
     gripper: GripperParams
-    frame_H: object  # Frame: the hand frame H (seed 001 Fig. 5)
+    frame_H: object  # Frame: the hand frame H ([Vina] Fig. 5)
     ft_weld: object  # WeldJoint: the F/T sensor joint, child frame = S
     pad_bodies: list = field(default_factory=list)
     ft_sensor: object | None = None  # affordance.sim.ft_sensor.WristFTSensor

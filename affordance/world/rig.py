@@ -14,14 +14,14 @@ Kinematic chain (model instance ``"rig"``)::
 Each finger carries a compliant hydroelastic sphere pad (:class:`~affordance.sim.pads.SpherePad`)
 centred on its body origin; the pads squeeze a rigid box (model instance ``"object"``) along
 the grasp axis y.  The box is tied to the world by a ``LinearBushingRollPitchYaw`` -- the other,
-firmly holding arm of seed 001 Figs. 7 and 9 -- which can let go at ``release_s`` (the box then
+firmly holding arm of [Vina] Figs. 7 and 9 -- which can let go at ``release_s`` (the box then
 hangs in the grasp).  The twist axis y passes through the grasp centre (world origin, the
 box's centre); the hand frame H = sensor frame S sits ``hand_offset_m`` above it.
 
 Timeline: hand empty and at rest until ``close_s`` (tare window ``[tare_start_s, close_s)``);
 grip force ramps to ``grip_force_N`` over ``grip_ramp_s``; optional release of the bushing at
 ``release_s``; from ``motion_start_s`` the carriage slides along x at ``slide_speed_m_s``
-(seed 001 Fig. 7) or the wrist twists about y at ``twist_rate_rad_s`` (Fig. 9), with a
+([Vina] Fig. 7) or the wrist twists about y at ``twist_rate_rad_s`` (Fig. 9), with a
 velocity ramp of ``motion_ramp_s``.
 """
 

@@ -12,4 +12,4 @@ patches: []
 thickness_x_m: []
 thickness_m: []
 reference_pad_mu: 1.0
-description: 'A cereal box (seed 001 Fig. 6): printed cardboard, uniform friction.'
+description: 'A cereal box ([Vina] Fig. 6): printed cardboard, uniform friction.'

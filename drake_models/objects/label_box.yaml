@@ -92,7 +92,7 @@ description: 'Cardboard box (mu_s 0.8) with a sprayed glossy varnish band across
   mu_s(x) = 0.8 - 0.5 exp(-(x - 0.035)^2 / (2 (0.02 m)^2)), laid down as 13 strips
   of 7.7 mm over -0.015 <= x_O < 0.085 m, each with the profile''s mean coefficient.  The
   pads'' contact patch (radius 5-7 mm at 10-25 N) averages neighbouring strips, so
-  f_slip and tau_slip dip smoothly and nonlinearly with the grasp position (seed 001
+  f_slip and tau_slip dip smoothly and nonlinearly with the grasp position ([Vina]
   Figs. 10-11) on a scale (sd 20 mm) that 14 / 10 poses over [-0.045, 0.12] m resolve.  Each
   strip is an open surface mesh (both grasp faces); the core box is 5 mm recessed
   under them.'

@@ -1,4 +1,4 @@
-# The dual-arm upper body of seed 001 Fig. 1: a torso, two 7-DOF arms, a WSG-50-like gripper
+# The dual-arm upper body of [Vina] Fig. 1: a torso, two 7-DOF arms, a WSG-50-like gripper
 # on the right and a table in front.  Add the left hand with left_hand.dmd.yaml (or
 # left_hand_fast.dmd.yaml: coarser pad meshes, about half the contact cost).
 # Each hand model's `ft_sensor_body` is welded to the arm's flange; inside the hand the weld

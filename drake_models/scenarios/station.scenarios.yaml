@@ -86,7 +86,7 @@ label_box_fast:
           translation: [-0.11, 0.0, 0.02]
           rotation: !Rpy { deg: [180.0, 0.0, 90.0] }
 
-# The cereal box of seed 001 Fig. 6, held near its top edge.
+# The cereal box of [Vina] Fig. 6, held near its top edge.
 cereal_box:
   <<: *base
   object:
@@ -106,7 +106,7 @@ cereal_box:
           translation: [-0.06, 0.0, 0.12]
           rotation: !Rpy { deg: [180.0, 0.0, 90.0] }
 
-# Pouring (seed 001 Fig. 6): the cereal box in the left hand above a bowl on the table.
+# Pouring ([Vina] Fig. 6): the cereal box in the left hand above a bowl on the table.
 pouring:
   directives:
   - add_directives:
