@@ -91,17 +91,23 @@ def _fmt(v, pct: bool = False) -> str:
     return f"{100 * v:.1f} %" if pct else (f"{v:.2f}" if isinstance(v, float) else str(v))
 
 
-def write_table(rows: list[dict], path: Path, command: str) -> None:
+def code_commit() -> str:
+    """The checkout's commit, with ``(with uncommitted changes)`` when it is dirty: taken when
+    the benchmark starts, since the checkout may move on while it runs."""
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True, cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
     dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
                            capture_output=True, text=True,
                            cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
+    return f"`{commit}`" + (" (with uncommitted changes)" if dirty else "")
+
+
+def write_table(rows: list[dict], path: Path, command: str, commit: str | None = None) -> None:
+    commit = code_commit() if commit is None else commit
     lines = [
         "# The learned figures on every object of the suite",
         "",
-        f"Written by `{command}` at commit `{commit}`"
-        f"{' (with uncommitted changes)' if dirty else ''}."
+        f"Written by `{command}` at commit {commit}."
         "  Coverage: the share of a 201-pose grid over the training poses where the simulated "
         "world's slip limit lies inside the latent 2-sigma band (the issue's goal: 95-99.5 %); "
         "`rms z`: RMS of (truth - mean) / sd there (1 for a calibrated band); `band`: the "
@@ -157,6 +163,7 @@ def main(argv=None) -> int:
     out_md = DOCS / f"object_suite{suffix}.md"
     command = "python benchmarks/bench_object_suite.py " + shlex.join(sys.argv[1:] if argv is None
                                                                       else argv)  # fmt: skip
+    commit = code_commit()  # the code that runs, whatever the checkout does meanwhile
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep or Path(tmp)
         for obj in args.objects:
@@ -167,7 +174,7 @@ def main(argv=None) -> int:
             ))  # fmt: skip
             rows.append(_row(obj, res.summary, time.perf_counter() - t0))
             print(json.dumps(rows[-1]), flush=True)
-            write_table(rows, out_md, command)
+            write_table(rows, out_md, command, commit)
     print(out_md.read_text())
     return 0
 
