@@ -1,9 +1,10 @@
 """Pad mesh level vs torsion accuracy and contact-query cost (static, one pad on a plane).
 
-Run: ``.venv/bin/python benchmarks/bench_pad_mesh.py``.  For each ``resolution_hint`` of the
-compliant sphere pad (R = 10 mm, E = 1 MPa) the pad is pressed into a rigid plane until the
-hydroelastic patch carries F (bisection on the depth); the patch's torsional limit
-``sum p |r| dA`` (mu = 1) is compared with the finite-depth sphere law
+Run: ``.venv/bin/python benchmarks/bench_pad_mesh.py [--docs PATH | --no-docs]`` (writes its
+table into docs/PERFORMANCE.md between the ``pad-mesh`` markers, stamped).  For each
+``resolution_hint`` of the compliant sphere pad (R = 10 mm, E = 1 MPa) the pad is pressed
+into a rigid plane until the hydroelastic patch carries F (bisection on the depth); the
+patch's torsional limit ``sum p |r| dA`` (mu = 1) is compared with the finite-depth sphere law
 (:func:`affordance.friction.hydroelastic_sphere_slip_torque`, ``exact=True``), and one
 ``ComputeContactSurfaces`` query is timed (median of 200).  This is the accuracy side of
 docs/PERFORMANCE.md: the cheaper level-1 mesh is off by up to 20 %.
@@ -11,9 +12,11 @@ docs/PERFORMANCE.md: the cheaper level-1 mesh is off by up to 20 %.
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -78,14 +81,26 @@ def _patch(plant, scene_graph, context, pad, depth_m):
     return force, torque, faces, query
 
 
-def main() -> None:
+LEVELS = {0.01: "10 mm (level 1)", 0.005: "5 mm (level 2, the default)", 0.0039: "3.9 mm (level 3)"}
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "PERFORMANCE.md"
+
+
+def _span(values, fmt: str, unit: str = "") -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo:{fmt}}{unit}" if lo == hi else f"{lo:{fmt}}{unit} to {hi:{fmt}}{unit}"
+
+
+def measure() -> list[list[str]]:
+    """Per mesh level: patch faces, torsion vs the law (%) and one query (us) over FORCES_N."""
     from pydrake.geometry import HydroelasticContactRepresentation
 
     from affordance.friction import hydroelastic_sphere_slip_torque
 
     print("hint m   F N   faces  torsion vs exact law  query us")
-    for hint in (0.01, 0.005, 0.0039):
+    rows = []
+    for hint, label in LEVELS.items():
         _diagram, plant, sg, context, pad = _pressed_pad(hint)  # keep the diagram alive
+        faces_all, errors, queries = [], [], []
         for target in FORCES_N:
             lo, hi = 1e-5, 6e-3
             for _ in range(40):
@@ -101,8 +116,31 @@ def main() -> None:
                 t0 = time.perf_counter()
                 query.ComputeContactSurfaces(HydroelasticContactRepresentation.kPolygon)
                 times.append(time.perf_counter() - t0)
-            print(f"{hint:<8g} {force:5.1f} {faces:6d} {100 * (torque / exact - 1):+19.1f} % "
-                  f"{1e6 * statistics.median(times):9.0f}")  # fmt: skip
+            us = 1e6 * statistics.median(times)
+            faces_all.append(faces)
+            errors.append(100 * (torque / exact - 1))
+            queries.append(us)
+            print(f"{hint:<8g} {force:5.1f} {faces:6d} {errors[-1]:+19.1f} % {us:9.0f}")
+        rows.append([label, _span(faces_all, "d"), _span(errors, "+.1f", " %"),
+                     _span(queries, ".0f", " us")])  # fmt: skip
+    return rows
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--docs", type=Path, default=DOCS, help="document whose table to rewrite")
+    ap.add_argument("--no-docs", action="store_true", help="print only")
+    args = ap.parse_args(argv)
+    rows = measure()
+    if args.no_docs:
+        return
+    from affordance._doctable import markdown_table, write_tables
+
+    header = ["`resolution_hint`", "patch faces", "torsion vs the law", "one contact query"]
+    command = "python benchmarks/bench_pad_mesh.py" + (
+        "" if args.docs == DOCS else f" --docs {args.docs}")  # fmt: skip
+    print("wrote", write_tables(args.docs, {"pad-mesh": markdown_table(header, rows)},
+                                command=command))  # fmt: skip
 
 
 if __name__ == "__main__":

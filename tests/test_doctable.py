@@ -82,6 +82,11 @@ def test_the_docs_have_the_benchmarks_markers(doc, blocks):
 
 @pytest.mark.drake
 @pytest.mark.slow
+def _block(text: str, name: str) -> str:
+    """What lies between a document's markers of table ``name``."""
+    return text.split(f"<!-- table:{name} -->")[1].split(f"<!-- /table:{name} -->")[0]
+
+
 def test_bench_episode_smoke_writes_its_tables_into_a_copy(tmp_path):
     doc = tmp_path / "PERFORMANCE.md"
     shutil.copy(ROOT / "docs" / "PERFORMANCE.md", doc)
@@ -96,7 +101,7 @@ def test_bench_episode_smoke_writes_its_tables_into_a_copy(tmp_path):
     rows = [r for r in speed.splitlines() if r.startswith("| station") or r.startswith("| minimal")]
     assert len(rows) == 2
     assert all(float(r.split("|")[2]) > 0 for r in rows)  # an RTF was measured
-    assert "<!-- table:engine-floor -->\n*Hand-copied" in text  # not measured: kept as it was
+    assert _block(text, "engine-floor") == _block(before, "engine-floor")  # not measured: kept
     assert (ROOT / "docs" / "PERFORMANCE.md").read_text() == before  # docs/ untouched
 
 
@@ -145,4 +150,5 @@ def test_bench_regulation_quick_writes_its_tables_into_a_copy(tmp_path):
         assert "Written by `python benchmarks/bench_regulation.py --quick" in block, name
         assert block.count("\n|") >= 3, name  # a header, a rule and a measured row
     # --quick measures no per-object lift: that block keeps the earlier numbers
-    assert "<!-- table:regulation-lift-objects -->\n*Hand-copied" in text
+    before = (ROOT / "docs" / "REGULATION.md").read_text()
+    assert _block(text, "regulation-lift-objects") == _block(before, "regulation-lift-objects")
