@@ -12,5 +12,5 @@ patches: []
 thickness_x_m: []
 thickness_m: []
 reference_pad_mu: 1.0
-description: A flared bowl of 12 wall panels on a disk ([Vina] Fig. 6); O at the
-  centre of its bottom face.  Panel geometries are wall_0 .. wall_11.
+description: A flared bowl of 12 wall panels on a disk ([Vina] Fig. 6); O at the centre
+  of its bottom face.  Panel geometries are wall_0 .. wall_11.
