@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import subprocess
 import sys
 import tempfile
 import time
@@ -27,6 +26,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from affordance._doctable import commit as code_commit
 from affordance.pipeline.fit import FitConfig
 from affordance.pipeline.run import RunConfig, run_pipeline
 
@@ -91,19 +91,8 @@ def _fmt(v, pct: bool = False) -> str:
     return f"{100 * v:.1f} %" if pct else (f"{v:.2f}" if isinstance(v, float) else str(v))
 
 
-def code_commit() -> str:
-    """The checkout's commit, with ``(with uncommitted changes)`` when it is dirty: taken when
-    the benchmark starts, since the checkout may move on while it runs."""
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True, cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True,
-                           cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
-    return f"`{commit}`" + (" (with uncommitted changes)" if dirty else "")
-
-
 def write_table(rows: list[dict], path: Path, command: str, commit: str | None = None) -> None:
-    commit = code_commit() if commit is None else commit
+    commit = f"`{code_commit()}`" if commit is None else commit
     lines = [
         "# The learned figures on every object of the suite",
         "",
@@ -159,11 +148,12 @@ def main(argv=None) -> int:
         backend=args.backend, min_feature_m=args.min_feature)  # fmt: skip
     rows = []
     suffix = ("" if args.design == "adaptive" else f"_{args.design}") + (
-        "_dry" if args.dry_run else "") + ("" if args.min_feature is None else "_gaps")  # fmt: skip
+        "_dry" if args.dry_run else "") + ("" if args.min_feature is None else "_gaps") + (
+        "" if args.seed == 0 else f"_seed{args.seed}")  # fmt: skip
     out_md = DOCS / f"object_suite{suffix}.md"
     command = "python benchmarks/bench_object_suite.py " + shlex.join(sys.argv[1:] if argv is None
                                                                       else argv)  # fmt: skip
-    commit = code_commit()  # the code that runs, whatever the checkout does meanwhile
+    commit = f"`{code_commit()}`"  # the code that runs, whatever the checkout does meanwhile
     with tempfile.TemporaryDirectory() as tmp:
         base = args.keep or Path(tmp)
         for obj in args.objects:

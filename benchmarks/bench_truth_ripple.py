@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from affordance._doctable import commit
 from affordance.procedures.contact_patch import measure_contact_patch, sweep_contact_patch
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import object_spec_for
@@ -110,12 +110,10 @@ def _pct(v: float) -> str:
 
 
 def write_table(windows: list[dict], worlds: list[dict], command: str) -> None:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True, cwd=ROOT).stdout.strip() or "unknown"  # fmt: skip
     lines = [
         "# The simulated world's limits pose by pose, and the report's truth",
         "",
-        f"Written by `{command}` at commit `{commit}` (module doc of "
+        f"Written by `{command}` at commit `{commit()}` (module doc of "
         "`benchmarks/bench_truth_ripple.py`).  `ptp` / `rms`: the exact limits' ripple about a "
         "parabola through the window (relative to the mean); `moved`: the single moved "
         "patch (the report's former truth) against the exact limits; `swept`: the settled grasp "

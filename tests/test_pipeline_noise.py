@@ -3,6 +3,7 @@ the systematic floor (SlipBoundGP.systematic_rel) and a flagged model's answers.
 
 from __future__ import annotations
 
+import dataclasses as dc
 import math
 
 import numpy as np
@@ -40,12 +41,37 @@ def test_replicates_pool_with_the_calibration_as_a_prior():
     assert budget.random_at(17.5) == pytest.approx(0.03) and budget.random_at(40.0) == 0.04
     gained = ErrorBudget((25.0,), (0.04,), (0.002,), sensor_gain_rel=0.01)
     assert gained.systematic_at(25.0) == pytest.approx(math.hypot(0.002, 0.01))
+    rough = ErrorBudget((25.0,), (0.04,), (0.002,), (-0.004,), (0.003,), sensor_gain_rel=0.01)
+    assert rough.systematic_at(25.0) == pytest.approx(math.sqrt(0.002**2 + 0.003**2 + 0.01**2))
+    assert rough.mean_bias_at(25.0) == -0.004 and budget.mean_bias_at(25.0) == 0.0
+    with pytest.raises(ValueError, match="roughness_rel must have one value per grip"):
+        ErrorBudget((10.0, 25.0), (0.02, 0.04), (0.001, 0.002), roughness_rel=(0.1,))
+
+
+def test_the_fit_divides_the_calibrated_bias_out_of_exact_readings_only():
+    """A procedure that reads 2 % low: its readings are divided by 0.98 before the fit; a
+    censored bound (the largest load applied, not an extracted onset) is left as it is."""
+    x = np.linspace(-0.06, 0.12, 8)
+    y = np.full(8, 30.0) + 0.02 * np.sin(40 * x)
+    cens = np.zeros(8, int)
+    cens[-1] = 1
+    budget = ErrorBudget((25.0,), (0.02,), (0.002,), (-0.02,))
+    cfg = FitConfig(kernels=("se",), warps=(0.0,))
+    fits = {c: fit_procedure("sliding", x[:, None], y, _rows(list(x)),
+                             dc.replace(cfg, correct_bias=c), grip_N=25.0, censored=cens,
+                             budget=budget, adequacy_check=False)
+            for c in (True, False)}  # fmt: skip
+    assert fits[True].noise.mean_bias_rel == -0.02 and fits[False].noise.mean_bias_rel == 0.0
+    np.testing.assert_allclose(fits[True].gp.y_train_[:-1], y[:-1] / 0.98)
+    assert fits[True].gp.y_train_[-1] == y[-1]
+    np.testing.assert_allclose(fits[False].gp.y_train_, y)
 
 
 def test_the_calibration_covers_every_training_procedure():
     for p in ("sliding", "pushing", "rotating"):
         b = CALIBRATION[p]
-        assert all(v > 0 for v in (*b.random_std, *b.bias_rel))
+        assert all(v > 0 for v in (*b.random_std, *b.spread_rel, *b.roughness_rel))
+        assert all(abs(v) < 0.02 for v in b.mean_bias_rel)  # a bias below 2 %
 
 
 def _strip_data(n: int, seed: int = 0):

@@ -56,46 +56,67 @@ class FitError(ValueError):
 class FitConfig:
     """How to fit: surface shape, GP backend and settings, which procedure trains tau_slip.
 
-    ``mean``: the GP prior mean, ``"zero"`` (default; [Vina]'s and issue 5's),
-    ``"constant"`` (learned by ML-II) or ``"auto"``: per GP, both are fitted and the
-    constant is kept when it raises the log marginal likelihood by more than ``0.5 ln n``
-    nats (the BIC price of its one extra hyperparameter; the zero mean is the constant one
-    at ``c = 0``, so the raw likelihood alone would always pick it); both choices and their
-    likelihoods are then in :meth:`FitResult.hyperparameters`.  Why zero by default,
-    although BIC prefers the constant by ~7 nats on the label box's f_slip: against the
-    simulator's ground truth (the default campaign, seeds 0 and 1) the constant mean's
-    latent band is overconfident where the varnish band's dip meets the plain face (90 /
-    92.5 % coverage, |z| up to 3.7: the SE length scale that fits the dip is too smooth for
-    its shoulders), the zero mean's is calibrated (97.5 % on both, RMS z 0.92-0.95; tau_slip
-    97.5 / 97.0 % either way).  A zero mean on slip values far from zero (15 .. 40 N) puts
-    the offset into ``sigma_f`` (26.7 N for f_slip): the prior allows more deviation from
-    the data's smooth interpolant: a latent band 2.8 % of the signal wide (f_slip, seed 0).
-    ``torsion_exponent``: k of ``tau_slip ~ f_n^k`` (5/4 for the station's hydroelastic
-    sphere pads); it also moves slip values measured at another grip force to the reference
-    grip force (the median), f by ``g0 / g`` and tau by ``(g0 / g)^k`` ([Vina] Eqs. 2-3).
-    ``tau_procedure``: which procedure trains the model's tau_slip GP; ``"auto"`` (default):
-    pushing ([Vina]'s choice) when the dataset has completed pushing episodes, else rotating.
-    ``min_noise_fraction``: the lower bound of each GP's ``sigma_n``, as a fraction of its
-    mean training target (0.1 %: the F/T extraction's resolution; the dry run's noise-only
-    extraction scatters by 0.04-0.05 % median, the station's by 0.1-0.3 %).  On ~10 points
-    of a smooth truth the design resolves, ML-II cannot tell a noise level below the data's
-    own scatter from none: the likelihood is flat there (0.007 nats between ``sigma_n`` =
-    5e-6 and 6e-4 N m on the dry run's pushing data), an optimizer may stop anywhere on
-    that ridge, and the latent band near the data collapses with ``sigma_n``.  0 gives the
-    estimator's own box.
-    ``pose``: the GP input of a training event.  ``"onset"`` (default): the grasp pose at
-    slip onset, ``pose_onset_x_m``, which the two-handed procedures measure from the joint
-    encoders (:mod:`affordance.procedures.episode`); the slip happened with the pads
-    there, after ~0.3-0.7 mm of pre-slip creep.  Rows without it (older datasets) fall
-    back to ``pose_x_m``, with a fit warning.  ``"nominal"``: the commanded ``pose_x_m``
-    ([Vina]'s ``^O x_H``).  On the label box's graded band (~1 N/mm) the creep is 1.5 %
-    of ``f_slip``, twice the f GP's band.
-    ``min_feature_m``: the narrowest friction feature (a tape, a label's strip, e.g. 0.01 m)
-    the model vouches not to have missed: neighbouring training poses more than
-    ``min_feature_m + 2 a`` apart (``a``: the pads' contact radius) could hold one that no
-    pose brushed, the misfit flag says so (:func:`affordance.pipeline.gpfit.max_pose_gap_m`)
-    and an adaptive campaign closes such gaps first; ``None`` (default): no such check (its
-    cost at the default budget: docs/LEARNING.md, section 3).
+    Attributes (defaults in brackets; measured effects: ``docs/experiments/refit_study.md``,
+    ``python benchmarks/study_refit.py``)
+    ----------
+    surface : ``"linear"``, ``"elliptic"``, ``"virtual"`` or ``"fitted"`` [linear]
+        The limit surface between f_slip and tau_slip (:class:`~affordance.query.
+        AffordanceModel`; linear: [Vina] Eq. 10).
+    backend : ``"gpytorch"`` or ``"sklearn"`` [gpytorch]
+        The GP backend (the second one is the reference implementation).
+    tau_procedure : ``"auto"``, ``"pushing"`` or ``"rotating"`` [auto]
+        Which procedure trains tau_slip; auto: pushing ([Vina]'s choice) when the dataset
+        has completed pushing episodes, else rotating.
+    mean : ``"zero"``, ``"constant"`` or ``"auto"`` [zero]
+        The GP prior mean ([Vina]'s zero); auto keeps the ML-II constant when it raises the
+        log marginal likelihood by more than ``0.5 ln n`` nats (BIC's price of one
+        parameter).  Why zero: a constant mean's band is the narrower where the length
+        scale is too smooth for a feature's shoulders.
+    n_restarts, random_state : int [3, 0]
+        ML-II's random restarts and their seed.
+    k_sigma : float [2.0]
+        The band's half width in standard deviations (the lower bound is mean - k sd).
+    torsion_exponent : float [1.25]
+        k of ``tau_slip ~ f_n^k`` (5/4 for hydroelastic sphere pads); also moves slip values
+        measured at another grip force to the reference (the median): f by ``g0 / g``, tau by
+        ``(g0 / g)^k`` ([Vina] Eqs. 2-3).
+    max_std_ratio : float [0.5]
+        A query whose latent std exceeds this share of a GP's prior std ``sigma_f`` is
+        extrapolating (:class:`~affordance.query.AffordanceModel`).
+    pressure : ``"uniform"`` or ``"hertz"`` [hertz]
+        The pads' pressure distribution of the virtual surface ([Costanzo] Sec. II-A).
+    min_noise_fraction : float [1e-3]
+        ``sigma_n``'s lower bound as a share of the mean target with ``noise="free"`` (the
+        F/T extraction's resolution): on a smooth truth ML-II's likelihood is flat below the
+        data's own scatter and the band would collapse with ``sigma_n``; 0: the estimator's
+        own box.
+    pose : ``"onset"`` or ``"nominal"`` [onset]
+        The GP input: the grasp pose at slip onset from the joint encoders
+        (``pose_onset_x_m``; the pads creep 0.3-0.7 mm before slip; older datasets fall back
+        to the nominal with a warning) or the commanded ``pose_x_m`` ([Vina]'s ``^O x_H``).
+    noise : ``"measured"`` or ``"free"`` [measured]
+        measured: ``sigma_n`` kept inside the extraction noise's 99 % interval
+        (:mod:`affordance.pipeline.noise`), so an unresolved edge is not called noise;
+        free: [Vina]'s ML-II.
+    kernels, kernel_criterion, warps : [("matern32", "matern12"), "cv2", (0, 0.1, 0.3)]
+        The candidate kernels, how one is chosen and the arc-length warp strengths
+        (:mod:`affordance.pipeline.gpfit`).
+    systematic : bool [True]
+        Add the calibrated systematic floor (:meth:`~affordance.pipeline.noise.ErrorBudget.
+        systematic_at`) to every band: no F/T sensor vouches for 0.1 %.
+    correct_bias : bool [True]
+        Divide each procedure's calibrated mean bias out of its readings (a lab corrects a
+        known bias instead of widening its band by it).
+    sensor_gain_rel : float [0.0]
+        The F/T sensor's gain accuracy (a real sensor's datasheet value; 0 for the
+        simulated one).
+    misfit_alpha : float [0.01]
+        The misfit flag's significance level.
+    min_feature_m : float or None [None]
+        The narrowest friction feature the model vouches not to have missed: neighbouring
+        poses more than ``min_feature_m + 2 a`` apart (``a``: the pads' contact radius) are
+        flagged (:func:`affordance.pipeline.gpfit.max_pose_gap_m`) and an adaptive campaign
+        closes such gaps first; None: no check (its cost: docs/LEARNING.md, section 3).
     """
 
     surface: str = "linear"
@@ -115,6 +136,7 @@ class FitConfig:
     kernel_criterion: str = "cv2"
     warps: tuple[float, ...] = (0.0, 0.1, 0.3)
     systematic: bool = True
+    correct_bias: bool = True
     sensor_gain_rel: float = 0.0
     misfit_alpha: float = 0.01
     min_feature_m: float | None = None
@@ -124,6 +146,7 @@ class FitConfig:
         """[Vina]'s fit: the squared exponential, ML-II's own noise level (with the
         ``min_noise_fraction`` floor), no systematic floor; the adequacy is still checked."""
         return cls(**{"noise": "free", "kernels": ("se",), "systematic": False, "warps": (0.0,),
+                      "correct_bias": False,
                       "kernel_criterion": "loo", **kw})  # fmt: skip
 
     def __post_init__(self) -> None:

@@ -17,8 +17,10 @@
    interleaved two-fold predictive density
    (:func:`affordance.gp.select_kernel`, ``criterion="cv2"``: predictions between poses,
    where a kernel too smooth for an edge is overconfident);
-3. **systematic floor**: the procedure's calibrated bias and the sensor's gain accuracy
-   added to every band (``systematic_rel``);
+3. **bias and systematic floor**: the procedure's calibrated mean bias divided out of its
+   readings (``FitConfig.correct_bias``), and what the calibration cannot correct (the
+   spread about that bias, the world's pose-to-pose roughness) with the sensor's gain
+   accuracy added to every band (``systematic_rel``);
 4. **adequacy** (the misfit flag): the model cannot vouch for its band when an ML-II fit
    with a free noise level puts ``sigma_n`` above the measured noise's interval (it would
    call structure noise), when its leave-one-out residuals are too large for that noise
@@ -242,8 +244,12 @@ def fit_procedure(
     budget = CALIBRATION[procedure] if budget is None else budget
     if config.sensor_gain_rel:
         budget = dc.replace(budget, sensor_gain_rel=config.sensor_gain_rel)
-    y = np.asarray(y, dtype=float)
-    exact = np.ones(y.size, bool) if censored is None else np.asarray(censored) == 0
+    exact = np.ones(len(y), bool) if censored is None else np.asarray(censored) == 0
+    if not getattr(config, "correct_bias", False):
+        budget = dc.replace(budget, mean_bias_rel=None)
+    # the procedure's calibrated mean bias divided out of its readings (not out of a censored
+    # bound: that is the largest load applied, not an extracted onset)
+    y = np.where(exact, np.asarray(y, dtype=float) / (1.0 + budget.mean_bias_at(grip_N)), y)
     noise = estimate_noise(procedure, rows[exact], y[exact], grip_N=grip_N, budget=budget)
     caught: list[str] = []
     settings = _settings(config, y, noise)

@@ -13,14 +13,15 @@ both (issue 15; [Vina] Sec. III-B takes ``sigma_n`` from ML-II alone):
   ``(r s^2 + r0 s0^2) / (r + r0)``).  Its ``alpha``-confidence interval bounds ML-II's
   ``sigma_n`` (:meth:`NoiseEstimate.bounds`), and a free ML-II ``sigma_n`` above the
   interval flags a misfit: the model calls structure noise;
-* **a systematic floor**: the procedure's known bias on the reference objects and the
-  sensor's calibration (gain) accuracy, relative to the value, common to every pose (a
-  miscalibrated sensor scales every reading alike).  The bias is measured where the
-  friction changes under the pads too: there the extraction errs by up to 1.4 %, against
-  0.1-0.4 % on a uniform face, so a floor from a uniform reference alone would claim too
-  much on a textured object.  It widens the latent band
-  (:class:`~affordance.gp.SlipBoundGP` ``systematic_rel``), so a uniform object is not
-  claimed to 0.1 %.
+* **the known bias and a systematic floor**: the procedure's mean bias on the reference
+  objects (``value / truth - 1`` against the simulated world's limit at each pose) is
+  divided out of its readings; what is left (the spread of the error about that bias from
+  pose to pose and object to object), the world's own pose-to-pose roughness of the limit
+  (strip edges re-cutting the pads' polygons) and the sensor's calibration (gain) accuracy
+  are added in quadrature to the latent band, relative to the value and common to every
+  pose (:class:`~affordance.gp.SlipBoundGP` ``systematic_rel``), so a uniform object is not
+  claimed to 0.1 %.  The references include textured faces: where the friction changes
+  under the pads the extraction errs more than on a plain face.
 
 The calibration (:data:`CALIBRATION`) is the lab's once-off characterization of each
 procedure on reference objects of known friction, ``benchmarks/calibrate_extraction.py`` (its table:
@@ -59,36 +60,63 @@ class ErrorBudget:
 
     ``grip_N``: the grip forces it was measured at (increasing); ``random_std``: the std
     of a replicate at each (N or N m: the sensor's noise through the extraction, nearly
-    the same at any signal level); ``bias_rel``: the RMS over the reference objects' poses
-    of the replicates' mean relative error (the procedure's systematic error);
-    ``sensor_gain_rel``: the F/T sensor's calibration (gain) accuracy (0: the simulated
-    sensor; a real one's datasheet value otherwise).  Between and beyond the grip forces
-    the numbers are interpolated linearly and held constant.
+    the same at any signal level); ``spread_rel``: what is left of the procedure's
+    systematic error once its mean bias is corrected (the RMS over the reference poses of
+    the replicates' mean relative error about that bias, net of the random part);
+    ``mean_bias_rel``: that signed mean bias, ``value / truth - 1`` (the fit divides it out:
+    a lab corrects a known bias, it does not widen its band by it; default 0);
+    ``roughness_rel``: the world's own pose-to-pose roughness of the limit (the pads'
+    polygons re-cut by strip edges, ``docs/experiments/truth_ripple.md``), which no GP
+    resolves between poses millimetres apart (default 0); ``sensor_gain_rel``: the F/T
+    sensor's calibration (gain) accuracy (0: the simulated sensor; a real one's datasheet
+    value otherwise).  Between and beyond the grip forces the numbers are interpolated
+    linearly and held constant.
     """
 
     grip_N: tuple[float, ...]
     random_std: tuple[float, ...]
-    bias_rel: tuple[float, ...]
+    spread_rel: tuple[float, ...]
+    mean_bias_rel: tuple[float, ...] | None = None
+    roughness_rel: tuple[float, ...] | None = None
     sensor_gain_rel: float = 0.0
+
+    def __post_init__(self) -> None:
+        n = len(self.grip_N)
+        for name in ("random_std", "spread_rel", "mean_bias_rel", "roughness_rel"):
+            v = getattr(self, name)
+            if v is not None and len(v) != n:
+                raise ValueError(f"{name} must have one value per grip force ({n}), got {v!r}")
+
+    def _at(self, values, grip_N: float) -> float:
+        return 0.0 if values is None else float(np.interp(grip_N, self.grip_N, values))
 
     def random_at(self, grip_N: float) -> float:
         """The calibrated replicate std at ``grip_N``."""
-        return float(np.interp(grip_N, self.grip_N, self.random_std))
+        return self._at(self.random_std, grip_N)
+
+    def mean_bias_at(self, grip_N: float) -> float:
+        """The procedure's signed mean bias at ``grip_N`` (``value / truth - 1``)."""
+        return self._at(self.mean_bias_rel, grip_N)
 
     def systematic_at(self, grip_N: float) -> float:
-        """``hypot(bias_rel, sensor_gain_rel)`` at ``grip_N``: the latent band's floor."""
-        return float(math.hypot(np.interp(grip_N, self.grip_N, self.bias_rel),
-                                self.sensor_gain_rel))  # fmt: skip
+        """``hypot(spread, roughness, sensor_gain)`` at ``grip_N``: the latent band's floor."""
+        spread, rough = self._at(self.spread_rel, grip_N), self._at(self.roughness_rel, grip_N)
+        return float(math.hypot(spread, rough, self.sensor_gain_rel))
 
 
 #: The lab calibration per procedure: the uniform box and two textured reference boxes
-#: (not in the object suite), 5-7 poses x 2 replicates at 10 and 25 N
-#: (``benchmarks/calibrate_extraction.py``; ``docs/experiments/extraction_noise.md``).
+#: (not in the object suite), 5-7 poses x 2 replicates at 10 and 25 N, against the
+#: simulated world's limits at each pose (``benchmarks/calibrate_extraction.py``;
+#: ``docs/experiments/extraction_noise.md``).
 CALIBRATION: dict[str, ErrorBudget] = {
-    "sliding": ErrorBudget((10.0, 25.0), (0.0291, 0.0222), (0.00396, 0.00487)),
-    "pushing": ErrorBudget((10.0, 25.0), (0.000645, 0.000446), (0.00894, 0.00516)),
-    "rotating": ErrorBudget((10.0, 25.0), (0.000897, 0.000423), (0.01129, 0.00351)),
-}
+    # grip N, replicate std (N or N m), spread about the bias, mean bias, roughness
+    "sliding": ErrorBudget((10.0, 25.0), (0.0291, 0.0222), (0.00375, 0.00497),
+                           (0.00053, -0.00027), (0.00087, 0.00076)),
+    "pushing": ErrorBudget((10.0, 25.0), (0.000645, 0.000446), (0.00236, 0.00054),
+                           (-0.00371, -0.00402), (0.00766, 0.00492)),
+    "rotating": ErrorBudget((10.0, 25.0), (0.000897, 0.000423), (0.0032, 0.00051),
+                            (-0.00236, -0.00163), (0.00766, 0.00492)),
+}  # fmt: skip
 
 
 @dc.dataclass(frozen=True)
@@ -98,7 +126,8 @@ class NoiseEstimate:
     ``sigma``: pooled estimate; ``dof``: its degrees of freedom (replicates + prior);
     ``replicate_sigma`` / ``replicate_dof``: the campaign's own replicates (None / 0 when
     it has none); ``calibrated_sigma``: the lab prior at this signal level;
-    ``systematic_rel``: the floor of the latent band (relative).
+    ``systematic_rel``: the floor of the latent band (relative); ``mean_bias_rel``: the
+    procedure's calibrated mean bias, divided out of the targets (0: none).
     """
 
     procedure: str
@@ -108,6 +137,7 @@ class NoiseEstimate:
     replicate_dof: int
     calibrated_sigma: float
     systematic_rel: float
+    mean_bias_rel: float = 0.0
 
     def bounds(self, alpha: float = 0.01) -> tuple[float, float]:
         """The two-sided ``1 - alpha`` confidence interval of ``sigma`` (chi-square)."""
@@ -172,4 +202,5 @@ def estimate_noise(
         replicate_dof=int(r),
         calibrated_sigma=float(prior),
         systematic_rel=budget.systematic_at(grip_N),
+        mean_bias_rel=budget.mean_bias_at(grip_N),
     )
