@@ -13,6 +13,7 @@ episode ``post_slip_s`` after the first slip during the action.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -23,7 +24,13 @@ import pandas as pd
 from pydrake.systems.primitives import LogVectorOutput
 
 from affordance.grasp import transform_wrench
-from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S, hand_momentum_W
+from affordance.sim.ft_sensor import (
+    WRENCH_NAMES,
+    FTSensorNoise,
+    Tare,
+    gravity_wrench_S,
+    hand_momentum_W,
+)
 from affordance.station.control import actuators_of, connect_plan
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.layout import grasp_heights, right_grasp_x
@@ -41,6 +48,7 @@ from affordance.world import (
     Trace,
     grasp_scenario,
 )
+from affordance.world.ft import WristFTRecord
 
 __all__ = [
     "OBJECT_ALIASES",
@@ -135,7 +143,13 @@ TRUTH_COLUMNS = tuple(f"gt_{f.name}" for f in fields(GraspTruth))
 
 class EpisodeWorld:
     """The grasp world of one episode (:class:`~affordance.world.GraspWorld`) with the
-    procedure's arm plans, the 650 Hz loggers and the ground-truth record.
+    procedure's arm plans, the 650 Hz state logger, the wrist F/T record and the
+    ground-truth record.
+
+    The scenario's wrist sensors are recorded by the step loop
+    (:class:`~affordance.world.ft.WristFTRecord`, the same readings as the station's sensor
+    systems would log) rather than built into the diagram: the episode only records them,
+    and the record costs no Python inside Drake's step.
 
     Parameters
     ----------
@@ -153,6 +167,8 @@ class EpisodeWorld:
         self.spec = spec
         self.plans: dict = {}
         self.loggers: dict = {}
+        sensors = {n: s.ft_sensor for n, s in scenario.sides.items() if s.ft_sensor.enabled}
+        scenario = _without_ft_systems(scenario)
         try:
             self.world = GraspWorld(scenario, self._wire(plans), spec=spec,
                                     thresholds=options.thresholds, meshcat=meshcat)  # fmt: skip
@@ -167,6 +183,11 @@ class EpisodeWorld:
                 self.root, s, width_m=st.hand_width_m(self.root, s), force_N=10.0
             )
         self.plant, self.pads, self.law = st.plant, w.pads, w.law
+        self.ft = WristFTRecord(st.plant, {
+            side: (st.side(side).ft_weld, cfg.rate_hz,
+                   FTSensorNoise() if cfg.noise else FTSensorNoise.noiseless(), cfg.seed)
+            for side, cfg in sensors.items()
+        })  # fmt: skip
         self.truth: Trace[GraspTruth] = Trace(GraspTruth)
         pc = st.plant_context(self.root)
         self.X_HS = st.side("left").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("left"))
@@ -180,7 +201,7 @@ class EpisodeWorld:
         self.load_capped = False
 
     def _wire(self, plans: Callable | None) -> Callable:
-        """The :class:`GraspWorld` hook: the arm plans and the 650 Hz loggers."""
+        """The :class:`GraspWorld` hook: the arm plans and the 650 Hz state logger."""
 
         def wire(builder, system, st):
             probe = st.diagram.CreateDefaultContext()
@@ -192,12 +213,8 @@ class EpisodeWorld:
                 connect_plan(builder, system, st, side, plan)
             period = 1.0 / 650.0
             self.loggers = {
-                f"ft_{s}": LogVectorOutput(
-                    system.GetOutputPort(f"ft_{s}.wrench_S"), builder, period
-                )
-                for s in st.sides
+                "state": LogVectorOutput(system.GetOutputPort("state"), builder, period)
             }
-            self.loggers["state"] = LogVectorOutput(system.GetOutputPort("state"), builder, period)
 
         return wire
 
@@ -263,8 +280,12 @@ class EpisodeWorld:
         self.load_capped = False
         stop = _EpisodeStop(self, act_start_s, window_start_s, load_ceiling_N)
         n_end = math.floor(t_end / h + 1e-9)
+        if len(self.ft) == 0:  # sample 0 is read after the initialization, as a logger does
+            self.simulator.Initialize()
+            self.ft.sample(self.root)
         try:
-            self.world.run(n_end * h, [self.record_truth, *observers, stop], feed_truth=True)
+            self.world.run(n_end * h, [self.record_truth, self.ft, *observers, stop],
+                           feed_truth=True)  # fmt: skip
         except SimulationFailed as exc:
             raise EpisodeFailure(str(exc)) from None
         self.wall_sim_s = time.perf_counter() - start
@@ -292,7 +313,7 @@ class EpisodeWorld:
         t = logs["state"].sample_times().copy()
         n = t.size
         state = logs["state"].data().T[:n]
-        w = {s: logs[f"ft_{s}"].data().T[:n].copy() for s in st.sides}
+        w = {s: self.ft.wrench_S(s)[:n] for s in st.sides}
         window = (o.tare_start_s, o.tare_end_s)
         tared = {s: Tare(*window).fit_transform(t, w[s]) for s in st.sides}
         # the left wrist moves in some procedures: remove the change of the hand's own
@@ -415,6 +436,18 @@ class _EpisodeStop:
             and k >= self.stop_k
             and (t >= self.min_end or self.t_slip < self.w0)
         )
+
+
+def _without_ft_systems(scenario):
+    """A copy of ``scenario`` whose sides build no wrist F/T systems (the episode records
+    the sensors in the step loop, :class:`~affordance.world.ft.WristFTRecord`)."""
+    sides = {
+        name: dataclasses.replace(
+            side, ft_sensor=dataclasses.replace(side.ft_sensor, enabled=False)
+        )
+        for name, side in scenario.sides.items()
+    }
+    return dataclasses.replace(scenario, sides=sides)
 
 
 def _joints(plant, arm) -> list:

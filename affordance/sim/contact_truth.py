@@ -24,6 +24,7 @@ object O, hydroelastic patches and point pairs alike:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from math import pi, sqrt
 
 import numpy as np
@@ -37,6 +38,7 @@ __all__ = [
     "PAD_TRUTH_FIELDS",
     "ContactTruthSystem",
     "PadContactTruth",
+    "body_kinematics",
     "compute_pad_contact_truth",
     "contact_truth_names",
     "geometry_body_map",
@@ -61,7 +63,11 @@ _PAD_SIZE = sum(n for _, n in PAD_TRUTH_FIELDS)
 
 @dataclass(frozen=True)
 class PadContactTruth:
-    """Ground-truth contact between one pad and the object (see the module docstring)."""
+    """Ground-truth contact between one pad and the object (see the module docstring).
+
+    The derived quantities (normal force, torsion, slip speeds) are computed once, on first
+    use: the stick/slip law and the truth record read them every step.
+    """
 
     force_W: np.ndarray
     moment_C_W: np.ndarray
@@ -77,24 +83,24 @@ class PadContactTruth:
     def in_contact(self) -> bool:
         return self.num_elements > 0
 
-    @property
+    @cached_property
     def normal_force_N(self) -> float:
         return float(self.force_W @ self.normal_W)
 
-    @property
+    @cached_property
     def friction_force_W(self) -> np.ndarray:
         return self.force_W - self.normal_force_N * self.normal_W
 
-    @property
+    @cached_property
     def torsion_Nm(self) -> float:
         return float(self.moment_C_W @ self.normal_W)
 
-    @property
+    @cached_property
     def slip_speed_m_s(self) -> float:
         """Tangential slip speed at the centroid C."""
         return sqrt(float(self.slip_velocity_W @ self.slip_velocity_W))
 
-    @property
+    @cached_property
     def max_slip_speed_m_s(self) -> float:
         """Fastest slip in the patch: ``|v_t(C)| + |spin| * patch_radius_m``."""
         return self.slip_speed_m_s + abs(self.spin_rad_s) * self.patch_radius_m
@@ -158,9 +164,11 @@ def compute_pad_contact_truth(
     ----------
     contact_results : ContactResults
         From the plant's ``get_contact_results_output_port()``.
-    X_WB, V_WB : list
-        Poses and spatial velocities of all bodies, indexed by ``BodyIndex`` (the plant's
-        ``get_body_poses_output_port`` / ``get_body_spatial_velocities_output_port``).
+    X_WB, V_WB : list or dict
+        Poses and spatial velocities of the object and the pads, indexed by ``BodyIndex``:
+        the plant's ``get_body_poses_output_port`` / ``get_body_spatial_velocities_output_port``
+        lists, or :func:`body_kinematics` of just those bodies (the same values, without
+        copying every body's).
     object_index, pad_indices : int, list of int
         Body indices of the object and of the pads.
     geometry_body : dict
@@ -238,6 +246,18 @@ def compute_pad_contact_truth(
             )
         )
     return out
+
+
+def body_kinematics(plant_context, bodies: dict) -> tuple[dict, dict]:
+    """``({index: X_WB}, {index: V_WB})`` now of ``bodies`` (``{BodyIndex as int: Body}``):
+    the entries of the plant's body-pose and body-velocity ports for those bodies only (the
+    same kinematics cache; the ports copy every body of the plant into Python, ~20x dearer
+    for the station's 28 bodies)."""
+    X, V = {}, {}
+    for i, body in bodies.items():
+        X[i] = body.EvalPoseInWorld(plant_context)
+        V[i] = body.EvalSpatialVelocityInWorld(plant_context)
+    return X, V
 
 
 def _oriented(n: np.ndarray, f: np.ndarray) -> np.ndarray:

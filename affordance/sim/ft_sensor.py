@@ -167,14 +167,38 @@ class FTSensorNoise:
         z = _noise_block(int(seed), int(k) // _BLOCK)[int(k) % _BLOCK]
         return z[:6], z[6:]
 
+    def measure(self, true_wrench, seed: int, rate_hz: float = 650.0) -> np.ndarray:
+        """The readings of samples ``k = 0 .. n-1`` from their true wrenches (n, 6) at once.
+
+        The same numbers as :class:`WristFTSensor` reads at its sample instants (white noise
+        and bias walk of :meth:`sample_noise`, ``b_0 = 0``, then :meth:`apply`), for a
+        record that holds the true wrench of every sample from k = 0: what a sensor
+        recorded in the step loop (:class:`affordance.world.ft.WristFTRecord`) costs no
+        Python per step beyond reading the wrench.
+        """
+        w = as_finite("true_wrench", true_wrench, ndim=2)
+        if w.shape[1:] != (6,):
+            raise ValueError(f"true_wrench must have shape (n, 6), got {w.shape}")
+        n = w.shape[0]
+        if n == 0:
+            return w.copy()
+        z = np.concatenate([_noise_block(int(seed), b) for b in range((n - 1) // _BLOCK + 1)])
+        white, walk = z[:n, :6], z[:n, 6:]
+        bias = np.zeros((n, 6))
+        drift_step = self._drift * np.sqrt(1.0 / float(as_positive("rate_hz", rate_hz)))
+        if drift_step.any():  # b_k = b_{k-1} + drift_step walk_k (k > 0), summed in order
+            bias[1:] = np.add.accumulate(drift_step * walk[1:], axis=0)
+        return self.apply(w, bias, white)
+
     def apply(self, wrench: np.ndarray, bias: np.ndarray, white: np.ndarray) -> np.ndarray:
-        """Add ``bias`` and ``std * white`` to ``wrench`` and quantize, shape (6,)."""
+        """Add ``bias`` and ``std * white`` to ``wrench`` and quantize, shape (6,) (or rows of
+        them, (n, 6))."""
         w = np.asarray(wrench, dtype=float) + bias + self._std * white
         step = self._step
         if step.all():
             return step * np.round(w / step)
         q = step > 0
-        w[q] = step[q] * np.round(w[q] / step[q])
+        w[..., q] = step[q] * np.round(w[..., q] / step[q])
         return w
 
 

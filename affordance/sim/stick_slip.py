@@ -39,7 +39,12 @@ from pydrake.geometry import ProximityProperties, RoleAssign
 from pydrake.multibody.plant import CoulombFriction
 
 from affordance._validation import as_nonnegative, as_positive
-from affordance.sim.contact_truth import _cross, compute_pad_contact_truth, geometry_body_map
+from affordance.sim.contact_truth import (
+    _cross,
+    body_kinematics,
+    compute_pad_contact_truth,
+    geometry_body_map,
+)
 
 __all__ = [
     "SlipThresholds",
@@ -218,6 +223,7 @@ class StickSlipFriction:
         self._pads = [int(b.index()) for b in pad_bodies]
         if not self._pads:
             raise ValueError("pad_bodies must name at least one body")
+        self._bodies = {int(b.index()): b for b in (object_body, *pad_bodies)}
         self.thresholds = SlipThresholds() if thresholds is None else thresholds
         self._mu_of_point = mu_of_contact_point
         self._mu_tol = float(as_nonnegative("mu_tolerance", mu_tolerance))
@@ -283,10 +289,11 @@ class StickSlipFriction:
     def pad_truth(self, root_context):
         """Ground-truth :class:`~affordance.sim.contact_truth.PadContactTruth` per pad now."""
         pc = self._plant.GetMyContextFromRoot(root_context)
+        X, V = body_kinematics(pc, self._bodies)
         return compute_pad_contact_truth(
             self._plant.get_contact_results_output_port().Eval(pc),
-            self._plant.get_body_poses_output_port().Eval(pc),
-            self._plant.get_body_spatial_velocities_output_port().Eval(pc),
+            X,
+            V,
             self._object,
             self._pads,
             self._geometry_body,
@@ -353,9 +360,7 @@ class StickSlipFriction:
     def _estimate(self, root_context) -> list[tuple[int, float]]:
         """``(pad, slip speed)`` of every cached touching pad from the current body
         velocities at its cached contact centroid and normal."""
-        pc = self._plant.GetMyContextFromRoot(root_context)
-        X = self._plant.get_body_poses_output_port().Eval(pc)
-        V = self._plant.get_body_spatial_velocities_output_port().Eval(pc)
+        X, V = body_kinematics(self._plant.GetMyContextFromRoot(root_context), self._bodies)
         X_WO, V_WO = X[self._object], V[self._object]
         p_WO, v_WO, w_WO = X_WO.translation(), V_WO.translational(), V_WO.rotational()
         speeds = []
@@ -375,8 +380,7 @@ class StickSlipFriction:
         return speeds
 
     def _remember(self, root_context, truth) -> None:
-        pc = self._plant.GetMyContextFromRoot(root_context)
-        X = self._plant.get_body_poses_output_port().Eval(pc)
+        X, _ = body_kinematics(self._plant.GetMyContextFromRoot(root_context), self._bodies)
         cache = []
         for pad, t in zip(self._pads, truth, strict=True):
             if t.in_contact:
