@@ -48,6 +48,7 @@ def station_slide(fast: bool = False) -> dict:
     cpu = time.process_time() - c0
     return {
         "rtf": out.real_time_factor,
+        "rtf_cpu_loop": out.cpu_real_time_factor,
         "wall_episode_s": out.wall_time_s,
         "cpu_episode_s": cpu,
         "sim_s": out.sim_time_s,
@@ -79,40 +80,105 @@ def rig_slide(sim_s: float) -> dict:
     r = run_rig(config)
     return {
         "rtf": r.real_time_factor,
-        "rtf_cpu": r.sim_time_s / r.cpu_time_s,
+        "rtf_cpu_loop": r.sim_time_s / r.cpu_time_s,
         "wall_episode_s": time.perf_counter() - t0,
         "cpu_episode_s": time.process_time() - c0,
         "sim_s": r.sim_time_s,
     }
 
 
-def floor_table(repeats: int) -> list[list]:
-    """The engine's ceiling: the minimal two-pad rig stepped by Drake alone (one
-    ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per step), at the
-    level-2 (default) and level-1 pad mesh.  No station episode can beat these RTFs."""
+def station_drake_only(sim_s: float) -> tuple[float, float]:
+    """The station's own diagram of the sliding episode (both arms, the slide plan, both
+    hands closed at 10 N) stepped by Drake alone for ``sim_s``: one ``AdvanceTo``, no
+    stick/slip law, no observers, no F/T or truth record.  Returns (RTF wall, RTF CPU): what
+    the station's stepping loop would reach with no Python at all."""
+    from affordance.procedures import EpisodeOptions
+    from affordance.procedures._common import EpisodeWorld, make_scenario
+    from affordance.station import plan_line
+    from affordance.world import advance
+
+    o = EpisodeOptions()
+    scenario, spec = make_scenario("box", 0.0, 0.0, 0.0, noise=True, seed=0, fast_pad_mesh=False)
+
+    def plans(station, probe):
+        y_H = station.X_WH(probe, "left").rotation().matrix()[:, 1].copy()
+        return {"left": plan_line(station, "left", probe, y_H, o.slide_speed_m_s, o.slide_max_s,
+                                  start_time_s=o.act_start_s, ramp_s=o.ramp_s)}  # fmt: skip
+
+    world = EpisodeWorld(scenario, spec, plans, options=o)
+    for side, force in (("right", o.right_grip_force_N), ("left", 10.0)):
+        world.station.grip(world.root, side, force)
+    world.simulator.Initialize()
+    c0, t0 = time.process_time(), time.perf_counter()
+    stats = advance(world.simulator, None, sim_s, dt=world.plant.time_step())
+    cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+    return stats.sim_time_s / wall, stats.sim_time_s / cpu
+
+
+def rig_drake_only(pad=None) -> tuple[float, float]:
+    """The engine's ceiling, once: the minimal two-pad rig (10 N slide, 1.8 s) stepped by
+    Drake alone (one ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per
+    step) with ``pad`` (default the level-2 ``SpherePad``).  Returns (RTF wall, RTF CPU)."""
     from affordance.sim.pads import SpherePad
     from affordance.world.rig import RigConfig, run_rig
 
     k = 2 * 10.0 / (0.02 * 0.3)
-    print(f"\nEngine ceiling: minimal rig, Drake stepping only, 10 N slide; medians of {repeats}")
-    print(f"{'pad mesh':24s} {'RTF wall':>9s} {'RTF cpu':>8s} {'ms/step':>8s}")
+    config = RigConfig(
+        motion="slide", grip_force_N=10.0, mu_static=0.8, mu_kinetic=0.6,
+        pad=SpherePad() if pad is None else pad, slide_speed_m_s=0.015,
+        bushing_stiffness_N_per_m=k, bushing_damping_N_s_per_m=2.8 * np.sqrt(k * 0.1),
+        duration_s=1.8, log_truth=False, stick_slip=False,
+    )  # fmt: skip
+    r = run_rig(config)
+    return r.real_time_factor, r.sim_time_s / r.cpu_time_s
+
+
+def floor_table(repeats: int, sim_s: float = 1.92) -> list[list]:
+    """The engine's ceiling (:func:`rig_drake_only`) at the level-2 (default) and level-1
+    pad mesh: no station episode can beat these RTFs.  The last row is the station's own
+    diagram stepped the same way (:func:`station_drake_only`, ``sim_s`` simulated): the
+    ceiling of the station's loop.  Medians of ``repeats``."""
+    from affordance.sim.pads import SpherePad
+
+    print(f"\nEngine ceiling: Drake stepping only, 10 N slide; medians of {repeats}")
+    print(f"{'':24s} {'RTF wall':>9s} {'RTF cpu':>8s} {'ms/step':>8s}")
+    cases = (
+        ("level 2 (default)", lambda: rig_drake_only(SpherePad())),
+        ("level 1 (fast)", lambda: rig_drake_only(SpherePad.fast())),
+        ("station, level 2 (its own diagram)", lambda: station_drake_only(sim_s)),
+    )
     table = []
-    for name, pad in (("level 2 (default)", SpherePad()), ("level 1 (fast)", SpherePad.fast())):
-        runs = []
-        for _ in range(repeats):
-            config = RigConfig(
-                motion="slide", grip_force_N=10.0, mu_static=0.8, mu_kinetic=0.6, pad=pad,
-                slide_speed_m_s=0.015, bushing_stiffness_N_per_m=k,
-                bushing_damping_N_s_per_m=2.8 * np.sqrt(k * 0.1), duration_s=1.8,
-                log_truth=False, stick_slip=False,
-            )  # fmt: skip
-            r = run_rig(config)
-            runs.append((r.real_time_factor, r.sim_time_s / r.cpu_time_s))
+    for name, run in cases:
+        runs = [run() for _ in range(repeats)]
         rtf = statistics.median(x[0] for x in runs)
         cpu = statistics.median(x[1] for x in runs)
-        print(f"{name:24s} {rtf:9.3f} {cpu:8.3f} {1e3 / (650 * cpu):8.3f}")
+        print(f"{name[:24]:24s} {rtf:9.3f} {cpu:8.3f} {1e3 / (650 * cpu):8.3f}")
         table.append([name, f"{rtf:.2f}", f"{cpu:.2f}", f"{1e3 / (650 * cpu):.2f}"])
     return table
+
+
+def ceiling_ratios(repeats: int) -> str:
+    """The speed goal, side by side: per repeat one station sliding episode's stepping loop,
+    the engine's ceiling (:func:`rig_drake_only`) and the station's own diagram stepped by
+    Drake alone (:func:`station_drake_only`), run back to back so that a shared machine's
+    load changes hit all three; the medians of the per-repeat ratios (wall and CPU RTFs)
+    are printed and returned as a sentence."""
+    ratios = []
+    for _ in range(repeats):
+        loop = station_slide()
+        rig = rig_drake_only()
+        own = station_drake_only(loop["sim_s"])
+        lw, lc = loop["rtf"], loop["rtf_cpu_loop"]
+        ratios.append((lw / rig[0], lc / rig[1], lw / own[0], lc / own[1]))
+    med = [statistics.median(r[i] for r in ratios) for i in range(4)]
+    text = (
+        f"Side by side ({repeats} back-to-back triples, medians of the ratios): the station's "
+        f"stepping loop runs at {med[0]:.2f} of the engine's ceiling ({med[1]:.2f} in CPU "
+        f"time) and at {med[2]:.2f} ({med[3]:.2f} CPU) of its own diagram stepped by Drake "
+        "alone."
+    )
+    print("\n" + text)
+    return text
 
 
 def speed_table(repeats: int, fast: bool) -> tuple[list[list], str]:
@@ -129,16 +195,18 @@ def speed_table(repeats: int, fast: bool) -> tuple[list[list], str]:
         rows[name] = runs
     rows["minimal rig"] = [rig_slide(sim_s) for _ in range(repeats)]
     print(f"\nSliding episode, 10 N, 15 mm/s, {sim_s:.2f} s simulated; medians of {repeats} runs")
-    cols = ("RTF loop", "wall episode s", "cpu episode s", "RTF cpu")
-    print(f"{'':24s} {cols[0]:>9s} {cols[1]:>15s} {cols[2]:>14s} {cols[3]:>8s}")
+    cols = ("RTF loop", "RTF loop cpu", "wall episode s", "cpu episode s", "RTF cpu")
+    print(f"{'':24s} {cols[0]:>9s} {cols[1]:>12s} {cols[2]:>15s} {cols[3]:>14s} {cols[4]:>8s}")
     table = []
     for name, runs in rows.items():
         rtf = statistics.median(r["rtf"] for r in runs)
+        loop_cpu = statistics.median(r["rtf_cpu_loop"] for r in runs)
         wall = statistics.median(r["wall_episode_s"] for r in runs)
         cpu = statistics.median(r["cpu_episode_s"] for r in runs)
         sim = statistics.median(r["sim_s"] for r in runs)
-        print(f"{name:24s} {rtf:9.3f} {wall:15.2f} {cpu:14.2f} {sim / cpu:8.3f}")
-        table.append([name, f"{rtf:.2f}", f"{wall:.2f}", f"{cpu:.2f}", f"{sim / cpu:.2f}"])
+        print(f"{name:24s} {rtf:9.3f} {loop_cpu:12.3f} {wall:15.2f} {cpu:14.2f} {sim / cpu:8.3f}")
+        table.append([name, f"{rtf:.2f}", f"{loop_cpu:.2f}", f"{wall:.2f}", f"{cpu:.2f}",
+                      f"{sim / cpu:.2f}"])  # fmt: skip
     st = statistics.median(r["cpu_episode_s"] for r in rows["station (level-2 pads)"])
     rig = statistics.median(r["cpu_episode_s"] for r in rows["minimal rig"])
     print(f"station / rig CPU time per episode: {st / rig:.2f}x")
@@ -265,6 +333,7 @@ def write_docs(path, speed, profile_rows, floor, *, command: str):
                 [
                     "",
                     "RTF of the stepping loop",
+                    "RTF of the loop (CPU)",
                     "whole episode, s",
                     "CPU per episode, s",
                     "RTF (CPU)",
@@ -275,8 +344,9 @@ def write_docs(path, speed, profile_rows, floor, *, command: str):
     if profile_rows is not None:
         tables["episode-profile"] = markdown_table(["group", "own time, s", "share"], profile_rows)
     if floor is not None:
-        tables["engine-floor"] = markdown_table(["pad mesh", "RTF", "RTF (CPU)", "ms per step"],
-                                                floor)  # fmt: skip
+        rows, note = floor
+        table = markdown_table(["pad mesh", "RTF", "RTF (CPU)", "ms per step"], rows)
+        tables["engine-floor"] = table if note is None else note + "\n\n" + table
     return write_tables(path, tables, command=command)
 
 
@@ -303,7 +373,7 @@ def main(argv=None) -> None:
         speed = speed_table(args.repeats, args.fast)
         prof = profile()
     if args.floor:
-        floor = floor_table(args.repeats)
+        floor = (floor_table(args.repeats), ceiling_ratios(args.repeats))
     if args.accuracy:
         accuracy(args.seeds)
     if not args.no_docs and (speed or floor):

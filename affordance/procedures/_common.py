@@ -198,6 +198,7 @@ class EpisodeWorld:
         # the right grasp as designed (X_OR), for the kinematic grasp pose
         self.X_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue()
         self.wall_sim_s = 0.0
+        self.cpu_sim_s = 0.0
         self.load_capped = False
 
     def _wire(self, plans: Callable | None) -> Callable:
@@ -274,7 +275,7 @@ class EpisodeWorld:
         limit; its F/T reads that load within its noise, checked every 0.1 s).
         ``observers`` (``observer(step)``) run after the truth is recorded."""
         h = self.plant.time_step()
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         self.law.reset(self.root)
         self.record_truth(Step(self.root, self.root.get_time(), 0, self.law))
         self.load_capped = False
@@ -289,6 +290,7 @@ class EpisodeWorld:
         except SimulationFailed as exc:
             raise EpisodeFailure(str(exc)) from None
         self.wall_sim_s = time.perf_counter() - start
+        self.cpu_sim_s = time.process_time() - cpu_start
         return self._collect(stop.t_slip)
 
     # ------------------------------------------------------------------ signals
@@ -362,6 +364,7 @@ class EpisodeWorld:
             t_slip=t_slip,
             sim_time_s=float(t[-1]),
             wall_sim_s=self.wall_sim_s,
+            cpu_sim_s=self.cpu_sim_s,
             transitions=list(self.law.transitions),
         )
 
@@ -467,6 +470,7 @@ class Run:
     sim_time_s: float
     wall_sim_s: float
     transitions: list
+    cpu_sim_s: float = math.nan  # CPU time of the stepping loop, s
 
     def truth_column(self, name: str) -> np.ndarray:
         return self.truth[:, TRUTH_COLUMNS.index(name)]

@@ -61,7 +61,8 @@ _TWO_HANDED = ("sliding", "pushing", "rotating")  # the right hand holds the obj
 class EpisodeOutcome:
     """The result of :func:`run_episode`.
 
-    ``real_time_factor`` is simulated time over the wall time of the stepping loop;
+    ``real_time_factor`` is simulated time over the wall time of the stepping loop,
+    ``cpu_real_time_factor`` over its CPU time (steadier on a shared machine);
     ``wall_time_s`` the whole episode (build, simulate, extract).
     """
 
@@ -70,6 +71,7 @@ class EpisodeOutcome:
     real_time_factor: float
     wall_time_s: float
     sim_time_s: float = math.nan
+    cpu_real_time_factor: float = math.nan
 
     @property
     def signals_or_none(self) -> pd.DataFrame | None:
@@ -194,6 +196,7 @@ def run_episode(
         real_time_factor=run.sim_time_s / run.wall_sim_s if run.wall_sim_s > 0 else math.inf,
         wall_time_s=time.perf_counter() - start,
         sim_time_s=run.sim_time_s,
+        cpu_real_time_factor=run.sim_time_s / run.cpu_sim_s if run.cpu_sim_s > 0 else math.inf,
     )
 
 

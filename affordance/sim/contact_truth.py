@@ -132,14 +132,11 @@ def _no_contact() -> PadContactTruth:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (np.cross is ~20x slower on single vectors)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-def _velocity_at(X_WB: RigidTransform, V_WB: SpatialVelocity, p_WQ: np.ndarray) -> np.ndarray:
-    return V_WB.translational() + _cross(V_WB.rotational(), p_WQ - X_WB.translation())
+    """a x b for 3-vectors (np.cross is ~20x slower on single vectors; Python floats, the
+    same IEEE products and differences as numpy's scalars, another 2x)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _patch_normal(surface) -> np.ndarray:
@@ -199,12 +196,11 @@ def compute_pad_contact_truth(
         else:
             continue
         F = info.F_Ac_W()  # on the body of M, at the centroid C
-        f = sign * F.translational()
+        f, m = (F.translational(), F.rotational()) if sign > 0 else (-F.translational(),
+                                                                     -F.rotational())
         p_C = s.centroid()
         n = _patch_normal(s) if need_normals else p_C - X_WB[pad_indices[pad]].translation()
-        elements[pad].append(
-            (f, sign * F.rotational(), p_C, _oriented(n, f), s.num_faces(), s.total_area())
-        )
+        elements[pad].append((f, m, p_C, _oriented(n, f), s.num_faces(), s.total_area()))
 
     for k in range(contact_results.num_point_pair_contacts()):
         info = contact_results.point_pair_contact_info(k)
@@ -220,6 +216,7 @@ def compute_pad_contact_truth(
         elements[pad].append((f, np.zeros(3), info.contact_point(), n, 1, 0.0))
 
     X_WO, V_WO = X_WB[o], V_WB[o]
+    p_WO, v_WO, w_WO = X_WO.translation(), V_WO.translational(), V_WO.rotational()
     X_OW = None
     out = []
     for i, elems in enumerate(elements):
@@ -231,7 +228,11 @@ def compute_pad_contact_truth(
             radius = sqrt(radius / pi)
         X_OW = X_WO.inverse() if X_OW is None else X_OW
         p = pad_indices[i]
-        v = _velocity_at(X_WO, V_WO, p_WC) - _velocity_at(X_WB[p], V_WB[p], p_WC)
+        V_WP = V_WB[p]
+        w_WP = V_WP.rotational()
+        v = (v_WO + _cross(w_WO, p_WC - p_WO)) - (
+            V_WP.translational() + _cross(w_WP, p_WC - X_WB[p].translation())
+        )  # the velocity of O's material point at C less P's
         out.append(
             PadContactTruth(
                 force_W=f,
@@ -240,7 +241,7 @@ def compute_pad_contact_truth(
                 p_OC=X_OW.multiply(p_WC),
                 normal_W=n,
                 slip_velocity_W=v - (v @ n) * n,
-                spin_rad_s=float((V_WO.rotational() - V_WB[p].rotational()) @ n),
+                spin_rad_s=float((w_WO - w_WP) @ n),
                 patch_radius_m=radius,
                 num_elements=int(count),
             )
