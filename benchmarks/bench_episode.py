@@ -115,10 +115,12 @@ def station_drake_only(sim_s: float) -> tuple[float, float]:
     return stats.sim_time_s / wall, stats.sim_time_s / cpu
 
 
-def rig_drake_only(pad=None) -> tuple[float, float]:
+def rig_drake_only(pad=None, *, ft_sensor: bool = True) -> tuple[float, float]:
     """The engine's ceiling, once: the minimal two-pad rig (10 N slide, 1.8 s) stepped by
-    Drake alone (one ``AdvanceTo``, no stick/slip law, no ground-truth logging, no Python per
-    step) with ``pad`` (default the level-2 ``SpherePad``).  Returns (RTF wall, RTF CPU)."""
+    one ``AdvanceTo`` (no stick/slip law, no ground-truth logging, no step loop) with ``pad``
+    (default the level-2 ``SpherePad``).  ``ft_sensor``: with the rig's wrist F/T sensor
+    systems, whose Python callbacks run in every step (the ceiling as docs/PERFORMANCE.md
+    has defined it); False: Drake alone, no Python at all.  Returns (RTF wall, RTF CPU)."""
     from affordance.sim.pads import SpherePad
     from affordance.world.rig import RigConfig, run_rig
 
@@ -127,7 +129,7 @@ def rig_drake_only(pad=None) -> tuple[float, float]:
         motion="slide", grip_force_N=10.0, mu_static=0.8, mu_kinetic=0.6,
         pad=SpherePad() if pad is None else pad, slide_speed_m_s=0.015,
         bushing_stiffness_N_per_m=k, bushing_damping_N_s_per_m=2.8 * np.sqrt(k * 0.1),
-        duration_s=1.8, log_truth=False, stick_slip=False,
+        duration_s=1.8, log_truth=False, stick_slip=False, ft_sensor=ft_sensor,
     )  # fmt: skip
     r = run_rig(config)
     return r.real_time_factor, r.sim_time_s / r.cpu_time_s
@@ -145,6 +147,7 @@ def floor_table(repeats: int, sim_s: float = 1.92) -> list[list]:
     cases = (
         ("level 2 (default)", lambda: rig_drake_only(SpherePad())),
         ("level 1 (fast)", lambda: rig_drake_only(SpherePad.fast())),
+        ("level 2, no F/T systems (Drake alone)", lambda: rig_drake_only(ft_sensor=False)),
         ("station, level 2 (its own diagram)", lambda: station_drake_only(sim_s)),
     )
     table = []
@@ -159,22 +162,24 @@ def floor_table(repeats: int, sim_s: float = 1.92) -> list[list]:
 
 def ceiling_ratios(repeats: int) -> str:
     """The speed goal, side by side: per repeat one station sliding episode's stepping loop,
-    the engine's ceiling (:func:`rig_drake_only`) and the station's own diagram stepped by
-    Drake alone (:func:`station_drake_only`), run back to back so that a shared machine's
-    load changes hit all three; the medians of the per-repeat ratios (wall and CPU RTFs)
-    are printed and returned as a sentence."""
+    the engine's ceiling (:func:`rig_drake_only`, with its F/T systems as defined so far,
+    and without: Drake alone) and the station's own diagram stepped by Drake alone
+    (:func:`station_drake_only`), run back to back so that a shared machine's load changes
+    hit all four; the medians of the per-repeat ratios of the loop's RTF to each (wall and
+    CPU) are printed and returned as a sentence."""
     ratios = []
     for _ in range(repeats):
         loop = station_slide()
-        rig = rig_drake_only()
-        own = station_drake_only(loop["sim_s"])
+        ceilings = (rig_drake_only(), rig_drake_only(ft_sensor=False),
+                    station_drake_only(loop["sim_s"]))  # fmt: skip
         lw, lc = loop["rtf"], loop["rtf_cpu_loop"]
-        ratios.append((lw / rig[0], lc / rig[1], lw / own[0], lc / own[1]))
-    med = [statistics.median(r[i] for r in ratios) for i in range(4)]
+        ratios.append([x for c in ceilings for x in (lw / c[0], lc / c[1])])
+    med = [statistics.median(r[i] for r in ratios) for i in range(6)]
     text = (
-        f"Side by side ({repeats} back-to-back triples, medians of the ratios): the station's "
+        f"Side by side ({repeats} back-to-back runs, medians of the ratios): the station's "
         f"stepping loop runs at {med[0]:.2f} of the engine's ceiling ({med[1]:.2f} in CPU "
-        f"time) and at {med[2]:.2f} ({med[3]:.2f} CPU) of its own diagram stepped by Drake "
+        f"time), at {med[2]:.2f} ({med[3]:.2f} CPU) of the rig with no F/T systems (Drake "
+        f"alone) and at {med[4]:.2f} ({med[5]:.2f} CPU) of its own diagram stepped by Drake "
         "alone."
     )
     print("\n" + text)

@@ -184,3 +184,22 @@ def test_result_to_pandas_and_rtf():
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):
         _config(**kw)
+
+
+@pytest.mark.parametrize("stick_slip", [False, True])
+def test_a_rig_without_ft_systems_steps_the_same_plant(stick_slip):
+    """``ft_sensor=False``: no sensor systems (Drake alone in the step), the same plant states
+    (the sensor only reads the plant), NaN wrenches and an unfitted tare."""
+    from affordance.world.rig import build_rig, run_rig
+
+    kw = {"motion": "slide", "duration_s": 0.2, "log_truth": False, "stick_slip": stick_slip}
+    rig = build_rig(_config(ft_sensor=False, **kw))
+    assert rig.sensor is None
+    bare = run_rig(rig=rig, config=rig.config)
+    full = run_rig(_config(**kw))
+    assert np.array_equal(bare.state, full.state)
+    assert np.array_equal(bare.time_s, full.time_s)
+    assert np.isnan(bare.wrench_S).all() and np.isnan(bare.wrench_S_true_tared).all()
+    assert not np.isnan(full.wrench_S).any()
+    with pytest.raises(ValueError, match="not fitted"):
+        bare.tare.transform(np.zeros(6))

@@ -104,6 +104,9 @@ class RigConfig:
     * ``ft_noise``: ``None`` is the ATI Mini45 default of
       :class:`~affordance.sim.ft_sensor.FTSensorNoise`; ``seed`` seeds it.
     * ``log_truth``: log the GROUND TRUTH contact system at 650 Hz (costs Python time).
+    * ``ft_sensor``: build the wrist F/T sensor systems (Python, evaluated every step);
+      False leaves a rig with no Python in Drake's step (the engine's own speed; the
+      result's wrenches are then NaN).
     """
 
     motion: Literal["slide", "twist", "hold"] = "slide"
@@ -143,6 +146,7 @@ class RigConfig:
     ft_noise: FTSensorNoise | None = None
     seed: int = 0
     log_truth: bool = True
+    ft_sensor: bool = True
 
     def __post_init__(self) -> None:
         if self.motion not in ("slide", "twist", "hold"):
@@ -216,7 +220,7 @@ class Rig:
     pad_bodies: list
     wrist_joint: object
     bushing: object
-    sensor: object
+    sensor: object  # WristFTSensor, None without (RigConfig.ft_sensor False)
     truth: object
     loggers: dict
 
@@ -355,15 +359,15 @@ def build_rig(config: RigConfig | None = None, meshcat=None) -> Rig:
     grip = builder.AddNamedSystem("grip", TrajectorySource(_grip_trajectory(c)))
     builder.Connect(grip.get_output_port(), plant.get_actuation_input_port(rig))
 
-    sensor = add_wrist_ft_sensor(
-        builder, plant, wrist, rate_hz=c.ft_rate_hz, noise=c.ft_noise, seed=c.seed
-    )
     period = 1.0 / c.ft_rate_hz
-    loggers = {
-        "wrench_S": LogVectorOutput(sensor.GetOutputPort("wrench_S"), builder, period),
-        "wrench_S_true": LogVectorOutput(sensor.GetOutputPort("wrench_S_true"), builder, period),
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-    }
+    loggers = {"state": LogVectorOutput(plant.get_state_output_port(), builder, period)}
+    sensor = None
+    if c.ft_sensor:
+        sensor = add_wrist_ft_sensor(
+            builder, plant, wrist, rate_hz=c.ft_rate_hz, noise=c.ft_noise, seed=c.seed
+        )
+        for port in ("wrench_S", "wrench_S_true"):
+            loggers[port] = LogVectorOutput(sensor.GetOutputPort(port), builder, period)
     truth = None
     if c.log_truth:
         truth = builder.AddNamedSystem("contact_truth", ContactTruthSystem(plant, box, fingers))
@@ -384,7 +388,8 @@ class RigResult:
     ``wrench_S`` / ``wrench_S_true``: sensor reading (noisy) / noiseless, ``[f, t]`` in S;
     ``tare``: the :class:`~affordance.sim.ft_sensor.Tare` fitted on ``wrench_S`` over the tare
     window (apply ``tare.transform``); ``wrench_S_true_tared``: the noiseless reading minus its
-    own mean over the same window.  ``truth``: GROUND TRUTH (``truth_names`` columns, see
+    own mean over the same window (all NaN, the tare unfitted, without the sensor systems:
+    ``RigConfig.ft_sensor`` False).  ``truth``: GROUND TRUTH (``truth_names`` columns, see
     :mod:`affordance.sim.contact_truth`), not for the learner.  ``state``: plant state.
     """
 
@@ -499,13 +504,17 @@ def run_rig(config: RigConfig | None = None, meshcat=None, *, rig: Rig | None = 
     assignments = advance(sim, law, c.end_s, callbacks, dt=c.time_step_s, reset=True).assignments
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     logs = {k: v.FindLog(root) for k, v in rig.loggers.items()}
-    t = logs["wrench_S"].sample_times().copy()
-    w = logs["wrench_S"].data().T.copy()
-    w_true = logs["wrench_S_true"].data().T.copy()
-    tare = Tare(c.tare_start_s, c.close_s).fit(t, w)
+    t = logs["state"].sample_times().copy()
     state = logs["state"].data().T.copy()
+    tare = Tare(c.tare_start_s, c.close_s)
+    if "wrench_S" in logs:
+        w = logs["wrench_S"].data().T.copy()
+        w_true = logs["wrench_S_true"].data().T.copy()
+        tare.fit(t, w)
+        true_tared = Tare(c.tare_start_s, c.close_s).fit_transform(t, w_true)
+    else:  # no sensor systems (RigConfig.ft_sensor False): no reading, tare unfitted
+        w = w_true = true_tared = np.full((t.size, 6), np.nan)
     twist = rig.plant.GetJointByName("twist")
-    true_tared = Tare(c.tare_start_s, c.close_s).fit_transform(t, w_true)
     return RigResult(
         config=c,
         time_s=t,
