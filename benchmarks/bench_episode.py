@@ -236,7 +236,7 @@ def profile() -> list[list]:
     groups = {
         "plant stepping (C++: contact, solver)": ("AdvanceTo",),
         "model parsing + IK (build)": ("ProcessModelDirectives", "AddModels", "Solve", "_track"),
-        "F/T sensor (Python LeafSystems)": ("ft_sensor.py",),
+        "F/T sensors (record + noise)": ("ft_sensor.py", "world/ft.py"),
         "stick/slip law": ("stick_slip.py",),
         "ground-truth recording": ("contact_truth.py", "record_truth"),
         "signals + extraction": ("_hand_motion", "_collect", "_detect.py", "kalman.py", "_fits"),
