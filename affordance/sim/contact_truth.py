@@ -196,8 +196,11 @@ def compute_pad_contact_truth(
         else:
             continue
         F = info.F_Ac_W()  # on the body of M, at the centroid C
-        f, m = (F.translational(), F.rotational()) if sign > 0 else (-F.translational(),
-                                                                     -F.rotational())
+        f, m = (
+            (F.translational(), F.rotational())
+            if sign > 0
+            else (-F.translational(), -F.rotational())
+        )
         p_C = s.centroid()
         n = _patch_normal(s) if need_normals else p_C - X_WB[pad_indices[pad]].translation()
         elements[pad].append((f, m, p_C, _oriented(n, f), s.num_faces(), s.total_area()))
