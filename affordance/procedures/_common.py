@@ -13,6 +13,7 @@ episode ``post_slip_s`` after the first slip during the action.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -23,7 +24,13 @@ import pandas as pd
 from pydrake.systems.primitives import LogVectorOutput
 
 from affordance.grasp import transform_wrench
-from affordance.sim.ft_sensor import WRENCH_NAMES, Tare, gravity_wrench_S, hand_momentum_W
+from affordance.sim.ft_sensor import (
+    WRENCH_NAMES,
+    FTSensorNoise,
+    Tare,
+    gravity_wrench_S,
+    hand_momentum_W,
+)
 from affordance.station.control import actuators_of, connect_plan
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.layout import grasp_heights, right_grasp_x
@@ -41,6 +48,7 @@ from affordance.world import (
     Trace,
     grasp_scenario,
 )
+from affordance.world.ft import WristFTRecord
 
 __all__ = [
     "OBJECT_ALIASES",
@@ -135,7 +143,13 @@ TRUTH_COLUMNS = tuple(f"gt_{f.name}" for f in fields(GraspTruth))
 
 class EpisodeWorld:
     """The grasp world of one episode (:class:`~affordance.world.GraspWorld`) with the
-    procedure's arm plans, the 650 Hz loggers and the ground-truth record.
+    procedure's arm plans, the 650 Hz state logger, the wrist F/T record and the
+    ground-truth record.
+
+    The scenario's wrist sensors are recorded by the step loop
+    (:class:`~affordance.world.ft.WristFTRecord`, the same readings as the station's sensor
+    systems would log) rather than built into the diagram: the episode only records them,
+    and the record costs no Python inside Drake's step.
 
     Parameters
     ----------
@@ -153,6 +167,8 @@ class EpisodeWorld:
         self.spec = spec
         self.plans: dict = {}
         self.loggers: dict = {}
+        sensors = {n: s.ft_sensor for n, s in scenario.sides.items() if s.ft_sensor.enabled}
+        scenario = _without_ft_systems(scenario)
         try:
             self.world = GraspWorld(scenario, self._wire(plans), spec=spec,
                                     thresholds=options.thresholds, meshcat=meshcat)  # fmt: skip
@@ -167,6 +183,11 @@ class EpisodeWorld:
                 self.root, s, width_m=st.hand_width_m(self.root, s), force_N=10.0
             )
         self.plant, self.pads, self.law = st.plant, w.pads, w.law
+        self.ft = WristFTRecord(st.plant, {
+            side: (st.side(side).ft_weld, cfg.rate_hz,
+                   FTSensorNoise() if cfg.noise else FTSensorNoise.noiseless(), cfg.seed)
+            for side, cfg in sensors.items()
+        })  # fmt: skip
         self.truth: Trace[GraspTruth] = Trace(GraspTruth)
         pc = st.plant_context(self.root)
         self.X_HS = st.side("left").ft_weld.frame_on_child().CalcPose(pc, st.frame_H("left"))
@@ -177,10 +198,11 @@ class EpisodeWorld:
         # the right grasp as designed (X_OR), for the kinematic grasp pose
         self.X_OR = scenario.sides["right"].grasp.X_OH.GetDeterministicValue()
         self.wall_sim_s = 0.0
+        self.cpu_sim_s = 0.0
         self.load_capped = False
 
     def _wire(self, plans: Callable | None) -> Callable:
-        """The :class:`GraspWorld` hook: the arm plans and the 650 Hz loggers."""
+        """The :class:`GraspWorld` hook: the arm plans and the 650 Hz state logger."""
 
         def wire(builder, system, st):
             probe = st.diagram.CreateDefaultContext()
@@ -192,12 +214,8 @@ class EpisodeWorld:
                 connect_plan(builder, system, st, side, plan)
             period = 1.0 / 650.0
             self.loggers = {
-                f"ft_{s}": LogVectorOutput(
-                    system.GetOutputPort(f"ft_{s}.wrench_S"), builder, period
-                )
-                for s in st.sides
+                "state": LogVectorOutput(system.GetOutputPort("state"), builder, period)
             }
-            self.loggers["state"] = LogVectorOutput(system.GetOutputPort("state"), builder, period)
 
         return wire
 
@@ -257,17 +275,22 @@ class EpisodeWorld:
         limit; its F/T reads that load within its noise, checked every 0.1 s).
         ``observers`` (``observer(step)``) run after the truth is recorded."""
         h = self.plant.time_step()
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         self.law.reset(self.root)
         self.record_truth(Step(self.root, self.root.get_time(), 0, self.law))
         self.load_capped = False
         stop = _EpisodeStop(self, act_start_s, window_start_s, load_ceiling_N)
         n_end = math.floor(t_end / h + 1e-9)
+        if len(self.ft) == 0:  # sample 0 is read after the initialization, as a logger does
+            self.simulator.Initialize()
+            self.ft.sample(self.root)
         try:
-            self.world.run(n_end * h, [self.record_truth, *observers, stop], feed_truth=True)
+            self.world.run(n_end * h, [self.record_truth, self.ft, *observers, stop],
+                           feed_truth=True)  # fmt: skip
         except SimulationFailed as exc:
             raise EpisodeFailure(str(exc)) from None
         self.wall_sim_s = time.perf_counter() - start
+        self.cpu_sim_s = time.process_time() - cpu_start
         return self._collect(stop.t_slip)
 
     # ------------------------------------------------------------------ signals
@@ -292,7 +315,7 @@ class EpisodeWorld:
         t = logs["state"].sample_times().copy()
         n = t.size
         state = logs["state"].data().T[:n]
-        w = {s: logs[f"ft_{s}"].data().T[:n].copy() for s in st.sides}
+        w = {s: self.ft.wrench_S(s)[:n] for s in st.sides}
         window = (o.tare_start_s, o.tare_end_s)
         tared = {s: Tare(*window).fit_transform(t, w[s]) for s in st.sides}
         # the left wrist moves in some procedures: remove the change of the hand's own
@@ -341,6 +364,7 @@ class EpisodeWorld:
             t_slip=t_slip,
             sim_time_s=float(t[-1]),
             wall_sim_s=self.wall_sim_s,
+            cpu_sim_s=self.cpu_sim_s,
             transitions=list(self.law.transitions),
         )
 
@@ -417,6 +441,18 @@ class _EpisodeStop:
         )
 
 
+def _without_ft_systems(scenario):
+    """A copy of ``scenario`` whose sides build no wrist F/T systems (the episode records
+    the sensors in the step loop, :class:`~affordance.world.ft.WristFTRecord`)."""
+    sides = {
+        name: dataclasses.replace(
+            side, ft_sensor=dataclasses.replace(side.ft_sensor, enabled=False)
+        )
+        for name, side in scenario.sides.items()
+    }
+    return dataclasses.replace(scenario, sides=sides)
+
+
 def _joints(plant, arm) -> list:
     return [a.joint() for a in actuators_of(plant, arm)]
 
@@ -434,6 +470,7 @@ class Run:
     sim_time_s: float
     wall_sim_s: float
     transitions: list
+    cpu_sim_s: float = math.nan  # CPU time of the stepping loop, s
 
     def truth_column(self, name: str) -> np.ndarray:
         return self.truth[:, TRUTH_COLUMNS.index(name)]

@@ -24,6 +24,7 @@ object O, hydroelastic patches and point pairs alike:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from math import pi, sqrt
 
 import numpy as np
@@ -37,6 +38,7 @@ __all__ = [
     "PAD_TRUTH_FIELDS",
     "ContactTruthSystem",
     "PadContactTruth",
+    "body_kinematics",
     "compute_pad_contact_truth",
     "contact_truth_names",
     "geometry_body_map",
@@ -61,7 +63,11 @@ _PAD_SIZE = sum(n for _, n in PAD_TRUTH_FIELDS)
 
 @dataclass(frozen=True)
 class PadContactTruth:
-    """Ground-truth contact between one pad and the object (see the module docstring)."""
+    """Ground-truth contact between one pad and the object (see the module docstring).
+
+    The derived quantities (normal force, torsion, slip speeds) are computed once, on first
+    use: the stick/slip law and the truth record read them every step.
+    """
 
     force_W: np.ndarray
     moment_C_W: np.ndarray
@@ -77,24 +83,24 @@ class PadContactTruth:
     def in_contact(self) -> bool:
         return self.num_elements > 0
 
-    @property
+    @cached_property
     def normal_force_N(self) -> float:
         return float(self.force_W @ self.normal_W)
 
-    @property
+    @cached_property
     def friction_force_W(self) -> np.ndarray:
         return self.force_W - self.normal_force_N * self.normal_W
 
-    @property
+    @cached_property
     def torsion_Nm(self) -> float:
         return float(self.moment_C_W @ self.normal_W)
 
-    @property
+    @cached_property
     def slip_speed_m_s(self) -> float:
         """Tangential slip speed at the centroid C."""
         return sqrt(float(self.slip_velocity_W @ self.slip_velocity_W))
 
-    @property
+    @cached_property
     def max_slip_speed_m_s(self) -> float:
         """Fastest slip in the patch: ``|v_t(C)| + |spin| * patch_radius_m``."""
         return self.slip_speed_m_s + abs(self.spin_rad_s) * self.patch_radius_m
@@ -126,14 +132,11 @@ def _no_contact() -> PadContactTruth:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for 3-vectors (np.cross is ~20x slower on single vectors)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
-def _velocity_at(X_WB: RigidTransform, V_WB: SpatialVelocity, p_WQ: np.ndarray) -> np.ndarray:
-    return V_WB.translational() + _cross(V_WB.rotational(), p_WQ - X_WB.translation())
+    """a x b for 3-vectors (np.cross is ~20x slower on single vectors; Python floats, the
+    same IEEE products and differences as numpy's scalars, another 2x)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _patch_normal(surface) -> np.ndarray:
@@ -158,9 +161,11 @@ def compute_pad_contact_truth(
     ----------
     contact_results : ContactResults
         From the plant's ``get_contact_results_output_port()``.
-    X_WB, V_WB : list
-        Poses and spatial velocities of all bodies, indexed by ``BodyIndex`` (the plant's
-        ``get_body_poses_output_port`` / ``get_body_spatial_velocities_output_port``).
+    X_WB, V_WB : list or dict
+        Poses and spatial velocities of the object and the pads, indexed by ``BodyIndex``:
+        the plant's ``get_body_poses_output_port`` / ``get_body_spatial_velocities_output_port``
+        lists, or :func:`body_kinematics` of just those bodies (the same values, without
+        copying every body's).
     object_index, pad_indices : int, list of int
         Body indices of the object and of the pads.
     geometry_body : dict
@@ -191,12 +196,14 @@ def compute_pad_contact_truth(
         else:
             continue
         F = info.F_Ac_W()  # on the body of M, at the centroid C
-        f = sign * F.translational()
+        f, m = (
+            (F.translational(), F.rotational())
+            if sign > 0
+            else (-F.translational(), -F.rotational())
+        )
         p_C = s.centroid()
         n = _patch_normal(s) if need_normals else p_C - X_WB[pad_indices[pad]].translation()
-        elements[pad].append(
-            (f, sign * F.rotational(), p_C, _oriented(n, f), s.num_faces(), s.total_area())
-        )
+        elements[pad].append((f, m, p_C, _oriented(n, f), s.num_faces(), s.total_area()))
 
     for k in range(contact_results.num_point_pair_contacts()):
         info = contact_results.point_pair_contact_info(k)
@@ -212,6 +219,7 @@ def compute_pad_contact_truth(
         elements[pad].append((f, np.zeros(3), info.contact_point(), n, 1, 0.0))
 
     X_WO, V_WO = X_WB[o], V_WB[o]
+    p_WO, v_WO, w_WO = X_WO.translation(), V_WO.translational(), V_WO.rotational()
     X_OW = None
     out = []
     for i, elems in enumerate(elements):
@@ -223,7 +231,11 @@ def compute_pad_contact_truth(
             radius = sqrt(radius / pi)
         X_OW = X_WO.inverse() if X_OW is None else X_OW
         p = pad_indices[i]
-        v = _velocity_at(X_WO, V_WO, p_WC) - _velocity_at(X_WB[p], V_WB[p], p_WC)
+        V_WP = V_WB[p]
+        w_WP = V_WP.rotational()
+        v = (v_WO + _cross(w_WO, p_WC - p_WO)) - (
+            V_WP.translational() + _cross(w_WP, p_WC - X_WB[p].translation())
+        )  # the velocity of O's material point at C less P's
         out.append(
             PadContactTruth(
                 force_W=f,
@@ -232,12 +244,24 @@ def compute_pad_contact_truth(
                 p_OC=X_OW.multiply(p_WC),
                 normal_W=n,
                 slip_velocity_W=v - (v @ n) * n,
-                spin_rad_s=float((V_WO.rotational() - V_WB[p].rotational()) @ n),
+                spin_rad_s=float((w_WO - w_WP) @ n),
                 patch_radius_m=radius,
                 num_elements=int(count),
             )
         )
     return out
+
+
+def body_kinematics(plant_context, bodies: dict) -> tuple[dict, dict]:
+    """``({index: X_WB}, {index: V_WB})`` now of ``bodies`` (``{BodyIndex as int: Body}``):
+    the entries of the plant's body-pose and body-velocity ports for those bodies only (the
+    same kinematics cache; the ports copy every body of the plant into Python, ~20x dearer
+    for the station's 28 bodies)."""
+    X, V = {}, {}
+    for i, body in bodies.items():
+        X[i] = body.EvalPoseInWorld(plant_context)
+        V[i] = body.EvalSpatialVelocityInWorld(plant_context)
+    return X, V
 
 
 def _oriented(n: np.ndarray, f: np.ndarray) -> np.ndarray:
