@@ -22,7 +22,7 @@ from affordance.control import (
     LuGreObserver,
     SlipAvoidanceController,
 )
-from affordance.control.slip import SlipAvoidanceConfig
+from affordance.control.slip import HoldGate, ObserverFilter, PeakHold, SlipAvoidanceConfig
 from affordance.control.ukf import (
     LuGreUKFObserver,
     ScalarLuGreUKFObserver,
@@ -62,12 +62,8 @@ def test_slip_avoidance_lift_settings_step(benchmark) -> None:
     """With the quick lift's peak hold, observer low-pass, held path's filter and its gate
     (two more f_nLS evaluations per step for the static term's noise std)."""
     config = SlipAvoidanceConfig(
-        release_time_constant_s=0.05,
-        observer_filter_s=0.01,
-        static_filter_s=0.01,
-        transient_sigmas=3.0,
-        noise_std_f_t_N=0.035,
-        noise_std_tau_n_Nm=4.2e-3,
+        observer_filter=ObserverFilter(0.01),
+        hold=PeakHold(0.05, static_filter_s=0.01, gate=HoldGate(3.0, 0.1)),
     )
     ctrl = SlipAvoidanceController(_f_ls, _g, config)
     benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
@@ -77,7 +73,7 @@ def test_slip_avoidance_lift_settings_step(benchmark) -> None:
 @pytest.mark.parametrize("implementation", ["scalar", "filterpy"])
 def test_slip_avoidance_ukf_step(benchmark, implementation: str) -> None:
     """The UKF observer variant: its closed-loop (scalar) form and the filterpy reference."""
-    config = SlipAvoidanceConfig(release_time_constant_s=0.05)
+    config = SlipAvoidanceConfig(hold=PeakHold(0.05))
     ctrl = SlipAvoidanceUKFController(_f_ls, _g, config, implementation=implementation)
     benchmark(lambda: ctrl.step(1.0, next(_TORQUES), DT))
 

@@ -362,3 +362,46 @@ def test_gsm_pi_log_grip_by_hand() -> None:
     assert c.kp_N * 5.0 == pytest.approx(GsmPIConfig().kp_N)  # the same loop gain at 5 N
     with pytest.raises(ValueError, match="error_clamp"):
         GsmPIConfig(error_clamp=0.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "stages"),
+    [
+        ("alpha_s: 1.2\n", (None, None)),
+        ("observer_filter: {time_constant_s: 0.02}\n", ("observer_filter", None)),
+        (
+            "hold: {release_time_constant_s: 0.05, static_filter_s: 0.01, gate: {sigmas: 3}}\n",
+            (None, "hold"),
+        ),
+    ],
+)
+def test_slip_avoidance_config_is_a_core_with_stages_loaded_from_yaml(
+    tmp_path, text: str, stages: tuple
+) -> None:
+    """The published core plus optional stage objects (ObserverFilter, PeakHold with its
+    HoldGate), read by the typed loader; the loaded controller steps like one built by hand."""
+    from affordance._config import ConfigError, load_config
+    from affordance.control.slip import HoldGate, ObserverFilter, PeakHold
+
+    path = tmp_path / "slip.yaml"
+    path.write_text(text)
+    config = load_config(path, SlipAvoidanceConfig)
+    assert (config.observer_filter is not None) == (stages[0] is not None)
+    assert (config.hold is not None) == (stages[1] is not None)
+    by_hand = {
+        "alpha_s: 1.2\n": SlipAvoidanceConfig(alpha_s=1.2),
+        "observer_filter: {time_constant_s: 0.02}\n": SlipAvoidanceConfig(
+            observer_filter=ObserverFilter(0.02)
+        ),
+    }.get(text, SlipAvoidanceConfig(hold=PeakHold(0.05, 0.01, HoldGate(3.0, 0.1))))
+    assert config == by_hand
+    a, b = (SlipAvoidanceController(lambda ft, tau: ft / 0.5, lambda f, ft, tau: 0.01 * f, c)
+            for c in (config, by_hand))  # fmt: skip
+    loads = [2.0, 3.0, 1.0, 1.0, 4.0]
+    assert [a.step(f, 1e-3 * f, DT) for f in loads] == [b.step(f, 1e-3 * f, DT) for f in loads]
+    path.write_text("hold: {gate: {sigmas: 3}}\n")
+    with pytest.raises(ConfigError, match=r"slip\.yaml: hold: the hold's gate switches"):
+        load_config(path, SlipAvoidanceConfig)
+    path.write_text("release_time_constant_s: 0.05\n")  # the old flat form: a clear error
+    with pytest.raises(ConfigError, match=r"release_time_constant_s: unknown field"):
+        load_config(path, SlipAvoidanceConfig)

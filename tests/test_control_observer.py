@@ -196,14 +196,14 @@ def test_slip_avoidance_ukf_controller_matches_the_filterpy_reference(seed: int)
     """The closed-loop UKF controller (scalar observer) and the same controller on filterpy,
     run freely on the same noisy reversing slides: the same commands to float rounding as
     the filter amplifies it (measured <= 1e-10 of the peak command)."""
-    from affordance.control.slip import SlipAvoidanceConfig
+    from affordance.control.slip import PeakHold, SlipAvoidanceConfig
     from affordance.control.ukf import SlipAvoidanceUKFController
 
     def make(implementation: str) -> SlipAvoidanceUKFController:
         ctrl = SlipAvoidanceUKFController(
             lambda f_t, tau: abs(tau) / 0.002,
             lambda f, f_t, tau: G,
-            SlipAvoidanceConfig(release_time_constant_s=0.05),
+            SlipAvoidanceConfig(hold=PeakHold(0.05)),
             implementation=implementation,
         )
         ctrl.reset(5.0)
@@ -223,14 +223,14 @@ def test_slip_avoidance_ukf_variant_state_faults_and_dynamic_term() -> None:
     """The UKF controller variant: its flat state (estimate and covariance) reproduces the
     run when restored; NaN holds; a sliding rotation raises the command above the static
     term (the dynamic term); it refuses an input low-pass (its noise model replaces it)."""
-    from affordance.control.slip import SlipAvoidanceConfig
+    from affordance.control.slip import ObserverFilter, PeakHold, SlipAvoidanceConfig
     from affordance.control.ukf import SlipAvoidanceUKFController
 
     def make():
         return SlipAvoidanceUKFController(
             lambda f_t, tau: abs(tau) / 0.002,  # 1 N of grip per 2 mN m
             lambda f, f_t, tau: G,
-            SlipAvoidanceConfig(release_time_constant_s=0.05),
+            SlipAvoidanceConfig(hold=PeakHold(0.05)),
         )
 
     plant, ctrl = LuGrePlant(), make()
@@ -250,5 +250,7 @@ def test_slip_avoidance_ukf_variant_state_faults_and_dynamic_term() -> None:
     assert ctrl.get_state()[:-1] == state[:-1]
     with pytest.raises(ValueError, match="observer_filter_s"):
         SlipAvoidanceUKFController(
-            lambda f_t, tau: 1.0, lambda f, f_t, tau: G, SlipAvoidanceConfig(observer_filter_s=0.01)
+            lambda f_t, tau: 1.0,
+            lambda f, f_t, tau: G,
+            SlipAvoidanceConfig(observer_filter=ObserverFilter(0.01)),
         )

@@ -523,20 +523,20 @@ def test_lag_compensator_by_hand_and_its_response_time() -> None:
 
 
 def test_slip_avoidance_peak_hold_by_hand() -> None:
-    """release_time_constant_s: a rise of alpha_s f_nLS passes at once, a fall decays with
-    exp(-dt/T) towards it ([Costanzo]'s controller has T = 0: the fall passes at once)."""
-    from affordance.control.slip import SlipAvoidanceConfig, SlipAvoidanceController
+    """The PeakHold stage: a rise of alpha_s f_nLS passes at once, a fall decays with
+    exp(-dt/T) towards it ([Costanzo]'s controller, no hold: the fall passes at once)."""
+    from affordance.control.slip import PeakHold, SlipAvoidanceConfig, SlipAvoidanceController
 
-    def ctrl(t_r):
+    def ctrl(hold):
         c = SlipAvoidanceController(
             lambda f_t, tau: f_t / 2.0,
             lambda f, f_t, tau: 1.0,
-            SlipAvoidanceConfig(alpha_d_N_s_per_rad=0.0, release_time_constant_s=t_r),
+            SlipAvoidanceConfig(alpha_d_N_s_per_rad=0.0, hold=hold),
         )
         c.reset(1.2)
         return c
 
-    held, plain = ctrl(0.05), ctrl(0.0)
+    held, plain = ctrl(PeakHold(0.05)), ctrl(None)
     assert held.step(20.0, 0.0, DT) == pytest.approx(11.0)  # rise: 1.1 * 20 / 2 at once
     a = math.exp(-DT / 0.05)
     assert held.step(10.0, 0.0, DT) == pytest.approx(a * 11.0 + (1 - a) * 5.5, rel=1e-12)
@@ -548,9 +548,7 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
     lp = SlipAvoidanceController(
         lambda f_t, tau: f_t / 2.0,
         lambda f, f_t, tau: 1.0,
-        SlipAvoidanceConfig(
-            alpha_d_N_s_per_rad=0.0, release_time_constant_s=0.05, static_filter_s=0.004
-        ),
+        SlipAvoidanceConfig(alpha_d_N_s_per_rad=0.0, hold=PeakHold(0.05, static_filter_s=0.004)),
     )
     lp.reset(1.2)
     assert lp.step(20.0, 0.0, DT) == pytest.approx(11.0)
@@ -568,10 +566,12 @@ def test_slip_avoidance_peak_hold_by_hand() -> None:
         lambda f, f_t, tau: 1.0,
         SlipAvoidanceConfig(
             alpha_d_N_s_per_rad=0.0,
-            release_time_constant_s=0.05,
-            hold_noise_sigmas=2.0,
-            noise_std_f_t_N=1.0,
-            noise_std_tau_n_Nm=1e-3,  # f_nLS does not depend on tau here: no allowance
+            hold=PeakHold(
+                0.05,
+                noise_sigmas=2.0,
+                noise_std_f_t_N=1.0,
+                noise_std_tau_n_Nm=1e-3,  # f_nLS does not depend on tau here: no allowance
+            ),
         ),
     )
     nz.reset(1.2)
@@ -659,24 +659,20 @@ def test_pouring_turns_the_box_in_the_hand_without_translation() -> None:
 
 
 def test_slip_avoidance_hold_gate_takes_the_unfiltered_term_only_while_the_load_moves() -> None:
-    """``transient_sigmas``: the hold takes the unfiltered static term while it differs from
-    its low-pass by more than 3 noise std (here 3 x 1.1 x 1 N / 2 = 1.65 N) and for
+    """The hold's gate (HoldGate): the hold takes the unfiltered static term while it differs
+    from its low-pass by more than 3 noise std (here 3 x 1.1 x 1 N / 2 = 1.65 N) and for
     ``transient_hold_s`` after; once the load has been still that long, the low-passed one.
     So a fall right after a move is held like the unfiltered hold, while a one-sample rise
     within the noise passes at once but is not held."""
     from affordance.control import SlipAvoidanceConfig, SlipAvoidanceController
+    from affordance.control.slip import HoldGate, PeakHold
 
+    gate = HoldGate(sigmas=3.0, hold_s=0.1)
+    hold = PeakHold(0.05, 0.004, gate, noise_std_f_t_N=1.0, noise_std_tau_n_Nm=0.0)
     ctrl = SlipAvoidanceController(
         lambda f_t, tau: f_t / 2.0,
         lambda f, f_t, tau: 1.0,
-        SlipAvoidanceConfig(
-            alpha_d_N_s_per_rad=0.0,
-            release_time_constant_s=0.05,
-            static_filter_s=0.004,
-            transient_sigmas=3.0,
-            transient_hold_s=0.1,
-            noise_std_f_t_N=1.0,
-        ),
+        SlipAvoidanceConfig(alpha_d_N_s_per_rad=0.0, hold=hold),
     )
     a, b = math.exp(-DT / 0.05), math.exp(-DT / 0.004)
     ctrl.reset(1.2)
@@ -696,11 +692,11 @@ def test_slip_avoidance_hold_gate_takes_the_unfiltered_term_only_while_the_load_
     assert ctrl.step(10.0, 0.0, DT) == pytest.approx(a * ref + (1 - a) * 5.5, rel=1e-12)
     assert ctrl.since_transient_s == 0.0
     with pytest.raises(ValueError, match="static_filter_s > 0"):
-        SlipAvoidanceConfig(release_time_constant_s=0.05, transient_sigmas=3.0,
-                            noise_std_f_t_N=1.0)  # fmt: skip
+        PeakHold(0.05, gate=gate)
     with pytest.raises(ValueError, match="noise_std_f_t_N or noise_std_tau_n_Nm"):
-        SlipAvoidanceConfig(release_time_constant_s=0.05, static_filter_s=0.01,
-                            transient_sigmas=3.0)  # fmt: skip
+        PeakHold(0.05, 0.01, gate, noise_std_f_t_N=0.0, noise_std_tau_n_Nm=0.0)
+    with pytest.raises(TypeError, match="hold must be a PeakHold"):
+        SlipAvoidanceConfig(hold=gate)
 
 
 def test_the_lift_presets_are_typed_yaml(tmp_path) -> None:

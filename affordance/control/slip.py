@@ -36,15 +36,121 @@ from affordance.control.base import GripController
 from affordance.control.filters import LeadLag
 from affordance.control.lugre import LuGreObserver, LuGreParams
 
-__all__ = ["SlipAvoidanceConfig", "SlipAvoidanceController"]
+__all__ = [
+    "WRIST_NOISE_STD_F_T_N",
+    "WRIST_NOISE_STD_TAU_NM",
+    "HoldGate",
+    "ObserverFilter",
+    "PeakHold",
+    "SlipAvoidanceConfig",
+    "SlipAvoidanceController",
+]
 
 MinGripForce = Callable[[float, float], float]
 MaxFrictionTorque = Callable[[float, float, float], float]
 
 
+#: The station wrist sensor's noise std at the grasp centre (no wrench filter): force
+#: ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N`` (the Mini45's noise and 1/16 N quantization),
+#: N; the default of :class:`PeakHold`'s noise-aware parts.  Why: a datasheet number, known
+#: before any run.
+WRIST_NOISE_STD_F_T_N = 0.035
+
+#: Its torsion noise std at the grasp centre, N m (4.2e-3: the force noise over the 0.12 m
+#: from the sensor, with the torque channel's own 0.6 mN m; datasheet).
+WRIST_NOISE_STD_TAU_NM = 4.2e-3
+
+
+@dataclass(frozen=True)
+class ObserverFilter:
+    """A stage of :class:`SlipAvoidanceConfig`: the LuGre observer reads the measured torque
+    through a first-order low-pass (exact ZOH pole).
+
+    ``time_constant_s``: s (default 0.01).  Why: in stick the observer returns
+    ``omega_hat ~ d tau_n/dt / sigma_0``, the derivative of its input, so the wrist's torque
+    noise becomes dynamic grip (~0.7 N on a 16 N grip; 10 ms cut it to 0.27 N; the static
+    term does not see the filter).  Without the stage: [Costanzo] as published.
+    """
+
+    time_constant_s: float = 0.01
+
+    def __post_init__(self) -> None:
+        as_positive("observer_filter_s", self.time_constant_s)
+
+
+@dataclass(frozen=True)
+class HoldGate:
+    """The :class:`PeakHold`'s gate: while the static term differs from its low-pass by more
+    than ``sigmas`` noise std (default 3), and for ``hold_s`` (s, default 0.1) after, the
+    hold takes the UNFILTERED term.  Why: a hold of the low-passed term lags a moving load,
+    and a grasp that starts to slide (at lift-off) then loses its grip with the load it
+    measures; a hold of the unfiltered term keeps the noise's envelope while the load is
+    steady.  The gate gives each case its hold."""
+
+    sigmas: float = 3.0
+    hold_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        as_positive("transient_sigmas", self.sigmas)
+        as_nonnegative("transient_hold_s", self.hold_s)
+
+
+@dataclass(frozen=True)
+class PeakHold:
+    """A reference-shaping stage of :class:`SlipAvoidanceConfig`: a peak hold of the grip
+    reference.
+
+    ``release_time_constant_s``: a rise of ``alpha_s f_nLS + f_nd`` passes at once, a fall
+    decays with this time constant, s (default 0.05).  ``static_filter_s``: the held path
+    sees the static term through a first-order low-pass (exact ZOH pole) of this time
+    constant, s (default 0: off; the unfiltered sum stays in the maximum, so a rise is not
+    delayed).  ``gate``: the :class:`HoldGate` (None: off; needs ``static_filter_s`` > 0).
+    ``noise_sigmas``: the hold decays towards the static term less this many noise std and
+    stops at the term (default 0: off).  ``noise_std_f_t_N``, ``noise_std_tau_n_Nm``: the
+    inputs' noise std the gate and the allowance count in, N and N m (default the station
+    wrist's, :data:`WRIST_NOISE_STD_F_T_N`, :data:`WRIST_NOISE_STD_TAU_NM`); the static
+    term's std is ``alpha_s`` times the change of ``f_nLS`` over one std of each input.
+
+    Why: the measured load drops when a grasp starts to slide (the contact then carries only
+    the kinetic friction, ``mu_k / mu_s`` of its static capacity), so ``alpha_s f_nLS`` of
+    the measured load lets go of a grasp that has begun to slip; the hold keeps the grip
+    while the load recovers.  A hold of a noisy signal keeps its upper envelope: the static
+    filter and the noise allowance remove that extra grip.  Measurements:
+    docs/experiments/regulation_tuning.md (``lift_hold``).
+    """
+
+    release_time_constant_s: float = 0.05
+    static_filter_s: float = 0.0
+    gate: HoldGate | None = None
+    noise_sigmas: float = 0.0
+    noise_std_f_t_N: float = WRIST_NOISE_STD_F_T_N
+    noise_std_tau_n_Nm: float = WRIST_NOISE_STD_TAU_NM
+
+    def __post_init__(self) -> None:
+        as_positive("release_time_constant_s", self.release_time_constant_s)
+        as_nonnegative("static_filter_s", self.static_filter_s)
+        as_nonnegative("hold_noise_sigmas", self.noise_sigmas)
+        as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
+        as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
+        if self.gate is not None:
+            if self.static_filter_s <= 0.0:
+                raise ValueError(
+                    "the hold's gate switches its low-pass: it needs static_filter_s > 0"
+                )
+            if not (self.noise_std_f_t_N > 0.0 or self.noise_std_tau_n_Nm > 0.0):
+                raise ValueError(
+                    "the hold's gate counts noise std: set noise_std_f_t_N or "
+                    "noise_std_tau_n_Nm > 0 (both are 0)"
+                )
+
+
 @dataclass(frozen=True)
 class SlipAvoidanceConfig:
-    """Gains of :class:`SlipAvoidanceController` ([Costanzo] Sec. IV).
+    """Gains of :class:`SlipAvoidanceController` ([Costanzo] Sec. IV) and its optional stages.
+
+    The core is [Costanzo]'s controller; the stages are objects, each None (off, the
+    published controller) by default.  A YAML file holds one as a mapping
+    (:func:`affordance._config.load_config`).
 
     Attributes
     ----------
@@ -61,64 +167,13 @@ class SlipAvoidanceConfig:
     lugre : LuGreParams
         sigma_0, sigma_1, J.
     min_force_N, max_force_N : float
-        Command limits, N.
+        Command limits, N (1.2: [Costanzo]'s Task 1 contact force; 80: the WSG-50's maximum).
     min_friction_torque_Nm : float
-        Floor on g (N m), guards ``sigma0 / g`` at a vanishing grip.
-    release_time_constant_s : float
-        0 ([Costanzo]): the reference is ``alpha_s f_nLS + f_nd`` of the current sample.  > 0:
-        the reference follows a rise of that sum at once and a fall only through a
-        first-order decay of this time constant (a peak hold).  Why: the measured load drops
-        when the grasp starts to slide (the contact then carries only the KINETIC friction,
-        ``mu_k / mu_s`` of its static capacity), so ``alpha_s f_nLS`` of the measured load is
-        ``alpha_s mu_k / mu_s`` of the grip -- below it whenever ``alpha_s < mu_s / mu_k`` --
-        and the static term alone lets go of a grasp that has begun to slip; a measured load
-        can also dip with the sensor noise.  The hold keeps the grip while the load
-        recovers and releases it smoothly once the load has settled lower.
-    observer_filter_s : float
-        0 ([Costanzo]): the observer reads the measured torque as it is.  > 0: through a
-        first-order low-pass of this time constant (exact ZOH pole).  In stick the observer
-        returns ``omega_hat ~ d tau_n/dt / sigma_0``, the derivative of its input: the wrist
-        sensor's torque noise at the grasp (~4 mN m, white at 650 Hz) becomes a dynamic
-        force of ~0.7 N on average, 4 % of a 16 N grip; 10 ms cut it to 0.27 N (the static
-        term f_nLS does not see the filter).
-    static_filter_s : float
-        Used with the peak hold only.  0: the hold acts on ``alpha_s f_nLS + f_nd`` itself.
-        > 0: the reference is the larger of that sum (a rise still passes at once) and the
-        peak hold of ``LP(alpha_s f_nLS) + f_nd``, the static term through a first-order
-        low-pass of this time constant (exact ZOH pole).  Why: a peak hold of a noisy signal
-        holds its upper envelope, so it turns zero-mean sensor noise into extra grip -- the
-        noise of ``f_nLS`` is that of ``tau_n`` at the grasp centre (~4 mN m rms) times
-        ``d f_nLS / d tau_n``, large for a light object held mostly in torsion (the label box
-        in the quick lift: +0.2 of its mean grip over the minimum, the uniform box +0.07).
-        Low-passing the held path removes that; keeping the unfiltered sum in the maximum
-        keeps the reaction to a rising load undelayed.  Alone it lags a moving load (see
-        ``transient_sigmas``; measurements: docs/experiments/regulation_tuning.md).
-    hold_noise_sigmas : float
-        Used with the peak hold only.  0: off.  > 0: the hold decays towards the static term
-        less this many standard deviations of its sensor noise (``alpha_s`` times the
-        change of ``f_nLS`` over one noise std of ``f_t`` and of ``tau_n``,
-        ``noise_std_f_t_N``, ``noise_std_tau_n_Nm``: the wrist sensor's, a datasheet number
-        or measured at the tare) instead of towards the term itself, and stops at the term;
-        a rise still passes at once and in full.  Why: the hold keeps the noise's upper
-        envelope; the lower decay target lets a noise peak go sooner.  (Subtracting
-        the allowance from the rises too lets the cereal box turn at lift-off;
-        docs/experiments/regulation_tuning.md.)
-    transient_sigmas : float
-        Used with ``static_filter_s`` > 0 only.  0: off (the hold always takes the low-passed
-        static term).  > 0: the hold takes the UNFILTERED sum ``alpha_s f_nLS + f_nd`` while
-        the load moves -- for ``transient_hold_s`` after the static term last differed from
-        its low-passed value by more than this many noise std (``alpha_s`` times the change
-        of ``f_nLS`` over one noise std of each input, as for ``hold_noise_sigmas``) -- and
-        the low-passed one once it has been still that long.  Why: a hold of the unfiltered
-        term keeps the noise's upper envelope while the load is steady (+0.19 of the label
-        box's mean grip over the minimum), but a hold of the low-passed term lags a moving
-        load, and a grasp that starts to slide (at lift-off) then loses its grip with the
-        load it measures.  The gate gives each case its hold.  (The undelayed sum is in the
-        reference either way: a rise still passes at once.)
-    transient_hold_s : float
-        See ``transient_sigmas`` (s).
-    noise_std_f_t_N, noise_std_tau_n_Nm : float
-        Noise std of the two inputs (N, N m); see ``hold_noise_sigmas``.
+        Floor on g (N m, 1e-6), guards ``sigma0 / g`` at a vanishing grip.
+    observer_filter : ObserverFilter or None
+        The observer's input low-pass (None: off).
+    hold : PeakHold or None
+        The reference's peak hold (None: off; the reference is the current sample's).
     """
 
     alpha_s: float = 1.1
@@ -131,14 +186,8 @@ class SlipAvoidanceConfig:
     min_force_N: float = 1.2
     max_force_N: float = 80.0
     min_friction_torque_Nm: float = 1e-6
-    release_time_constant_s: float = 0.0
-    observer_filter_s: float = 0.0
-    static_filter_s: float = 0.0
-    hold_noise_sigmas: float = 0.0
-    transient_sigmas: float = 0.0
-    transient_hold_s: float = 0.1
-    noise_std_f_t_N: float = 0.0
-    noise_std_tau_n_Nm: float = 0.0
+    observer_filter: ObserverFilter | None = None
+    hold: PeakHold | None = None
 
     def __post_init__(self) -> None:
         as_positive("alpha_s", self.alpha_s)
@@ -151,26 +200,10 @@ class SlipAvoidanceConfig:
         as_nonnegative("min_force_N", self.min_force_N)
         as_in_range("max_force_N", self.max_force_N, self.min_force_N, math.inf)
         as_positive("min_friction_torque_Nm", self.min_friction_torque_Nm)
-        as_nonnegative("release_time_constant_s", self.release_time_constant_s)
-        as_nonnegative("observer_filter_s", self.observer_filter_s)
-        as_nonnegative("static_filter_s", self.static_filter_s)
-        as_nonnegative("hold_noise_sigmas", self.hold_noise_sigmas)
-        as_nonnegative("transient_sigmas", self.transient_sigmas)
-        as_nonnegative("transient_hold_s", self.transient_hold_s)
-        as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
-        as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
-        if self.transient_sigmas > 0.0:
-            if not (self.static_filter_s > 0.0 and self.release_time_constant_s > 0.0):
-                raise ValueError(
-                    "transient_sigmas gates the peak hold's low-pass: it needs "
-                    "release_time_constant_s > 0 and static_filter_s > 0, got "
-                    f"{self.release_time_constant_s!r} and {self.static_filter_s!r}"
-                )
-            if not (self.noise_std_f_t_N > 0.0 or self.noise_std_tau_n_Nm > 0.0):
-                raise ValueError(
-                    "transient_sigmas counts noise std: set noise_std_f_t_N or "
-                    "noise_std_tau_n_Nm > 0 (both are 0)"
-                )
+        for name, cls in (("observer_filter", ObserverFilter), ("hold", PeakHold)):
+            stage = getattr(self, name)
+            if stage is not None and not isinstance(stage, cls):
+                raise TypeError(f"{name} must be a {cls.__name__} or None, got {stage!r}")
 
 
 class SlipAvoidanceController(GripController):
@@ -253,14 +286,7 @@ class SlipAvoidanceController(GripController):
     ) -> float:
         """One control period; returns the grip-force command in N."""
         if dt_s != self._dt:
-            self._check_dt(dt_s)
-            self._dt = dt_s
-            t_r = self.config.release_time_constant_s
-            self._decay = math.exp(-dt_s / t_r) if t_r > 0.0 else 0.0
-            t_o = self.config.observer_filter_s
-            self._obs_a = math.exp(-dt_s / t_o) if t_o > 0.0 else 0.0
-            t_s = self.config.static_filter_s
-            self._static_a = math.exp(-dt_s / t_s) if t_s > 0.0 else 0.0
+            self._set_dt(dt_s)
         f_n = self.command_N if grip_force_N is None else grip_force_N
         isfinite = math.isfinite
         if not (isfinite(f_t_N) and isfinite(tau_n_Nm) and isfinite(f_n)):
@@ -282,45 +308,63 @@ class SlipAvoidanceController(GripController):
         r = fs + fd
         lo, hi = c.min_force_N, c.max_force_N
         if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
-            rh = r
-            sigma = -1.0  # the static term's noise std, computed once if a setting needs it
-            if self._static_a > 0.0:  # the held path sees the static term low-passed
-                sf = self.static_filtered_N
-                sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
-                self.static_filtered_N = sf
-                rh = sf + fd
-                k_t = c.transient_sigmas
-                if k_t > 0.0:  # ... except while the load moves beyond its noise
-                    sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
-                    moving = abs(fs - sf) > k_t * sigma
-                    self.since_transient_s = 0.0 if moving else self.since_transient_s + dt_s
-                    if self.since_transient_s < c.transient_hold_s:
-                        rh = r
-            n_sig = c.hold_noise_sigmas
-            low = rh
-            if n_sig > 0.0:  # decay towards the load less the noise allowance
-                if sigma < 0.0:
-                    sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
-                allowance = n_sig * sigma
-                low = rh - allowance if rh - allowance > fd else fd
-            held = self._decay * self.reference_N + (1.0 - self._decay) * low
-            held = rh if rh > held else held
-            self.reference_N = hi if held > hi else (lo if held < lo else held)
+            held = self._held(r, fs, fd, f_t_N, tau_n_Nm, f_ls, dt_s)
             r = r if r > held else held
         r = hi if r > hi else (lo if r < lo else r)
         if self._decay <= 0.0:
             self.reference_N = r
-        u = r
         self.static_force_N = fs
         self.dynamic_force_N = fd
-        self.command_N = u
+        self.command_N = r
         self.fault = False
-        return u
+        return r
+
+    def _set_dt(self, dt_s: float) -> None:
+        """The stages' ZOH poles at the period ``dt_s`` (0: a stage that is off)."""
+        self._check_dt(dt_s)
+        self._dt = dt_s
+        hold, obs = self.config.hold, self.config.observer_filter
+        self._decay = 0.0 if hold is None else math.exp(-dt_s / hold.release_time_constant_s)
+        self._obs_a = 0.0 if obs is None else math.exp(-dt_s / obs.time_constant_s)
+        t_s = 0.0 if hold is None else hold.static_filter_s
+        self._static_a = math.exp(-dt_s / t_s) if t_s > 0.0 else 0.0
+
+    def _held(self, r, fs, fd, f_t_N, tau_n_Nm, f_ls, dt_s) -> float:
+        """The :class:`PeakHold` stage: the held reference (before the caller's maximum with
+        the sum ``r = fs + fd``); updates :attr:`reference_N` (clipped to the limits)."""
+        c = self.config
+        hold = c.hold
+        rh = r
+        sigma = -1.0  # the static term's noise std, computed once if a setting needs it
+        if self._static_a > 0.0:  # the held path sees the static term low-passed
+            sf = self.static_filtered_N
+            sf = fs if sf != sf else self._static_a * sf + (1.0 - self._static_a) * fs
+            self.static_filtered_N = sf
+            rh = sf + fd
+            gate = hold.gate
+            if gate is not None:  # ... except while the load moves beyond its noise
+                sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
+                moving = abs(fs - sf) > gate.sigmas * sigma
+                self.since_transient_s = 0.0 if moving else self.since_transient_s + dt_s
+                if self.since_transient_s < gate.hold_s:
+                    rh = r
+        n_sig = hold.noise_sigmas
+        low = rh
+        if n_sig > 0.0:  # decay towards the load less the noise allowance
+            if sigma < 0.0:
+                sigma = self._static_noise(f_t_N, tau_n_Nm, f_ls)
+            allowance = n_sig * sigma
+            low = rh - allowance if rh - allowance > fd else fd
+        held = self._decay * self.reference_N + (1.0 - self._decay) * low
+        held = rh if rh > held else held
+        lo, hi = c.min_force_N, c.max_force_N
+        self.reference_N = hi if held > hi else (lo if held < lo else held)
+        return held
 
     def _static_noise(self, f_t_N: float, tau_n_Nm: float, f_ls: float) -> float:
         """Noise std of the static term ``alpha_s f_nLS`` from the inputs' (0 if not finite)."""
         c = self.config
-        s_f, s_t = c.noise_std_f_t_N, c.noise_std_tau_n_Nm
+        s_f, s_t = c.hold.noise_std_f_t_N, c.hold.noise_std_tau_n_Nm
         t_abs = abs(tau_n_Nm)
         d_f = self._f_ls(f_t_N + s_f, t_abs) - f_ls if s_f > 0.0 else 0.0
         d_t = self._f_ls(f_t_N, t_abs + s_t) - f_ls if s_t > 0.0 else 0.0

@@ -41,6 +41,7 @@ from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from affordance._validation import as_positive
 from affordance.control.lugre import LuGreParams
 from affordance.control.slip import (
+    WRIST_NOISE_STD_TAU_NM,
     MaxFrictionTorque,
     MinGripForce,
     SlipAvoidanceConfig,
@@ -58,10 +59,9 @@ __all__ = [
 #: Merwe scaled sigma points of both implementations (alpha, beta, kappa).
 _ALPHA, _BETA, _KAPPA = 0.1, 2.0, 1.0
 
-#: Torque noise at the grasp centre of the station's left hand (N m rms): the Mini45's force
-#: noise and 1/16 N quantization, ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N``, times the
-#: 0.12 m from the sensor to the grasp centre, with the torque channel's own 0.6 mN m.
-UKF_MEASUREMENT_STD_NM = 4.2e-3
+#: Torque noise at the grasp centre of the station's left hand (N m rms; the wrist's
+#: datasheet number, :data:`~affordance.control.slip.WRIST_NOISE_STD_TAU_NM`).
+UKF_MEASUREMENT_STD_NM = WRIST_NOISE_STD_TAU_NM
 
 #: Random-walk intensity of omega in the closed loop (rad/s per sqrt(s)).  Chosen on the fast
 #: quick lift (uniform box, seed 0; the same max slip 0.041-0.045 mm for all): mean grip over
@@ -330,8 +330,8 @@ class SlipAvoidanceUKFController(SlipAvoidanceController):
     place of [Costanzo]'s high-gain one (same static term, ``C_d``, gains and peak hold).
 
     The UKF reads the torque as it is (its measurement noise ``measurement_std_Nm`` takes
-    the place of the published observer's input low-pass, so ``config.observer_filter_s``
-    must be 0); ``omega_walk_std`` sets how fast it lets omega change.  Its state (estimate
+    the place of the published observer's input low-pass, so ``config.observer_filter``
+    must be None); ``omega_walk_std`` sets how fast it lets omega change.  Its state (estimate
     and covariance) is part of the controller's flat state.  ``implementation`` picks the
     observer: ``"scalar"`` (:class:`ScalarLuGreUKFObserver`, the default) or ``"filterpy"``
     (:class:`LuGreUKFObserver`, the reference; the two agree to float rounding).  Step
@@ -368,10 +368,10 @@ class SlipAvoidanceUKFController(SlipAvoidanceController):
                 f"implementation must be one of {sorted(_IMPLEMENTATIONS)}, got {implementation!r}"
             )
         self._ukf_class = _IMPLEMENTATIONS[implementation]
-        if config.observer_filter_s != 0.0:
+        if config.observer_filter is not None:
             raise ValueError(
-                "the UKF observer reads the raw torque: observer_filter_s must be 0, got "
-                f"{config.observer_filter_s!r}"
+                "the UKF observer reads the raw torque: observer_filter_s must be off (no "
+                f"ObserverFilter stage), got {config.observer_filter!r}"
             )
         self._ukf_args = {
             "dt_s": dt_s,

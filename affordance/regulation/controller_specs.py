@@ -17,9 +17,11 @@ import dataclasses as dc
 from typing import ClassVar, Literal, Union
 
 from affordance._validation import as_nonnegative, as_positive
+from affordance.control.slip import WRIST_NOISE_STD_TAU_NM, HoldGate, PeakHold
 
 __all__ = [
     "CONTROLLER_SPECS",
+    "WRIST_NOISE_STD_TAU_NM",
     "ConstantSpec",
     "ControlledSlidingSpec",
     "ControllerSpec",
@@ -39,10 +41,6 @@ MAX_FORCE_N = 40.0
 PID_TARGET_FACTOR = 1.3
 """The PID baseline's target over the grip model's f_nLS (1.1 lets the growing load drop the
 box; docs/experiments/regulation_tuning.md)."""
-
-WRIST_NOISE_STD_TAU_NM = 4.2e-3
-"""The wrist sensor's torsion noise std at the grasp centre, N m (datasheet: the Mini45's
-force noise over the 0.12 m lever with the torque channel's own)."""
 
 
 class _Spec:
@@ -88,55 +86,14 @@ class GsmPISpec(_Spec):
 
 
 @dc.dataclass(frozen=True)
-class HoldGate:
-    """The peak hold's gate: while the static term differs from its low-pass by more than
-    ``sigmas`` noise std, and for ``hold_s`` (s, 0.1) after, the hold takes the unfiltered
-    term (:class:`~affordance.control.slip.SlipAvoidanceConfig` ``transient_sigmas``,
-    ``transient_hold_s``).  Why: a hold of the low-passed term lags a moving load."""
-
-    sigmas: float = 3.0
-    hold_s: float = 0.1
-
-    def __post_init__(self) -> None:
-        as_positive("transient_sigmas", self.sigmas)
-        as_nonnegative("transient_hold_s", self.hold_s)
-
-
-@dc.dataclass(frozen=True)
-class PeakHold:
-    """Slipping avoidance's peak hold of its reference, a reference-shaping stage.
-
-    ``release_time_constant_s``: a rise passes at once, a fall decays with this, s (50 ms).
-    ``static_filter_s``: low-pass of the held static term, s (0: off).  ``gate``: the
-    :class:`HoldGate` (None: off; needs the static filter).  ``noise_sigmas``: the hold
-    decays to the static term less this many noise std (0: off).
-    ``noise_std_tau_n_Nm``: the torsion noise std the gate and the allowance count in, N m
-    (default the unfiltered wrist reading's; a lever filter lowers it).  Why: the measured
-    load drops when a grasp starts to slide (kinetic friction), and the hold keeps the grip.
-    """
-
-    release_time_constant_s: float = 0.05
-    static_filter_s: float = 0.0
-    gate: HoldGate | None = None
-    noise_sigmas: float = 0.0
-    noise_std_tau_n_Nm: float = WRIST_NOISE_STD_TAU_NM
-
-    def __post_init__(self) -> None:
-        as_positive("release_time_constant_s", self.release_time_constant_s)
-        as_nonnegative("static_filter_s", self.static_filter_s)
-        as_nonnegative("hold_noise_sigmas", self.noise_sigmas)
-        as_positive("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
-        if self.gate is not None and self.static_filter_s <= 0.0:
-            raise ValueError("the hold's gate switches its low-pass: it needs static_filter_s > 0")
-
-
-@dc.dataclass(frozen=True)
 class SlipAvoidanceSpec(_Spec):
     """``slip_avoidance``: ``alpha_s f_nLS + alpha_d |C_d omega_hat|`` ([Costanzo] Eqs. 12-14).
 
     ``alpha_s``: static safety gain (1.1, [Costanzo]).  ``observer_filter_s``: low-pass of the
     torque the LuGre observer reads, s (0: [Costanzo]; the observer differentiates its input's
-    noise).  ``hold``: the reference's :class:`PeakHold` stage (None: [Costanzo] as published).
+    noise; > 0: the controller's :class:`~affordance.control.slip.ObserverFilter` stage).
+    ``hold``: the reference's :class:`~affordance.control.slip.PeakHold` stage (None:
+    [Costanzo] as published; its gate is a :class:`~affordance.control.slip.HoldGate`).
     """
 
     KIND: ClassVar[str] = "slip_avoidance"

@@ -39,12 +39,13 @@ from affordance.control import (
     SlipAvoidanceConfig,
     SlipAvoidanceController,
 )
+from affordance.control.slip import WRIST_NOISE_STD_F_T_N, ObserverFilter
+from affordance.control.ukf import SlipAvoidanceUKFController
 from affordance.regulation.controller_specs import (
     CONTROLLER_SPECS,
     PID_TARGET_FACTOR,
     WRIST_NOISE_STD_TAU_NM,
     ControllerSpec,
-    PeakHold,
     controller_spec,
 )
 from affordance.regulation.grip_model import TwoPadGripModel
@@ -74,14 +75,6 @@ GSM_LOG_GAINS = {
     "error_clamp": 2.0,
     "filter_time_constant_s": 0.005,
 }
-
-#: The wrist sensor's noise std as the controllers see it at the grasp centre (no wrench
-#: filter): force ``sqrt(0.03^2 + 0.0625^2 / 12) = 0.035 N`` (the Mini45's noise and 1/16 N
-#: quantization), torsion 4.2 mN m (:data:`affordance.control.ukf.UKF_MEASUREMENT_STD_NM`:
-#: that force over the 0.12 m from the sensor, with the torque channel's own).  Datasheet
-#: numbers, for slipping avoidance's noise-aware hold
-#: (:class:`~affordance.regulation.controller_specs.PeakHold`).
-WRIST_NOISE_STD_F_T_N = 0.035
 
 
 CONTROLLERS = tuple(CONTROLLER_SPECS)
@@ -143,25 +136,72 @@ class RampDownController(GripController):
         return self.command_N
 
 
-def _hold_settings(hold: PeakHold | None) -> dict:
-    """Slipping avoidance's :class:`SlipAvoidanceConfig` settings of a peak-hold stage (the
-    wrist's noise std with its noise-aware parts); [Costanzo]'s (none) without one."""
-    if hold is None:
-        return {}
-    out = {
-        "release_time_constant_s": hold.release_time_constant_s,
-        "static_filter_s": hold.static_filter_s,
-    }
-    if hold.noise_sigmas <= 0.0 and hold.gate is None:
-        return out
-    return {
-        **out,
-        "hold_noise_sigmas": hold.noise_sigmas,
-        "transient_sigmas": 0.0 if hold.gate is None else hold.gate.sigmas,
-        "transient_hold_s": 0.1 if hold.gate is None else hold.gate.hold_s,
-        "noise_std_f_t_N": WRIST_NOISE_STD_F_T_N,
-        "noise_std_tau_n_Nm": hold.noise_std_tau_n_Nm,
-    }
+def _gsm_pi(spec, model, f0: float) -> GripController:
+    gains = dict(GSM_LOG_GAINS) if spec.tuning == "log" else {}
+    gains.update(spec.gains)
+    f_max = spec.max_force_N
+    config = GsmPIConfig(
+        setpoint=spec.setpoint,
+        base_force_N=min(max(f0, 1.0), f_max),
+        min_force_N=1.0,
+        max_force_N=f_max,
+        **gains,
+    )
+    return GsmPIController(model.r_y, config)
+
+
+def _slip_avoidance(spec, model, f0: float) -> GripController:
+    t_obs = spec.observer_filter_s
+    config = SlipAvoidanceConfig(
+        alpha_s=spec.alpha_s,
+        max_force_N=spec.max_force_N,
+        observer_filter=ObserverFilter(t_obs) if t_obs > 0.0 else None,
+        hold=spec.hold,
+    )
+    return SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
+
+
+def _slip_avoidance_ukf(spec, model, f0: float) -> GripController:
+    # no observer filter: the UKF's noise model takes its place
+    config = SlipAvoidanceConfig(alpha_s=spec.alpha_s, max_force_N=spec.max_force_N, hold=spec.hold)
+    kwargs = {} if spec.omega_walk_std is None else {"omega_walk_std": spec.omega_walk_std}
+    return SlipAvoidanceUKFController(
+        model.min_grip_force, model.max_friction_torque, config, **kwargs
+    )
+
+
+def _controlled_sliding(spec, model, f0: float) -> GripController:
+    mu = model.virtual_mu / spec.margin
+    return ControlledSlidingController(ControlledSlidingConfig(mu=mu, max_force_N=spec.max_force_N))
+
+
+def _pid(spec, model, f0: float) -> GripController:
+    f_max, ff = spec.max_force_N, spec.feedforward
+    ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max, feedforward=ff))
+    ctrl.reset(f0)
+    if not ff:  # [USDConvNet]'s absolute form: the integrator carries the command
+        ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
+    return ctrl
+
+
+def _constant(spec, model, f0: float) -> GripController:
+    force = f0 if spec.force_N is None else spec.force_N
+    return ConstantGripController(min(force, spec.max_force_N))
+
+
+def _ramp(spec, model, f0: float) -> GripController:
+    return RampDownController(spec.rate_N_per_s)
+
+
+_MAKERS = {
+    "gsm_pi": _gsm_pi,
+    "slip_avoidance": _slip_avoidance,
+    "slip_avoidance_ukf": _slip_avoidance_ukf,
+    "controlled_sliding": _controlled_sliding,
+    "pid": _pid,
+    "constant": _constant,
+    "ramp": _ramp,
+}
 
 
 def make_controller(
@@ -175,53 +215,7 @@ def make_controller(
     so that the command starts at ``initial_force_N`` (bumpless transfer).
     """
     f0 = float(as_nonnegative("initial_force_N", initial_force_N))
-    f_max = spec.max_force_N
-    if spec.name == "gsm_pi":
-        gains = dict(GSM_LOG_GAINS) if spec.tuning == "log" else {}
-        gains.update(spec.gains)
-        config = GsmPIConfig(
-            setpoint=spec.setpoint,
-            base_force_N=min(max(f0, 1.0), f_max),
-            min_force_N=1.0,
-            max_force_N=f_max,
-            **gains,
-        )
-        ctrl = GsmPIController(model.r_y, config)
-    elif spec.name == "slip_avoidance":
-        config = SlipAvoidanceConfig(
-            alpha_s=spec.alpha_s,
-            max_force_N=f_max,
-            observer_filter_s=spec.observer_filter_s,
-            **_hold_settings(spec.hold),
-        )
-        ctrl = SlipAvoidanceController(model.min_grip_force, model.max_friction_torque, config)
-    elif spec.name == "slip_avoidance_ukf":
-        from affordance.control.ukf import SlipAvoidanceUKFController
-
-        config = SlipAvoidanceConfig(
-            alpha_s=spec.alpha_s,
-            max_force_N=f_max,
-            **_hold_settings(spec.hold),
-        )  # no observer_filter_s: the UKF's noise model takes its place
-        kwargs = {} if spec.omega_walk_std is None else {"omega_walk_std": spec.omega_walk_std}
-        ctrl = SlipAvoidanceUKFController(
-            model.min_grip_force, model.max_friction_torque, config, **kwargs
-        )
-    elif spec.name == "controlled_sliding":
-        ctrl = ControlledSlidingController(
-            ControlledSlidingConfig(mu=model.virtual_mu / spec.margin, max_force_N=f_max)
-        )
-    elif spec.name == "pid":
-        ff = spec.feedforward
-        ctrl = DeadZonePIDController(DeadZonePIDConfig(max_force_N=f_max, feedforward=ff))
+    ctrl = _MAKERS[spec.name](spec, model, f0)
+    if spec.name != "pid":  # the PID is reset before its integrator is pre-loaded
         ctrl.reset(f0)
-        if not ff:  # [USDConvNet]'s absolute form: the integrator carries the command
-            ctrl.integral_Ns = min(f0, f_max) / ctrl.config.ki_per_s
-        return ctrl
-    elif spec.name == "constant":
-        force = f0 if spec.force_N is None else spec.force_N
-        ctrl = ConstantGripController(min(force, f_max))
-    else:  # ramp
-        ctrl = RampDownController(spec.rate_N_per_s)
-    ctrl.reset(f0)
     return ctrl
