@@ -78,8 +78,12 @@ def _lift_hold() -> Iterator[Run]:
 
 
 def _lever_filter() -> Iterator[Run]:
+    from affordance.regulation.lift import LIFT_STAGES
+    from affordance.regulation.shaping import LeverFilter, with_stage
+
     for lp in (0.0, 0.003, 0.0075):
-        yield from _lift(f"lever filter {lp * 1e3:g} ms", "slip_avoidance", lever_filter_s=lp)
+        stages = with_stage(LIFT_STAGES, LeverFilter, LeverFilter(lp) if lp > 0.0 else None)
+        yield from _lift(f"lever filter {lp * 1e3:g} ms", "slip_avoidance", stages=stages)
 
 
 def _arm_stiffness() -> Iterator[Run]:

@@ -422,7 +422,8 @@ def test_hand_inertia_compensation_leaves_the_grasp_load() -> None:
     """Newton-Euler below the sensor: in the fast lift (noiseless sensor) the wrist reading
     carries the 0.6 kg hand's inertia, > 1 N over the pads' load; adding the hand's dL/dt
     (from joint states only) leaves the load the pads carry to within 0.03 N and 2 mN m."""
-    from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+    from affordance.regulation.lift import LIFT_STAGES, LiftScenarioConfig, run_quick_lift
+    from affordance.regulation.shaping import LeverFilter, with_stage
 
     errors = {}
     for on in (False, True):
@@ -431,7 +432,7 @@ def test_hand_inertia_compensation_leaves_the_grasp_load() -> None:
             speed="fast",
             noise=False,
             inertia_compensation=on,
-            lever_filter_s=0.0,
+            stages=with_stage(LIFT_STAGES, LeverFilter, None),
         )
         trace = run_quick_lift(config, "slip_avoidance").trace
         moving = trace[trace["t"] > config.lift_start_s]
@@ -595,6 +596,7 @@ def test_quick_lift_slip_avoidance_holds_at_both_speeds() -> None:
     from dataclasses import replace
 
     from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+    from affordance.regulation.shaping import LagCompensation, with_stage
 
     slow = LiftScenarioConfig(speed="slow", lift_height_m=0.04, hold_s=0.3, seed=1)
     fast = LiftScenarioConfig(speed="fast", hold_s=0.3, seed=1)
@@ -604,7 +606,8 @@ def test_quick_lift_slip_avoidance_holds_at_both_speeds() -> None:
         assert r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05, config.speed
         assert 1.0 < r.mean_grip_force_ratio <= 1.25, config.speed
         assert r.fault_samples == 0
-    lagging = run_quick_lift(replace(fast, lag_compensation_s=0.0), "slip_avoidance").result
+    no_lag = with_stage(fast.stages, LagCompensation, None)
+    lagging = run_quick_lift(replace(fast, stages=no_lag), "slip_avoidance").result
     assert lagging.dropped and lagging.max_rotation_rad > 0.3
 
 
@@ -622,12 +625,17 @@ def test_quick_lift_partial_slip_at_lift_off_is_not_a_grasp_failure(monkeypatch)
     less noisy and even the global law holds the box (0.005 rad)."""
     import functools
 
-    from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
+    from affordance.regulation.lift import LIFT_STAGES, LiftScenarioConfig, run_quick_lift
+    from affordance.regulation.shaping import LeverFilter, with_stage
     from affordance.sim.stick_slip import StickSlipFriction
     from affordance.world import world as grasp_world
 
     config = LiftScenarioConfig(
-        object_name="cereal_box", speed="fast", seed=1, lever_filter_s=0.0, arm_stiffness_scale=1.0
+        object_name="cereal_box",
+        speed="fast",
+        seed=1,
+        stages=with_stage(LIFT_STAGES, LeverFilter, None),
+        arm_stiffness_scale=1.0,
     )
     r = run_quick_lift(config, "slip_avoidance").result
     assert not r.dropped and r.max_slip_m <= 1e-3 and r.max_rotation_rad < 0.05

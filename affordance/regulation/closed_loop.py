@@ -35,6 +35,13 @@ from affordance.control.pid import DeadZonePIDController
 from affordance.regulation.controllers import ControllerSpec, make_controller
 from affordance.regulation.grip_model import TwoPadGripModel
 from affordance.regulation.inertia import HandInertiaSystem
+from affordance.regulation.shaping import (
+    LagCompensation,
+    LeverFilter,
+    LoopStage,
+    check_stages,
+    find_stage,
+)
 from affordance.regulation.systems import (
     GripCommandSystem,
     GripForceEstimateSystem,
@@ -147,8 +154,7 @@ def build_closed_loop(
     setup_force_N: float,
     arm_plan=None,
     wrench_filter_s: float = 0.0,
-    lever_filter_s: float = 0.0,
-    lag_compensation_s: float = 0.0,
+    stages: Sequence[LoopStage] = (),
     inertia_compensation: bool = False,
     meshcat=None,
 ) -> ClosedLoop:
@@ -160,16 +166,14 @@ def build_closed_loop(
     side holds still.  ``wrench_filter_s``: time constant of the low-pass on the wrench the
     controllers see (:class:`HandWrenchSystem`; 0: none); when > 0 the grip estimate reaches
     the controllers (and the recorded ``R_y_pred``) through the same low-pass
-    (:class:`LowPassSystem`), so load and grip stay time-aligned.  ``lever_filter_s``: time
-    constant of the low-pass on the torsion's lever term alone (:class:`HandWrenchSystem`; 0:
-    none).  ``lag_compensation_s > 0``: the
-    hand command passes through :class:`GripLagCompensatorSystem`, which makes the grip
-    follow the phases' commands with that time constant instead of the finger servo's
-    ``kd / F'`` (12-80 ms; :mod:`affordance.control.actuator`); 0: the commands go to the
-    servo as they are.  ``inertia_compensation``: the controllers' wrench has the hand's own
+    (:class:`LowPassSystem`), so load and grip stay time-aligned.  ``stages``: the loop's
+    optional stages (:mod:`affordance.regulation.shaping`: a
+    :class:`~affordance.regulation.shaping.LeverFilter` on the torsion's lever term, a
+    :class:`~affordance.regulation.shaping.LagCompensation` of the finger servo; none: the
+    station as it is).  ``inertia_compensation``: the controllers' wrench has the hand's own
     inertia removed (:class:`~affordance.regulation.inertia.HandInertiaSystem`, from the arm's
-    and hand's joint states).  ``meshcat``: an optional
-    ``pydrake.geometry.Meshcat`` to visualize in (never started here).
+    and hand's joint states).  ``meshcat``: an optional ``pydrake.geometry.Meshcat`` to
+    visualize in (never started here).
     """
     if not phases:
         raise ValueError("phases must name at least one controller")
@@ -177,7 +181,7 @@ def build_closed_loop(
     if any(b <= a for a, b in itertools.pairwise(starts)) or starts[0] < 0:
         raise ValueError(f"phase start times must be >= 0 and increasing, got {starts!r}")
     wiring = _LoopWiring(scenario, phases, model, setup_force_N, arm_plan, wrench_filter_s,
-                         lever_filter_s, lag_compensation_s, inertia_compensation)  # fmt: skip
+                         check_stages(stages), inertia_compensation)  # fmt: skip
     world = GraspWorld(scenario, wiring, meshcat=meshcat)
     station, root = world.station, world.root
     station.hold(root, sides=[n for n in station.sides if n != SIDE])
@@ -185,22 +189,12 @@ def build_closed_loop(
         station.set_arm_command(root, SIDE, station.arm_positions(root, SIDE))
     world.law.reset(root)
     return ClosedLoop(
-        station=station,
-        diagram=world.diagram,
-        simulator=world.simulator,
-        model=model,
-        phases=list(phases),
-        controllers=wiring.controllers,
-        wrench=wiring.wrench,
-        wrench_true=wiring.wrench_true,
-        grip_estimate=wiring.estimate,
-        command=wiring.command,
-        law=world.law,
-        setup_force_N=float(setup_force_N),
-        grip_filter=wiring.grip_filter,
-        extra={} if wiring.plan is None else {"arm_plan": wiring.plan},
-        world=world,
-    )
+        station=station, diagram=world.diagram, simulator=world.simulator, model=model,
+        phases=list(phases), controllers=wiring.controllers, wrench=wiring.wrench,
+        wrench_true=wiring.wrench_true, grip_estimate=wiring.estimate, command=wiring.command,
+        law=world.law, setup_force_N=float(setup_force_N), grip_filter=wiring.grip_filter,
+        extra={} if wiring.plan is None else {"arm_plan": wiring.plan}, world=world,
+    )  # fmt: skip
 
 
 class _LoopWiring:
@@ -208,11 +202,12 @@ class _LoopWiring:
     wrench, grip-estimate, command and controller systems around the station."""
 
     def __init__(self, scenario, phases, model, setup_force_N, arm_plan, wrench_filter_s,
-                 lever_filter_s, lag_compensation_s, inertia_compensation) -> None:  # fmt: skip
+                 stages, inertia_compensation) -> None:  # fmt: skip
         self.scenario, self.phases, self.model = scenario, list(phases), model
         self.setup_force_N, self.arm_plan = setup_force_N, arm_plan
-        self.wrench_filter_s, self.lever_filter_s = wrench_filter_s, lever_filter_s
-        self.lag_compensation_s = lag_compensation_s
+        self.wrench_filter_s = wrench_filter_s
+        self.lever = find_stage(stages, LeverFilter)
+        self.lag = find_stage(stages, LagCompensation)
         self.inertia_compensation = inertia_compensation
         self.plan = self.grip_filter = None
         self.controllers: list[GripControllerSystem] = []
@@ -240,7 +235,7 @@ class _LoopWiring:
                 p_SH,
                 tare,
                 filter_time_constant_s=self.wrench_filter_s,
-                lever_filter_s=self.lever_filter_s,
+                lever_filter_s=0.0 if self.lever is None else self.lever.time_constant_s,
             ),
         )
         self.wrench_true = builder.AddNamedSystem(
@@ -283,11 +278,11 @@ class _LoopWiring:
             "grip_command", _PhaseSwitch(self.setup_force_N, starts, max_force)
         )
         to_hand = command.get_output_port()
-        if self.lag_compensation_s > 0.0:
+        if self.lag is not None:
             # the gripper's own data: its servo gain and pads (those of the controllers' model)
             comp = GripperLagCompensator(
                 pad_force_lag_s(cfg.kd_N_s_per_m, self.model.pad),
-                GripperLagConfig(float(self.lag_compensation_s), 0.0, max_force),
+                GripperLagConfig(float(self.lag.time_constant_s), 0.0, max_force),
             )
             comp.reset(self.setup_force_N)
             lag = builder.AddNamedSystem("grip_lag_compensator", GripLagCompensatorSystem(comp))

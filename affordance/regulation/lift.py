@@ -49,6 +49,13 @@ from affordance.regulation.scenarios import (
     grasp_scenario,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
+from affordance.regulation.shaping import (
+    LagCompensation,
+    LeverFilter,
+    LoopStage,
+    check_stages,
+    find_stage,
+)
 from affordance.regulation.systems import grasp_torsion_noise_std_Nm
 from affordance.station import object_spec_for, plan_line
 from affordance.world import scale_arm_gains
@@ -59,6 +66,7 @@ __all__ = [
     "LEVER_FILTER_S",
     "LIFT_GSM_GRIP",
     "LIFT_SPEEDS",
+    "LIFT_STAGES",
     "PRESETS_PATH",
     "SLIP_HOLD_NOISE_SIGMAS",
     "SLIP_OBSERVER_FILTER_S",
@@ -95,6 +103,10 @@ ARM_STIFFNESS_SCALE = 4.0
 #: carries nearly all of the torsion's noise (3 ms leaves 2.2 of 4.25 mN m); longer filters
 #: lag real load.  Measurements: docs/experiments/regulation_tuning.md (``lever_filter``).
 LEVER_FILTER_S = 0.003
+
+LIFT_STAGES = (LeverFilter(LEVER_FILTER_S), LagCompensation(LAG_COMPENSATION_S))
+"""The quick lift's loop stages (:mod:`affordance.regulation.shaping`): the lever filter and
+the lag compensation above."""
 
 PRESETS_PATH = Path(__file__).with_name("quick_lift_presets.yaml")
 """The quick lift's controller presets: a YAML file of per-controller configs (``kind:``),
@@ -155,15 +167,12 @@ class LiftScenarioConfig:
         Path of a saved affordance model (``affordance fit``): the controllers' bounds are
         its lower bound at the grasp pose (:class:`~affordance.regulation.learned.
         LearnedGripModel`) instead of the pads' model at ``model_mu``.
-    lever_filter_s : float
-        Low-pass of the torsion's lever term in the wrench every controller sees (0: off;
-        :data:`LEVER_FILTER_S`).
     arm_stiffness_scale : float
         The left arm's joint stiffness over the station's default (kp times this, kd times
         its square root; 1: the default; :data:`ARM_STIFFNESS_SCALE`).
-    lag_compensation_s : float
-        The gripper driver inverts the finger servo's force lag down to this time constant
-        (0: off; :data:`LAG_COMPENSATION_S`), for every controller alike.
+    stages : tuple of LeverFilter, LagCompensation
+        The loop's stages (:mod:`affordance.regulation.shaping`; default :data:`LIFT_STAGES`,
+        for every controller alike; ``()``: the station as it is).
     inertia_compensation : bool
         Remove the hand's own inertia from the wrench the controllers see
         (:class:`~affordance.regulation.inertia.HandInertiaSystem`; default False).  Why off:
@@ -184,17 +193,15 @@ class LiftScenarioConfig:
     model_mu: float | None = None
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
-    lever_filter_s: float = LEVER_FILTER_S
     arm_stiffness_scale: float = ARM_STIFFNESS_SCALE
-    lag_compensation_s: float = LAG_COMPENSATION_S
+    stages: tuple[LoopStage, ...] = LIFT_STAGES
     inertia_compensation: bool = False
     noise: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
         as_nonnegative("wrench_filter_s", self.wrench_filter_s)
-        as_nonnegative("lever_filter_s", self.lever_filter_s)
-        as_nonnegative("lag_compensation_s", self.lag_compensation_s)
+        object.__setattr__(self, "stages", check_stages(self.stages))
         if self.speed not in LIFT_SPEEDS:
             raise ValueError(f"speed must be one of {', '.join(LIFT_SPEEDS)}, got {self.speed!r}")
         for name in (
@@ -236,8 +243,8 @@ def build_lift_loop(
     """The closed loop of a lifting scenario: ``spec`` grips from ``config.settle_s``, the
     left arm lifts H straight up at ``speed_m_s`` for ``config.lift_duration_s`` from
     ``config.lift_start_s``, on the compliant table (:func:`compliant_table`).  ``config``
-    also gives ``wrench_filter_s``, ``lever_filter_s`` and ``lag_compensation_s`` (the quick
-    lift's and the pour's configs all do)."""
+    also gives ``wrench_filter_s`` and the loop's ``stages`` (the quick lift's and the
+    pour's configs both do)."""
 
     def lift(station, context):
         return plan_line(
@@ -257,8 +264,7 @@ def build_lift_loop(
         setup_force_N=setup_force_N,
         arm_plan=lift,
         wrench_filter_s=config.wrench_filter_s,
-        lever_filter_s=config.lever_filter_s,
-        lag_compensation_s=config.lag_compensation_s,
+        stages=config.stages,
         inertia_compensation=inertia_compensation,
         meshcat=meshcat,
     )
@@ -282,11 +288,12 @@ def lift_controller(name: str, config: LiftScenarioConfig) -> ControllerSpec:
     """The quick lift's preset of controller ``name`` (:func:`lift_presets`; a controller
     without one as published); the hold's gate counts in the lever-filtered torsion's noise
     (:func:`~affordance.regulation.systems.grasp_torsion_noise_std_Nm`) when
-    ``config.lever_filter_s`` > 0."""
+    ``config.stages`` hold a :class:`~affordance.regulation.shaping.LeverFilter`."""
     spec = lift_presets().get(name) or controller_spec(name)
     hold = getattr(spec, "hold", None)
-    if hold is not None and config.lever_filter_s > 0.0:
-        std = grasp_torsion_noise_std_Nm(config.lever_filter_s)
+    lever = find_stage(config.stages, LeverFilter)
+    if hold is not None and lever is not None:
+        std = grasp_torsion_noise_std_Nm(lever.time_constant_s)
         spec = replace(spec, hold=replace(hold, noise_std_tau_n_Nm=std))
     return spec
 

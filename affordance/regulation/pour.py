@@ -48,6 +48,7 @@ from affordance.regulation.scenarios import (
     check_model_choice,
 )
 from affordance.regulation.score import RegulationResult, RegulationRun, score_trace
+from affordance.regulation.shaping import LoopStage, check_stages
 from affordance.station import SCENARIOS_URL, add_package, load_scenario, object_spec_for
 from affordance.world import Step, arrange_grasps
 
@@ -89,9 +90,11 @@ class PourScenarioConfig:
     settle_s, lift_delay_s, hold_s : float
         Set-up, then the controller alone (the box resting on the rim), then the lift, then
         the arm at rest.
-    model_mu, learned_model, wrench_filter_s, lever_filter_s, lag_compensation_s, noise, seed
-        As in the other scenarios (the lag compensation and the lever filter are off here:
-        nothing is fast).
+    model_mu, learned_model, wrench_filter_s, noise, seed
+        As in the other scenarios.
+    stages : tuple of LeverFilter, LagCompensation
+        The loop's stages (:mod:`affordance.regulation.shaping`; default none: nothing is
+        fast here).
     drop_distance_m : float
         Translation in the hand that counts as a drop.
     sliding_margin : float
@@ -111,8 +114,7 @@ class PourScenarioConfig:
     model_mu: float | None = None
     learned_model: str | None = None
     wrench_filter_s: float = WRENCH_FILTER_S
-    lever_filter_s: float = 0.0
-    lag_compensation_s: float = 0.0
+    stages: tuple[LoopStage, ...] = ()
     noise: bool = True
     seed: int = 0
     drop_distance_m: float = 0.02
@@ -138,10 +140,9 @@ class PourScenarioConfig:
             "clearance_m",
             "hold_s",
             "wrench_filter_s",
-            "lever_filter_s",
-            "lag_compensation_s",
         ):
             as_nonnegative(name, getattr(self, name))
+        object.__setattr__(self, "stages", check_stages(self.stages))
         check_model_choice(self.model_mu, self.learned_model)
 
     @property
