@@ -8,6 +8,7 @@ affordance regulate --scenario lift --controller slip_avoidance --speed fast --j
 affordance regulate --scenario pour --controller controlled_sliding [--sliding-margin 1]
 affordance regulate --scenario pour --all                    # every controller
 affordance regulate --scenario lift --model model.json      # bounds from a learned model
+affordance regulate --config docs/examples/regulate_load_mass.yaml   # a run file (YAML)
 """
 
 from __future__ import annotations
@@ -87,16 +88,9 @@ def _scenario(name: str) -> str:
 
 def _controller(which: str, name: str, config, set_point, sliding_margin):
     """The scenario's preset of controller ``name`` with the command line's settings."""
-    from affordance.regulation import controller_spec
-    from affordance.regulation.lift import lift_controller
-    from affordance.regulation.pour import pour_controller
+    from affordance.regulation.runs import preset_controller
 
-    if which == "quick_lift":
-        spec = lift_controller(name, config)
-    elif which == "pouring":
-        spec = pour_controller(name, config)
-    else:
-        spec = controller_spec(name)
+    spec = preset_controller(config, name)
     if set_point is not None:
         spec = replace(spec, setpoint=set_point)
     if sliding_margin is not None and spec.name == "controlled_sliding":
@@ -104,12 +98,133 @@ def _controller(which: str, name: str, config, set_point, sliding_margin):
     return spec
 
 
+#: The options a run file replaces (``--config``): its scenario and controller.
+_SCENARIO_OPTIONS = ("scenario", "controller", "object_name", "variant", "speed", "release",
+                     "grasp_x", "sliding_margin", "set_point", "model", "seed", "noise",
+                     "run_all")  # fmt: skip
+
+
+def _from_options(o: dict):
+    """``(scenario name, scenario config, controller spec)`` from the command line."""
+    from affordance.regulation import controller_spec
+    from affordance.regulation.runs import SCENARIO_CONFIGS
+
+    if o["scenario"] is None:
+        raise ValueError("give --scenario (or --config FILE)")
+    which = _scenario(o["scenario"])
+    if o["seed"] < 0:
+        raise ValueError(f"--seed must be >= 0, got {o['seed']}")
+    controller_spec(o["controller"])  # an unknown name: one line before anything runs
+    if o["set_point"] is not None:
+        if o["controller"] != "gsm_pi":
+            raise ValueError(f"--set-point is gsm_pi's, not {o['controller']!r}'s")
+        if o["run_all"]:
+            raise ValueError("--set-point needs a single run (drop --all)")
+    fields = {"noise": o["noise"], "seed": o["seed"]}
+    if o["model"] is not None:
+        if not Path(o["model"]).is_file():
+            raise ValueError(f"--model: no affordance model file at {str(o['model'])!r}")
+        fields["learned_model"] = str(o["model"])
+    if o["grasp_x"] is not None or which == "pivoting":
+        fields["grasp_x_m"] = o["grasp_x"]
+    if which == "pouring":
+        if o["object_name"] not in (None, "cereal_box"):
+            raise ValueError("pouring is set up for the cereal_box only")
+    elif o["object_name"] is not None:
+        fields["object_name"] = o["object_name"]
+    own = {"increasing_load": "variant", "quick_lift": "speed", "pivoting": "release"}
+    if which in own:
+        fields[own[which]] = o[own[which]]
+    config = SCENARIO_CONFIGS[which](**fields)
+    if which == "pivoting" and o["object_name"] is not None and o["grasp_x"] is None:
+        config.grasp_x()  # a clear error for an object without a default grasp
+    spec = _controller(which, o["controller"], config, o["set_point"], o["sliding_margin"])
+    if o["model"] is not None and o["run_all"] and which == "pivoting" and not o["object_name"]:
+        raise ValueError("--model with --all on pivoting needs --object (the model's object)")
+    return which, config, spec
+
+
+def _from_file(path: Path, given: list[str]):
+    """``(scenario name, scenario config, controller spec)`` from the run file ``path``."""
+    from affordance.regulation.runs import load_run_config
+
+    if given:
+        option = "--" + given[0].replace("_", "-").replace("run-all", "all")
+        option = {"--object-name": "--object", "--noise": "--noise/--no-noise"}.get(option, option)
+        raise ValueError(f"{option} with --config: the file sets the scenario and controller")
+    run = load_run_config(path)
+    return type(run.scenario).KIND, run.scenario, run.spec
+
+
+def _progress(as_json: bool):
+    if as_json:
+        return None
+    return lambda r: typer.echo(
+        f"  done: {r.controller} {r.object} {r.variant} seed {r.seed}", err=True
+    )
+
+
+def _matrix(which: str, config, spec, object_name, progress):
+    """``--all``: the scenario's score matrix around ``config``."""
+    from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table, pour_matrix
+
+    if which == "increasing_load":
+        return load_matrix(replace(config, variant="mass"), progress=progress)
+    if which == "quick_lift":
+        return lift_matrix(config, progress=progress)
+    if which == "pouring":
+        return pour_matrix(config, progress=progress)
+    kwargs = {} if object_name is None else {"objects": (object_name,)}
+    return pivot_table(config, hold=spec.name, progress=progress, **kwargs)
+
+
+def _single(config, spec, trace: Path | None, html: Path | None):
+    """One run of ``config`` with ``spec`` (a meshcat replay to ``html``, its trace to
+    ``trace``); returns its score table."""
+    from affordance.regulation import ScoreTable
+    from affordance.regulation.runs import RegulationRunConfig, run_regulation
+
+    meshcat = None
+    if html is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        meshcat.StartRecording()
+    run = run_regulation(RegulationRunConfig(config, controller=spec), meshcat=meshcat)
+    if meshcat is not None:
+        from affordance.station.meshcat import export_html
+
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        export_html(meshcat, html)
+    if trace is not None:
+        _write_csv(trace, run.trace)
+    return ScoreTable([run.result])
+
+
+def _print(table, which: str, run_all: bool, as_json: bool) -> None:
+    if as_json:
+        rows = table.to_dict()
+        typer.echo(json.dumps(rows if run_all else rows[0], indent=2))
+        return
+    cols = {"pivoting": _PIVOT_COLUMNS, "pouring": _POUR_COLUMNS}.get(which, _LOAD_COLUMNS)
+    frame = table.to_pandas()[list(cols)]
+    typer.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+
+
 @app.command("regulate")
 def regulate_command(
-    scenario: str = typer.Option(
-        ...,
+    ctx: typer.Context,
+    scenario: str | None = typer.Option(
+        None,
         "--scenario",
         help="increasing_load (load), pivoting (pivot), quick_lift (lift) or pouring (pour).",
+    ),
+    config_file: Path | None = typer.Option(
+        None,
+        "--config",
+        help="A run file (YAML: scenario: with kind:, and controller: or preset:; "
+        "docs/REGULATION.md) instead of the scenario and controller options.",
     ),
     controller: str = typer.Option(
         "slip_avoidance",
@@ -167,119 +282,35 @@ def regulate_command(
     ),
 ) -> None:
     """Run a grip-regulation scenario and score it on ground truth."""
-    which = _scenario(scenario)
+    options = {k: v for k, v in locals().items() if k in _SCENARIO_OPTIONS}
     try:
-        from affordance.regulation import ScoreTable, controller_spec
-        from affordance.regulation.lift import LiftScenarioConfig, run_quick_lift
-        from affordance.regulation.matrix import lift_matrix, load_matrix, pivot_table, pour_matrix
-        from affordance.regulation.pour import PourScenarioConfig, run_pouring
-        from affordance.regulation.scenarios import (
-            LoadScenarioConfig,
-            PivotScenarioConfig,
-            run_increasing_load,
-            run_pivoting,
-        )
-
-        if seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {seed}")
-        controller_spec(controller)  # an unknown name: one line before anything runs
-        if set_point is not None:
-            if controller != "gsm_pi":
-                raise ValueError(f"--set-point is gsm_pi's, not {controller!r}'s")
-            if run_all:
-                raise ValueError("--set-point needs a single run (drop --all)")
-        obj = {} if object_name is None else {"object_name": object_name}
-        extra = {} if grasp_x is None else {"grasp_x_m": grasp_x}
-        learned = {}
-        if model is not None:
-            if not Path(model).is_file():
-                raise ValueError(f"--model: no affordance model file at {str(model)!r}")
-            learned = {"learned_model": str(model)}
-        if which == "increasing_load":
-            config = LoadScenarioConfig(
-                variant=variant, noise=noise, seed=seed, **obj, **extra, **learned
-            )
-        elif which == "quick_lift":
-            config = LiftScenarioConfig(
-                speed=speed, noise=noise, seed=seed, **obj, **extra, **learned
-            )
-        elif which == "pouring":
-            if object_name not in (None, "cereal_box"):
-                raise ValueError("pouring is set up for the cereal_box only")
-            config = PourScenarioConfig(noise=noise, seed=seed, **extra, **learned)
+        if config_file is None:
+            which, config, spec = _from_options(options)
         else:
-            config = PivotScenarioConfig(
-                release=release, noise=noise, seed=seed, grasp_x_m=grasp_x, **obj, **learned
-            )
-            if object_name is not None and grasp_x is None:
-                config.grasp_x()  # a clear error for an object without a default grasp
-        spec = _controller(which, controller, config, set_point, sliding_margin)
-        if model is not None and run_all and which == "pivoting" and object_name is None:
-            raise ValueError("--model with --all on pivoting needs --object (the model's object)")
+            given = [k for k in _SCENARIO_OPTIONS if _given(ctx, k)]
+            which, config, spec = _from_file(config_file, given)
         if (trace is not None or html is not None) and run_all:
             raise ValueError("--trace and --html need a single run (drop --all)")
         for option, path in (("--trace", trace), ("--out", out), ("--html", html)):
             check_output(option, path)
     except ValueError as exc:
         fail(str(exc))
-    echo = (
-        None
-        if as_json
-        else (
-            lambda r: typer.echo(
-                f"  done: {r.controller} {r.object} {r.variant} seed {r.seed}", err=True
-            )
-        )
-    )
     try:
-        if run_all and which == "increasing_load":
-            table = load_matrix(replace(config, variant="mass"), progress=echo)
-        elif run_all and which == "quick_lift":
-            table = lift_matrix(config, progress=echo)
-        elif run_all and which == "pouring":
-            table = pour_matrix(config, progress=echo)
-        elif run_all:
-            objects = (object_name,) if object_name is not None else None
-            kwargs = {} if objects is None else {"objects": objects}
-            table = pivot_table(config, hold=spec.name, progress=echo, **kwargs)
+        if run_all:
+            table = _matrix(which, config, spec, object_name, _progress(as_json))
         else:
-            runner = {
-                "increasing_load": run_increasing_load,
-                "quick_lift": run_quick_lift,
-                "pivoting": run_pivoting,
-                "pouring": run_pouring,
-            }[which]
-            meshcat = None
-            if html is not None:
-                from pydrake.geometry import Meshcat
-
-                meshcat = Meshcat()
-                meshcat.StartRecording()
-            run = runner(config, spec, meshcat=meshcat)
-            if meshcat is not None:
-                from affordance.station.meshcat import export_html
-
-                meshcat.StopRecording()
-                meshcat.PublishRecording()
-                export_html(meshcat, html)
-            table = ScoreTable([run.result])
-            if trace is not None:
-                _write_csv(trace, run.trace)
+            table = _single(config, spec, trace, html)
     except (ValueError, RuntimeError) as exc:
         fail(str(exc))
     if out is not None:
         _write_csv(out, table.to_pandas())
-    if as_json:
-        rows = table.to_dict()
-        typer.echo(json.dumps(rows if run_all else rows[0], indent=2))
-        return
-    cols = list(
-        _PIVOT_COLUMNS
-        if which == "pivoting"
-        else (_POUR_COLUMNS if which == "pouring" else _LOAD_COLUMNS)
-    )
-    frame = table.to_pandas()[cols]
-    typer.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    _print(table, which, run_all, as_json)
+
+
+def _given(ctx, name: str) -> bool:
+    """Whether option ``name`` came from the command line (not its default)."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP")
 
 
 def _write_csv(path: Path, frame) -> None:

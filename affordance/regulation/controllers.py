@@ -40,7 +40,6 @@ from affordance.control import (
     SlipAvoidanceController,
 )
 from affordance.control.slip import WRIST_NOISE_STD_F_T_N, ObserverFilter
-from affordance.control.ukf import SlipAvoidanceUKFController
 from affordance.regulation.controller_specs import (
     CONTROLLER_SPECS,
     PID_TARGET_FACTOR,
@@ -162,6 +161,12 @@ def _slip_avoidance(spec, model, f0: float) -> GripController:
 
 
 def _slip_avoidance_ukf(spec, model, f0: float) -> GripController:
+    # Imported here, on first use: the UKF needs filterpy (and through it scipy), and loading
+    # those native libraries before a run changes the station's floating-point results at
+    # ~1e-11 relative (measured on the increasing load): the other controllers' scores stay
+    # those of the published matrix only while they load as before.
+    from affordance.control.ukf import SlipAvoidanceUKFController
+
     # no observer filter: the UKF's noise model takes its place
     config = SlipAvoidanceConfig(alpha_s=spec.alpha_s, max_force_N=spec.max_force_N, hold=spec.hold)
     kwargs = {} if spec.omega_walk_std is None else {"omega_walk_std": spec.omega_walk_std}

@@ -24,6 +24,7 @@ import functools
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import ClassVar
 
 from pydrake.common.schema import Transform
 from pydrake.geometry import (
@@ -182,6 +183,7 @@ class LiftScenarioConfig:
         Wrist-sensor noise and its seed.
     """
 
+    KIND: ClassVar[str] = "quick_lift"
     object_name: str = "uniform_box"
     grasp_x_m: float = 0.03
     speed: str = "slow"

@@ -26,6 +26,7 @@ still touched the bowl at the end (``on_rim_at_end``).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 from pydrake.common.schema import Transform
@@ -102,6 +103,7 @@ class PourScenarioConfig:
         (:data:`POUR_SLIDING_MARGIN`).
     """
 
+    KIND: ClassVar[str] = "pouring"
     grasp_x_m: float = -0.04
     rim_x_m: float = 0.04
     clearance_m: float = 5e-4

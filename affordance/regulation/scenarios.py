@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 from pydrake.geometry import Meshcat
@@ -180,6 +181,7 @@ class LoadScenarioConfig:
         Sensor noise seed.
     """
 
+    KIND: ClassVar[str] = "increasing_load"
     object_name: str = "uniform_box"
     grasp_x_m: float = 0.01
     variant: str = "mass"
@@ -382,6 +384,7 @@ class PivotScenarioConfig:
         Sensor noise; the seed also draws the grasp jitter.
     """
 
+    KIND: ClassVar[str] = "pivoting"
     object_name: str = "uniform_box"
     grasp_x_m: float | None = None
     grasp_jitter_m: float = 1e-3
