@@ -171,6 +171,98 @@ def _pour_margin() -> Iterator[Run]:
         )
 
 
+def _pivot_filter() -> Iterator[Run]:
+    """The pivoting runs' wrench filter (PIVOT_WRENCH_FILTER_S): the R_y read at the onset
+    with a noiseless sensor (the filter's lag alone) and with noise, seeds 0-2."""
+    from affordance.regulation.scenarios import PIVOT_GRASPS, PivotScenarioConfig, run_pivoting
+
+    for tau in (0.01, 0.04, 0.08):
+        for noise in (False, True):
+            for obj in PIVOT_GRASPS:
+                for seed in SEEDS if noise else (0,):
+                    cfg = PivotScenarioConfig(
+                        object_name=obj, seed=seed, noise=noise, wrench_filter_s=tau
+                    )
+                    label = f"wrench filter {tau * 1e3:g} ms" + ("" if noise else ", noiseless")
+                    yield Run(label, f"pivot {obj}", seed, lambda c=cfg: run_pivoting(c))
+
+
+#: The torsion noise at the grasp centre the onset fit reads, N m rms (the wrist's datasheet
+#: number, affordance.control.slip.WRIST_NOISE_STD_TAU_NM), and the fit's window (samples).
+_FIT_NOISE_NM, _FIT_WINDOW = 4.2e-3, 40
+
+
+def _fit_scatter(tau_s: float, n_trials: int = 4000, seed: int = 0) -> dict:
+    """Std of the intercept (at the window's end) of the onset's straight-line fit over
+    first-order low-passed white noise (ZOH at 650 Hz), N m: the noise part of the pivoting
+    score's error (affordance.regulation.score.pivot_onset)."""
+    import numpy as np
+
+    dt = 1.0 / 650.0
+    rng = np.random.default_rng(seed)
+    n_warm = 0 if tau_s <= 0.0 else int(10 * tau_s / dt)
+    x = rng.normal(0.0, _FIT_NOISE_NM, size=(n_trials, n_warm + _FIT_WINDOW))
+    if tau_s > 0.0:
+        a = math.exp(-dt / tau_s)
+        y = np.empty_like(x)
+        y[:, 0] = x[:, 0]
+        for k in range(1, x.shape[1]):
+            y[:, k] = a * y[:, k - 1] + (1.0 - a) * x[:, k]
+        x = y
+    t = (np.arange(_FIT_WINDOW) - _FIT_WINDOW) * dt  # the onset sample is just after
+    coef = np.polyfit(t, x[:, -_FIT_WINDOW:].T, 1)
+    return {"intercept_std_mNm": float(coef[1].std() * 1e3)}
+
+
+def _fit_noise() -> Iterator[Run]:
+    for tau in (0.0, 0.01, 0.02, 0.04, 0.08):
+        yield Run(f"low-pass {tau * 1e3:g} ms", "filtered white noise", 0,
+                  lambda t=tau: _fit_scatter(t))  # fmt: skip
+
+
+def _creep(tolerance_m_s: float, object_name: str = "uniform_box") -> dict:
+    """Rotation rate of an object held at twice its ground-truth minimum grip (its torsional
+    load at 50 % of the grasp's limit; noiseless sensor, constant grip) over the last 0.5 s
+    of 1 s held, rad/s, with the plant's stiction tolerance ``tolerance_m_s``."""
+    import numpy as np
+
+    from affordance.regulation.closed_loop import Phase, Recorder, build_closed_loop
+    from affordance.regulation.controller_specs import ConstantSpec
+    from affordance.regulation.scenarios import (
+        PIVOT_GRASPS,
+        _initial_load,
+        _models,
+        grasp_scenario,
+    )
+    from affordance.station import object_spec_for
+
+    x = PIVOT_GRASPS[object_name]
+    obj = object_spec_for(object_name)
+    model, truth = _models(obj, x, None)
+    probe = grasp_scenario(object_name, x, 10.0, noise=False, seed=0)
+    grip = 2.0 * truth.min_grip_force(*_initial_load(probe, obj.mass_kg))
+    scenario = grasp_scenario(object_name, x, grip, noise=False, seed=0,
+                              stiction_tolerance_m_s=tolerance_m_s)  # fmt: skip
+    loop = build_closed_loop(scenario, [Phase(ConstantSpec(force_N=grip), 0.3)], model,
+                             setup_force_N=grip)  # fmt: skip
+    rec = Recorder(loop, truth)
+    start = time.perf_counter()
+    loop.advance(0.3, [rec])
+    rec.set_reference()
+    loop.advance(1.3, [rec])
+    wall = time.perf_counter() - start
+    tr = rec.to_pandas()
+    late = tr[tr["t"] > 0.8]
+    rate = float(np.polyfit(late["t"], late["gt_rotation_x_rad"], 1)[0])
+    return {"creep_rad_s": abs(rate), "grip_N": grip, "wall_s": wall}
+
+
+def _stiction() -> Iterator[Run]:
+    for tol in (1e-4, 1e-5, 1e-6):
+        yield Run(f"stiction tolerance {tol:g} m/s", "hold uniform_box, load 50 % of limit", 0,
+                  lambda t=tol: _creep(t))  # fmt: skip
+
+
 EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Run]]]] = {
     "lift_hold": ("slipping avoidance's hold stages, quick lift (SLIP_* constants)", _lift_hold),
     "lever_filter": ("the lever term's low-pass, quick lift (LEVER_FILTER_S)", _lever_filter),
@@ -183,6 +275,30 @@ EXPERIMENTS: dict[str, tuple[str, Callable[[], Iterator[Run]]]] = {
     "gsm_grip": ("the grip the GSM PI evaluates R_y at in the lift (LIFT_GSM_GRIP)", _gsm_grip),
     "pid_target": ("the PID baseline's target factor (PID_TARGET_FACTOR)", _pid_target),
     "pour_margin": ("controlled sliding's margin in the pour (POUR_SLIDING_MARGIN)", _pour_margin),
+    "pivot_filter": ("the pivoting runs' wrench filter (PIVOT_WRENCH_FILTER_S)", _pivot_filter),
+    "pivot_fit_noise": ("the onset fit's noise scatter by low-pass (PIVOT_WRENCH_FILTER_S)",
+                        _fit_noise),
+    "stiction": ("the plant's stiction tolerance (STICTION_TOLERANCE_M_S)", _stiction),
+}  # fmt: skip
+
+#: Experiments whose table is not the score table: ``(header cells, row cells of a run and
+#: its result)``.
+_COLUMNS: dict[str, tuple[list[str], Callable]] = {
+    "pivot_filter": (
+        ["setting", "scenario", "seed", "R_y at onset", "R_y truth", "error"],
+        lambda run, r: [run.setting, run.case, str(run.seed), f"{r.R_y_at_pivot_onset:+.3f}",
+                        f"{r.gt_R_y_at_pivot_onset:+.3f}",
+                        f"{r.R_y_at_pivot_onset - r.gt_R_y_at_pivot_onset:+.3f}"],
+    ),
+    "pivot_fit_noise": (
+        ["setting", "scenario", "intercept std, mN m"],
+        lambda run, r: [run.setting, run.case, f"{r['intercept_std_mNm']:.2f}"],
+    ),
+    "stiction": (
+        ["setting", "scenario", "grip N", "creep rad/s", "wall s"],
+        lambda run, r: [run.setting, run.case, f"{r['grip_N']:.2f}", f"{r['creep_rad_s']:.2e}",
+                        f"{r['wall_s']:.1f}"],
+    ),
 }  # fmt: skip
 
 
@@ -209,9 +325,13 @@ def measure(name: str, *, progress: bool = True) -> str:
                            capture_output=True, text=True).stdout.strip()  # fmt: skip
     start = time.perf_counter()
     rows = []
+    head_cells, cells = _COLUMNS.get(name, (None, None))
     for run in runs():
-        result = run.run().result
-        rows.append(_row(run, result))
+        out = run.run()
+        result = getattr(out, "result", out)
+        rows.append(
+            _row(run, result) if cells is None else "| " + " | ".join(cells(run, result)) + " |"
+        )
         if progress:
             print(rows[-1], flush=True)
     stamp = (
@@ -223,7 +343,10 @@ def measure(name: str, *, progress: bool = True) -> str:
         "| setting | scenario | seed | held | dropped | mean grip / min | max rotation rad "
         "| max slip mm | object turned rad |"
     )
-    return "\n".join([f"## {name}: {title}", "", stamp, "", head, "|---" * 9 + "|", *rows])
+    n_cols = 9
+    if head_cells is not None:
+        head, n_cols = "| " + " | ".join(head_cells) + " |", len(head_cells)
+    return "\n".join([f"## {name}: {title}", "", stamp, "", head, "|---" * n_cols + "|", *rows])
 
 
 def _markers(name: str) -> tuple[str, str]:

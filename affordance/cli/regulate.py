@@ -212,74 +212,92 @@ def _print(table, which: str, run_all: bool, as_json: bool) -> None:
     typer.echo(frame.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
 
 
+_OPT_SCENARIO = typer.Option(
+    None,
+    "--scenario",
+    help="increasing_load (load), pivoting (pivot), quick_lift (lift) or pouring (pour).",
+)
+_OPT_CONFIG_FILE = typer.Option(
+    None,
+    "--config",
+    help="A run file (YAML: scenario: with kind:, and controller: or preset:; "
+    "docs/REGULATION.md) instead of the scenario and controller options.",
+)
+_OPT_CONTROLLER = typer.Option(
+    "slip_avoidance",
+    "--controller",
+    help="gsm_pi, slip_avoidance, slip_avoidance_ukf, controlled_sliding, pid or constant "
+    "(pivoting: the controller that holds before the release).",
+)
+_OPT_OBJECT_NAME = typer.Option(None, "--object", help="Object (default: uniform_box).")
+_OPT_VARIANT = typer.Option(
+    "mass", "--variant", help="increasing_load: mass (stepwise to 3x) or torque (ramp)."
+)
+_OPT_SPEED = typer.Option("slow", "--speed", help="quick_lift: slow or fast arm speed.")
+_OPT_RELEASE = typer.Option(
+    "controlled_sliding", "--release", help="pivoting: controlled_sliding or ramp."
+)
+_OPT_GRASP_X = typer.Option(None, "--grasp-x", help="Grasp position ^O x_H, m.")
+_OPT_SLIDING_MARGIN = typer.Option(
+    None,
+    "--sliding-margin",
+    help="controlled_sliding: target margin over f_t / mu (1: [Costanzo] Eq. 15; default: "
+    "the scenario's, 2 in pouring).",
+)
+_OPT_SET_POINT = typer.Option(
+    None,
+    "--set-point",
+    help="gsm_pi: the R_y set-point (default 0.40, [Bogaard]'s; the grip over the minimum "
+    "is about (1 - R_y)^(-1/1.24) for a torsion load: 1.50x at 0.40, 1.20x at 0.20).",
+)
+_OPT_MODEL = typer.Option(
+    None,
+    "--model",
+    help="Saved affordance model (affordance fit): the controllers' bounds come from its "
+    "lower bound at the grasp pose instead of the object's true friction.",
+)
+_OPT_SEED = typer.Option(0, "--seed", help="Sensor-noise (and pivot grasp jitter) seed.")
+_OPT_NOISE = typer.Option(True, "--noise/--no-noise", help="Wrist-sensor noise.")
+_OPT_RUN_ALL = typer.Option(
+    False,
+    "--all",
+    help="The whole matrix (load, lift: controllers x variants; pivot: objects x 3 "
+    "seeds; pour: controllers).",
+)
+_OPT_AS_JSON = typer.Option(False, "--json", help="Print JSON.")
+_OPT_TRACE = typer.Option(
+    None, "--trace", parser=out_path, help="Write the 650 Hz trace of a single run as CSV."
+)
+_OPT_OUT = typer.Option(None, "--out", parser=out_path, help="Write the score table as CSV.")
+_OPT_HTML = typer.Option(
+    None,
+    "--html",
+    parser=out_path,
+    help="Write a meshcat replay of a single run (offline HTML).",
+)
+
+
 @app.command("regulate")
 def regulate_command(
     ctx: typer.Context,
-    scenario: str | None = typer.Option(
-        None,
-        "--scenario",
-        help="increasing_load (load), pivoting (pivot), quick_lift (lift) or pouring (pour).",
-    ),
-    config_file: Path | None = typer.Option(
-        None,
-        "--config",
-        help="A run file (YAML: scenario: with kind:, and controller: or preset:; "
-        "docs/REGULATION.md) instead of the scenario and controller options.",
-    ),
-    controller: str = typer.Option(
-        "slip_avoidance",
-        "--controller",
-        help="gsm_pi, slip_avoidance, slip_avoidance_ukf, controlled_sliding, pid or constant "
-        "(pivoting: the controller that holds before the release).",
-    ),
-    object_name: str | None = typer.Option(None, "--object", help="Object (default: uniform_box)."),
-    variant: str = typer.Option(
-        "mass", "--variant", help="increasing_load: mass (stepwise to 3x) or torque (ramp)."
-    ),
-    speed: str = typer.Option("slow", "--speed", help="quick_lift: slow or fast arm speed."),
-    release: str = typer.Option(
-        "controlled_sliding", "--release", help="pivoting: controlled_sliding or ramp."
-    ),
-    grasp_x: float | None = typer.Option(None, "--grasp-x", help="Grasp position ^O x_H, m."),
-    sliding_margin: float | None = typer.Option(
-        None,
-        "--sliding-margin",
-        help="controlled_sliding: target margin over f_t / mu (1: [Costanzo] Eq. 15; default: "
-        "the scenario's, 2 in pouring).",
-    ),
-    set_point: float | None = typer.Option(
-        None,
-        "--set-point",
-        help="gsm_pi: the R_y set-point (default 0.40, [Bogaard]'s; the grip over the minimum "
-        "is about (1 - R_y)^(-1/1.24) for a torsion load: 1.50x at 0.40, 1.20x at 0.20).",
-    ),
-    model: Path | None = typer.Option(
-        None,
-        "--model",
-        help="Saved affordance model (affordance fit): the controllers' bounds come from its "
-        "lower bound at the grasp pose instead of the object's true friction.",
-    ),
-    seed: int = typer.Option(0, "--seed", help="Sensor-noise (and pivot grasp jitter) seed."),
-    noise: bool = typer.Option(True, "--noise/--no-noise", help="Wrist-sensor noise."),
-    run_all: bool = typer.Option(
-        False,
-        "--all",
-        help="The whole matrix (load, lift: controllers x variants; pivot: objects x 3 "
-        "seeds; pour: controllers).",
-    ),
-    as_json: bool = typer.Option(False, "--json", help="Print JSON."),
-    trace: Path | None = typer.Option(
-        None, "--trace", parser=out_path, help="Write the 650 Hz trace of a single run as CSV."
-    ),
-    out: Path | None = typer.Option(
-        None, "--out", parser=out_path, help="Write the score table as CSV."
-    ),
-    html: Path | None = typer.Option(
-        None,
-        "--html",
-        parser=out_path,
-        help="Write a meshcat replay of a single run (offline HTML).",
-    ),
+    scenario: str | None = _OPT_SCENARIO,
+    config_file: Path | None = _OPT_CONFIG_FILE,
+    controller: str = _OPT_CONTROLLER,
+    object_name: str | None = _OPT_OBJECT_NAME,
+    variant: str = _OPT_VARIANT,
+    speed: str = _OPT_SPEED,
+    release: str = _OPT_RELEASE,
+    grasp_x: float | None = _OPT_GRASP_X,
+    sliding_margin: float | None = _OPT_SLIDING_MARGIN,
+    set_point: float | None = _OPT_SET_POINT,
+    model: Path | None = _OPT_MODEL,
+    seed: int = _OPT_SEED,
+    noise: bool = _OPT_NOISE,
+    run_all: bool = _OPT_RUN_ALL,
+    as_json: bool = _OPT_AS_JSON,
+    trace: Path | None = _OPT_TRACE,
+    out: Path | None = _OPT_OUT,
+    html: Path | None = _OPT_HTML,
 ) -> None:
     """Run a grip-regulation scenario and score it on ground truth."""
     options = {k: v for k, v in locals().items() if k in _SCENARIO_OPTIONS}

@@ -79,38 +79,27 @@ G = 9.81
 PIVOT_GRASPS = {"uniform_box": 0.03, "cereal_box": 0.02, "label_box": 0.02}
 
 
-#: Friction regularization of the regulation runs (m/s): Drake's default 1e-4 lets a held
-#: object creep by ~0.02 rad/s under a torsional load at 50 % of its limit; 1e-5 cuts the
-#: creep tenfold (measured) at the same cost, 1e-6 gains little more.
+#: Friction regularization (Drake's stiction tolerance) of the regulation runs, m/s (1e-5;
+#: Drake's default 1e-4).  Why: at 1e-4 a held object creeps under a torsional load well
+#: inside its limit; 1e-5 cuts the creep at the same cost.  Measurements:
+#: docs/experiments/regulation_tuning.md (``stiction``).
 STICTION_TOLERANCE_M_S = 1e-5
 
 #: Low-pass time constant (s) of the wrench the controllers see
-#: (:class:`~affordance.regulation.systems.HandWrenchSystem`): the torque moved from the wrist
-#: to the grasp centre carries 0.12 m x the force noise; 10 ms (half [Bogaard]'s 20 ms input
-#: filter) cuts it about fourfold for 10 ms of lag.
+#: (:class:`~affordance.regulation.systems.HandWrenchSystem`) in scenarios (a), (b) and (d):
+#: 0, none.  Why: a filter on the whole wrench delays the load the controllers react to; the
+#: quick lift filters the torsion's noisy lever term alone
+#: (:class:`~affordance.regulation.shaping.LeverFilter`).
 WRENCH_FILTER_S = 0.0
 
-#: The same low-pass in the pivoting runs (scenario (c)), 40 ms; the grip estimate the
-#: controllers and the R_y prediction see passes through the same filter
-#: (:class:`~affordance.regulation.systems.LowPassSystem`: time alignment).  The R_y
-#: predicted at the onset is read from 40 samples (62 ms) of the prediction by a straight-line
-#: fit.  Two errors set the bandwidth:
-#:
-#: * noise: the torque at the grasp centre carries ~4.2 mN m rms (0.12 m x the force
-#:   channels' 0.035 N); the fit's intercept then scatters by 1.35 / 1.08 / 0.86 / 0.63 /
-#:   0.44 mN m at 0 / 10 / 20 / 40 / 80 ms (simulated filtered white noise).  The label box,
-#:   almost pure torsion near a ~18 mN m limit, turns 1 mN m into 0.055 of R_y: 10 ms
-#:   scattered its onset reading by ~0.06 (seeds 0-2: -0.03 .. -0.07);
-#: * lag: with grip and load delayed alike the reading is the margin of ``tau`` earlier; the
-#:   pads sit at the limit for ~60-100 ms before the detected onset (the object creeps and
-#:   accelerates), so a short delay reads ~0 and a long one the margin before the limit
-#:   (noiseless sensor, uniform / label / cereal box: 40 ms -0.004 / -0.002 / -0.010, within
-#:   the model's own error at the true load, gt -0.009 / -0.002 / -0.007; 80 ms +0.023 /
-#:   +0.021 / +0.008).
-#:
-#: 40 ms keeps both within ~0.035 (measured with noise, seeds 0-2, three objects: -0.029 ..
-#: +0.010; label box seeds 0-5: -0.033 .. +0.010).  Before the alignment, the unfiltered grip
-#: against the 10 ms-lagged load read 0.02-0.03 too little margin as the grip fell.
+#: The same low-pass in the pivoting runs (scenario (c)), s (0.04); the grip estimate the
+#: controllers and the R_y prediction see passes through the same filter (time alignment,
+#: :class:`~affordance.regulation.systems.LowPassSystem`), and the R_y at the onset is read
+#: by a straight-line fit over 40 samples (:func:`~affordance.regulation.score.pivot_onset`).
+#: Why: the filter trades the fit's noise scatter (the torsion at the grasp centre carries
+#: ~4.2 mN m rms) against its lag (the reading is the margin of an earlier load); 40 ms keeps
+#: both small.  Measurements: docs/experiments/regulation_tuning.md (``pivot_fit_noise``,
+#: ``pivot_filter``).
 PIVOT_WRENCH_FILTER_S = 0.04
 
 
@@ -248,7 +237,7 @@ def _models(spec, x: float, model_mu: float | None, learned_model: str | None = 
     ``model_mu``, else the truth."""
     pad = scenario_pad()
     truth = TwoPadGripModel(truth_mu(spec, x, pad), pad)
-    if learned_model is not None:
+    if learned_model is not None:  # on first use: a learned model needs torch (the gp layer)
         from affordance.regulation.learned import load_learned_grip_model
 
         return load_learned_grip_model(learned_model, x, pad), truth
@@ -295,31 +284,8 @@ def run_increasing_load(
         meshcat=meshcat,
     )
     rec = Recorder(loop, truth)
-    station, root = loop.station, loop.root_context
-    body = station.object_body
-    pc = station.plant.GetMyMutableContextFromRoot(root)
-    m0 = body.get_mass(pc)
-    t_load = c.settle_s + c.step_period_s
-    x_H = station.X_WH(root, SIDE).rotation().matrix()[:, 0].copy()
-    sign = np.sign(tau0) if tau0 != 0 else 1.0
-    extra_tau = (c.mass_factor_max - 1.0) * abs(tau0)
-    port = station.plant.get_applied_spatial_force_input_port()
-
-    def apply_load(step: Step) -> None:
-        t = step.root.get_time()
-        if c.variant == "mass":
-            k = int(np.clip(np.floor((t - c.settle_s) / c.step_period_s + 1e-9), 0, c.n_steps))
-            factor = 1.0 + (c.mass_factor_max - 1.0) * k / c.n_steps
-            if abs(body.get_mass(pc) - m0 * factor) > 1e-12:
-                body.SetMass(pc, m0 * factor)
-        else:
-            s = float(np.clip((t - t_load) / c.torque_ramp_s, 0.0, 1.0))
-            force = ExternallyAppliedSpatialForce()
-            force.body_index = body.index()
-            force.p_BoBq_B = np.zeros(3)
-            force.F_Bq_W = SpatialForce(sign * s * extra_tau * x_H, np.zeros(3))
-            port.FixValue(pc, [force])
-
+    apply_load = _LoadSchedule(c, loop, tau0)
+    root = loop.root_context
     apply_load(Step(root, root.get_time(), 0))
     start = time.perf_counter()
     loop.advance(c.settle_s, [apply_load, rec])
@@ -339,6 +305,39 @@ def run_increasing_load(
         **scores,
     )
     return RegulationRun(result, trace)
+
+
+class _LoadSchedule:
+    """Observer of scenario (a): the growing load at each step, in the plant context (the
+    object's mass stepwise, or the external torque about ``x_H`` ramping up)."""
+
+    def __init__(self, config: LoadScenarioConfig, loop, tau0: float) -> None:
+        c = self.config = config
+        station, root = loop.station, loop.root_context
+        self.body = station.object_body
+        self.pc = station.plant.GetMyMutableContextFromRoot(root)
+        self.m0 = self.body.get_mass(self.pc)
+        self.t_load = c.settle_s + c.step_period_s
+        self.x_H = station.X_WH(root, SIDE).rotation().matrix()[:, 0].copy()
+        self.sign = np.sign(tau0) if tau0 != 0 else 1.0
+        self.extra_tau = (c.mass_factor_max - 1.0) * abs(tau0)
+        self.port = station.plant.get_applied_spatial_force_input_port()
+
+    def __call__(self, step: Step) -> None:
+        c, body, pc = self.config, self.body, self.pc
+        t = step.root.get_time()
+        if c.variant == "mass":
+            k = int(np.clip(np.floor((t - c.settle_s) / c.step_period_s + 1e-9), 0, c.n_steps))
+            factor = 1.0 + (c.mass_factor_max - 1.0) * k / c.n_steps
+            if abs(body.get_mass(pc) - self.m0 * factor) > 1e-12:
+                body.SetMass(pc, self.m0 * factor)
+        else:
+            s = float(np.clip((t - self.t_load) / c.torque_ramp_s, 0.0, 1.0))
+            force = ExternallyAppliedSpatialForce()
+            force.body_index = body.index()
+            force.p_BoBq_B = np.zeros(3)
+            force.F_Bq_W = SpatialForce(self.sign * s * self.extra_tau * self.x_H, np.zeros(3))
+            self.port.FixValue(pc, [force])
 
 
 def _initial_load(scenario, mass_kg: float) -> tuple[float, float]:
@@ -461,18 +460,7 @@ def run_pivoting(
     rec.set_reference()
     loop.advance(t_release, [rec])
     loop.switch_to(1, loop.measured_grip_N())
-    rot_x_release = rec.last().gt_rotation_x_rad
-    t, t_stop, chunk = t_release, t_release + c.max_release_s, 0.05
-    onset = None
-    while t < t_stop - 1e-9:
-        t = min(t + chunk, t_stop)
-        loop.advance(t, [rec])
-        if onset is None and (
-            any(tr.state == "slip" and tr.time_s >= t_release for tr in loop.law.transitions)
-            or abs(rec.last().gt_rotation_x_rad - rot_x_release) > ONSET_ROTATION_RAD
-        ):
-            onset = t
-            t_stop = min(t_stop, t + c.after_onset_s)
+    _release_until_onset(loop, rec, t_release, c.max_release_s, c.after_onset_s)
     wall = time.perf_counter() - start
     trace = rec.to_pandas()
     scores = score_trace(trace, t_ref_s=c.settle_s, t_end_s=t_release)
@@ -492,3 +480,21 @@ def run_pivoting(
         **pivot_onset(trace, t_release),
     )
     return RegulationRun(result, trace)
+
+
+def _release_until_onset(loop, rec: Recorder, t_release: float, max_s: float, after_s: float):
+    """Advance the release phase in 50 ms chunks until ``after_s`` past the ground-truth
+    onset (the law's slip after ``t_release``, or a turn about ``x_H`` beyond
+    :data:`~affordance.regulation.score.ONSET_ROTATION_RAD`), at most ``max_s``."""
+    rot_x_release = rec.last().gt_rotation_x_rad
+    t, t_stop, chunk = t_release, t_release + max_s, 0.05
+    onset = None
+    while t < t_stop - 1e-9:
+        t = min(t + chunk, t_stop)
+        loop.advance(t, [rec])
+        if onset is None and (
+            any(tr.state == "slip" and tr.time_s >= t_release for tr in loop.law.transitions)
+            or abs(rec.last().gt_rotation_x_rad - rot_x_release) > ONSET_ROTATION_RAD
+        ):
+            onset = t
+            t_stop = min(t_stop, t + after_s)
