@@ -11,12 +11,15 @@
   union :data:`ControllerSpec` (:func:`controller_spec` by name);
 * :mod:`~affordance.regulation.controllers` -- the controllers (:func:`make_controller`);
 * :mod:`~affordance.regulation.closed_loop` -- :func:`build_closed_loop` and the
-  ground-truth :class:`Recorder`;
+  ground-truth :class:`Recorder`; :mod:`~affordance.regulation.shaping` -- the loop's
+  optional stages (lever filter, lag compensation) as objects;
 * :mod:`~affordance.regulation.scenarios` -- (a) :func:`run_increasing_load`, (c)
   :func:`run_pivoting` with their configs; :mod:`~affordance.regulation.lift` -- (b)
   :func:`run_quick_lift`; :mod:`~affordance.regulation.pour` -- (d) :func:`run_pouring`;
 * :mod:`~affordance.regulation.score` -- :class:`RegulationResult`, :class:`ScoreTable`;
-* :mod:`~affordance.regulation.matrix` -- the score matrices of ``affordance regulate --all``.
+* :mod:`~affordance.regulation.matrix` -- the score matrices of ``affordance regulate --all``;
+* :mod:`~affordance.regulation.runs` -- one run (scenario + controller) as a YAML file
+  (``affordance regulate --config``).
 
 Needs pydrake (imported on first use of the scenario functions).
 """

@@ -130,6 +130,7 @@ class LearnedGripModel:
 
 @lru_cache(maxsize=8)
 def _load(path: str, mtime_ns: int):
+    # on first use: the affordance model needs torch (through the gp layer)
     from affordance.query import AffordanceModel
 
     return AffordanceModel.load(path)
