@@ -275,7 +275,7 @@ class SlipAvoidanceController(GripController):
         self.reference_N = self.command_N
         self.torque_filtered_Nm = math.nan  # NaN: not primed (the first sample starts it)
         self.static_filtered_N = math.nan
-        self.since_transient_s = 0.0  # time since the load last moved (transient_sigmas)
+        self.since_transient_s = 0.0  # time since the load last moved (the HoldGate)
 
     @property
     def omega_hat(self) -> float:
@@ -307,7 +307,7 @@ class SlipAvoidanceController(GripController):
         fd = c.alpha_d_N_s_per_rad * abs(v)
         r = fs + fd
         lo, hi = c.min_force_N, c.max_force_N
-        if self._decay > 0.0:  # peak hold: rise at once, fall with release_time_constant_s
+        if self._decay > 0.0:  # the PeakHold stage: rise at once, fall with its time constant
             held = self._held(r, fs, fd, f_t_N, tau_n_Nm, f_ls, dt_s)
             r = r if r > held else held
         r = hi if r > hi else (lo if r < lo else r)
