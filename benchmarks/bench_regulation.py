@@ -20,6 +20,7 @@ commit (``--docs PATH`` for another copy, also with ``--quick``; ``--no-docs``).
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -162,28 +163,8 @@ def matrix_tables(load, lift, objects_lift, pivot, pour) -> dict[str, str]:
     return out
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("bench_out/regulation"))
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument(
-        "--docs",
-        type=Path,
-        default=None,
-        help="document whose matrix tables to rewrite (default: "
-        "docs/REGULATION.md for the full matrix, none with --quick)",
-    )
-    parser.add_argument("--no-docs", action="store_true", help="do not write the tables")
-    args = parser.parse_args(argv)
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    controllers = ("slip_avoidance", "constant") if args.quick else LOAD_CONTROLLERS
-
-    specs = [(name, name, {}) for name in controllers]  # (tag, controller, settings)
-    if not args.quick:  # the GSM PI also at the set-point the 1.25x goal implies
-        specs.insert(3, (GSM_GOAL_TAG, "gsm_pi", {"setpoint": GSM_GOAL_SETPOINT}))
-
+def _load_runs(specs, out: Path) -> ScoreTable:
+    """(a): every controller spec x {mass, torque}."""
     load = ScoreTable()
     base = LoadScenarioConfig()
     for variant in ("mass", "torque"):
@@ -194,7 +175,11 @@ def main(argv=None) -> None:
             _plot(run, out / f"load_{variant}_{name}.png", f"(a) {variant}: {name}", base.settle_s)
             print(f"(a) {variant:6s} {name:18s} held={run.result.held}", flush=True)
     _save(load, out / "load.csv")
+    return load
 
+
+def _lift_runs(specs, out: Path) -> ScoreTable:
+    """(b): every controller spec (the lift's presets) x {slow, fast}."""
     lift = ScoreTable()
     for speed in ("slow", "fast"):
         for name, ctrl, settings in specs:
@@ -204,22 +189,28 @@ def main(argv=None) -> None:
             _plot(run, out / f"lift_{speed}_{name}.png", f"(b) {speed}: {name}", cfg.lift_start_s)
             print(f"(b) {speed:6s} {name:18s} held={run.result.held}", flush=True)
     _save(lift, out / "lift.csv")
+    return lift
 
-    # slipping avoidance on every liftable object, both speeds, three noise seeds
-    objects_lift = ScoreTable()
-    for obj in () if args.quick else LIFT_OBJECTS:
+
+def _lift_object_runs(objects, out: Path) -> ScoreTable:
+    """(b) with slipping avoidance on each of ``objects``, both speeds, three noise seeds."""
+    table = ScoreTable()
+    for obj in objects:
         for speed in ("slow", "fast"):
             for seed in (0, 1, 2):
                 r = run_quick_lift(
                     LiftScenarioConfig(object_name=obj, speed=speed, seed=seed), "slip_avoidance"
                 ).result
-                objects_lift.append(r)
+                table.append(r)
                 print(f"(b) {obj} {speed} seed {seed}: ratio {r.mean_grip_force_ratio:.3f}")
-    if not args.quick:
-        _save(objects_lift, out / "lift_objects.csv")
+    if objects:
+        _save(table, out / "lift_objects.csv")
+    return table
 
+
+def _pivot_runs(objects, out: Path) -> ScoreTable:
+    """(c): each object x seeds 0-2 x {controlled_sliding, ramp}."""
     pivot = ScoreTable()
-    objects = ("uniform_box",) if args.quick else tuple(PIVOT_GRASPS)
     for release in ("controlled_sliding", "ramp"):
         for obj in objects:
             for seed in (0, 1, 2):
@@ -231,10 +222,13 @@ def main(argv=None) -> None:
                           cfg.settle_s)  # fmt: skip
                 print(f"(c) {release} {obj} {seed} R_y={run.result.R_y_at_pivot_onset:.3f}")
     _save(pivot, out / "pivot.csv")
+    return pivot
 
+
+def _pour_runs(names, out: Path) -> ScoreTable:
+    """(d): the pour's preset of each controller, and controlled sliding at margin 1."""
     pour = ScoreTable()
     cfg = PourScenarioConfig()
-    names = ("controlled_sliding",) if args.quick else POUR_CONTROLLERS
     specs = [(n, pour_controller(n, cfg)) for n in names]  # (tag, the pour's preset)
     specs.insert(1, ("controlled_sliding_m1", controller_spec("controlled_sliding", margin=1.0)))
     for tag, spec in specs:
@@ -244,8 +238,11 @@ def main(argv=None) -> None:
         _plot(run, out / f"pour_{tag}.png", f"(d) pour: {tag}", cfg.lift_start_s)
         print(f"(d) pour {tag:22s} rot={run.result.final_rotation_x_rad:.3f}", flush=True)
     _save(pour, out / "pour.csv")
+    return pour
 
-    lines = [f"# Grip regulation scores ({time.perf_counter() - start:.0f} s)", ""]
+
+def _summary(path: Path, seconds: float, load, lift, objects_lift, pivot, pour) -> None:
+    lines = [f"# Grip regulation scores ({seconds:.0f} s)", ""]
     for name, table, cols in (
         ("(a) increasing load", load, ["variant", "controller", "held", "dropped", "max_slip_m",
                                        "max_rotation_rad", "mean_grip_force_ratio",
@@ -264,18 +261,46 @@ def main(argv=None) -> None:
     ):  # fmt: skip
         text = table.to_pandas()[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}")
         lines += [f"## {name}", "", "```", text, "```", ""]
-    atomic_write(out / "summary.md", "\n".join(lines).encode())
+    atomic_write(path, "\n".join(lines).encode())
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("bench_out/regulation"))
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument(
+        "--docs",
+        type=Path,
+        default=None,
+        help="document whose matrix tables to rewrite (default: "
+        "docs/REGULATION.md for the full matrix, none with --quick)",
+    )
+    parser.add_argument("--no-docs", action="store_true", help="do not write the tables")
+    args = parser.parse_args(argv)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    controllers = ("slip_avoidance", "constant") if args.quick else LOAD_CONTROLLERS
+    specs = [(name, name, {}) for name in controllers]  # (tag, controller, settings)
+    if not args.quick:  # the GSM PI also at the set-point the 1.25x goal implies
+        specs.insert(3, (GSM_GOAL_TAG, "gsm_pi", {"setpoint": GSM_GOAL_SETPOINT}))
+    tables = (
+        _load_runs(specs, out),
+        _lift_runs(specs, out),
+        _lift_object_runs(() if args.quick else LIFT_OBJECTS, out),
+        _pivot_runs(("uniform_box",) if args.quick else tuple(PIVOT_GRASPS), out),
+        _pour_runs(("controlled_sliding",) if args.quick else POUR_CONTROLLERS, out),
+    )
+    _summary(out / "summary.md", time.perf_counter() - start, *tables)
     print(f"wrote {out}")
     docs = args.docs if args.docs is not None else (None if args.quick else DOCS)
     if docs is not None and not args.no_docs:
-        import sys
-
         from affordance._doctable import write_tables
 
-        tables = matrix_tables(*(t.to_pandas() for t in (load, lift, objects_lift, pivot, pour)))
+        text = matrix_tables(*(t.to_pandas() for t in tables))
         argv_text = " ".join(sys.argv[1:] if argv is None else argv)
         command = f"python benchmarks/bench_regulation.py {argv_text}".strip()
-        print(f"wrote {write_tables(docs, tables, command=command)}")
+        print(f"wrote {write_tables(docs, text, command=command)}")
 
 
 if __name__ == "__main__":
