@@ -9,6 +9,7 @@ import numpy as np
 
 from affordance._validation import as_finite, as_positive
 from affordance.gp.kernel import check_kernel
+from affordance.gp.warp import check_warp
 
 __all__ = ["backend_module", "check_X", "check_settings", "check_xy"]
 
@@ -39,8 +40,6 @@ def check_settings(est) -> None:
         raise ValueError(f"ard_threshold must be a number, got {est.ard_threshold!r}")
     as_positive("ard_threshold", est.ard_threshold)
     check_kernel(getattr(est, "kernel", "se"))
-    from affordance.gp.warp import check_warp
-
     check_warp(getattr(est, "input_warp", None))
     r = getattr(est, "systematic_rel", 0.0)
     if isinstance(r, bool) or not isinstance(r, Real) or not 0.0 <= float(r) < 1.0:

@@ -185,29 +185,11 @@ def consistency_test(
     """
     alpha = float(as_in_range("alpha", alpha, 0.0, 1.0))
     k = float(as_nonnegative("k", k))
-    y = as_finite("y_test", y_test).reshape(-1)
-    extra = () if normal_force_N is None else (normal_force_N,)
-    mean, cov = gp.predict(X_test, *extra, return_cov=True, kind="observation")
-    if mean.shape != y.shape:
-        raise ValueError(f"y_test must have {mean.size} values to match X_test, got {y.size}")
-    if test_var is not None:
-        tv = np.broadcast_to(as_nonnegative("test_var", test_var).reshape(-1), y.shape)
-        cov = cov + np.diag(tv)
-    if y.size == 0:
-        raise ValueError("X_test and y_test must contain at least 1 point, got 0")
+    y, mean, cov = _test_predictive(gp, X_test, y_test, normal_force_N, test_var)
     r = y - mean
-    sd = np.sqrt(np.diag(cov))
-    z = r / sd
+    z = r / np.sqrt(np.diag(cov))
     n = y.size
-    if joint:
-        L, _ = cholesky_with_jitter(cov, scale=float(np.mean(np.diag(cov))))
-        e = solve_triangular(L, r, lower=True)
-        u = solve_triangular(L, np.ones(n), lower=True)
-        chi2 = float(e @ e)
-        shift = float(u @ e / np.sqrt(u @ u))
-    else:
-        chi2 = float(z @ z)
-        shift = float(z.mean() * np.sqrt(n))
+    chi2, shift = _statistics(r, cov) if joint else (float(z @ z), float(z.mean() * np.sqrt(n)))
     p_chi2 = float(stats.chi2.sf(chi2, n))
     p_shift = float(2.0 * stats.norm.sf(abs(shift)))
     p = min(1.0, 2.0 * min(p_chi2, p_shift))
@@ -236,3 +218,28 @@ def consistency_test(
         flagged=flagged,
         message=message,
     )
+
+
+def _test_predictive(gp, X_test, y_test, normal_force_N, test_var) -> tuple:
+    """``(y, mean, cov)``: the test values and the model's observation predictive at
+    ``X_test``, ``test_var`` added to its diagonal; ``ValueError`` for a mismatch or none."""
+    y = as_finite("y_test", y_test).reshape(-1)
+    extra = () if normal_force_N is None else (normal_force_N,)
+    mean, cov = gp.predict(X_test, *extra, return_cov=True, kind="observation")
+    if mean.shape != y.shape:
+        raise ValueError(f"y_test must have {mean.size} values to match X_test, got {y.size}")
+    if test_var is not None:
+        tv = np.broadcast_to(as_nonnegative("test_var", test_var).reshape(-1), y.shape)
+        cov = cov + np.diag(tv)
+    if y.size == 0:
+        raise ValueError("X_test and y_test must contain at least 1 point, got 0")
+    return y, mean, cov
+
+
+def _statistics(r: np.ndarray, cov: np.ndarray) -> tuple[float, float]:
+    """``(chi2, mean-shift z)`` of the residuals ``r`` whitened with the full covariance."""
+    n = r.size
+    L, _ = cholesky_with_jitter(cov, scale=float(np.mean(np.diag(cov))))
+    e = solve_triangular(L, r, lower=True)
+    u = solve_triangular(L, np.ones(n), lower=True)
+    return float(e @ e), float(u @ e / np.sqrt(u @ u))

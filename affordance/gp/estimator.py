@@ -41,7 +41,7 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.gp import _checks, _hyper, censored, features, state
+from affordance.gp import _checks, _hyper, censored, features, io, state
 from affordance.gp.exceptions import GPConvergenceWarning, HyperparameterBoundWarning
 from affordance.gp.fast import FastGPPredictor, _check_kind
 from affordance.gp.kernel import (
@@ -51,6 +51,7 @@ from affordance.gp.kernel import (
     pack_theta,
     unpack_theta,
 )
+from affordance.gp.loo import loo_predictions
 from affordance.gp.state import GPState, StateError
 from affordance.gp.warp import check_warp, warp_inputs
 
@@ -502,8 +503,6 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         :class:`~affordance.gp.loo.LOOResult` (``.summary``: rms and max of the
         standardized residuals, fraction beyond 2, LOO log predictive density).
         """
-        from affordance.gp.loo import loo_predictions
-
         return loo_predictions(self)
 
     def log_marginal_likelihood(
@@ -556,8 +555,6 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
     # ------------------------------------------------------------- persistence
     def save(self, path) -> None:
         """Write the fitted model to ``path``: versioned JSON + npz, atomic (see ``gp.io``)."""
-        from affordance.gp import io
-
         io.save_model(self, path)
 
     @classmethod
@@ -567,6 +564,4 @@ class SlipBoundGP(RegressorMixin, BaseEstimator):
         ``mean``: the custom prior-mean function of a model fitted with one (a file holds no
         code, only the function's name; see :mod:`affordance.gp.io`).
         """
-        from affordance.gp import io
-
         return io.load_model(path, expected=cls, mean=mean)

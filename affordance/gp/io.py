@@ -135,10 +135,8 @@ def _mean_setting(f: Fields, field: str, value, mean, load_call: str):
     return value
 
 
-def _settings(f: Fields, field: str, raw, mean, load_call: str) -> dict:
-    from affordance.gp.estimator import SlipBoundGP
-
-    allowed = tuple(inspect.signature(SlipBoundGP.__init__).parameters)[1:]
+def _settings(f: Fields, field: str, raw, mean, load_call: str, cls) -> dict:
+    allowed = tuple(inspect.signature(cls.__init__).parameters)[1:]
     raw = f.mapping(field, raw, allowed=allowed)
     settings = {k: _tuples(v) for k, v in raw.items()}
     settings["mean"] = _mean_setting(f, f"{field}.mean", f.get(field, raw, "mean"), mean, load_call)
@@ -224,23 +222,25 @@ def gp_from_payload(
     arrays,
     prefix: str = "",
     *,
+    cls,
     fields: Fields | None = None,
     field: str = "",
     mean=None,
     load_call: str = "SlipBoundGP.load(path, mean=<function>)",
 ):
-    """A fitted ``SlipBoundGP`` from checked metadata and arrays (``fields`` names the file)."""
-    from affordance.gp.estimator import SlipBoundGP
-
+    """A fitted ``cls`` (the ``SlipBoundGP`` class, passed in because the estimator module
+    imports this one) from checked metadata and arrays (``fields`` names the file)."""
     f = fields if fields is not None else Fields("<model>", GPFormatError)
     where = f"{field}." if field else ""
     meta = f.mapping(field or "metadata", meta)
-    settings = _settings(f, where + "settings", f.get(field, meta, "settings"), mean, load_call)
+    settings = _settings(
+        f, where + "settings", f.get(field, meta, "settings"), mean, load_call, cls
+    )
     fitted = _fitted(f, where + "fitted", f.get(field, meta, "fitted"))
     a = _gp_arrays(f, arrays, prefix, fitted["n_features_in"])
     a.update({k: arrays[prefix + k] for k in _CENSORING if prefix + k in arrays})
     try:
-        return SlipBoundGP.from_state(GPState.from_parts(fitted, a), **settings)
+        return cls.from_state(GPState.from_parts(fitted, a), **settings)
     except StateError as exc:
         if exc.field == "mean":
             raise ValueError(f"{f.path}: {exc} (the mean passed at load time)") from None
@@ -271,8 +271,11 @@ def save_model(model, path) -> None:
         raise TypeError(f"cannot save a {kind}; expected SlipBoundGP or PhysicsInformedSlipGP")
 
 
-def load_model(path, expected, *, mean=None):
+def load_model(path, expected, *, mean=None, gp_class=None):
     """Load a model of class ``expected`` from ``path``; raises :class:`GPFormatError`.
+
+    ``gp_class``: the ``SlipBoundGP`` class inside a ``PhysicsInformedSlipGP`` (default
+    ``expected``; the estimator modules pass their classes, so this one imports neither).
 
     ``mean``: the custom prior-mean function of a model fitted with one (the file holds only
     its name); ``None`` for the built-in means.
@@ -293,7 +296,7 @@ def load_model(path, expected, *, mean=None):
         )
     call = f"{expected.__name__}.load(path, mean=<function>)"
     if expected.__name__ == "SlipBoundGP":
-        return gp_from_payload(meta, arrays, fields=f, mean=mean, load_call=call)
+        return gp_from_payload(meta, arrays, cls=expected, fields=f, mean=mean, load_call=call)
     allowed = tuple(inspect.signature(expected.__init__).parameters)[1:]
     raw = f.mapping("settings", f.get("", meta, "settings"), allowed=allowed)
     settings = dict(raw)
@@ -308,7 +311,13 @@ def load_model(path, expected, *, mean=None):
     except (TypeError, ValueError) as exc:
         f.fail("settings", str(exc))
     model.coefficient_gp_ = gp_from_payload(
-        f.get("", meta, "gp"), arrays, fields=f, field="gp", mean=mean, load_call=call
+        f.get("", meta, "gp"),
+        arrays,
+        cls=gp_class if gp_class is not None else expected,
+        fields=f,
+        field="gp",
+        mean=mean,
+        load_call=call,
     )
     model.n_features_in_ = model.coefficient_gp_.n_features_in_
     return model

@@ -102,14 +102,7 @@ def se_ard_kernel(X1, X2, sigma_f: float, length_scale) -> np.ndarray:
     >>> se_ard_kernel([[0.0], [1.0]], [[0.0]], sigma_f=2.0, length_scale=1.0).ravel()
     array([4.        , 2.42612264])
     """
-    A = np.atleast_2d(np.asarray(X1, dtype=float))
-    B = np.atleast_2d(np.asarray(X2, dtype=float))
-    ell = np.broadcast_to(np.asarray(length_scale, dtype=float), (A.shape[1],))
-    d2 = np.zeros((A.shape[0], B.shape[0]))
-    for j in range(A.shape[1]):
-        diff = (A[:, j, None] - B[None, :, j]) / ell[j]
-        d2 += diff * diff
-    return sigma_f**2 * np.exp(-0.5 * d2)
+    return sigma_f**2 * np.exp(-0.5 * scaled_sq_distance(X1, X2, length_scale))
 
 
 def ard_kernel(X1, X2, sigma_f: float, length_scale, kernel: str = "se") -> np.ndarray:

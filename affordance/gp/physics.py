@@ -26,6 +26,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
+from affordance.gp import io
 from affordance.gp.calibration import coverage
 from affordance.gp.estimator import SlipBoundGP
 
@@ -153,17 +154,13 @@ class PhysicsInformedSlipGP(BaseEstimator):
 
     def save(self, path) -> None:
         """Write the fitted model (same format as :meth:`SlipBoundGP.save`, kind differs)."""
-        from affordance.gp import io
-
         io.save_model(self, path)
 
     @classmethod
     def load(cls, path, *, mean=None) -> PhysicsInformedSlipGP:
         """Read a model written by :meth:`save` (``mean``: its custom prior-mean function,
         if it was fitted with one; see :meth:`SlipBoundGP.load`)."""
-        from affordance.gp import io
-
-        return io.load_model(path, expected=cls, mean=mean)
+        return io.load_model(path, expected=cls, mean=mean, gp_class=SlipBoundGP)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,9 @@ from __future__ import annotations
 import dataclasses as dc
 
 import numpy as np
+from sklearn.utils.validation import check_is_fitted
+
+from affordance.gp import censored
 
 __all__ = [
     "ARRAY_FIELDS",
@@ -128,10 +131,6 @@ def check_mean_values(got: np.ndarray, want: np.ndarray) -> None:
 
 def capture(gp) -> GPState:
     """The state of a fitted ``SlipBoundGP`` (``SlipBoundGP.get_state``)."""
-    from sklearn.utils.validation import check_is_fitted
-
-    from affordance.gp import censored
-
     check_is_fitted(gp, "predictor_")
     return GPState(
         X_train=gp.X_train_,
@@ -162,8 +161,6 @@ def capture(gp) -> GPState:
 def restore(gp, state: GPState) -> None:
     """Make the unfitted ``gp`` (its settings checked) the fitted model of ``state``
     (:meth:`~affordance.gp.estimator.SlipBoundGP.from_state`); raises :class:`StateError`."""
-    from affordance.gp import censored
-
     gp.X_train_, gp.y_train_ = state.X_train, state.y_train
     gp.n_features_in_ = state.n_features_in
     gp.log_marginal_likelihood_ = float(state.log_marginal_likelihood)

@@ -99,64 +99,18 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
     ops = _shape_ops(model.surface, model.fitted_exponent)
     if ops is None or model.n_features_in_ != 1:
         return model.query(grasp_pose, wrench_H, grip_force_N).to_dict(0)
-    lam_fn, grad_fn, m_max, f_max = ops
-    x_pose = float(grasp_pose)
-    if not math.isfinite(x_pose):
-        raise ValueError(f"grasp_pose must be finite, got {grasp_pose!r}")
-    if len(wrench_H) != 6:
-        raise ValueError(f"wrench_H must be a 6-vector [fx, fy, fz, tx, ty, tz], got {wrench_H!r}")
+    lam_fn, grad_fn = ops[0], ops[1]
+    x_pose, g = _checked(model, grasp_pose, wrench_H, grip_force_N)
     fy, fz, tx = float(wrench_H[1]), float(wrench_H[2]), float(wrench_H[3])
-    if not all(math.isfinite(float(v)) for v in wrench_H):
-        raise ValueError(f"wrench_H must be finite, got {list(wrench_H)!r}")
-    g0 = model.training_grip_force_N
-    g = g0 if grip_force_N is None else float(grip_force_N)
-    if not (g > 0 and math.isfinite(g)):
-        raise ValueError(f"grip_force_N must be > 0, got {grip_force_N!r}")
-    forces = (abs(float(wrench_H[0])), abs(fy), abs(fz))
-    torques = (abs(tx), abs(float(wrench_H[4])), abs(float(wrench_H[5])))
-    if not (
-        abs(x_pose) <= trust.MAX_POSE
-        and max(forces) <= trust.MAX_FORCE_N
-        and max(torques) <= trust.MAX_TORQUE_NM
-        and all(v == 0.0 or v >= trust.MIN_LOAD for v in (*forces, *torques))
-        and trust.GRIP_FORCE_LIMITS_N[0] <= g <= trust.GRIP_FORCE_LIMITS_N[1]
-    ):  # the vectorized check names the bad value
-        trust.check_magnitudes(
-            np.array([x_pose]), np.array([float(v) for v in wrench_H]), np.array([g])
-        )
     f, tau = math.hypot(fy, fz), abs(tx)
-    pf, pt = model.f_slip_gp.predictor_, model.tau_slip_gp.predictor_
-    mf, sf = pf.predict_one(x_pose, "observation")
-    mt, st = pt.predict_one(x_pose, "observation")
-    lf = math.sqrt(max(sf * sf - pf.noise_var, 0.0))
-    lt = math.sqrt(max(st * st - pt.noise_var, 0.0))
-    g_lo, g_hi = model.trusted_grip_range_N
-    code = trust.POSE if not (model.pose_low_[0] <= x_pose <= model.pose_high_[0]) else 0
-    code |= trust.STD_F if lf > model.max_std_ratio * model.f_slip_gp.sigma_f_ else 0
-    code |= trust.STD_TAU if lt > model.max_std_ratio * model.tau_slip_gp.sigma_f_ else 0
-    code |= trust.GRIP_LOW if g < g_lo else (trust.GRIP_HIGH if g > g_hi else 0)
-    s = g / g0
-    sk = s**model.torsion_exponent
-    mf, sf, mt, st = mf * s, sf * s, mt * sk, st * sk
+    mf, sf, mt, st, code = _bounds(model, x_pose, g)
     kk = model.k_sigma
     f_lo, t_lo = max(mf - kk * sf, 0.0), max(mt - kk * st, 0.0)
     held = f_lo > 0 and t_lo > 0
     code |= 0 if held else trust.NO_BOUND
     extrap = code != 0
     if held:
-        x, y = f / f_lo, tau / t_lo
-        lam = lam_fn(x, y)
-        if lam < 1.0 - _RTOL:
-            mm, ff = m_max(x), f_max(y)
-            r_y = min(1.0, max(0.0, 1.0 - y / mm)) if mm > 0 else 0.0
-            r_x = min(1.0, max(0.0, 1.0 - x / ff)) if ff > 0 else 0.0
-        elif lam > 1.0 + _RTOL:
-            r_y = r_x = 1.0 - lam
-        else:
-            r_y = r_x = 0.0
-        gx, gy = grad_fn(x, y, lam if lam > 0 else 0.0)
-        rotate = y > x if abs(gy - gx) <= 1e-09 * (abs(gx) + abs(gy)) else gy > gx
-        max_f, max_t = f_lo * f_max(y), t_lo * m_max(x)
+        lam, r_y, r_x, rotate, max_f, max_t = _margins(ops, f / f_lo, tau / t_lo, f_lo, t_lo)
     else:
         lam = math.inf if (f > 0 or tau > 0) else 0.0
         r_y = r_x = -math.inf
@@ -188,3 +142,69 @@ def query_one(model, grasp_pose: float, wrench_H, grip_force_N: float | None = N
         "grip_force_N": g,
         "model_adequate": model.model_adequate,
     }
+
+
+def _checked(model, grasp_pose, wrench_H, grip_force_N) -> tuple[float, float]:
+    """``(pose, grip force N)`` of one query; ``ValueError`` naming a non-finite or
+    out-of-range input (the magnitudes through the vectorized check, which names them)."""
+    x_pose = float(grasp_pose)
+    if not math.isfinite(x_pose):
+        raise ValueError(f"grasp_pose must be finite, got {grasp_pose!r}")
+    if len(wrench_H) != 6:
+        raise ValueError(f"wrench_H must be a 6-vector [fx, fy, fz, tx, ty, tz], got {wrench_H!r}")
+    if not all(math.isfinite(float(v)) for v in wrench_H):
+        raise ValueError(f"wrench_H must be finite, got {list(wrench_H)!r}")
+    g0 = model.training_grip_force_N
+    g = g0 if grip_force_N is None else float(grip_force_N)
+    if not (g > 0 and math.isfinite(g)):
+        raise ValueError(f"grip_force_N must be > 0, got {grip_force_N!r}")
+    forces = tuple(abs(float(wrench_H[i])) for i in (0, 1, 2))
+    torques = tuple(abs(float(wrench_H[i])) for i in (3, 4, 5))
+    if not (
+        abs(x_pose) <= trust.MAX_POSE
+        and max(forces) <= trust.MAX_FORCE_N
+        and max(torques) <= trust.MAX_TORQUE_NM
+        and all(v == 0.0 or v >= trust.MIN_LOAD for v in (*forces, *torques))
+        and trust.GRIP_FORCE_LIMITS_N[0] <= g <= trust.GRIP_FORCE_LIMITS_N[1]
+    ):  # the vectorized check names the bad value
+        trust.check_magnitudes(
+            np.array([x_pose]), np.array([float(v) for v in wrench_H]), np.array([g])
+        )
+    return x_pose, g
+
+
+def _bounds(model, x_pose: float, g: float) -> tuple:
+    """``(mf, sf, mt, st, code)``: the GPs' observation means and stds at ``x_pose``
+    scaled to the grip ``g`` (N, N m), and the trust flags of :mod:`affordance.query.trust`
+    (pose outside the training, latent std too large, grip outside the trusted range)."""
+    pf, pt = model.f_slip_gp.predictor_, model.tau_slip_gp.predictor_
+    mf, sf = pf.predict_one(x_pose, "observation")
+    mt, st = pt.predict_one(x_pose, "observation")
+    lf = math.sqrt(max(sf * sf - pf.noise_var, 0.0))
+    lt = math.sqrt(max(st * st - pt.noise_var, 0.0))
+    g_lo, g_hi = model.trusted_grip_range_N
+    code = trust.POSE if not (model.pose_low_[0] <= x_pose <= model.pose_high_[0]) else 0
+    code |= trust.STD_F if lf > model.max_std_ratio * model.f_slip_gp.sigma_f_ else 0
+    code |= trust.STD_TAU if lt > model.max_std_ratio * model.tau_slip_gp.sigma_f_ else 0
+    code |= trust.GRIP_LOW if g < g_lo else (trust.GRIP_HIGH if g > g_hi else 0)
+    s = g / model.training_grip_force_N
+    sk = s**model.torsion_exponent
+    return mf * s, sf * s, mt * sk, st * sk, code
+
+
+def _margins(ops, x: float, y: float, f_lo: float, t_lo: float) -> tuple:
+    """``(load ratio, R_y, R_x, rotate, max force N, max torque N m)`` of the load ``(x, y)``
+    normalized by the lower bounds ``(f_lo, t_lo)`` on the shape ``ops``."""
+    lam_fn, grad_fn, m_max, f_max = ops
+    lam = lam_fn(x, y)
+    if lam < 1.0 - _RTOL:
+        mm, ff = m_max(x), f_max(y)
+        r_y = min(1.0, max(0.0, 1.0 - y / mm)) if mm > 0 else 0.0
+        r_x = min(1.0, max(0.0, 1.0 - x / ff)) if ff > 0 else 0.0
+    elif lam > 1.0 + _RTOL:
+        r_y = r_x = 1.0 - lam
+    else:
+        r_y = r_x = 0.0
+    gx, gy = grad_fn(x, y, lam if lam > 0 else 0.0)
+    rotate = y > x if abs(gy - gx) <= 1e-09 * (abs(gx) + abs(gy)) else gy > gx
+    return lam, r_y, r_x, rotate, f_lo * f_max(y), t_lo * m_max(x)

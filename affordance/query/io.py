@@ -24,6 +24,7 @@ from pathlib import Path
 
 from affordance import __version__
 from affordance._datafile import Fields, read_archive, write_archive
+from affordance.gp import SlipBoundGP
 from affordance.gp.io import GP_ARRAYS, gp_from_payload, gp_payload
 
 __all__ = [
@@ -76,12 +77,10 @@ def save_affordance_model(model, path) -> None:
     write_archive(Path(path), meta, arrays)
 
 
-def _settings(f: Fields, raw) -> dict:
-    from affordance.query.model import AffordanceModel
-
+def _settings(f: Fields, raw, cls) -> dict:
     allowed = [
         p
-        for p in inspect.signature(AffordanceModel.__init__).parameters
+        for p in inspect.signature(cls.__init__).parameters
         if p not in ("self", "f_slip_gp", "tau_slip_gp")
     ]
     raw = f.mapping("settings", raw, allowed=allowed)
@@ -103,14 +102,14 @@ def _settings(f: Fields, raw) -> dict:
     return out
 
 
-def load_affordance_model(path, *, means: dict | None = None):
+def load_affordance_model(path, *, cls, means: dict | None = None):
     """Read a model written by :func:`save_affordance_model` (module doc).
 
-    ``means``: ``{"f_slip": fn, "tau_slip": fn}``, the custom prior-mean functions of GPs
-    fitted with one (a file holds no code); leave out the GPs with a built-in mean.
+    ``cls``: the ``AffordanceModel`` class to build (``AffordanceModel.load`` passes it:
+    the model module imports this one). ``means``: ``{"f_slip": fn, "tau_slip": fn}``, the
+    custom prior-mean functions of GPs fitted with one (a file holds no code); leave out the
+    GPs with a built-in mean.
     """
-    from affordance.query.model import AffordanceModel
-
     means = dict(means or {})
     unknown = sorted(set(means) - {"f_slip", "tau_slip"})
     if unknown:
@@ -127,7 +126,7 @@ def load_affordance_model(path, *, means: dict | None = None):
     extra = sorted(set(arrays) - known)
     if extra:
         f.fail(extra[0], "unknown array (expected f_slip.* and tau_slip.* GP arrays)")
-    settings = _settings(f, f.get("", meta, "settings"))
+    settings = _settings(f, f.get("", meta, "settings"), cls)
     gps = {}
     for name, prefix in _PREFIXES.items():
         short = prefix[:-1]
@@ -135,12 +134,13 @@ def load_affordance_model(path, *, means: dict | None = None):
             f.get("", meta, name),
             arrays,
             prefix,
+            cls=SlipBoundGP,
             fields=f,
             field=name,
             mean=means.get(short),
             load_call=f'AffordanceModel.load(path, means={{"{short}": <function>}})',
         )
     try:
-        return AffordanceModel(gps["f_slip_gp"], gps["tau_slip_gp"], **settings)
+        return cls(gps["f_slip_gp"], gps["tau_slip_gp"], **settings)
     except (TypeError, ValueError) as exc:
         f.fail("settings", str(exc))

@@ -26,6 +26,7 @@ import numpy as np
 
 from affordance._validation import as_finite, as_positive
 from affordance.gp import SlipBoundGP
+from affordance.query import fast, io
 from affordance.query.batch import margins, min_grip, shape_ops
 from affordance.query.probability import slip_probability_unchecked
 from affordance.query.report import QueryReport
@@ -259,23 +260,11 @@ class AffordanceModel:
         held = (f_lo > 0) & (t_lo > 0)
         codes = codes | np.where(held, 0, NO_BOUND)
         extrap = codes != 0
-        all_held = bool(held.all())
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_ok = f / f_lo if all_held else np.where(held, f / np.where(held, f_lo, 1.0), 0.0)
-            y_ok = tau / t_lo if all_held else np.where(held, tau / np.where(held, t_lo, 1.0), 0.0)
-        lam, n_f, n_t = ops.lam_grad(x_ok, y_ok)
-        mm, ff = ops.m_max(x_ok), ops.f_max(y_ok)
-        r_y, r_x = margins(x_ok, y_ok, lam, mm, ff)
-        max_f, max_t = f_lo * ff, t_lo * mm
-        tie = np.abs(n_t - n_f) <= _TIE * (np.abs(n_t) + np.abs(n_f))
-        rotate = np.where(tie, y_ok > x_ok, n_t > n_f)
-        if not all_held:
+        x_ok, y_ok, lam, n_f, n_t = _normalized(ops, held, f, tau, f_lo, t_lo)
+        r_y, r_x, rotate, max_f, max_t = _on_shape(ops, held, x_ok, y_ok, lam, n_f, n_t, f_lo, t_lo)
+        if not held.all():
             lam = np.where(held, lam, np.inf)
-            r_y = np.where(held, r_y, -np.inf)
-            r_x = np.where(held, r_x, -np.inf)
             rotate = np.where(held, rotate, tau > f)
-            max_f = np.where(held, max_f, 0.0)
-            max_t = np.where(held, max_t, 0.0)
         safe = held & (lam <= 1.0) & ~extrap & self.model_adequate
         p = slip_probability_unchecked(f, tau, mf, sf, mt, st, self._h, n_nodes=self.n_nodes)
         mode = _MODES.take(rotate.view(np.uint8))  # "rotate" where True, else "translate"
@@ -314,16 +303,12 @@ class AffordanceModel:
         Returns the fields of :class:`QueryReport` as a dict of Python scalars; for a 1-D
         pose and the linear, elliptic or fitted shape it takes ~20 µs.
         """
-        from affordance.query.fast import query_one
-
-        return query_one(self, grasp_pose, wrench_H, grip_force_N)
+        return fast.query_one(self, grasp_pose, wrench_H, grip_force_N)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path) -> None:
         """Write the model to one versioned file (see :mod:`affordance.query.io`)."""
-        from affordance.query.io import save_affordance_model
-
-        save_affordance_model(self, path)
+        io.save_affordance_model(self, path)
 
     @classmethod
     def load(cls, path, *, means: dict | None = None) -> AffordanceModel:
@@ -332,9 +317,7 @@ class AffordanceModel:
         ``means``: ``{"f_slip": fn, "tau_slip": fn}`` for GPs fitted with a custom prior mean
         (a file holds no code; :mod:`affordance.query.io`).
         """
-        from affordance.query.io import load_affordance_model
-
-        return load_affordance_model(path, means=means)
+        return io.load_affordance_model(path, cls=cls, means=means)
 
     def settings(self) -> dict:
         """The constructor settings (without the GPs), JSON-ready."""
@@ -351,3 +334,29 @@ class AffordanceModel:
             "grip_trust_factor": self.grip_trust_factor,
             "adequacy_notes": list(self.adequacy_notes),
         }
+
+
+def _normalized(ops, held, f, tau, f_lo, t_lo) -> tuple:
+    """``(x, y, load ratio, n_f, n_t)``: the loads over the lower bounds (0 where none is
+    held), their gauge on the shape ``ops`` and its gradient."""
+    all_held = bool(held.all())
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_ok = f / f_lo if all_held else np.where(held, f / np.where(held, f_lo, 1.0), 0.0)
+        y_ok = tau / t_lo if all_held else np.where(held, tau / np.where(held, t_lo, 1.0), 0.0)
+    return x_ok, y_ok, *ops.lam_grad(x_ok, y_ok)
+
+
+def _on_shape(ops, held, x_ok, y_ok, lam, n_f, n_t, f_lo, t_lo) -> tuple:
+    """``(R_y, R_x, rotate, max force N, max torque N m)`` of the normalized loads; where
+    no bound is held, ``-inf`` margins and no capacity (``rotate`` is the caller's there)."""
+    mm, ff = ops.m_max(x_ok), ops.f_max(y_ok)
+    r_y, r_x = margins(x_ok, y_ok, lam, mm, ff)
+    max_f, max_t = f_lo * ff, t_lo * mm
+    tie = np.abs(n_t - n_f) <= _TIE * (np.abs(n_t) + np.abs(n_f))
+    rotate = np.where(tie, y_ok > x_ok, n_t > n_f)
+    if not bool(held.all()):
+        r_y = np.where(held, r_y, -np.inf)
+        r_x = np.where(held, r_x, -np.inf)
+        max_f = np.where(held, max_f, 0.0)
+        max_t = np.where(held, max_t, 0.0)
+    return r_y, r_x, rotate, max_f, max_t
