@@ -215,17 +215,7 @@ def read_archive(
         raise error(f"{path}: metadata is not valid strict JSON ({exc})") from None
     if not isinstance(meta, dict):
         raise error(f"{path}: metadata must be a JSON object, got {type(meta).__name__}")
-    found, version = meta.get("schema"), meta.get("version")
-    if found != schema:
-        raise error(f"{path}: found schema {found!r} version {version!r}, expected {schema!r}")
-    if isinstance(version, bool) or not isinstance(version, int) or version not in known:
-        hint = ""
-        if isinstance(version, int) and not isinstance(version, bool) and version > max(known):
-            hint = " (written by a newer affordance: upgrade to read it)"
-        raise error(
-            f"{path}: found schema {schema!r} version {version!r}, expected schema {schema!r} "
-            f"version {' or '.join(map(str, known))}{hint}"
-        )
+    version = _version(path, meta, error, schema, known)
     digest = arrays.pop(_CHECKSUM, None)
     if version >= 2:
         if digest is None or digest.dtype.kind != "U" or digest.ndim != 0:
@@ -240,6 +230,22 @@ def read_archive(
         if a.dtype.kind not in "fiu" or a.dtype.byteorder == ">":
             raise error(f"{path}: entry {name!r} has dtype {a.dtype}, expected float or int")
     return meta, arrays, version
+
+
+def _version(path: Path, meta: dict, error: type[ValueError], schema: str, known: tuple) -> int:
+    """The metadata's schema version, one of ``known``; ``error`` naming what was found."""
+    found, version = meta.get("schema"), meta.get("version")
+    if found != schema:
+        raise error(f"{path}: found schema {found!r} version {version!r}, expected {schema!r}")
+    if isinstance(version, bool) or not isinstance(version, int) or version not in known:
+        hint = ""
+        if isinstance(version, int) and not isinstance(version, bool) and version > max(known):
+            hint = " (written by a newer affordance: upgrade to read it)"
+        raise error(
+            f"{path}: found schema {schema!r} version {version!r}, expected schema {schema!r} "
+            f"version {' or '.join(map(str, known))}{hint}"
+        )
+    return version
 
 
 class Fields:

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+import affordance
 from affordance._validation import as_finite, as_nonnegative
 
 __all__ = [
@@ -51,8 +52,6 @@ _VERSIONS = ("affordance_version", "drake_version", "numpy_version")
 @cache
 def software_versions() -> dict[str, str]:
     """Versions of affordance, drake (without importing pydrake) and numpy."""
-    import affordance
-
     try:
         drake = metadata.version("drake")
     except metadata.PackageNotFoundError:  # pragma: no cover - drake is a dependency

@@ -23,6 +23,7 @@ without writing); other shapes are fitted on first use and cached.
 
 from __future__ import annotations
 
+import argparse
 import functools
 import json
 import math
@@ -30,6 +31,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from affordance._datafile import atomic_write_text
 from affordance.limit_surface.pressure import PressureShape, normalized_wrench, pressure_shape
@@ -186,8 +188,6 @@ def fit_approximator(
     Deterministic (fixed starts, Levenberg-Marquardt with analytic Jacobians);
     records the max abs errors over ``c~`` in [0, 1e6] and checks monotonicity.
     """
-    from scipy.optimize import least_squares
-
     k, kappa = shape.torque_coefficient, shape.tail_coefficient
     f_fit, t_fit = normalized_wrench(shape, _C_FIT)
     t_fit = t_fit / k
@@ -197,24 +197,18 @@ def fit_approximator(
     p0 = np.concatenate(
         [np.zeros(n), np.linspace(math.log(0.1), math.log(3.0), n), np.full(n, 0.4)]
     )
-    rf = least_squares(
+    rf = _lm(
         lambda p: _force_model(p, c_pos) - f_pos,
+        lambda p: _force_model(p, c_pos, True)[1],
         p0,
-        jac=lambda p: _force_model(p, c_pos, True)[1],
-        method="lm",
-        max_nfev=max_nfev,
-        xtol=1e-12,
-        ftol=1e-12,
+        max_nfev,
     )
     q0 = np.concatenate([np.zeros(g), np.linspace(0.2, 2.5, g), np.full(g, math.log(0.4))])
-    rt = least_squares(
+    rt = _lm(
         lambda q: _torque_model(q, _C_FIT, kappa) - t_fit,
+        lambda q: _torque_model(q, _C_FIT, kappa, True)[1],
         q0,
-        jac=lambda q: _torque_model(q, _C_FIT, kappa, True)[1],
-        method="lm",
-        max_nfev=max_nfev,
-        xtol=1e-12,
-        ftol=1e-12,
+        max_nfev,
     )
     ap = CorApproximator(
         shape_name=shape.name,
@@ -227,6 +221,20 @@ def fit_approximator(
         torque_centres=tuple(rt.x[g : 2 * g].tolist()),
         torque_log_widths=tuple(rt.x[2 * g :].tolist()),
     )
+    return _checked(ap, shape)
+
+
+def _lm(residual, jac, x0: np.ndarray, max_nfev: int):
+    """Levenberg-Marquardt to tight tolerances (``scipy.optimize.least_squares``)."""
+    return least_squares(
+        residual, x0, jac=jac, method="lm", max_nfev=max_nfev, xtol=1e-12, ftol=1e-12
+    )
+
+
+def _checked(ap: CorApproximator, shape: PressureShape) -> CorApproximator:
+    """``ap`` with its max abs errors against ``shape`` over the check grid; ``ValueError``
+    if it is not monotone (force rising, torque falling in ``c~``)."""
+    k = shape.torque_coefficient
     f_chk, t_chk = normalized_wrench(shape, _C_CHECK)
     fa, ta = ap.force(_C_CHECK), ap.torque(_C_CHECK)
     if np.any(np.diff(fa) < -1e-15) or np.any(np.diff(ta) > 1e-15):
@@ -273,8 +281,6 @@ def derive_all() -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     """Write ``approximators.json`` (atomically), or ``--check`` it against a re-fit."""
-    import argparse
-
     parser = argparse.ArgumentParser(description=main.__doc__)
     parser.add_argument("--check", action="store_true", help="compare, do not write")
     args = parser.parse_args(argv)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.optimize import nnls
 
 from affordance._validation import as_finite, as_nonnegative, as_positive
 from affordance.limit_surface.base import LimitSurface
@@ -81,8 +82,6 @@ def fit_ellipse(force_N, torque_Nm, *, weights=None) -> FittedEllipticLimitSurfa
     >>> round(ls.max_force_N, 9), round(ls.max_torque_Nm, 9)
     (5.0, 0.02)
     """
-    from scipy.optimize import nnls
-
     f, t = _points(force_N, torque_Nm)
     if f.size < 2:
         raise ValueError(f"force_N must hold at least 2 slip points, got {f.size}")

@@ -32,6 +32,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import ellipe, ellipkm1
 
 __all__ = ["PressureShape", "normalized_wrench", "pressure_shape"]
 
@@ -155,8 +156,6 @@ def _builtin(name: str) -> PressureShape:
 
 def _ellip_terms(c, r, dist):
     """``dG/dc`` and ``G - c dG/dc`` per unit ring (see module docstring); ``dist = |c - r|``."""
-    from scipy.special import ellipe, ellipkm1
-
     s = c + r
     s = np.where(s > 0, s, 1.0)
     m1 = np.maximum((dist / s) ** 2, 1e-300)  # 1 - m, exact near r = c

@@ -9,6 +9,7 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from affordance._validation import as_finite, as_positive
+from affordance.grasp import transform_wrench
 from affordance.signals._fits import (
     Prefix,
     end_value,
@@ -100,8 +101,6 @@ def _prepare(
     w_in = w
     M = np.eye(6)
     if X_HS is not None:
-        from affordance.grasp import transform_wrench
-
         w = transform_wrench(w, X_HS)
         # noise std in H: rows of M are the unit wrenches of S seen in H (p x f adds torque)
         M = transform_wrench(np.eye(6), X_HS)
@@ -176,38 +175,9 @@ def _detect(
     seg = smooth[i0 : i1 + 1]
     runmin = np.minimum.accumulate(seg)
 
-    # -- drop: first local max with enough rise before and enough fall after --------------
-    p_drop = None
-    peaks, _ = find_peaks(seg)
-    peaks = peaks[peaks >= prep.j0 - i0]  # an onset comes in the action, after its history
-    for p in peaks[seg[peaks] - runmin[peaks] >= min_rise]:
-        level = seg[p]
-        thr = max(cfg.drop_fraction * abs(level), cfg.drop_sigma * sig_s)
-        ahead = seg[p + 1 : p + 1 + n_drop]
-        higher = np.flatnonzero(ahead > level)  # the fall must come before a new high
-        if higher.size:
-            ahead = ahead[: higher[0]]
-        if ahead.size and level - ahead.min() >= thr:
-            p_drop = i0 + int(p)
-            break
-
-    # -- knee: a significant ramp before, a flat well-fitting line after --------------------
+    p_drop = _drop(prep, seg, runmin, min_rise, cfg.drop_sigma * sig_s, n_drop)
     pre = Prefix(raw)
-    ks = np.arange(max(i0 + n_fit - 1, prep.j0), i1 - n_fit + 2)
-    left = pre.lines(ks - n_fit + 1, ks)
-    right = pre.lines(ks, ks + n_fit - 1)
-    sig_k = sigma if sigma_knee is None else max(float(sigma_knee), sigma)
-    sig_b = sig_k / math.sqrt(n_fit * (n_fit**2 - 1) / 12.0)
-    dof = n_fit - 2
-    chi_ok = right.sse <= dof * sig_k**2 * (1.0 + 4.0 * math.sqrt(2.0 / dof))
-    cond = (
-        (left.b >= cfg.slope_sigma * sig_b)
-        & (np.abs(right.b) <= cfg.knee_slope_ratio * left.b)
-        & chi_ok
-        & (smooth[ks] - runmin[ks - i0] >= cfg.min_rise_sigma * sig_k)
-    )
-    p_knee = int(ks[np.argmax(cond)]) if cond.any() else None
-
+    ks, right, sig_b, p_knee = _knee(prep, pre, smooth, runmin, n_fit, sigma, sigma_knee)
     if p_drop is None and p_knee is None:
         slope = float(right.b[-1]) / dt if ks.size else 0.0
         rising = ks.size and right.b[-1] >= 3.0 * sig_b
@@ -226,6 +196,45 @@ def _detect(
         # the peak is the end of the creep: fit it from the knee on, not the bend's curve
         return _refine_drop(pre, raw, smooth, runmin, p_drop, sigma, prep, n_fit, n_brk, p_knee)
     return _refine_knee(pre, p_knee, prep, n_fit)
+
+
+def _drop(prep: _Prep, seg, runmin, min_rise: float, drop_sigmas: float, n_drop: int):
+    """The first local max of ``seg`` (the smoothed window) with a rise of ``min_rise``
+    before it and a fall of ``drop_fraction`` of it (at least ``drop_sigmas``, the noise
+    threshold) within ``n_drop`` samples after, before a new high; global index or None."""
+    cfg, i0 = prep.cfg, prep.i0
+    peaks, _ = find_peaks(seg)
+    peaks = peaks[peaks >= prep.j0 - i0]  # an onset comes in the action, after its history
+    for p in peaks[seg[peaks] - runmin[peaks] >= min_rise]:
+        level = seg[p]
+        thr = max(cfg.drop_fraction * abs(level), drop_sigmas)
+        ahead = seg[p + 1 : p + 1 + n_drop]
+        higher = np.flatnonzero(ahead > level)  # the fall must come before a new high
+        if higher.size:
+            ahead = ahead[: higher[0]]
+        if ahead.size and level - ahead.min() >= thr:
+            return i0 + int(p)
+    return None
+
+
+def _knee(prep: _Prep, pre: Prefix, smooth, runmin, n_fit: int, sigma: float, sigma_knee):
+    """``(candidates, right fits, slope std, knee)``: the first index with a significant
+    ramp of ``n_fit`` samples before it and a flat, well-fitting line after (None if none)."""
+    cfg, i0, i1 = prep.cfg, prep.i0, prep.i1
+    ks = np.arange(max(i0 + n_fit - 1, prep.j0), i1 - n_fit + 2)
+    left = pre.lines(ks - n_fit + 1, ks)
+    right = pre.lines(ks, ks + n_fit - 1)
+    sig_k = sigma if sigma_knee is None else max(float(sigma_knee), sigma)
+    sig_b = sig_k / math.sqrt(n_fit * (n_fit**2 - 1) / 12.0)
+    dof = n_fit - 2
+    chi_ok = right.sse <= dof * sig_k**2 * (1.0 + 4.0 * math.sqrt(2.0 / dof))
+    cond = (
+        (left.b >= cfg.slope_sigma * sig_b)
+        & (np.abs(right.b) <= cfg.knee_slope_ratio * left.b)
+        & chi_ok
+        & (smooth[ks] - runmin[ks - i0] >= cfg.min_rise_sigma * sig_k)
+    )
+    return ks, right, sig_b, int(ks[np.argmax(cond)]) if cond.any() else None
 
 
 def _creeps(pre: Prefix, k_knee: int, k_drop: int, sigma: float) -> bool:

@@ -37,6 +37,7 @@ from dataclasses import replace
 import numpy as np
 
 from affordance.signals._detect import _detect, _n, _sigma
+from affordance.signals._fits import robust_noise_std
 
 __all__ = ["clean_torque", "detect_push", "drop_start", "earlier_break", "push_onset_wrench"]
 
@@ -53,7 +54,6 @@ def clean_torque(prep, smooth_S: np.ndarray):
         + prep.gain * float(np.sum((col[:3] * spec_S[:3]) ** 2))
     )
     seg = raw[prep.i0 : prep.i1 + 1]
-    from affordance.signals._fits import robust_noise_std
 
     est = robust_noise_std(seg)
     if est > prep.cfg.max_noise_factor * spec:

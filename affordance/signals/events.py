@@ -60,7 +60,8 @@ from affordance.signals._detect import (
     _f_t_at,
     _prepare,
 )
-from affordance.signals.kalman import SensorNoise
+from affordance.signals._push import detect_push, earlier_break, push_onset_wrench
+from affordance.signals.kalman import SensorNoise, WrenchKalman
 
 __all__ = [
     "KINDS",
@@ -134,6 +135,22 @@ def _event(kind, prep, x, value, shape, f_t, tau_n) -> SlipEvent:
     )
 
 
+def _onset(kind: str, channel: str, t, wrench_H, window: tuple, noise, settings, X_HS):
+    """``(prep, (x_onset, value, shape))`` of the slip on ``channel`` in the actuation
+    ``window = (start s, end s or None)``, or the failed :class:`SlipEvent` of ``kind``
+    that says why none was found."""
+    prep = _prepare(t, wrench_H, window[0], window[1], noise, settings, X_HS)
+    if isinstance(prep, str):
+        return SlipEvent.failure(kind, prep)
+    raw, sm, sigma, bad = _channel(prep, channel)
+    if bad:
+        return SlipEvent.failure(kind, bad)
+    out = _detect(prep, raw, sm, sigma)
+    if isinstance(out, str):
+        return SlipEvent.failure(kind, out)
+    return prep, out
+
+
 def extract_force_slip(
     t, wrench_H, *, act_start_s: float, act_end_s: float | None = None,
     noise: SensorNoise | None = None, settings: SlipSettings | None = None, X_HS=None,
@@ -145,16 +162,10 @@ def extract_force_slip(
     ``tau_n_Nm`` is ``t_x`` at the onset.  Returns ``detected=False`` with a reason
     when no slip is found.
     """
-    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
-    if isinstance(prep, str):
-        return SlipEvent.failure("force", prep)
-    raw, sm, sigma, bad = _channel(prep, "f_t")
-    if bad:
-        return SlipEvent.failure("force", bad)
-    out = _detect(prep, raw, sm, sigma)
-    if isinstance(out, str):
-        return SlipEvent.failure("force", out)
-    x, value, shape = out
+    found = _onset("force", "f_t", t, wrench_H, (act_start_s, act_end_s), noise, settings, X_HS)
+    if isinstance(found, SlipEvent):
+        return found
+    prep, (x, value, shape) = found
     tau = _at(prep, prep.raw[:, 3], x)
     return _event("force", prep, x, value, shape, value, tau)
 
@@ -167,16 +178,10 @@ def extract_torque_slip(
 
     ``tau_n_Nm`` is the signed ``t_x`` at the onset, ``f_t_N`` the tangential force there.
     """
-    prep = _prepare(t, wrench_H, act_start_s, act_end_s, noise, settings, X_HS)
-    if isinstance(prep, str):
-        return SlipEvent.failure("torque", prep)
-    raw, sm, sigma, bad = _channel(prep, "tau_n")
-    if bad:
-        return SlipEvent.failure("torque", bad)
-    out = _detect(prep, raw, sm, sigma)
-    if isinstance(out, str):
-        return SlipEvent.failure("torque", out)
-    x, value, shape = out
+    found = _onset("torque", "tau_n", t, wrench_H, (act_start_s, act_end_s), noise, settings, X_HS)
+    if isinstance(found, SlipEvent):
+        return found
+    prep, (x, value, shape) = found
     f_t = _f_t_at(prep, x)
     tau = math.copysign(value, _at(prep, prep.raw[:, 3], x))
     return _event("torque", prep, x, value, shape, f_t, tau)
@@ -206,8 +211,6 @@ def extract_push_event(
     push, :mod:`affordance.procedures.test_push`) makes ``|t_x|`` fall by design, which is
     no slip: search it on ``("f_t",)`` (``tau_n*`` is still reported at the onset).
     """
-    from affordance.signals._push import detect_push, earlier_break, push_onset_wrench
-    from affordance.signals.kalman import WrenchKalman
 
     onset_channels = tuple(onset_channels)
     if not onset_channels or any(c not in ("f_t", "tau_n") for c in onset_channels):

@@ -43,6 +43,7 @@ from affordance.station.hardware import (
     ArmParams,
     GripperParams,
 )
+from affordance.station.models import package_path
 from affordance.station.objectgen import OBJECTS, object_files
 from affordance.station.objects import ObjectSpec
 
@@ -87,7 +88,6 @@ def gripper_sdf(g: GripperParams) -> str:
     s = FT_SENSOR
     t = s.thickness_m
     pz = g.palm_size_m[2]
-    fx, fz = g.finger_size_m[0], g.finger_size_m[2]
     z_h = t + g.palm_to_H_m
     parts = [
         join(
@@ -108,63 +108,8 @@ def gripper_sdf(g: GripperParams) -> str:
     ]
     # finger body origin = pad centre; the finger's box rises from the pad to the palm
     top = 0.005 if g.sphere_pad is not None else g.box_pad.size_m[2] / 2
-    finger_z = top - fz / 2
     for name, sign in (("finger_a", 1.0), ("finger_b", -1.0)):
-        if g.sphere_pad is not None:
-            pad = g.sphere_pad
-            props = compliant(
-                g.pad_mu_static,
-                g.pad_mu_kinetic,
-                pad.modulus_Pa,
-                pad.resolution_hint_m,
-                pad.dissipation_s_per_m,
-            )
-            pad_col = collision(f"{name}_pad", "sphere", (pad.radius_m,), props)
-            pad_vis = visual(f"{name}_pad_visual", "sphere", (pad.radius_m,), (0.1, 0.1, 0.1, 1))
-            box_x = sign * (fx / 2)
-        else:
-            pad = g.box_pad
-            pad_col = "".join(
-                collision(
-                    f"{name}_pad_{i}",
-                    "sphere",
-                    (pad.sphere_radius_m,),
-                    point(
-                        g.pad_mu_static,
-                        g.pad_mu_kinetic,
-                        pad.stiffness_N_per_m,
-                        pad.dissipation_s_per_m,
-                    ),
-                    (-sign * (pad.size_m[0] / 2 - pad.sphere_radius_m), y, z),
-                )
-                for i, (y, z) in enumerate(pad.points_m())
-            )
-            pad_vis = visual(f"{name}_pad_visual", "box", pad.size_m, (0.1, 0.1, 0.1, 1))
-            box_x = sign * (pad.size_m[0] / 2 + fx / 2)
-            # the fingertip, for pushing with the closed gripper ([Vina] Fig. 8)
-            tip_props = point(
-                g.pad_mu_static, g.pad_mu_kinetic, pad.stiffness_N_per_m, pad.dissipation_s_per_m
-            )
-            pad_col += collision(f"{name}_tip", "sphere", (fx / 2,), tip_props, (box_x, 0, top))
-        m = g.finger_mass_kg
-        parts.append(
-            f'<link name="{name}">{pose((sign * g.pad_offset_m, 0, z_h))}'
-            f"{inertial(m, box_moments(m, g.finger_size_m), (box_x, 0, finger_z))}"
-            f"{visual(f'{name}_visual', 'box', g.finger_size_m, g.color, (box_x, 0, finger_z))}"
-            f"{pad_vis}{pad_col}</link>"
-        )
-        mimic = (
-            '<drake:mimic joint="finger_a_joint" multiplier="1" offset="0"/>'
-            if name == "finger_b"
-            else ""
-        )
-        parts.append(
-            f'<joint name="{name}_joint" type="prismatic"><parent>palm</parent>'
-            f"<child>{name}</child><axis><xyz>{v(sign, 0, 0)}</xyz><limit><lower>0</lower>"
-            f"<upper>{f(g.max_q_m)}</upper><effort>{f(g.max_force_N)}</effort>"
-            "<velocity>0.5</velocity></limit><dynamics>"
-            f"<damping>{f(g.finger_damping_N_s_per_m)}</damping></dynamics></axis>{mimic}</joint>"
-        )
+        parts.extend(_finger(g, name, sign, top, z_h))
     parts.append(
         '<drake:collision_filter_group name="pads"><drake:member>finger_a</drake:member>'
         "<drake:member>finger_b</drake:member>"
@@ -172,6 +117,75 @@ def gripper_sdf(g: GripperParams) -> str:
         "</drake:collision_filter_group>"
     )
     return model(g.name, join(*parts))
+
+
+def _finger(g: GripperParams, name: str, sign: float, top: float, z_h: float) -> list[str]:
+    """The finger link ``name`` (on the ``sign`` side of H, its pad at ``top`` m above the
+    body origin, ``z_h`` m above the sensor) and its prismatic joint (``finger_b`` mimics)."""
+    finger_z = top - g.finger_size_m[2] / 2
+    pad_vis, pad_col, box_x = _pad(g, name, sign, top)
+    m = g.finger_mass_kg
+    link = (
+        f'<link name="{name}">{pose((sign * g.pad_offset_m, 0, z_h))}'
+        f"{inertial(m, box_moments(m, g.finger_size_m), (box_x, 0, finger_z))}"
+        f"{visual(f'{name}_visual', 'box', g.finger_size_m, g.color, (box_x, 0, finger_z))}"
+        f"{pad_vis}{pad_col}</link>"
+    )
+    mimic = (
+        '<drake:mimic joint="finger_a_joint" multiplier="1" offset="0"/>'
+        if name == "finger_b"
+        else ""
+    )
+    joint = (
+        f'<joint name="{name}_joint" type="prismatic"><parent>palm</parent>'
+        f"<child>{name}</child><axis><xyz>{v(sign, 0, 0)}</xyz><limit><lower>0</lower>"
+        f"<upper>{f(g.max_q_m)}</upper><effort>{f(g.max_force_N)}</effort>"
+        "<velocity>0.5</velocity></limit><dynamics>"
+        f"<damping>{f(g.finger_damping_N_s_per_m)}</damping></dynamics></axis>{mimic}</joint>"
+    )
+    return [link, joint]
+
+
+def _pad(g: GripperParams, name: str, sign: float, top: float) -> tuple[str, str, float]:
+    """``(visual, collisions, box x m)`` of a finger's pad: one compliant hydroelastic sphere,
+    or a box of point-contact spheres with a fingertip sphere for pushing."""
+    fx = g.finger_size_m[0]
+    if g.sphere_pad is not None:
+        pad = g.sphere_pad
+        props = compliant(
+            g.pad_mu_static,
+            g.pad_mu_kinetic,
+            pad.modulus_Pa,
+            pad.resolution_hint_m,
+            pad.dissipation_s_per_m,
+        )
+        pad_col = collision(f"{name}_pad", "sphere", (pad.radius_m,), props)
+        pad_vis = visual(f"{name}_pad_visual", "sphere", (pad.radius_m,), (0.1, 0.1, 0.1, 1))
+        return pad_vis, pad_col, sign * (fx / 2)
+    pad = g.box_pad
+    pad_col = "".join(
+        collision(
+            f"{name}_pad_{i}",
+            "sphere",
+            (pad.sphere_radius_m,),
+            point(
+                g.pad_mu_static,
+                g.pad_mu_kinetic,
+                pad.stiffness_N_per_m,
+                pad.dissipation_s_per_m,
+            ),
+            (-sign * (pad.size_m[0] / 2 - pad.sphere_radius_m), y, z),
+        )
+        for i, (y, z) in enumerate(pad.points_m())
+    )
+    pad_vis = visual(f"{name}_pad_visual", "box", pad.size_m, (0.1, 0.1, 0.1, 1))
+    box_x = sign * (pad.size_m[0] / 2 + fx / 2)
+    # the fingertip, for pushing with the closed gripper ([Vina] Fig. 8)
+    tip_props = point(
+        g.pad_mu_static, g.pad_mu_kinetic, pad.stiffness_N_per_m, pad.dissipation_s_per_m
+    )
+    pad_col += collision(f"{name}_tip", "sphere", (fx / 2,), tip_props, (box_x, 0, top))
+    return pad_vis, pad_col, box_x
 
 
 def torso_sdf(mount_y_m: float = 0.26, mount_z_m: float = 0.8) -> str:
@@ -232,8 +246,6 @@ def write(root: str | os.PathLike, *, check: bool = False) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from affordance.station.models import package_path
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--root", default=None, help="package folder (default: drake_models)")
     ap.add_argument("--check", action="store_true", help="only report out-of-date files")
