@@ -58,7 +58,7 @@ def test_closed_form_limits(shape):
 
 @pytest.mark.parametrize("shape", SHAPES)
 def test_closed_forms_match_friction_module(shape):
-    friction = pytest.importorskip("affordance.friction")
+    friction = pytest.importorskip("affordance.soft_contact")
     fn = getattr(
         friction, "uniform_disk_slip_moment" if shape == "uniform" else "hertz_slip_moment"
     )
@@ -202,7 +202,7 @@ def test_min_grip_force_recovers_known_normal_force(shape, gamma, f_true):
 
 def test_min_grip_with_hertz_and_hydroelastic_radius_laws():
     """Radii from the friction module's contact laws: Hertz a ~ f^(1/3), hydroelastic f^(1/4)."""
-    friction = pytest.importorskip("affordance.friction")
+    friction = pytest.importorskip("affordance.soft_contact")
     cases = [
         ("hertz", 1 / 3, lambda f: friction.hertz_contact_radius(f, 0.02, 1e6)),
         (

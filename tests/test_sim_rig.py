@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from affordance.friction import hydroelastic_sphere_slip_torque
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.sim.pads import (
     SPHERE_PAD_TORSION_EXPONENT,
     sphere_pad_torsion_prefactor,

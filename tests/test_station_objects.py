@@ -9,7 +9,7 @@ pytest.importorskip("pydrake")
 
 from scipy import integrate
 
-from affordance.friction import (
+from affordance.soft_contact import (
     hydroelastic_sphere_contact_radius,
     hydroelastic_sphere_depth,
     hydroelastic_sphere_pressure,

@@ -8,7 +8,7 @@ import pytest
 pytest.importorskip("pydrake")
 
 from affordance.campaign.design import EpisodeSpec
-from affordance.friction import hydroelastic_sphere_slip_torque
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.procedures import run_episode
 from affordance.procedures.contact_patch import (
     measure_contact_patch,

@@ -42,9 +42,11 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from affordance.soft_contact import hydroelastic_sphere_contact_radius
 from affordance.gp import SlipBoundGP, select_kernel
 from affordance.gp.warp import arc_length_warp
 from affordance.pipeline.noise import CALIBRATION, ErrorBudget, NoiseEstimate, estimate_noise
+from affordance.station.hardware import LEFT_HAND
 
 __all__ = ["Adequacy", "ProcedureFit", "fit_procedure", "max_pose_gap_m", "pose_gaps"]
 
@@ -119,9 +121,7 @@ _SCORE = {"loo": "loo_log_predictive", "cv2": "cv2_log_predictive", "bic": "bic"
 def contact_radius_m(grip_N: float) -> float:
     """The left pads' contact patch radius at ``grip_N`` (m): the width over which one
     friction edge shapes the slip limit (6.0 mm at 10 N, 7.5 mm at 25 N;
-    :func:`affordance.friction.hydroelastic_sphere_contact_radius`)."""
-    from affordance.friction import hydroelastic_sphere_contact_radius
-    from affordance.station.hardware import LEFT_HAND
+    :func:`affordance.soft_contact.hydroelastic_sphere_contact_radius`)."""
 
     pad = LEFT_HAND.sphere_pad
     return float(hydroelastic_sphere_contact_radius(grip_N, pad.radius_m, pad.modulus_Pa))

@@ -29,7 +29,7 @@ from functools import lru_cache
 import numpy as np
 
 from affordance._validation import as_positive
-from affordance.friction import hydroelastic_sphere_slip_torque
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.limit_surface import VirtualLimitSurface
 from affordance.sim.pads import SpherePad
 
@@ -42,7 +42,7 @@ _FIT_RANGE_N = (1.0, 30.0)
 @lru_cache(maxsize=8)
 def _torsion_power_law(radius_m: float, modulus_Pa: float) -> tuple[float, float]:
     """``(k, a0)``: ``tau = (8/15) mu a0 (f_n / f0)^(k - 1) f_n`` fitted (least squares in
-    log) to the finite-depth sphere (:func:`affordance.friction.hydroelastic_sphere_slip_torque`
+    log) to the finite-depth sphere (:func:`affordance.soft_contact.hydroelastic_sphere_slip_torque`
     with ``exact=True``) over ``_FIT_RANGE_N``.  Within 0.9 % over that range for the left
     hand's pads (the small-depth 5/4 law is 1-4.4 % high
     at 5-25 N)."""

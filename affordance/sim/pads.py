@@ -16,7 +16,7 @@ This is the hydroelastic counterpart of the Hertzian slip moment of [Bogaard] Eq
 (there ``a ~ F^(1/3)``, ``tau = (3 pi / 16) mu a F``) and the nonlinear torsional friction
 ``tau_slip ~ f_n^gamma`` of [Vina] Sec. III-A (Eq. 3).
 
-The formulas themselves live in :mod:`affordance.friction`
+The formulas themselves live in :mod:`affordance.soft_contact`
 (``hydroelastic_sphere_contact_radius``, ``hydroelastic_sphere_slip_torque``); this module
 gives them the pad-facing names the simulation uses and adds the two-pad prefactor.
 """
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from affordance._validation import as_nonnegative, as_positive
-from affordance.friction import hydroelastic_sphere_contact_radius, hydroelastic_sphere_slip_torque
+from affordance.soft_contact import hydroelastic_sphere_contact_radius, hydroelastic_sphere_slip_torque
 
 __all__ = [
     "SPHERE_PAD_TORSION_EXPONENT",

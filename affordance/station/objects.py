@@ -17,7 +17,7 @@ targets of :class:`affordance.sim.stick_slip.StickSlipFriction`.
 
 Ground truth for a grasp by two sphere pads, each pressing with ``grip_force_N`` ([Vina]
 Eqs. 2-3; the pressure is the paraboloid patch of a Drake hydroelastic sphere, see
-:mod:`affordance.friction`): on a face of uniform ``mu_s``, ``f_slip = 2 mu_s f_n`` and
+:mod:`affordance.soft_contact`): on a face of uniform ``mu_s``, ``f_slip = 2 mu_s f_n`` and
 ``tau_slip = 2 (8/15) mu_s a f_n``; where the patch straddles patches of different ``mu_s``
 both are the pressure-weighted integrals over the patch (:meth:`ObjectSpec.ground_truth_f_slip_N`).
 """
@@ -33,7 +33,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from affordance._datafile import atomic_write_text
 from affordance._validation import as_finite, as_nonnegative, as_positive
-from affordance.friction import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
+from affordance.soft_contact import hydroelastic_sphere_depth, hydroelastic_sphere_pressure
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.models import package_path, resolve_url, url_for
 
@@ -273,12 +273,12 @@ class ObjectSpec:
 
         ``tau_slip = sum over pads of int mu_s(x_O) p rho dA`` about each patch centre, with
         the pressure of the finite-depth sphere
-        (:func:`affordance.friction.hydroelastic_sphere_pressure`); on a uniform face it is
+        (:func:`affordance.soft_contact.hydroelastic_sphere_pressure`); on a uniform face it is
         ``n_pads`` times ``hydroelastic_sphere_slip_torque(..., exact=True)``, 2.6 % (10 N)
         to 4.4 % (25 N) below the small-depth ``(8/15) mu_s a f_n`` ([Vina] Eq. 3 with
         exponent 5/4).
 
-        >>> from affordance.friction import hydroelastic_sphere_slip_torque
+        >>> from affordance.soft_contact import hydroelastic_sphere_slip_torque
         >>> spec = ObjectSpec(name="b", mass_kg=1, size_m=[0.2, 0.05, 0.1], mu_static=0.8)
         >>> tau = spec.ground_truth_tau_slip_Nm(0.0, 10.0)
         >>> exact = hydroelastic_sphere_slip_torque(0.8, 10.0, 0.01, 1e6, exact=True)
