@@ -8,7 +8,8 @@ process itself, which may hold threads, e.g. pyarrow's jemalloc thread), and a n
 is ready in about 0.7 s instead of about 2.5 s for ``spawn`` (2-core machine, measured by
 ``benchmarks/bench_campaign.py``).  An ``episode_fn`` defined in a ``__main__`` script is
 run with ``spawn`` (which re-imports the script).  Each worker ends as soon as the campaign
-process is gone (:func:`worker_init`).
+process is gone (:func:`worker_init`).  The executors' errors and :func:`n_cores` live here
+too, beside the worker side both executors share.
 """
 
 from __future__ import annotations
@@ -21,10 +22,36 @@ import threading
 import time
 import traceback
 
-__all__ = ["PRELOAD", "mp_context", "ping", "run_isolated", "run_task", "worker_init"]
+__all__ = [
+    "PRELOAD",
+    "ExecutorError",
+    "WorkerStartError",
+    "mp_context",
+    "n_cores",
+    "ping",
+    "run_isolated",
+    "run_task",
+    "worker_init",
+]
 
 PRELOAD = ("numpy", "scipy.stats", "filterpy.kalman", "pydrake.all")
 """Modules the fork server imports once (none of them starts a thread)."""
+
+
+class WorkerStartError(RuntimeError):
+    """Worker processes cannot start, or the cluster cannot be joined (nothing ran)."""
+
+
+class ExecutorError(RuntimeError):
+    """The executor lost episodes it could not rerun (the others are committed: resume)."""
+
+
+def n_cores() -> int:
+    """The cores this process may run on (its CPU affinity where known)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
 
 
 def mp_context(episode_fn):

@@ -39,6 +39,7 @@ import dataclasses as dc
 from typing import Literal
 
 from affordance._config import from_data, read_yaml
+from affordance.station.hardware import LEFT_HAND
 
 __all__ = [
     "EXECUTORS",
@@ -77,8 +78,6 @@ _VALUES = {"yaml": float | tuple[float, ...] | None, "convert": _as_values}
 
 def hand_grip_range_N() -> tuple[float, float]:
     """``(0, max)``: grip forces the left hand can apply (``LEFT_HAND.max_force_N``, N)."""
-    from affordance.station.hardware import LEFT_HAND  # imports pydrake: only when checking
-
     return 0.0, float(LEFT_HAND.max_force_N)
 
 

@@ -37,9 +37,19 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Protocol, runtime_checkable
 
-from affordance.campaign._workers import mp_context, ping, run_isolated, run_task, worker_init
+from affordance.campaign._workers import (
+    ExecutorError,
+    WorkerStartError,
+    mp_context,
+    n_cores,
+    ping,
+    run_isolated,
+    run_task,
+    worker_init,
+)
 from affordance.campaign.config import CampaignConfigError, ExecutorConfig
 from affordance.campaign.design import EpisodeSpec
+from affordance.campaign.ray_executor import RayExecutor
 
 __all__ = [
     "Executor",
@@ -48,14 +58,6 @@ __all__ = [
     "WorkerStartError",
     "open_executor",
 ]
-
-
-class WorkerStartError(RuntimeError):
-    """Worker processes cannot start, or the cluster cannot be joined (nothing ran)."""
-
-
-class ExecutorError(RuntimeError):
-    """The executor lost episodes it could not rerun (the others are committed: resume)."""
 
 
 @runtime_checkable
@@ -219,18 +221,8 @@ def open_executor(config, episode_fn, options=None, *, workers: int = 0) -> Exec
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise CampaignConfigError(f"workers: expected a non-negative integer, got {workers!r}")
     if config.kind == "ray":
-        from affordance.campaign.ray_executor import RayExecutor
-
         return RayExecutor(
             episode_fn, options, address=config.address, workers=workers,
             max_retries=config.max_retries,
         )  # fmt: skip
     return LocalExecutor(episode_fn, options, workers=workers or n_cores())
-
-
-def n_cores() -> int:
-    """The cores this process may run on (its CPU affinity where known)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - macOS, Windows
-        return os.cpu_count() or 1

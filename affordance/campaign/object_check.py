@@ -27,8 +27,15 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Sphere
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
 
 from affordance.campaign.config import CampaignConfigError
+from affordance.sim.stick_slip import object_friction_for
+from affordance.station.models import add_package, resolve_url
+from affordance.station.objects import get_object, load_object_spec, resolve_object_ref
 
 __all__ = ["check_object_model", "object_path", "object_ref", "resolve_object"]
 
@@ -41,8 +48,6 @@ BOX_ATOL_M = 1e-3
 def object_ref(ref, base_dir=None):
     """:func:`~affordance.station.objects.resolve_object_ref` with a
     :class:`CampaignConfigError` (no Drake check of the model)."""
-    from affordance.station.objects import resolve_object_ref
-
     try:
         return resolve_object_ref(ref, base_dir=base_dir)
     except ValueError as exc:
@@ -75,15 +80,11 @@ def resolve_object(ref: str, *, base_dir=None):
 
 @cache
 def _shipped(name: str):
-    from affordance.station.objects import get_object
-
     return get_object(name)
 
 
 @cache
 def _user(sidecar: str):
-    from affordance.station.objects import load_object_spec
-
     try:
         spec = load_object_spec(sidecar)
     except ValueError as exc:
@@ -94,8 +95,6 @@ def _user(sidecar: str):
 
 def _shape_points(shape) -> np.ndarray | None:
     """Points whose bounding box is the shape's (in its geometry frame G), or None."""
-    from pydrake.geometry import Box, Capsule, Convex, Cylinder, Ellipsoid, Mesh, Sphere
-
     if isinstance(shape, Box):
         h = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
     elif isinstance(shape, Sphere):
@@ -119,12 +118,6 @@ def check_object_model(spec, *, where: str) -> None:
 
     Raises :class:`CampaignConfigError` starting with ``where`` (the sidecar path).
     """
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
-
-    from affordance.sim.stick_slip import object_friction_for
-    from affordance.station.models import add_package, resolve_url
 
     def fail(message: str):
         raise CampaignConfigError(f"object: {where}: {message}")
@@ -133,6 +126,27 @@ def check_object_model(spec, *, where: str) -> None:
         sdf = resolve_url(spec.sdf)
     except ValueError as exc:
         fail(f"sdf: {exc}")
+    plant, scene_graph, body = _parse(spec, sdf, fail)
+    mass = body.default_mass()
+    if not math.isclose(mass, spec.mass_kg, rel_tol=MASS_RTOL):
+        fail(f"mass_kg: the sidecar says {spec.mass_kg!r} kg but the SDF body has {mass!r} kg")
+    inspector = scene_graph.model_inspector()
+    geoms = {}
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        geoms[inspector.GetName(gid).split("::")[-1]] = gid
+    if not geoms:
+        fail(f"{sdf}: body {spec.body!r} has no collision geometry")
+    for name, (mu_s, mu_k) in spec.geometry_friction().items():
+        field = "collision" if name == spec.collision else f"patches (geometry {name!r})"
+        if name not in geoms:
+            fail(f"{field}: {sdf} has no collision geometry {name!r} (found {sorted(geoms)})")
+        props = inspector.GetProximityProperties(geoms[name])
+        _check_friction(spec, props, name, field, (mu_s, mu_k), fail)
+    _check_box(spec, inspector, geoms, fail)
+
+
+def _parse(spec, sdf: str, fail) -> tuple:
+    """``(plant, scene_graph, body)`` of the one model in ``sdf``, named as the sidecar says."""
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
     parser = Parser(plant)
@@ -150,44 +164,39 @@ def check_object_model(spec, *, where: str) -> None:
     if not plant.HasBodyNamed(spec.body, instance):
         bodies = [plant.get_body(i).name() for i in plant.GetBodyIndices(instance)]
         fail(f"body: {sdf} has no body {spec.body!r} (bodies: {bodies})")
-    body = plant.GetBodyByName(spec.body, instance)
-    mass = body.default_mass()
-    if not math.isclose(mass, spec.mass_kg, rel_tol=MASS_RTOL):
-        fail(f"mass_kg: the sidecar says {spec.mass_kg!r} kg but the SDF body has {mass!r} kg")
-    inspector = scene_graph.model_inspector()
-    geoms = {}
-    for gid in plant.GetCollisionGeometriesForBody(body):
-        geoms[inspector.GetName(gid).split("::")[-1]] = gid
-    if not geoms:
-        fail(f"{sdf}: body {spec.body!r} has no collision geometry")
-    for name, (mu_s, mu_k) in spec.geometry_friction().items():
-        field = "collision" if name == spec.collision else f"patches (geometry {name!r})"
-        if name not in geoms:
-            fail(f"{field}: {sdf} has no collision geometry {name!r} (found {sorted(geoms)})")
-        props = inspector.GetProximityProperties(geoms[name])
-        if props is None or not props.HasProperty("hydroelastic", "compliance_type"):
+    return plant, scene_graph, plant.GetBodyByName(spec.body, instance)
+
+
+def _check_friction(spec, props, name: str, field: str, mus: tuple, fail) -> None:
+    """The collision ``name`` is hydroelastic with the friction the sidecar's combined
+    ``mus = (mu_static, mu_kinetic)`` needs against the reference pads."""
+    if props is None or not props.HasProperty("hydroelastic", "compliance_type"):
+        fail(
+            f"{field}: collision {name!r} has no hydroelastic properties (add "
+            "<drake:rigid_hydroelastic/> or <drake:compliant_hydroelastic/> with "
+            "<drake:hydroelastic_modulus> to its <drake:proximity_properties>)"
+        )
+    if not props.HasProperty("material", "coulomb_friction"):
+        fail(f"{field}: collision {name!r} has no <drake:mu_static>/<drake:mu_dynamic>")
+    friction = props.GetProperty("material", "coulomb_friction")
+    for label, combined, got in (
+        ("mu_static", mus[0], friction.static_friction()),
+        ("mu_kinetic", mus[1], friction.dynamic_friction()),
+    ):
+        try:
+            want = float(object_friction_for(combined, spec.reference_pad_mu))
+        except ValueError as exc:
+            fail(f"{field}: {label}: {exc}")
+        if not math.isclose(got, want, rel_tol=FRICTION_RTOL, abs_tol=1e-9):
             fail(
-                f"{field}: collision {name!r} has no hydroelastic properties (add "
-                "<drake:rigid_hydroelastic/> or <drake:compliant_hydroelastic/> with "
-                "<drake:hydroelastic_modulus> to its <drake:proximity_properties>)"
+                f"{field}: collision {name!r} has friction {got:.6g} ({label}); the "
+                f"sidecar's combined {combined!r} with pads of {spec.reference_pad_mu!r} "
+                f"needs {want:.6g}"
             )
-        if not props.HasProperty("material", "coulomb_friction"):
-            fail(f"{field}: collision {name!r} has no <drake:mu_static>/<drake:mu_dynamic>")
-        friction = props.GetProperty("material", "coulomb_friction")
-        for label, combined, got in (
-            ("mu_static", mu_s, friction.static_friction()),
-            ("mu_kinetic", mu_k, friction.dynamic_friction()),
-        ):
-            try:
-                want = float(object_friction_for(combined, spec.reference_pad_mu))
-            except ValueError as exc:
-                fail(f"{field}: {label}: {exc}")
-            if not math.isclose(got, want, rel_tol=FRICTION_RTOL, abs_tol=1e-9):
-                fail(
-                    f"{field}: collision {name!r} has friction {got:.6g} ({label}); the "
-                    f"sidecar's combined {combined!r} with pads of {spec.reference_pad_mu!r} "
-                    f"needs {want:.6g}"
-                )
+
+
+def _check_box(spec, inspector, geoms: dict, fail) -> None:
+    """The collision geometry spans the sidecar's ``size_m`` box centred at the body origin."""
     points = []
     for gid in geoms.values():
         pts = _shape_points(inspector.GetShape(gid))

@@ -37,14 +37,15 @@ import collections
 import contextlib
 import logging
 import os
+import socket
 import time
 from collections import deque
 from collections.abc import Iterable, Iterator
 
-from affordance.campaign._workers import run_task
+from affordance.campaign._workers import ExecutorError, WorkerStartError, n_cores, run_task
 from affordance.campaign.config import CampaignConfigError
 from affordance.campaign.design import EpisodeSpec
-from affordance.campaign.executor import ExecutorError, WorkerStartError, n_cores
+from affordance.dataset import software_versions
 
 __all__ = ["INSTALL_HINT", "RayExecutor", "import_ray"]
 
@@ -71,16 +72,12 @@ def _identity() -> dict:
     """This process's software versions (cached: computed once per worker process)."""
     global _IDENTITY
     if _IDENTITY is None:
-        from affordance.dataset import software_versions
-
         _IDENTITY = software_versions()
     return _IDENTITY
 
 
 def _where() -> tuple[str, str]:
     """``(node id, "host (pid N)")`` of this worker process."""
-    import socket
-
     import ray
 
     node = ray.get_runtime_context().get_node_id()
@@ -102,8 +99,6 @@ def _unreachable(ray, address: str, timeout_s: float = 10.0) -> str | None:
 
     ``"local"`` and ``ray://`` (Ray Client) addresses are left to Ray.
     """
-    import socket
-
     if address == "local" or "://" in address:
         return None
     target = address

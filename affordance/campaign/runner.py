@@ -32,9 +32,19 @@ from __future__ import annotations
 import contextlib
 import dataclasses as dc
 import fcntl
+import json
 import time
 import warnings
 from pathlib import Path
+
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 from affordance.campaign.config import (
     EXECUTORS,
@@ -51,7 +61,11 @@ from affordance.campaign.executor import (
     n_cores,
     open_executor,
 )
-from affordance.dataset import DatasetWarning, DatasetWriter, EpisodeRecord
+from affordance.campaign.object_check import object_path, object_ref, resolve_object
+from affordance.campaign.ray_executor import import_ray
+from affordance.dataset import DatasetWarning, DatasetWriter, EpisodeRecord, load
+from affordance.dataset._io import dumps_json
+from affordance.procedures import run_episode
 
 __all__ = [
     "CampaignLockedError",
@@ -120,8 +134,6 @@ class CampaignResult:
 def object_info(config: CampaignConfig) -> dict:
     """Where ``config.object`` resolves (``ObjectRef.to_dict()``) and the campaign file's
     folder, for the dataset manifest (:class:`~affordance.dataset.DatasetWriter`)."""
-    from affordance.campaign.object_check import object_ref
-
     source = Path(config.source)
     base = source.parent.resolve() if source.is_file() else None
     return {**object_ref(config.object, base_dir=base).to_dict(),
@@ -135,8 +147,6 @@ def plan_campaign(config: CampaignConfig, procedures=None) -> tuple[object, list
     whole first, so test pushes still avoid the training poses and ids/seeds are the
     ones of the full campaign).  Raises :class:`CampaignConfigError`; runs no simulation.
     """
-    from affordance.campaign.object_check import object_path, resolve_object
-
     if not isinstance(config, CampaignConfig):
         raise CampaignConfigError(f"config must be a CampaignConfig, got {type(config).__name__}")
     source = Path(config.source)
@@ -209,13 +219,6 @@ def _options_dict(options) -> dict | None:
 
 def default_episode_fn():
     """The simulated procedures' episode function (:func:`affordance.procedures.run_episode`)."""
-    try:
-        from affordance.procedures import run_episode
-    except ImportError as exc:  # pragma: no cover - depends on the install
-        raise CampaignConfigError(
-            f"the simulated procedures are not available ({exc}); use a dry run "
-            "(affordance.campaign.synthetic.synthetic_episode / --dry-run)"
-        ) from None
     return run_episode
 
 
@@ -282,15 +285,6 @@ class _Bar:
         self.progress = None
         self.failed = 0
         if enabled and total:
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
             self.progress = Progress(
                 TextColumn("[bold]campaign[/] {task.description}"),
                 BarColumn(),
@@ -333,10 +327,6 @@ def _differences(old, new, where: str = "") -> list[str]:
 
 def _check_same_campaign(out: Path, seed: int, identity: dict) -> None:
     """A resumed folder must hold this very campaign; say what differs if not."""
-    import json
-
-    from affordance.dataset._io import dumps_json
-
     camp = out / "campaign.json"
     if not camp.is_file():
         return
@@ -434,18 +424,9 @@ def run_campaign(
         Ray lost episodes it could not rerun (the others are committed: rerun to resume).
     """
     t_start = time.perf_counter()
-    obj, planned = plan_campaign(config, procedures)
-    if specs is None and config.adaptive is not None:
-        raise CampaignConfigError(
-            f"{config.source}: an adaptive campaign plans its episodes round by round: run "
-            "it with affordance.pipeline.adaptive.run_adaptive_campaign (affordance campaign "
-            "and affordance run do)"
-        )
-    specs = planned if specs is None else _given(specs)
+    obj, specs = _specs(config, procedures, specs)
     choice = executor_choice(config, executor, address)
     if isinstance(choice, ExecutorConfig) and choice.kind == "ray":
-        from affordance.campaign.ray_executor import import_ray
-
         import_ray()  # not installed: say how, before touching the folder
     if isinstance(choice, Executor):
         episode_fn, options = _same_function(choice, episode_fn, options)
@@ -454,13 +435,7 @@ def run_campaign(
         workers = config.workers
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise CampaignConfigError(f"workers: expected a non-negative integer, got {workers!r}")
-    not_identity = ("source", "workers", "executor")  # any executor gives the same dataset
-    identity = {
-        "campaign": {k: v for k, v in config.to_dict().items() if k not in not_identity},
-        "procedures": None if procedures is None else list(_procedures(procedures)),
-        "episode_fn": _qualname(episode_fn),
-        "options": _options_dict(options),
-    }
+    identity = _identity(config, procedures, episode_fn, options)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise CampaignConfigError(f"--out: {out} exists and is not a folder")
@@ -474,19 +449,11 @@ def run_campaign(
             done = set(writer.completed_episode_ids(repair=True))
         repaired = tuple(writer.problems)
         todo = [s for s in specs if s.episode_id not in done]
-        with contextlib.ExitStack() as stack:
-            ex = _opened(stack, choice, episode_fn, options, workers, len(todo)) if todo else None
-            n, kind = (ex.slots, ex.kind) if ex is not None else (1, "local")
-            where = ex.describe() if ex is not None else ""
-            with _Bar(progress, len(todo), len(specs) - len(todo), where) as bar:
-                commit = _Committer(writer, obj.name, bar)
-                for spec, result in ex.map_unordered(todo) if ex is not None else ():
-                    commit(spec, result)
+        ran = _run_todo(writer, obj.name, todo, len(specs), progress,
+                        (choice, episode_fn, options, workers))  # fmt: skip
         manifest = writer.finalize()
-    from affordance.dataset import load
-
     rows = load(out, verify=False).events
-    failures = tuple((r.episode_id, r.failure_reason) for r in rows if r.status == "failed")
+    commit, n, kind = ran
     return CampaignResult(
         dataset_path=out,
         n_total=len(rows),
@@ -494,7 +461,7 @@ def run_campaign(
         n_failed=manifest["counts"]["failed"],
         n_skipped=len(specs) - len(todo),
         n_run=commit.n_run,
-        failures=failures,
+        failures=tuple((r.episode_id, r.failure_reason) for r in rows if r.status == "failed"),
         repaired=repaired,
         wall_time_s=time.perf_counter() - t_start,
         workers=n,
@@ -502,6 +469,45 @@ def run_campaign(
         episode_cpu_time_s=commit.episode_cpu,
         executor=kind,
     )
+
+
+def _specs(config: CampaignConfig, procedures, specs) -> tuple:
+    """``(object, episodes)``: the campaign's planned episodes, or the given ``specs`` (one
+    round of an adaptive campaign, which has no plan of its own)."""
+    obj, planned = plan_campaign(config, procedures)
+    if specs is None and config.adaptive is not None:
+        raise CampaignConfigError(
+            f"{config.source}: an adaptive campaign plans its episodes round by round: run "
+            "it with affordance.pipeline.adaptive.run_adaptive_campaign (affordance campaign "
+            "and affordance run do)"
+        )
+    return obj, planned if specs is None else _given(specs)
+
+
+def _identity(config: CampaignConfig, procedures, episode_fn, options) -> dict:
+    """What makes a dataset folder this campaign's (a resume must match it)."""
+    not_identity = ("source", "workers", "executor")  # any executor gives the same dataset
+    return {
+        "campaign": {k: v for k, v in config.to_dict().items() if k not in not_identity},
+        "procedures": None if procedures is None else list(_procedures(procedures)),
+        "episode_fn": _qualname(episode_fn),
+        "options": _options_dict(options),
+    }
+
+
+def _run_todo(writer, object_name: str, todo: list, n_specs: int, progress: bool, how):
+    """Run the episodes ``todo`` on the executor ``how = (choice, episode_fn, options,
+    workers)``, committing each to ``writer`` as it ends; ``(committer, slots, kind)``."""
+    choice, episode_fn, options, workers = how
+    with contextlib.ExitStack() as stack:
+        ex = _opened(stack, choice, episode_fn, options, workers, len(todo)) if todo else None
+        n, kind = (ex.slots, ex.kind) if ex is not None else (1, "local")
+        where = ex.describe() if ex is not None else ""
+        with _Bar(progress, len(todo), n_specs - len(todo), where) as bar:
+            commit = _Committer(writer, object_name, bar)
+            for spec, result in ex.map_unordered(todo) if ex is not None else ():
+                commit(spec, result)
+    return commit, n, kind
 
 
 def executor_choice(config: CampaignConfig, executor, address):

@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from affordance._validation import as_nonnegative, as_positive
+from affordance.campaign.object_check import resolve_object
 from affordance.dataset import WRENCH_COLUMNS, EpisodeRecord
 from affordance.signals.events import (
     extract_force_slip,
@@ -110,6 +111,30 @@ def _censored_record(record: EpisodeRecord, t, left, t0: float, pose_extra) -> E
     return EpisodeRecord.from_dict(d)
 
 
+def _profiles(procedure: str, t, shape: dict, limits: tuple, direction: float, cap) -> tuple:
+    """``(profiles, gt)``: the ideal wrench channels of the procedure's slip (``limits =
+    (f_slip N, tau_slip N m, kinetic/static ratio)``; a test push along ``direction`` rad)
+    and the test push's true onset loads.  ``cap`` (N): a sliding ramp that stops at the
+    load ceiling and holds there, so nothing slips; ``None`` otherwise."""
+    f_slip, tau_slip, kin = limits
+    profiles: dict[str, np.ndarray] = {}
+    gt: dict[str, float] = {}
+    if cap is not None:  # the ramp stops at the load ceiling and holds there: nothing slips
+        profiles["fy"] = slip_profile(t, peak=cap, kinetic=cap, **shape)
+    elif procedure == "sliding":
+        profiles["fy"] = slip_profile(t, peak=f_slip, kinetic=kin * f_slip, **shape)
+    elif procedure in ("pushing", "rotating"):
+        profiles["tx"] = slip_profile(t, peak=tau_slip, kinetic=kin * tau_slip, **shape)
+        if procedure == "rotating":  # the rotation also drags the object sideways
+            profiles["fz"] = slip_profile(t, peak=0.1 * f_slip, kinetic=0.1 * f_slip, **shape)
+    else:
+        f_star, tau_star = f_slip * math.cos(direction), tau_slip * math.sin(direction)
+        profiles["fy"] = slip_profile(t, peak=f_star, kinetic=kin * f_star, **shape)
+        profiles["tx"] = slip_profile(t, peak=tau_star, kinetic=kin * tau_star, **shape)
+        gt = {"gt_f_t_star_N": f_star, "gt_tau_n_star_Nm": tau_star}
+    return profiles, gt
+
+
 def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=None):
     """Run one dry-run episode of ``spec`` (an :class:`~affordance.campaign.EpisodeSpec`).
 
@@ -117,8 +142,6 @@ def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=
     (unknown procedure or object, pose off the object).  ``meshcat`` is ignored (there is
     nothing to draw).
     """
-    from affordance.campaign.object_check import resolve_object
-
     t_wall = time.perf_counter()
     opts = SyntheticOptions() if options is None else options
     obj = resolve_object(spec.object)
@@ -135,23 +158,9 @@ def synthetic_episode(spec, *, options: SyntheticOptions | None = None, meshcat=
     t_peak = t0 + float(rng.uniform(0.5, 0.8)) * (opts.duration_s - t0 - 0.3)
     direction = float(rng.uniform(0.15, 0.85)) * 0.5 * math.pi  # test pushes only
     shape = {"t_start_s": t0, "t_peak_s": t_peak}
-    profiles: dict[str, np.ndarray] = {}
-    gt: dict[str, float] = {}
     capped = spec.procedure == "sliding" and f_slip > opts.slide_max_force_N
-    if capped:  # the ramp stops at the load ceiling and holds there: nothing slips
-        top = opts.slide_max_force_N
-        profiles["fy"] = slip_profile(t, peak=top, kinetic=top, **shape)
-    elif spec.procedure == "sliding":
-        profiles["fy"] = slip_profile(t, peak=f_slip, kinetic=kin * f_slip, **shape)
-    elif spec.procedure in ("pushing", "rotating"):
-        profiles["tx"] = slip_profile(t, peak=tau_slip, kinetic=kin * tau_slip, **shape)
-        if spec.procedure == "rotating":  # the rotation also drags the object sideways
-            profiles["fz"] = slip_profile(t, peak=0.1 * f_slip, kinetic=0.1 * f_slip, **shape)
-    else:
-        f_star, tau_star = f_slip * math.cos(direction), tau_slip * math.sin(direction)
-        profiles["fy"] = slip_profile(t, peak=f_star, kinetic=kin * f_star, **shape)
-        profiles["tx"] = slip_profile(t, peak=tau_star, kinetic=kin * tau_star, **shape)
-        gt = {"gt_f_t_star_N": f_star, "gt_tau_n_star_Nm": tau_star}
+    profiles, gt = _profiles(spec.procedure, t, shape, (f_slip, tau_slip, kin), direction,
+                             opts.slide_max_force_N if capped else None)  # fmt: skip
     noise = SensorNoise()
     seed_l, seed_r = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
     left = noisy_wrench(profiles, t.size, noise=noise, noise_factor=opts.noise_factor, seed=seed_l)
