@@ -43,6 +43,10 @@ import pandas as pd
 
 from affordance.campaign.config import TRAINING_PROCEDURES, CampaignConfig, CampaignConfigError
 from affordance.campaign.design import EpisodeSpec, derive_seed, reachable_pose_range
+from affordance.campaign.executor import Executor, open_executor
+from affordance.campaign.object_check import object_ref
+from affordance.campaign.runner import default_episode_fn, executor_choice, run_campaign
+from affordance.dataset import load
 from affordance.pipeline.acquisition import (
     Pick,
     band_state,
@@ -50,6 +54,7 @@ from affordance.pipeline.acquisition import (
     next_batch,
     uncertain_poses,
 )
+from affordance.pipeline.fit import VALUE_COLUMNS, FitConfig, fit_procedure_gps
 from affordance.pipeline.gpfit import max_pose_gap_m, pose_gaps
 
 if TYPE_CHECKING:
@@ -167,8 +172,6 @@ EDGE_COUPLING = {"sliding": ("pushing",), "pushing": ("sliding",)}
 def _edges(gps: dict, states, events) -> tuple[dict, dict]:
     """``(edges, posed)`` of every procedure (see :func:`~affordance.pipeline.acquisition.
     next_batch`) from the committed training events."""
-    from affordance.pipeline.fit import VALUE_COLUMNS
-
     level = {s.procedure: s.level for s in states}
     own, posed = {}, {}
     for p in gps:
@@ -268,8 +271,6 @@ def _test_push_poses(gps: dict, config: CampaignConfig, lo, hi, training_x,
 def _fit(dataset, fit_config, issued: set[str]):
     """The round's GPs from the episodes planned so far (``issued``): a resumed campaign
     finds later rounds' episodes committed too, and must plan as the uninterrupted run did."""
-    from affordance.dataset import load
-    from affordance.pipeline.fit import fit_procedure_gps
 
     events = load(dataset).to_pandas()
     events = events[events["episode_id"].isin(issued)].reset_index(drop=True)
@@ -300,9 +301,6 @@ def run_adaptive_campaign(
     Raises :class:`~affordance.campaign.config.CampaignConfigError` as the runner does, and
     for a config without an ``adaptive:`` section.
     """
-    from affordance.campaign.object_check import object_ref
-    from affordance.campaign.runner import run_campaign
-    from affordance.pipeline.fit import FitConfig
 
     if not isinstance(config, CampaignConfig) or config.adaptive is None:
         raise CampaignConfigError(f"{getattr(config, 'source', config)}: no adaptive: section")
@@ -369,8 +367,6 @@ def _check_range(config: CampaignConfig, spec, lo: float, hi: float) -> None:
 @contextlib.contextmanager
 def _executor(config: CampaignConfig, executor, kw: dict):
     """One executor for every round (opened here unless the caller passed one)."""
-    from affordance.campaign.executor import Executor, open_executor
-    from affordance.campaign.runner import default_episode_fn, executor_choice
 
     choice = executor_choice(config, executor, kw.pop("address"))
     if isinstance(choice, Executor):

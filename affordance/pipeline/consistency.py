@@ -17,7 +17,30 @@ import pandas as pd
 from affordance.gp import consistency_test
 from affordance.query.shapes import unit_shape
 
-__all__ = ["SHAPE_SPREAD", "TEST_PUSH_RANDOM_REL", "consistency"]
+__all__ = ["SHAPE_SPREAD", "TEST_PUSH_RANDOM_REL", "consistency", "implied_limits"]
+
+
+def implied_limits(shape, f, tau, F_ref, T_ref):
+    """Limits a slip event implies along a unit ``shape`` (nan where it implies none).
+
+    ``F_imp = f / F_max(tau / T_ref)`` (the force limit, given the torque limit ``T_ref``) and
+    ``T_imp = tau / M_max(f / F_ref)``; nan where the other component alone is at or beyond
+    its reference (``tau >= T_ref`` for ``F_imp``).
+
+    >>> from affordance.query.shapes import unit_shape
+    >>> F, T = implied_limits(unit_shape("linear"), 2.0, 0.05, 4.0, 0.1)
+    >>> float(F), float(T)
+    (4.0, 0.1)
+    """
+    arrays = (np.asarray(v, dtype=float) for v in (f, tau, F_ref, T_ref))
+    f, tau, F_ref, T_ref = np.broadcast_arrays(*arrays)
+    y = np.divide(tau, T_ref, out=np.full(f.shape, np.inf), where=T_ref > 0)
+    x = np.divide(f, F_ref, out=np.full(f.shape, np.inf), where=F_ref > 0)
+    cap_f = np.asarray(shape.max_force_at_torque(np.clip(y, 0.0, 1.0)), float)
+    cap_t = np.asarray(shape.max_torque_at_force(np.clip(x, 0.0, 1.0)), float)
+    F_imp = np.where((y < 1.0) & (cap_f > 0), f / np.where(cap_f > 0, cap_f, 1.0), np.nan)
+    T_imp = np.where((x < 1.0) & (cap_t > 0), tau / np.where(cap_t > 0, cap_t, 1.0), np.nan)
+    return F_imp, T_imp
 
 
 def consistency(
@@ -29,8 +52,6 @@ def consistency(
     alpha: float = 0.01,
 ) -> dict:
     """Fig. 12: are the test pushes consistent with each tau_slip GP? (see the module doc)."""
-    from affordance.pipeline.report import implied_limits
-
     x, f, t = result.push_loads(events)
     shape = unit_shape(projection, pressure=result.model.pressure)
     out: dict = {"projection_surface": projection, "max_force_ratio": max_force_ratio,
@@ -76,8 +97,6 @@ def _implied_variance(result, f, t, mf, T_imp) -> np.ndarray:
     (:data:`TEST_PUSH_RANDOM_REL`) and the spread of ``T_imp`` over the plausible limit
     surfaces (:data:`SHAPE_SPREAD`: half the range, as a std), so the test sees the
     surface's uncertainty, not only the GP's."""
-    from affordance.pipeline.report import implied_limits
-
     vals = []
     for name in SHAPE_SPREAD:
         sh = unit_shape(name, pressure=result.model.pressure)

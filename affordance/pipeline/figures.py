@@ -14,14 +14,17 @@
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from affordance._datafile import atomic_write
+from affordance.pipeline.consistency import implied_limits
 from affordance.pipeline.fit import FitResult
-from affordance.pipeline.report import ground_truth_curves, implied_limits, informative_pushes
+from affordance.pipeline.report import informative_pushes
+from affordance.pipeline.truth import ground_truth_curves
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
 
 __all__ = ["affordance_map", "gp_figure", "limit_surface_figure", "write_figures"]
@@ -30,8 +33,6 @@ __all__ = ["affordance_map", "gp_figure", "limit_surface_figure", "write_figures
 def _plt():
     """pyplot; Agg (files, no display) unless pyplot was set up before, e.g. by a notebook's
     inline backend (whose figures must stay in the notebook)."""
-    import sys
-
     import matplotlib
 
     if "matplotlib.pyplot" not in sys.modules:
@@ -163,7 +164,7 @@ def write_figures(
     """Write the report's figures into ``out_dir``; return their paths.
 
     ``patch``: the station's contact patch for the simulated-world ground truth
-    (:func:`affordance.pipeline.report.truth_patch`); ``None`` plots the analytic one.
+    (:func:`affordance.pipeline.truth.truth_patch`); ``None`` plots the analytic one.
     """
     plt = _plt()
     out_dir = Path(out_dir)

@@ -20,6 +20,11 @@ import os
 import re
 from pathlib import Path
 
+from markdown_it import MarkdownIt
+
+import affordance
+from affordance.dataset._io import atomic_write
+
 __all__ = ["notebook_html", "run_studies", "studies_dir"]
 
 STUDIES = "studies"
@@ -35,8 +40,6 @@ table{border-collapse:collapse;font-size:.9em}td,th{border:1px solid #ccc;paddin
 def studies_dir() -> Path:
     """The checkout's ``studies/`` folder (beside the ``affordance`` package); ``ValueError``
     if this installation has none (the notebooks are not packaged)."""
-    import affordance
-
     path = Path(affordance.__file__).resolve().parents[1] / STUDIES
     if not path.is_dir() or not any(path.glob("*.ipynb")):
         raise ValueError(f"{path}: no study notebooks (run from a checkout of the project)")
@@ -72,8 +75,6 @@ def _output(o, md) -> str:
 
 def notebook_html(nb, title: str) -> str:
     """An executed notebook (nbformat v4) as one offline HTML page (see the module doc)."""
-    from markdown_it import MarkdownIt
-
     md = MarkdownIt("commonmark", {"html": False}).enable("table")
     parts = []
     for cell in nb.cells:
@@ -119,7 +120,6 @@ def run_studies(report_dir, *, smoke: bool, names=None, timeout_s: float = 600.0
     except ImportError as exc:
         raise ValueError(f"running the studies needs nbclient, nbformat and ipykernel "
                          f"(pip install -e '.[studies]'): {exc}") from None  # fmt: skip
-    from affordance.dataset._io import atomic_write
 
     src = studies_dir()
     books = sorted(src.glob("*.ipynb")) if names is None else [src / n for n in names]

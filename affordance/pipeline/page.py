@@ -21,8 +21,12 @@ from __future__ import annotations
 
 import html
 import json
+import math
 from pathlib import Path
 
+from affordance.dataset import load
+from affordance.dataset._io import atomic_write, sha256_file
+from affordance.pipeline.generation import report_status
 from affordance.pipeline.verdict import Statement, statements
 
 __all__ = ["FIGURES", "INDEX", "load_summary", "render_index", "write_index"]
@@ -217,8 +221,6 @@ def _episodes(s: dict, events) -> str:
 
 
 def _event_table(events) -> str:
-    import math
-
     def val(v, scale, fmt):
         return "" if v is None or (isinstance(v, float) and math.isnan(v)) else \
             format(float(v) * scale, fmt)  # fmt: skip
@@ -306,8 +308,6 @@ def _model(s: dict) -> str:
 
 def _events_of(report_dir: Path):
     """The report's event table (pandas) or None: the marker's dataset, else ``dataset/``."""
-    from affordance.dataset import load
-
     where = report_dir / "dataset"
     try:
         marker = json.loads((report_dir / "REPORT.json").read_text(encoding="utf-8"))
@@ -325,8 +325,6 @@ def _events_of(report_dir: Path):
 def render_index(report_dir, summary: dict | None = None, *, events=None) -> str:
     """The page's HTML for ``report_dir`` (see the module doc); ``summary`` default: its
     ``summary.json``; ``events`` default: the report's event table (None if not found)."""
-    from affordance.dataset._io import sha256_file
-    from affordance.pipeline.generation import report_status
 
     report_dir = Path(report_dir)
     s = load_summary(report_dir) if summary is None else summary
@@ -356,8 +354,6 @@ def render_index(report_dir, summary: dict | None = None, *, events=None) -> str
 
 def write_index(report_dir, summary: dict | None = None) -> Path:
     """Write ``report_dir/index.html`` atomically (see :func:`render_index`); its path."""
-    from affordance.dataset._io import atomic_write
-
     report_dir = Path(report_dir)
     text = render_index(report_dir, summary)
     path = report_dir / INDEX

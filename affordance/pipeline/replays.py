@@ -23,6 +23,15 @@ import math
 import time
 from pathlib import Path
 
+from pydrake.geometry import Meshcat
+
+from affordance.campaign.design import EpisodeSpec
+from affordance.dataset import load
+from affordance.dataset._io import atomic_write
+from affordance.procedures import run_episode
+from affordance.procedures.options import EpisodeOptions
+from affordance.station.meshcat import export_html
+
 __all__ = ["INDEX", "PROCEDURES", "REPLAYS", "episode_options", "record_replays", "replay_specs"]
 
 REPLAYS = "replays"
@@ -36,8 +45,6 @@ PROCEDURES = ("sliding", "pushing", "rotating")
 def episode_options(manifest: dict):
     """The campaign's :class:`~affordance.procedures.options.EpisodeOptions` from its manifest
     (the runner records them as a dict; nested settings rebuilt from theirs)."""
-    from affordance.procedures.options import EpisodeOptions
-
     recorded = ((manifest.get("campaign") or {}).get("config") or {}).get("options")
     if not recorded:
         return EpisodeOptions()
@@ -54,8 +61,6 @@ def episode_options(manifest: dict):
 def replay_specs(events, manifest: dict, procedures=PROCEDURES) -> list:
     """One :class:`~affordance.campaign.design.EpisodeSpec` per procedure of ``procedures``
     that the event table holds (see the module doc), with the dataset's row."""
-    from affordance.campaign.design import EpisodeSpec
-
     found = ((manifest.get("campaign") or {}).get("object")) or {}
     out = []
     for proc in procedures:
@@ -88,12 +93,6 @@ def _same(a, b) -> bool:
 def record_replays(dataset_dir, report_dir, *, procedures=PROCEDURES, progress=None) -> dict:
     """Record one replay per procedure into ``report_dir/replays/`` (see the module doc);
     returns the ``replays.json`` content.  ``progress``: a callable taking a message."""
-    from pydrake.geometry import Meshcat
-
-    from affordance.dataset import load
-    from affordance.dataset._io import atomic_write
-    from affordance.procedures import run_episode
-    from affordance.station.meshcat import export_html
 
     ds = load(dataset_dir)
     if "synthetic" in str(((ds.manifest.get("campaign") or {}).get("config") or {})

@@ -71,14 +71,25 @@ from __future__ import annotations
 import json
 import math
 import platform
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from affordance.pipeline.consistency import consistency
+from affordance.dataset import software_versions
+from affordance.dataset._io import atomic_write
+from affordance.pipeline.consistency import consistency, implied_limits
 from affordance.pipeline.fit import FitResult, training_poses
 from affordance.pipeline.trust import intervals, trust_region
+from affordance.pipeline.truth import (
+    TRUTH_GRID,
+    find_object_spec,
+    ground_truth_curves,
+    is_dry_run,
+    object_spec_for,
+    truth_patch,
+)
 from affordance.pipeline.unsafe import unsafe_answers
 
 __all__ = [
@@ -125,29 +136,6 @@ def _frac(mask: np.ndarray) -> float | None:
 
 
 # ------------------------------------------------------------------------------ test pushes
-def implied_limits(shape, f, tau, F_ref, T_ref):
-    """Limits a slip event implies along a unit ``shape`` (nan where it implies none).
-
-    ``F_imp = f / F_max(tau / T_ref)`` (the force limit, given the torque limit ``T_ref``) and
-    ``T_imp = tau / M_max(f / F_ref)``; nan where the other component alone is at or beyond
-    its reference (``tau >= T_ref`` for ``F_imp``).
-
-    >>> from affordance.query.shapes import unit_shape
-    >>> F, T = implied_limits(unit_shape("linear"), 2.0, 0.05, 4.0, 0.1)
-    >>> float(F), float(T)
-    (4.0, 0.1)
-    """
-    arrays = (np.asarray(v, dtype=float) for v in (f, tau, F_ref, T_ref))
-    f, tau, F_ref, T_ref = np.broadcast_arrays(*arrays)
-    y = np.divide(tau, T_ref, out=np.full(f.shape, np.inf), where=T_ref > 0)
-    x = np.divide(f, F_ref, out=np.full(f.shape, np.inf), where=F_ref > 0)
-    cap_f = np.asarray(shape.max_force_at_torque(np.clip(y, 0.0, 1.0)), float)
-    cap_t = np.asarray(shape.max_torque_at_force(np.clip(x, 0.0, 1.0)), float)
-    F_imp = np.where((y < 1.0) & (cap_f > 0), f / np.where(cap_f > 0, cap_f, 1.0), np.nan)
-    T_imp = np.where((x < 1.0) & (cap_t > 0), tau / np.where(cap_t > 0, cap_t, 1.0), np.nan)
-    return F_imp, T_imp
-
-
 def informative_pushes(f, tau, F_ref, T_ref, max_other_ratio: float = 0.5):
     """Masks ``(for_f, for_tau)`` of pushes whose implied limit is well conditioned.
 
@@ -212,109 +200,6 @@ def _ill(implied, lower, other_ratio, mask) -> dict:
 
 
 # ------------------------------------------------------------------------------ ground truth
-def object_spec_for(events: pd.DataFrame, manifest: dict | None = None):
-    """The :class:`ObjectSpec` of the dataset's object, or ``None`` if it cannot be found.
-
-    :func:`find_object_spec` without the reason.
-    """
-    return find_object_spec(events, manifest)[0]
-
-
-def find_object_spec(events: pd.DataFrame, manifest: dict | None = None):
-    """``(spec or None, reason or None)``: the dataset's object's ground truth.
-
-    Tried in order: the object the campaign resolved (the manifest's ``campaign.object``:
-    your model's sidecar by its absolute path, or a shipped name), the campaign's
-    ``object`` relative to the campaign file's folder recorded there, then the events'
-    object name as a shipped object.  ``reason`` says every path tried and why it failed.
-    """
-    from affordance.station.objects import resolve_object_ref
-
-    names = sorted(set(events["object"].astype(str)))
-    if len(names) != 1:
-        return None, f"the dataset holds {len(names)} objects ({names}), not one"
-    camp = (manifest or {}).get("campaign") or {}
-    found = camp.get("object") or {}
-    ref = ((camp.get("config") or {}).get("campaign") or {}).get("object")
-    candidates = [(found.get("sidecar"), None), (ref, found.get("campaign_dir")), (names[0], None)]
-    tried = []
-    for candidate, base in candidates:
-        if not isinstance(candidate, str) or not candidate:
-            continue
-        try:
-            return resolve_object_ref(candidate, base_dir=base).spec, None
-        except ValueError as exc:
-            tried.append(str(exc))
-    return None, "object ground truth not found: " + "; ".join(tried or ["no object recorded"])
-
-
-#: Knot spacing of the patches measured along an object of varying thickness (m).
-TRUTH_KNOT_SPACING_M = 0.02
-#: Poses of the dense truth grid (that of :func:`ground_truth_curves`).
-TRUTH_GRID = 201
-
-
-def _pose_range(result: FitResult) -> tuple[float, float]:
-    X = np.vstack([gp.X_train_ for gp in (result.f_slip_gp, result.tau_slip_gp)])
-    return float(X[:, 0].min()), float(X[:, 0].max())
-
-
-def ground_truth_curves(result: FitResult, spec, n_grid: int = TRUTH_GRID, *, patch=None):
-    """``(x, f_gt, tau_gt)`` on a dense grid over the training poses at the training grip.
-
-    ``patch``: a :class:`affordance.station.truth.ContactPatch` for the simulated world's
-    limits; ``None`` for the object's analytic ones.
-    """
-    lo, hi = _pose_range(result)
-    x = np.linspace(lo, hi, int(n_grid))
-    g = result.training_grip_force_N
-    if patch is not None:
-        from affordance.station.truth import simulated_slip_limits
-
-        f_gt, t_gt = simulated_slip_limits(spec, x, g, patch)
-        return x, np.asarray(f_gt, float), np.asarray(t_gt, float)
-    f_gt = np.asarray(spec.ground_truth_f_slip_N(x, g), float)
-    t_gt = np.asarray(spec.ground_truth_tau_slip_Nm(x, g), float)
-    return x, f_gt, t_gt
-
-
-def is_dry_run(manifest: dict | None) -> bool:
-    """Whether a dataset's episodes are synthetic (its manifest names the dry-run episode)."""
-    config = ((manifest or {}).get("campaign") or {}).get("config") or {}
-    return "synthetic" in str(config.get("episode_fn") or "")
-
-
-def truth_patch(result: FitResult, spec, manifest: dict | None):
-    """The station's contact patch at the training grip force for the simulated-world truth,
-    with the campaign's pad mesh (``options.fast_pad_mesh``); ``None`` for a dry run.
-
-    A face of uniform thickness: the settled grasp slid to each of the :data:`TRUTH_GRID`
-    grid poses (:func:`affordance.procedures.contact_patch.sweep_contact_patch`, Drake's own
-    polygons at each; ~10 s in all).  An object of varying thickness has a patch (and a squeeze)
-    that depends on the pose: then patches at knots at most :data:`TRUTH_KNOT_SPACING_M`
-    apart over the training poses (:class:`affordance.station.truth.PatchesAlong`; ~1 s
-    each).
-    """
-    if is_dry_run(manifest):
-        return None
-    from affordance.procedures.contact_patch import measure_contact_patches, sweep_contact_patch
-    from affordance.station.hardware import LEFT_HAND, LEFT_HAND_FAST
-
-    config = ((manifest or {}).get("campaign") or {}).get("config") or {}
-    options = config.get("options") or {}
-    hand = LEFT_HAND_FAST if options.get("fast_pad_mesh") else LEFT_HAND
-    found = ((manifest or {}).get("campaign") or {}).get("object") or {}
-    ref = found.get("sidecar") or spec.name  # your model by its resolved path
-    g = result.training_grip_force_N
-    lo, hi = _pose_range(result)
-    if spec.thickness_m and np.ptp(spec.thickness_m) > 0:
-        n = max(2, int(np.ceil((hi - lo) / TRUTH_KNOT_SPACING_M - 1e-9)) + 1)
-        return measure_contact_patches(ref, g, np.linspace(lo, hi, n), pad=hand.sphere_pad)
-    # Drake's own polygons at every grid pose: one patch moved along would keep those of
-    # the pose it was measured at (docs/experiments/truth_ripple.md)
-    return sweep_contact_patch(ref, g, np.linspace(lo, hi, TRUTH_GRID), pad=hand.sphere_pad)
-
-
 def simulated_truth(result: FitResult, events: pd.DataFrame) -> dict:
     """The simulator's own slip-onset loads (``gt_f_slip_N`` / ``gt_tau_slip_Nm`` of the
     training episodes) against the band, and against the object's analytic values
@@ -459,10 +344,6 @@ def extraction_error(events: pd.DataFrame) -> dict:
 # ------------------------------------------------------------------------------ summary
 def versions() -> dict:
     """Versions of the software that made the summary."""
-    from importlib import metadata
-
-    from affordance.dataset import software_versions
-
     out = dict(software_versions())
     out["python"] = platform.python_version()
     for pkg in ("torch", "gpytorch", "scikit-learn", "scipy", "pandas"):
@@ -509,26 +390,9 @@ def build_summary(
     world's (:func:`truth_patch`), or the analytic one for a dry run or without a manifest
     (then ``ground_truth_detail.truth`` says ``"analytic"``).
     """
-    if spec is None:
-        why = find_object_spec(events, manifest)[1] if manifest is not None else None
-        gt = {"f_slip": None, "tau_slip": None, "reason": why or "object ground truth not found"}
-    else:
-        note = None if manifest is not None else "no dataset manifest given"
-        try:
-            patch = truth_patch(result, spec, manifest) if manifest is not None else None
-            gt = ground_truth_coverage(result, spec, patch=patch)
-        except (RuntimeError, ValueError) as exc:  # e.g. pads that do not both touch
-            note = f"simulated truth unavailable: {exc}"
-            gt = ground_truth_coverage(result, spec)
-        if note is not None:
-            gt["truth_note"] = note
+    gt = _ground_truth(result, events, spec, manifest)
     push = push_coverage(result, events)
-    unsafe = None
-    if spec is not None:
-        try:
-            unsafe = unsafe_answers(result, spec, patch=_patch_or_none(result, spec, manifest))
-        except (RuntimeError, ValueError) as exc:
-            unsafe = {"fraction": None, "reason": str(exc)}
+    unsafe = None if spec is None else _unsafe(result, spec, manifest)
     summary = {
         "seed": seed,
         "test_push_coverage": {k: push[k] for k in _KEYS},
@@ -540,15 +404,7 @@ def build_summary(
         "extraction_error": extraction_error(events),
         "consistency": consistency(result, events),
         "episodes": episode_counts(events),
-        "model": {
-            **result.model.settings(),
-            "tau_procedure": result.tau_procedure,
-            "fit": result.config.to_dict(),
-            "n_training": result.n_training,
-            "hyperparameters": result.hyperparameters(),
-            "fit_warnings": list(result.fit_warnings),
-            "procedures": result.adequacy(),
-        },
+        "model": _model(result),
         "model_adequacy": {
             "adequate": result.model_adequate,
             "notes": list(result.model.adequacy_notes),
@@ -563,6 +419,45 @@ def build_summary(
     return sanitize(summary)
 
 
+def _ground_truth(result: FitResult, events: pd.DataFrame, spec, manifest) -> dict:
+    """``ground_truth_detail``: the coverage of the simulated world's truth where its patch
+    can be measured, else of the analytic one (``truth_note`` says why), or why none."""
+    if spec is None:
+        why = find_object_spec(events, manifest)[1] if manifest is not None else None
+        return {"f_slip": None, "tau_slip": None, "reason": why or "object ground truth not found"}
+    note = None if manifest is not None else "no dataset manifest given"
+    try:
+        patch = truth_patch(result, spec, manifest) if manifest is not None else None
+        gt = ground_truth_coverage(result, spec, patch=patch)
+    except (RuntimeError, ValueError) as exc:  # e.g. pads that do not both touch
+        note = f"simulated truth unavailable: {exc}"
+        gt = ground_truth_coverage(result, spec)
+    if note is not None:
+        gt["truth_note"] = note
+    return gt
+
+
+def _unsafe(result: FitResult, spec, manifest) -> dict:
+    """:func:`unsafe_answers`, or why it cannot be computed."""
+    try:
+        return unsafe_answers(result, spec, patch=_patch_or_none(result, spec, manifest))
+    except (RuntimeError, ValueError) as exc:
+        return {"fraction": None, "reason": str(exc)}
+
+
+def _model(result: FitResult) -> dict:
+    """The summary's ``model`` block: settings, fit, hyperparameters, per-procedure checks."""
+    return {
+        **result.model.settings(),
+        "tau_procedure": result.tau_procedure,
+        "fit": result.config.to_dict(),
+        "n_training": result.n_training,
+        "hyperparameters": result.hyperparameters(),
+        "fit_warnings": list(result.fit_warnings),
+        "procedures": result.adequacy(),
+    }
+
+
 def _patch_or_none(result: FitResult, spec, manifest):
     try:
         return truth_patch(result, spec, manifest) if manifest is not None else None
@@ -572,8 +467,6 @@ def _patch_or_none(result: FitResult, spec, manifest):
 
 def write_summary(summary: dict, path) -> Path:
     """Write ``summary`` as strict, sorted JSON atomically."""
-    from affordance.dataset._io import atomic_write
-
     path = Path(path)
     text = json.dumps(sanitize(summary), indent=2, sort_keys=True, allow_nan=False) + "\n"
     atomic_write(path, text.encode())

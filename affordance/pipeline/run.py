@@ -35,7 +35,19 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from affordance.campaign import named_campaign
+from affordance.campaign.config import load_campaign_config
+from affordance.campaign.runner import run_campaign
+from affordance.campaign.synthetic import synthetic_episode
+from affordance.dataset import load
+from affordance.pipeline import figures as figs
+from affordance.pipeline import report
+from affordance.pipeline.adaptive import run_adaptive_campaign
 from affordance.pipeline.fit import FitConfig, FitError, FitResult, fit_dataset
+from affordance.pipeline.generation import ReportGeneration, mark_incomplete
+from affordance.pipeline.notebooks import run_studies
+from affordance.pipeline.page import write_index
+from affordance.pipeline.replays import record_replays
 
 __all__ = ["RunConfig", "RunResult", "campaign_config", "refit_report", "run_pipeline"]
 
@@ -100,9 +112,6 @@ class RunResult:
 
 def campaign_config(run: RunConfig):
     """The campaign of a run: ``--config`` YAML, else the default (smoke) one; ``--seed``."""
-    from affordance.campaign import named_campaign
-    from affordance.campaign.config import load_campaign_config
-
     if run.config_path is not None:
         config = load_campaign_config(run.config_path)
     else:
@@ -121,9 +130,6 @@ def _say(progress: bool, message: str) -> None:
 
 def _partial_summary(dataset_dir: Path, config, error: str, wall_time_s: float) -> dict:
     """What can be said of a campaign whose GPs cannot be fitted (the same top-level keys)."""
-    from affordance.dataset import load
-    from affordance.pipeline import report
-
     events = load(dataset_dir).to_pandas()
     none = {"f_slip": None, "tau_slip": None}
     return report.sanitize(
@@ -149,8 +155,6 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     ``campaign_fn(config, out_dir, workers=, progress=[, episode_fn=, executor=, address=])``
     runs the campaign (default :func:`affordance.campaign.runner.run_campaign`).
     """
-    from affordance.pipeline import report
-
     run = RunConfig() if run is None else run
     if run.replays and run.dry_run:
         raise ValueError("replays need the simulation: a dry run has no Drake scene to record")
@@ -159,13 +163,37 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
     out = Path(run.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     dataset_dir = out / "dataset"
-    if campaign_fn is None and config.adaptive is not None:
-        from affordance.pipeline.adaptive import run_adaptive_campaign
+    outcome = _campaign(run, config, _campaign_fn(run, config, campaign_fn), dataset_dir, t0)
+    timing = {}
+    if run.replays:  # before the page, which links them (timing.replays_s)
+        t_rep = time.perf_counter()
+        record_replays(dataset_dir, out, progress=lambda m: _say(run.progress, m))
+        timing["replays_s"] = time.perf_counter() - t_rep
+    t1 = time.perf_counter()
+    fit = _fit_or_partial(run, config, dataset_dir, out, t0)
+    campaign = _campaign_block(run, config, outcome)
+    result = _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
+    if run.studies:  # on the committed report; then the page again, linking them
+        run_studies(out, smoke=run.smoke, progress=lambda m: _say(run.progress, m))
+        write_index(out, result.summary)
+    return result
 
-        def campaign_fn(config, out_dir, **kw):
-            return run_adaptive_campaign(config, out_dir, fit=run.fit, **kw)
-    elif campaign_fn is None:
-        from affordance.campaign.runner import run_campaign as campaign_fn
+
+def _campaign_fn(run: RunConfig, config, campaign_fn: Callable | None) -> Callable:
+    """The given campaign function, else the adaptive or the fixed campaign of ``config``."""
+    if campaign_fn is not None:
+        return campaign_fn
+    if config.adaptive is None:
+        return run_campaign
+
+    def adaptive(config, out_dir, **kw):
+        return run_adaptive_campaign(config, out_dir, fit=run.fit, **kw)
+
+    return adaptive
+
+
+def _campaign(run: RunConfig, config, campaign_fn: Callable, dataset_dir: Path, t0: float):
+    """Run the campaign into ``dataset_dir`` (synthetic episodes for a dry run)."""
     if config.adaptive is None:
         what = f"~{sum(d.count for d in config.designs)} episodes"
     else:
@@ -174,44 +202,35 @@ def run_pipeline(run: RunConfig | None = None, *, campaign_fn: Callable | None =
                        f"-> {dataset_dir}")  # fmt: skip
     kw = {}
     if run.dry_run:
-        from affordance.campaign.synthetic import synthetic_episode
-
         kw["episode_fn"] = synthetic_episode
     kw.update({k: v for k, v in (("executor", run.executor), ("address", run.address)) if v})
     outcome = campaign_fn(config, dataset_dir, workers=run.workers, progress=run.progress, **kw)
     _say(run.progress, f"campaign done in {time.perf_counter() - t0:.1f} s")
-    timing = {}
-    if run.replays:  # before the page, which links them (timing.replays_s)
-        from affordance.pipeline.replays import record_replays
+    return outcome
 
-        t_rep = time.perf_counter()
-        record_replays(dataset_dir, out, progress=lambda m: _say(run.progress, m))
-        timing["replays_s"] = time.perf_counter() - t_rep
-    t1 = time.perf_counter()
+
+def _fit_or_partial(run: RunConfig, config, dataset_dir: Path, out: Path, t0: float):
+    """The GPs of the dataset; if they cannot be fitted, a summary without a model is
+    written (the report marked incomplete) and the :class:`FitError` raised names it."""
     _say(run.progress, "fitting the GPs")
     try:
-        fit = fit_dataset(dataset_dir, run.fit)
+        return fit_dataset(dataset_dir, run.fit)
     except FitError as exc:
-        from affordance.pipeline.generation import mark_incomplete
-
         partial = _partial_summary(dataset_dir, config, str(exc), time.perf_counter() - t0)
         mark_incomplete(out)  # a summary without a model: never a complete report
         path = report.write_summary(partial, out / "summary.json")
         raise FitError(f"{exc} (campaign summary without a model: {path})") from None
+
+
+def _campaign_block(run: RunConfig, config, outcome) -> dict:
+    """The summary's ``campaign`` block (the adaptive rounds' record when there are some)."""
     campaign = {"object": config.object, "seed": config.seed, "smoke": bool(run.smoke),
                 "dry_run": bool(run.dry_run),
                 "design": "adaptive" if config.adaptive is not None else "fixed"}  # fmt: skip
     if config.adaptive is not None and hasattr(outcome, "to_dict"):
         campaign["adaptive"] = {k: v for k, v in outcome.to_dict().items()
                               if k not in ("dataset_path", "campaign")}  # fmt: skip
-    result = _save_and_report(fit, run, out, dataset_dir, campaign, t0, t1, timing)
-    if run.studies:  # on the committed report; then the page again, linking them
-        from affordance.pipeline.notebooks import run_studies
-        from affordance.pipeline.page import write_index
-
-        run_studies(out, smoke=run.smoke, progress=lambda m: _say(run.progress, m))
-        write_index(out, result.summary)
-    return result
+    return campaign
 
 
 def _save_and_report(
@@ -225,11 +244,6 @@ def _save_and_report(
     timing: dict | None = None,
 ) -> RunResult:
     """Model files, figures and ``summary.json`` of a fit (the second half of the job)."""
-    from affordance.dataset import load
-    from affordance.pipeline import figures as figs
-    from affordance.pipeline import report
-    from affordance.pipeline.generation import ReportGeneration
-
     gen = ReportGeneration(out)  # staged, then committed as one generation
     model_path = gen.final("model")
     fit.model.save(gen.path("model"))
@@ -240,33 +254,22 @@ def _save_and_report(
     ds = load(dataset_dir)
     events = ds.to_pandas()
     spec = report.object_spec_for(events, ds.manifest)
-    paths: tuple[Path, ...] = ()
-    if run.figures:
-        patch = None  # the simulated world's ground truth (measured once, cached)
-        if spec is not None:
-            try:
-                patch = report.truth_patch(fit, spec, ds.manifest)
-            except (RuntimeError, ValueError):  # build_summary records why
-                patch = None
-        staged = figs.write_figures(fit, events, gen.path("figures"), spec=spec, patch=patch)
-        paths = tuple(gen.final(str(p.relative_to(gen.stage))) for p in staged)
+    paths = _figures(fit, run, events, spec, ds.manifest, gen)
     t3 = time.perf_counter()
-    extra = {
-        "campaign": {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]},
-        "timing": {
-            "campaign_s": t1 - t0 - (timing or {}).get("replays_s", 0.0),
-            "fit_s": t2 - t1,
-            "report_s": t3 - t2,
-            **(timing or {}),
-        },
+    timing = {
+        "campaign_s": t1 - t0 - (timing or {}).get("replays_s", 0.0),
+        "fit_s": t2 - t1,
+        "report_s": t3 - t2,
+        **(timing or {}),
     }
+    campaign = {**campaign, "dataset_sha256": ds.manifest["event_table"]["sha256"]}
     summary = report.build_summary(
         fit,
         events,
         spec=spec,
         seed=campaign.get("seed"),
         wall_time_s=t3 - t0,
-        extra=extra,
+        extra={"campaign": campaign, "timing": timing},
         manifest=ds.manifest,
     )
     summary["timing"]["summary_s"] = time.perf_counter() - t3  # includes the truth's patch
@@ -275,9 +278,7 @@ def _save_and_report(
     gen.record_dataset(dataset_dir, ds.manifest)
     gen.commit()
     summary_path = gen.final("summary.json")
-    from affordance.pipeline.page import write_index  # a view of the generation, after it
-
-    write_index(out, summary)
+    write_index(out, summary)  # a view of the generation, after it
     _say(run.progress, f"done in {t3 - t0:.1f} s: {summary_path}")
     return RunResult(
         out_dir=out,
@@ -288,6 +289,21 @@ def _save_and_report(
         summary=summary,
         fit=fit,
     )
+
+
+def _figures(fit: FitResult, run: RunConfig, events, spec, manifest, gen) -> tuple[Path, ...]:
+    """The report's figures, staged in ``gen`` (none with ``run.figures`` off); their final
+    paths.  The truth curves are the simulated world's where its patch can be measured."""
+    if not run.figures:
+        return ()
+    patch = None  # the simulated world's ground truth (measured once, cached)
+    if spec is not None:
+        try:
+            patch = report.truth_patch(fit, spec, manifest)
+        except (RuntimeError, ValueError):  # build_summary records why
+            patch = None
+    staged = figs.write_figures(fit, events, gen.path("figures"), spec=spec, patch=patch)
+    return tuple(gen.final(str(p.relative_to(gen.stage))) for p in staged)
 
 
 def refit_report(
@@ -306,9 +322,6 @@ def refit_report(
     its parent).  The campaign block of the summary comes from the dataset's manifest
     (``smoke`` is ``None``: a manifest does not record it); ``timing.campaign_s`` is 0.
     """
-    from affordance.dataset import load
-    from affordance.pipeline import report
-
     run = RunConfig(out_dir=Path(out_dir), progress=progress, figures=figures,
                     fit=FitConfig() if fit is None else fit)  # fmt: skip
     dataset_dir = Path(dataset_dir)

@@ -18,16 +18,24 @@ from __future__ import annotations
 
 import dataclasses as dc
 import hashlib
+import os
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from affordance import __version__
+from affordance.campaign import paper_campaign, run_campaign
+from affordance.campaign.synthetic import synthetic_episode
+from affordance.dataset import load
 from affordance.limit_surface import fit_errors
 from affordance.pipeline.fit import FitConfig, FitResult, fit_dataset
-from affordance.pipeline.report import is_dry_run, object_spec_for, truth_patch
+from affordance.pipeline.generation import report_status
+from affordance.pipeline.run import RunConfig, run_pipeline  # resumes, then refits
+from affordance.pipeline.truth import is_dry_run, object_spec_for, truth_patch
 from affordance.query.shapes import fit_superellipse_exponent, unit_shape
+from affordance.station.truth import simulated_slip_limits
 
 __all__ = [
     "StudyData",
@@ -85,8 +93,6 @@ def _inline_figures() -> None:
 def setup(*, fit: FitConfig | None = None) -> StudySetup:
     """The shared setup of the study notebooks (see the module doc); prints the data's
     source, its number of episodes and the object."""
-    import os
-
     smoke = "CI" in os.environ
     _inline_figures()
     figures_dir = Path(os.environ.get(FIGURES_DIR_ENV, "figures"))
@@ -103,13 +109,7 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
 
     Smoke mode fits with the scikit-learn backend (same answers, no torch start-up).
     """
-    from affordance.dataset import load
-
     if smoke:
-        from affordance import __version__
-        from affordance.campaign import paper_campaign, run_campaign
-        from affordance.campaign.synthetic import synthetic_episode
-
         # shared by the notebooks of one session: a rerun resumes (skips every episode);
         # keyed by the campaign so a changed default never meets an old folder
         config = paper_campaign()
@@ -120,12 +120,8 @@ def study_data(smoke: bool, *, report_dir="report", fit: FitConfig | None = None
         source = "dry run of the default campaign (smoke mode)"
         fit = FitConfig(backend="sklearn") if fit is None else fit
     else:
-        from affordance.pipeline.generation import report_status
-
         path = Path(report_dir) / "dataset"
         if not (path / "manifest.json").is_file() or not report_status(report_dir).complete:
-            from affordance.pipeline.run import RunConfig, run_pipeline  # resumes, then refits
-
             run_pipeline(RunConfig(out_dir=Path(report_dir)))
         source = f"simulated campaign in {path}"
     ds = load(path)
@@ -149,8 +145,6 @@ def _limits(data: StudyData, x: np.ndarray, which: str):
         return mf, mt
     g = data.fit.training_grip_force_N
     if data.patch is not None:
-        from affordance.station.truth import simulated_slip_limits
-
         f, t = simulated_slip_limits(data.spec, x, g, data.patch)
         return np.asarray(f, float), np.asarray(t, float)
     return (

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from affordance.pipeline.truth import ground_truth_curves
 from affordance.query.shapes import unit_shape
 
 __all__ = ["UNSAFE_DIRECTIONS_DEG", "UNSAFE_MAGNITUDES", "unsafe_answers"]
@@ -30,8 +31,6 @@ def unsafe_answers(result, spec, *, patch=None, n_poses: int = 41) -> dict:
     <affordance.query.AffordanceModel.query>` calls ``safe``; ``worst``: the pose, direction
     and magnitude of the largest unsafe load it accepted.
     """
-    from affordance.pipeline.report import ground_truth_curves
-
     x, f_gt, t_gt = ground_truth_curves(result, spec, n_poses, patch=patch)
     true = unit_shape("virtual", pressure="hertz")
     th = np.deg2rad(np.asarray(UNSAFE_DIRECTIONS_DEG))
