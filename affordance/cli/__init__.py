@@ -3,6 +3,11 @@
 Each subcommand lives in its own module of this package and registers itself
 on :data:`app` when imported; :data:`_COMMAND_MODULES` lists them.  Errors reach the user
 as one line (:mod:`affordance.cli._errors`): exit code 2 for bad input, never a traceback.
+
+The command modules import the library (and scipy, pydrake) inside the command functions,
+when a command runs: importing it all would make every start, ``affordance --help``
+included, take seconds (~3 s on the 2-core dev machine) instead of ~0.35 s.  That is the
+one reason for a function-local import here (``tests/test_architecture.py`` holds it).
 """
 
 from __future__ import annotations

@@ -54,11 +54,9 @@ def campaign_command(
 ) -> None:
     """Run every episode of a campaign in parallel into a resumable slip-event dataset."""
     from affordance.campaign import (
-        CampaignConfigError,
         ExecutorError,
         load_campaign_config,
         named_campaign,
-        run_campaign,
         smoke_campaign,
     )
 
@@ -74,29 +72,39 @@ def campaign_command(
             cfg = smoke_campaign(cfg)
         kw = {"workers": workers, "progress": not no_progress, "episode_fn": episode_fn,
               "executor": executor, "address": address}  # fmt: skip
-        if cfg.adaptive is not None:
-            if procedure:
-                raise CampaignConfigError(
-                    "--procedure: an adaptive campaign plans every procedure together"
-                )
-            from affordance.pipeline.adaptive import run_adaptive_campaign
-
-            adaptive = run_adaptive_campaign(cfg, out, **kw)
-            result = adaptive.campaign  # every round's episodes, on the executor they ran on
-        else:
-            result = run_campaign(cfg, out, procedures=procedure or None, **kw)
+        result, adaptive = _run(cfg, out, procedure, kw)
     except ExecutorError as exc:  # episodes lost on the cluster: the rest is committed
         fail(str(exc), 1)
     except KeyboardInterrupt:
         fail(f"interrupted; the committed episodes are kept: rerun to resume into {out}", 130)
+    _print_result(result, adaptive, as_json)
+
+
+def _run(cfg, out: Path, procedure, kw: dict) -> tuple:
+    """``(campaign result, adaptive result or None)`` of the fixed or adaptive campaign."""
+    from affordance.campaign import CampaignConfigError, run_campaign
+    from affordance.pipeline.adaptive import run_adaptive_campaign
+
+    if cfg.adaptive is None:
+        return run_campaign(cfg, out, procedures=procedure or None, **kw), None
+    if procedure:
+        raise CampaignConfigError(
+            "--procedure: an adaptive campaign plans every procedure together"
+        )
+    adaptive = run_adaptive_campaign(cfg, out, **kw)
+    return adaptive.campaign, adaptive  # every round's episodes, on the executor they ran on
+
+
+def _print_result(result, adaptive, as_json: bool) -> None:
+    """The campaign's summary (and the adaptive rounds'), as text or JSON."""
     if as_json:
         doc = result.to_dict()
-        if cfg.adaptive is not None:
+        if adaptive is not None:
             doc["adaptive"] = adaptive.to_dict()
         typer.echo(json.dumps(doc, indent=2))
     else:
         typer.echo(result.summary())
-        if cfg.adaptive is not None:
+        if adaptive is not None:
             typer.echo(f"adaptive: {adaptive.n_training} training episodes in "
                        f"{len(adaptive.rounds)} rounds (stopped at the {adaptive.stopped}), "
                        f"{len(adaptive.test_push_poses_m)} test pushes")  # fmt: skip

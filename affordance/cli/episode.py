@@ -13,6 +13,8 @@ import math
 from pathlib import Path
 
 import typer
+from rich.console import Console
+from rich.table import Table
 
 from affordance.cli import app
 from affordance.cli._errors import check_output, fail, out_path
@@ -121,9 +123,6 @@ def episode_command(
 
 
 def _print_table(summary: dict) -> None:
-    from rich.console import Console
-    from rich.table import Table
-
     table = Table(title=f"affordance episode: {summary['procedure']} on {summary['object']}")
     table.add_column("", justify="left")
     table.add_column("value", justify="right")

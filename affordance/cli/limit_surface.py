@@ -42,7 +42,7 @@ def _min_grip_scaled(kind: str, vls, force_N: float, torque_Nm: float) -> float:
     At grip ``s f0`` the intercepts are ``mu s f0`` and ``k mu s f0 a0 s^gamma``; solve
     ``gauge(x0 / s, y0 / s^(1 + gamma)) = 1`` with the loads ``(x0, y0)`` normalized at ``f0``.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # not at CLI start (package doc)
 
     x0 = force_N / vls.max_force_N
     y0 = abs(torque_Nm) / vls.max_torque_Nm

@@ -7,6 +7,8 @@ import math
 from pathlib import Path
 
 import typer
+from rich.console import Console
+from rich.table import Table
 
 from affordance.cli import app
 from affordance.cli._errors import fail
@@ -76,9 +78,6 @@ def query_command(
     if as_json:
         typer.echo(json.dumps(rows if len(rows) > 1 else rows[0], indent=2, allow_nan=False))
         return
-    from rich.console import Console
-    from rich.table import Table
-
     table = Table(title=f"affordance query: wrench H = {w}")
     table.add_column("", justify="left")
     for row in rows:

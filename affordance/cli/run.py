@@ -68,16 +68,8 @@ def run_command(
     from affordance.pipeline.fit import FitConfig
     from affordance.pipeline.run import RunConfig, run_pipeline
 
-    if workers is not None and workers < 0:
-        raise ValueError(f"--workers must be >= 0, got {workers}")
-    if seed is not None and seed < 0:
-        raise ValueError(f"--seed must be >= 0, got {seed}")
-    if config is not None and not config.is_file():
-        raise ValueError(f"--config {config}: no such campaign file")
-    check_output("--out", out, kind="folder")
+    _check_options(out, seed, workers, config, replays, dry_run)
     smoke = smoke or "CI" in os.environ
-    if replays and dry_run:
-        raise ValueError("--replays needs the simulation: a dry run has no Drake scene to record")
     run = RunConfig(
         out_dir=out,
         seed=seed,
@@ -104,9 +96,26 @@ def run_command(
         if not str(exc).startswith("study notebooks failed"):
             raise
         fail(str(exc), code=1)
+    _print_result(result, studies)
+
+
+def _check_options(out: Path, seed, workers, config, replays, dry_run: bool) -> None:
+    """``ValueError`` naming the option for a bad value (the CLI prints it as one line)."""
+    if workers is not None and workers < 0:
+        raise ValueError(f"--workers must be >= 0, got {workers}")
+    if seed is not None and seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {seed}")
+    if config is not None and not config.is_file():
+        raise ValueError(f"--config {config}: no such campaign file")
+    check_output("--out", out, kind="folder")
+    if replays and dry_run:
+        raise ValueError("--replays needs the simulation: a dry run has no Drake scene to record")
+
+
+def _print_result(result, studies: bool) -> None:
+    """Where the report is, what it holds and how good the model is (the summary's lines)."""
     s = result.summary
-    tp, gt, ex, ep = (s["test_push_coverage"], s["ground_truth_coverage"],
-                      s["extraction_error"], s["episodes"])  # fmt: skip
+    ep = s["episodes"]
     typer.echo(f"report: {result.out_dir}  (model: {result.model_path})")
     typer.echo(f"report page: {result.out_dir / 'index.html'}")
     gtd = s.get("ground_truth_detail") or {}
@@ -120,6 +129,19 @@ def run_command(
     if ad:
         typer.echo(f"adaptive design: {ad['n_training']} training episodes in "
                    f"{len(ad['rounds'])} rounds, stopped at the {ad['stopped']}")  # fmt: skip
+    _print_quality(s)
+    rep_s = (s.get("timing") or {}).get("replays_s")
+    if rep_s is not None:
+        typer.echo(f"replays: {result.out_dir / 'replays'} ({rep_s:.1f} s of the wall time)")
+    if studies:
+        typer.echo(f"studies: {result.out_dir / 'studies'}")
+    typer.echo(f"wall time: {s['wall_time_s']:.1f} s")
+
+
+def _print_quality(s: dict) -> None:
+    """The summary's model adequacy, coverages, extraction error, consistency and unsafe
+    answers, one line each."""
+    tp, gt, ex = s["test_push_coverage"], s["ground_truth_coverage"], s["extraction_error"]
     fit = s.get("model_adequacy") or {}
     if fit.get("adequate") is False:
         typer.echo("MODEL CANNOT VOUCH FOR ITS BOUNDS (every query answers not safe):")
@@ -145,9 +167,3 @@ def run_command(
     if un.get("fraction") is not None:
         typer.echo(f"unsafe answers (loads 2-50 % beyond the true limit called safe): "
                    f"{_fmt(un['fraction'])}")  # fmt: skip
-    rep_s = (s.get("timing") or {}).get("replays_s")
-    if rep_s is not None:
-        typer.echo(f"replays: {result.out_dir / 'replays'} ({rep_s:.1f} s of the wall time)")
-    if studies:
-        typer.echo(f"studies: {result.out_dir / 'studies'}")
-    typer.echo(f"wall time: {s['wall_time_s']:.1f} s")
