@@ -20,7 +20,7 @@ OPTIONAL = ("matplotlib", "ray", "torch", "gpytorch", "pydrake.geometry", "panda
             "filterpy")  # fmt: skip
 
 #: What the command line imports when a command runs, not at start: the library, scipy
-#: and pydrake (``affordance --help`` in ~0.35 s instead of ~3 s; affordance/cli/__init__).
+#: and pydrake (``affordance --help`` in ~0.5 s instead of ~5 s; affordance/cli/__init__).
 CLI_LAZY = ("affordance", "scipy", "pydrake")
 
 #: The packages and modules whose functions import only what :data:`OPTIONAL` allows

@@ -6,7 +6,7 @@ as one line (:mod:`affordance.cli._errors`): exit code 2 for bad input, never a 
 
 The command modules import the library (and scipy, pydrake) inside the command functions,
 when a command runs: importing it all would make every start, ``affordance --help``
-included, take seconds (~3 s on the 2-core dev machine) instead of ~0.35 s.  That is the
+included, take ~5 s instead of ~0.5 s (measured on the shared 2-core dev machine).  That is the
 one reason for a function-local import here (``tests/test_architecture.py`` holds it).
 """
 
