@@ -7,12 +7,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.sim.pads import (
     SPHERE_PAD_TORSION_EXPONENT,
     sphere_pad_torsion_prefactor,
     sphere_pad_torsional_limit,
 )
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 
 pytestmark = pytest.mark.drake
 

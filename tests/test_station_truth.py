@@ -8,7 +8,6 @@ import pytest
 pytest.importorskip("pydrake")
 
 from affordance.campaign.design import EpisodeSpec
-from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.procedures import run_episode
 from affordance.procedures.contact_patch import (
     measure_contact_patch,
@@ -16,6 +15,7 @@ from affordance.procedures.contact_patch import (
     sweep_contact_patch,
 )
 from affordance.procedures.options import EpisodeOptions
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.station.hardware import LEFT_HAND
 from affordance.station.objects import get_object
 from affordance.station.truth import PatchesAlong, simulated_slip_limits

@@ -42,10 +42,10 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from affordance.soft_contact import hydroelastic_sphere_contact_radius
 from affordance.gp import SlipBoundGP, select_kernel
 from affordance.gp.warp import arc_length_warp
 from affordance.pipeline.noise import CALIBRATION, ErrorBudget, NoiseEstimate, estimate_noise
+from affordance.soft_contact import hydroelastic_sphere_contact_radius
 from affordance.station.hardware import LEFT_HAND
 
 __all__ = ["Adequacy", "ProcedureFit", "fit_procedure", "max_pose_gap_m", "pose_gaps"]

@@ -29,9 +29,9 @@ from functools import lru_cache
 import numpy as np
 
 from affordance._validation import as_positive
-from affordance.soft_contact import hydroelastic_sphere_slip_torque
 from affordance.limit_surface import VirtualLimitSurface
 from affordance.sim.pads import SpherePad
+from affordance.soft_contact import hydroelastic_sphere_slip_torque
 
 __all__ = ["TwoPadGripModel", "paraboloid_pressure"]
 

@@ -28,7 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from affordance._validation import as_nonnegative, as_positive
-from affordance.soft_contact import hydroelastic_sphere_contact_radius, hydroelastic_sphere_slip_torque
+from affordance.soft_contact import (
+    hydroelastic_sphere_contact_radius,
+    hydroelastic_sphere_slip_torque,
+)
 
 __all__ = [
     "SPHERE_PAD_TORSION_EXPONENT",
