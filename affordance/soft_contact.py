@@ -133,6 +133,15 @@ def hertz_contact_radius(normal_force_N, radius_m, effective_modulus_Pa) -> np.n
     return np.cbrt(3.0 * r * f_n / (4.0 * e_star))
 
 
+def _moment_args(mu, normal_force_N, contact_radius_m) -> tuple:
+    """``(mu, f_n N, a m)`` of a closed-form slip moment, each checked ``>= 0``."""
+    return (
+        as_nonnegative("mu", mu),
+        as_nonnegative("normal_force_N", normal_force_N),
+        as_nonnegative("contact_radius_m", contact_radius_m),
+    )
+
+
 def hertz_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
     """Full-slip torsional moment of a Hertzian patch ([Bogaard] Eq. 4).
 
@@ -143,9 +152,7 @@ def hertz_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
     >>> round(float(hertz_slip_moment(0.5, 10.0, 0.004)), 9)  # 0.5*3pi/16*0.004*10
     0.011780972
     """
-    mu = as_nonnegative("mu", mu)
-    f_n = as_nonnegative("normal_force_N", normal_force_N)
-    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    mu, f_n, a = _moment_args(mu, normal_force_N, contact_radius_m)
     return mu * (3.0 * np.pi / 16.0) * a * f_n
 
 
@@ -160,9 +167,7 @@ def uniform_disk_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray
     >>> round(float(uniform_disk_slip_moment(0.5, 10.0, 0.006)), 12)
     0.02
     """
-    mu = as_nonnegative("mu", mu)
-    f_n = as_nonnegative("normal_force_N", normal_force_N)
-    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    mu, f_n, a = _moment_args(mu, normal_force_N, contact_radius_m)
     return (2.0 / 3.0) * mu * f_n * a
 
 
@@ -178,9 +183,7 @@ def paraboloid_slip_moment(mu, normal_force_N, contact_radius_m) -> np.ndarray:
     >>> round(float(paraboloid_slip_moment(0.5, 10.0, 0.006)), 12)
     0.016
     """
-    mu = as_nonnegative("mu", mu)
-    f_n = as_nonnegative("normal_force_N", normal_force_N)
-    a = as_nonnegative("contact_radius_m", contact_radius_m)
+    mu, f_n, a = _moment_args(mu, normal_force_N, contact_radius_m)
     return mu * (8.0 / 15.0) * a * f_n
 
 
