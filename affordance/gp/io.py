@@ -274,8 +274,8 @@ def save_model(model, path) -> None:
 def load_model(path, expected, *, mean=None, gp_class=None):
     """Load a model of class ``expected`` from ``path``; raises :class:`GPFormatError`.
 
-    ``gp_class``: the ``SlipBoundGP`` class inside a ``PhysicsInformedSlipGP`` (default
-    ``expected``; the estimator modules pass their classes, so this one imports neither).
+    ``gp_class``: the ``SlipBoundGP`` class inside a ``PhysicsInformedSlipGP`` (required
+    for one; the estimator modules pass their classes, so this one imports neither).
 
     ``mean``: the custom prior-mean function of a model fitted with one (the file holds only
     its name); ``None`` for the built-in means.
@@ -297,6 +297,8 @@ def load_model(path, expected, *, mean=None, gp_class=None):
     call = f"{expected.__name__}.load(path, mean=<function>)"
     if expected.__name__ == "SlipBoundGP":
         return gp_from_payload(meta, arrays, cls=expected, fields=f, mean=mean, load_call=call)
+    if gp_class is None:
+        raise TypeError(f"load_model: a {expected.__name__} needs gp_class (its GP's class)")
     allowed = tuple(inspect.signature(expected.__init__).parameters)[1:]
     raw = f.mapping("settings", f.get("", meta, "settings"), allowed=allowed)
     settings = dict(raw)
@@ -313,7 +315,7 @@ def load_model(path, expected, *, mean=None, gp_class=None):
     model.coefficient_gp_ = gp_from_payload(
         f.get("", meta, "gp"),
         arrays,
-        cls=gp_class if gp_class is not None else expected,
+        cls=gp_class,
         fields=f,
         field="gp",
         mean=mean,
