@@ -33,7 +33,7 @@ import numpy as np
 from affordance._doctable import commit
 from affordance.dataset import load
 from affordance.pipeline import noise
-from affordance.pipeline import report as R
+from affordance.pipeline import truth as R
 from affordance.pipeline.fit import FitConfig, fit_events
 from affordance.station.truth import simulated_slip_limits
 
@@ -72,7 +72,7 @@ def study(obj: str, report: Path) -> list[dict]:
     base = fit_events(events, FitConfig())
     spec = R.object_spec_for(events, ds.manifest)
     patch = R.truth_patch(base, spec, ds.manifest)
-    lo, hi = R._pose_range(base)
+    lo, hi = R.pose_range(base)
     x = np.linspace(lo, hi, R.TRUTH_GRID)
     f, tau = simulated_slip_limits(spec, x, base.training_grip_force_N, patch)
     truth = {"f_slip": np.asarray(f), "tau_slip": np.asarray(tau)}

@@ -30,7 +30,7 @@ MODULE_LEVEL = ("world", "procedures", "pipeline", "cli", "campaign", "gp", "que
                 "station/modelgen.py")  # fmt: skip
 
 #: ``(module, imported)`` left as they are while another change rewrites the module.
-PENDING = {("affordance/pipeline/fit.py", "affordance.dataset")}
+PENDING: set[tuple[str, str]] = set()
 
 
 def test_import_linter_contracts_are_kept() -> None:

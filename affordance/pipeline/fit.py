@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from affordance.dataset import load
 from affordance.gp import KERNELS, SlipBoundGP
 from affordance.pipeline.acquisition import COUPLING
 from affordance.pipeline.gpfit import ProcedureFit, fit_procedure
@@ -532,8 +533,6 @@ def _fit_exponent(events, f_gp, tau_gp, g0: float, k: float) -> float:
 
 def fit_dataset(path, config: FitConfig | None = None) -> FitResult:
     """Load the dataset at ``path`` (:func:`affordance.dataset.load`) and fit it."""
-    from affordance.dataset import load
-
     path = Path(path)
     if not path.is_dir():
         raise FitError(f"{path}: no such dataset folder")
