@@ -88,7 +88,6 @@ from affordance.pipeline.truth import (
     ground_truth_curves,
     is_dry_run,
     object_spec_for,
-    pose_range,
     truth_patch,
 )
 from affordance.pipeline.unsafe import unsafe_answers
@@ -112,10 +111,6 @@ __all__ = [
 ]
 
 _KEYS = ("f_slip", "tau_slip")
-
-#: The old private name of :func:`affordance.pipeline.truth.pose_range`, which
-#: benchmarks/study_tau_bias.py still reads; new code calls ``truth.pose_range``.
-_pose_range = pose_range
 
 
 def sanitize(obj):
