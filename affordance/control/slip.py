@@ -129,7 +129,7 @@ class PeakHold:
     def __post_init__(self) -> None:
         as_positive("release_time_constant_s", self.release_time_constant_s)
         as_nonnegative("static_filter_s", self.static_filter_s)
-        as_nonnegative("hold_noise_sigmas", self.noise_sigmas)
+        as_nonnegative("noise_sigmas", self.noise_sigmas)
         as_nonnegative("noise_std_f_t_N", self.noise_std_f_t_N)
         as_nonnegative("noise_std_tau_n_Nm", self.noise_std_tau_n_Nm)
         if self.gate is not None:
