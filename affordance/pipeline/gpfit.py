@@ -245,7 +245,7 @@ def fit_procedure(
     if config.sensor_gain_rel:
         budget = dc.replace(budget, sensor_gain_rel=config.sensor_gain_rel)
     exact = np.ones(len(y), bool) if censored is None else np.asarray(censored) == 0
-    if not getattr(config, "correct_bias", False):
+    if not config.correct_bias:
         budget = dc.replace(budget, mean_bias_rel=None)
     # the procedure's calibrated mean bias divided out of its readings (not out of a censored
     # bound: that is the largest load applied, not an extracted onset)
